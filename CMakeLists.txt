@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.25)
+project(prolit VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(PROLIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PROLIT_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+# Bit-identical results across runs need identical floating-point code: no FMA contraction
+# differences between call sites, no fast-math.
+add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter -ffp-contract=off)
+if(PROLIT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(embree 3.13 REQUIRED)
+# Debian 12's OpenImageIOConfig.cmake lists /usr/include/opencv4 as an include directory even when
+# OpenCV is not installed, which makes CMake reject the imported target. Locate the library
+# directly instead (pkg-config would work too).
+find_path(OIIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
+find_library(OIIO_LIBRARY OpenImageIO REQUIRED)
+find_library(OIIO_UTIL_LIBRARY OpenImageIO_Util REQUIRED)
+add_library(prolit_oiio INTERFACE)
+target_include_directories(prolit_oiio SYSTEM INTERFACE ${OIIO_INCLUDE_DIR})
+target_link_libraries(prolit_oiio INTERFACE ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY})
+add_library(OpenImageIO::OpenImageIO ALIAS prolit_oiio)
+find_package(assimp REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+
+configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/prolit/version.h)
+
+add_subdirectory(renderer/core)
+add_subdirectory(scenes)
+add_subdirectory(renderer)
+add_subdirectory(assets)
+add_subdirectory(generator)
+add_subdirectory(estimator)
+add_subdirectory(tools)
+
+if(PROLIT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

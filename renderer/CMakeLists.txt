@@ -1,0 +1,12 @@
+# prolit::renderer - Embree scene compilation, integrators, light-field rendering, labels, frame output.
+add_library(prolit_renderer
+  src/compiled_scene.cpp
+  src/environment.cpp
+  src/integrators.cpp
+  src/render.cpp
+  src/labels.cpp
+  src/frame_writer.cpp)
+add_library(prolit::renderer ALIAS prolit_renderer)
+target_include_directories(prolit_renderer PUBLIC include PRIVATE src)
+target_link_libraries(prolit_renderer PUBLIC prolit::core prolit::scenes embree TBB::tbb nlohmann_json::nlohmann_json
+  PRIVATE OpenImageIO::OpenImageIO)

@@ -1,0 +1,79 @@
+#pragma once
+// Light-field rendering: every view of a LightFieldRig, every pixel, `spp` stratified samples,
+// with the chosen integrator; labels come from one extra ray through each pixel centre.
+//
+// Determinism: each sample's random numbers are a pure function of (seed, view, pixel, sample),
+// and each pixel is accumulated by one task in sample order, so the output is bit-identical for
+// any thread count.
+#include <prolit/core/rig.h>
+#include <prolit/renderer/compiled_scene.h>
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace prolit {
+
+enum class IntegratorType {
+  /// Unbiased path tracer: next-event estimation for all lights, MIS for rect lights and the
+  /// environment, stochastic Fresnel choice at dielectrics. Physically complete apart from
+  /// caustics from point/spot/directional lights, which no unidirectional tracer can sample.
+  Path,
+  /// Dataset integrator: splits reflection and refraction deterministically at dielectric hits
+  /// (up to `splitDepth` splits per path, stochastic after), direct lighting only at opaque
+  /// surfaces (no indirect diffuse, no caustics). Shadow rays are blocked by glass unless
+  /// `transparentShadows`, which lets them pass straight through attenuated by Fresnel
+  /// transmittance and absorption (no refraction of the shadow ray).
+  Specular,
+};
+
+struct RenderSettings {
+  IntegratorType integrator = IntegratorType::Specular;
+  int spp = 4;
+  int maxDepth = 16;     ///< maximum scattering events per path (>= 16 recommended for glass)
+  int splitDepth = 3;    ///< specular integrator: deterministic R/T splits per camera sample
+  bool transparentShadows = false;
+  int threads = 0;  ///< 0 = all cores
+  uint64_t seed = 0;
+  bool labels = true;
+  bool labelsAllViews = false;  ///< labels for all views (default: centre view only)
+  int boundaryWidth = 2;        ///< px, see segmentation rule in labels.h
+  bool collectStats = true;
+};
+
+/// Per-view label images (pixel-centre ray; never averaged). Row-major, row 0 = top.
+struct ViewLabels {
+  int view = -1;
+  std::vector<float> depthFirst;   ///< z-depth (camera frame, m) of the first surface incl. glass; +inf = none
+  std::vector<float> depthOpaque;  ///< z-depth of the first opaque surface, glass ignored
+  std::vector<uint16_t> instanceId;  ///< 0 = background
+  std::vector<uint16_t> classId;
+  std::vector<float> normal;        ///< 3 per pixel, unit, view camera frame (OpenCV); 0 = none
+  std::vector<uint8_t> segmentation;  ///< 0 background, 1 transparent, 2 boundary
+};
+
+struct RenderStats {
+  uint64_t cameraSamples = 0;
+  uint64_t rays = 0;             ///< all rays traced (camera, secondary, shadow, label)
+  uint64_t truncatedPaths = 0;   ///< paths that hit maxDepth while still carrying energy
+  uint64_t invalidSamples = 0;   ///< NaN/Inf samples dropped (never reach the image)
+  double seconds = 0.0;
+};
+
+struct LightFieldImage {
+  int width = 0, height = 0;
+  std::vector<std::vector<float>> views;  ///< per view: width*height*3 linear RGB
+  std::vector<ViewLabels> labels;         ///< centre view first when present
+  RenderStats stats;
+};
+
+/// Renders the light field. `scene` must be committed. Thread-safe with respect to other renders
+/// of the same scene.
+LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings);
+
+/// Radiance of a single camera sample, for tests and --debug-pixel: view, pixel (x, y), sample index.
+Rgb renderSample(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings, int view, int x, int y,
+                 int sample);
+
+}  // namespace prolit

@@ -1,0 +1,133 @@
+#pragma once
+// Scattering maths used in the ray loop: Fresnel, refraction, sampling warps, GGX. All functions
+// are pure, inline and allocation-free. Directions are unit vectors; `n` is the unit normal on the
+// side the light arrives from unless stated otherwise.
+#include <prolit/core/math.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace prolit {
+
+/// Unpolarised Fresnel reflectance of a smooth dielectric interface. cosThetaI = cos of the
+/// incident angle (> 0), eta = n_transmitted / n_incident. Returns 1 under total internal
+/// reflection; cosThetaT receives the cosine of the refracted angle (0 under TIR).
+inline float fresnelDielectric(float cosThetaI, float eta, float& cosThetaT) {
+  cosThetaI = std::clamp(cosThetaI, 0.0f, 1.0f);
+  const float sin2T = (1.0f - cosThetaI * cosThetaI) / (eta * eta);
+  if (sin2T >= 1.0f) {
+    cosThetaT = 0.0f;
+    return 1.0f;
+  }
+  cosThetaT = std::sqrt(std::max(0.0f, 1.0f - sin2T));
+  const float rs = (cosThetaI - eta * cosThetaT) / (cosThetaI + eta * cosThetaT);
+  const float rp = (eta * cosThetaI - cosThetaT) / (eta * cosThetaI + cosThetaT);
+  return 0.5f * (rs * rs + rp * rp);
+}
+
+inline float fresnelDielectric(float cosThetaI, float eta) {
+  float unused;
+  return fresnelDielectric(cosThetaI, eta, unused);
+}
+
+/// Mirror reflection of incident direction d (pointing towards the surface) about n.
+inline Vec3f reflect(const Vec3f& d, const Vec3f& n) { return d - 2.0f * d.dot(n) * n; }
+
+/// Snell refraction of incident direction d (towards the surface) through a surface with normal
+/// n facing the incident side (d.n < 0), eta = n_t / n_i, cosThetaT from fresnelDielectric.
+inline Vec3f refract(const Vec3f& d, const Vec3f& n, float eta, float cosThetaT) {
+  const float cosThetaI = -d.dot(n);
+  return (d / eta + (cosThetaI / eta - cosThetaT) * n).normalized();
+}
+
+/// Stochastic smooth-dielectric scattering as the path integrator samples it: reflection with
+/// probability F (Fresnel), refraction otherwise; TIR (F = 1) always reflects. d points towards
+/// the surface, n faces the incident side, eta = n_t / n_i. Returns true for reflection and sets
+/// `out` to the scattered unit direction. The estimator weight is 1 for either branch (the
+/// probability cancels F or 1 - F), apart from the (1/eta)^2 radiance scaling of refraction.
+inline bool sampleSmoothDielectric(const Vec3f& d, const Vec3f& n, float eta, float u, Vec3f& out) {
+  float cosT;
+  const float f = fresnelDielectric(-d.dot(n), eta, cosT);
+  if (u < f) {
+    out = reflect(d, n).normalized();
+    return true;
+  }
+  out = refract(d, n, eta, cosT);
+  return false;
+}
+
+/// Cosine-weighted hemisphere around +z (Malley, concentric disk map). pdf = cos / pi.
+inline Vec3f sampleCosineHemisphere(float u1, float u2) {
+  const float a = 2.0f * u1 - 1.0f, b = 2.0f * u2 - 1.0f;
+  float r = 0.0f, phi = 0.0f;
+  if (a != 0.0f || b != 0.0f) {
+    if (std::abs(a) > std::abs(b)) {
+      r = a;
+      phi = (kPi / 4.0f) * (b / a);
+    } else {
+      r = b;
+      phi = (kPi / 2.0f) - (kPi / 4.0f) * (a / b);
+    }
+  }
+  const float x = r * std::cos(phi), y = r * std::sin(phi);
+  return Vec3f(x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y)));
+}
+
+inline Vec3f sampleUniformSphere(float u1, float u2) {
+  const float z = 1.0f - 2.0f * u1;
+  const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+  const float phi = 2.0f * kPi * u2;
+  return Vec3f(r * std::cos(phi), r * std::sin(phi), z);
+}
+
+/// Local shading frame: z = n.
+struct Frame {
+  Vec3f t, b, n;
+  explicit Frame(const Vec3f& normal) : n(normal) { orthonormalBasis(n, t, b); }
+  Vec3f toLocal(const Vec3f& v) const { return Vec3f(v.dot(t), v.dot(b), v.dot(n)); }
+  Vec3f toWorld(const Vec3f& v) const { return v.x() * t + v.y() * b + v.z() * n; }
+};
+
+// GGX (Trowbridge-Reitz) isotropic microfacet distribution, alpha = roughness^2, local frame z = n.
+inline float ggxD(const Vec3f& h, float alpha) {
+  if (h.z() <= 0.0f) return 0.0f;
+  const float a2 = alpha * alpha;
+  const float c2 = h.z() * h.z();
+  const float d = c2 * (a2 - 1.0f) + 1.0f;
+  return a2 / (kPi * d * d);
+}
+inline float ggxLambda(const Vec3f& w, float alpha) {
+  const float c2 = w.z() * w.z();
+  if (c2 >= 1.0f) return 0.0f;
+  const float t2 = (1.0f - c2) / std::max(c2, 1e-12f);
+  return 0.5f * (std::sqrt(1.0f + alpha * alpha * t2) - 1.0f);
+}
+inline float ggxG(const Vec3f& wo, const Vec3f& wi, float alpha) { return 1.0f / (1.0f + ggxLambda(wo, alpha) + ggxLambda(wi, alpha)); }
+/// Samples a microfacet normal with pdf D(h) * cos(theta_h).
+inline Vec3f ggxSampleH(float u1, float u2, float alpha) {
+  const float phi = 2.0f * kPi * u2;
+  const float t2 = alpha * alpha * u1 / std::max(1e-12f, 1.0f - u1);
+  const float c = 1.0f / std::sqrt(1.0f + t2);
+  const float s = std::sqrt(std::max(0.0f, 1.0f - c * c));
+  return Vec3f(s * std::cos(phi), s * std::sin(phi), c);
+}
+/// Schlick's approximation for a conductor with reflectance f0 at normal incidence.
+inline Rgb fresnelSchlick(const Rgb& f0, float cosTheta) {
+  const float m = std::pow(1.0f - std::clamp(cosTheta, 0.0f, 1.0f), 5.0f);
+  return f0 + (Rgb::Ones() - f0) * m;
+}
+
+/// Power heuristic (beta = 2) for multiple importance sampling.
+inline float powerHeuristic(float pdfA, float pdfB) {
+  const float a = pdfA * pdfA, b = pdfB * pdfB;
+  return a + b > 0.0f ? a / (a + b) : 0.0f;
+}
+
+inline float srgbFromLinear(float x) {
+  if (!(x > 0.0f)) return 0.0f;
+  if (x >= 1.0f) return 1.0f;
+  return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
+}
+inline float linearFromSrgb(float x) { return x <= 0.04045f ? x / 12.92f : std::pow((x + 0.055f) / 1.055f, 2.4f); }
+
+}  // namespace prolit

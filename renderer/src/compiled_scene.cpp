@@ -1,0 +1,239 @@
+#include <prolit/core/error.h>
+#include <prolit/renderer/compiled_scene.h>
+#include <prolit/scenes/import.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace prolit {
+namespace {
+
+void embreeError(void*, RTCError code, const char* str) {
+  std::fprintf(stderr, "prolit: embree error %d: %s\n", int(code), str ? str : "");
+}
+
+RenderMaterial compileMaterial(const MaterialDesc& m) {
+  RenderMaterial r;
+  r.type = m.type;
+  r.baseColor = m.baseColor;
+  r.texture = m.baseColorTexture;
+  r.ior = m.ior;
+  r.reflectionTint = m.specularTint * m.specularFactor;
+  // Beer-Lambert: transmittance attenuationColor after attenuationDistance metres.
+  if (std::isfinite(m.attenuationDistance))
+    r.sigmaA = -m.attenuationColor.max(1e-6f).log() / m.attenuationDistance;
+  r.thinWalled = m.thinWalled;
+  r.priority = m.mediumPriority;
+  r.alpha = m.roughness * m.roughness;
+  r.emission = m.emission;
+  r.twoSidedEmission = m.twoSidedEmission;
+  return r;
+}
+
+RenderLight compileLight(const LightDesc& l) {
+  RenderLight r{};
+  r.type = l.type;
+  r.intensity = l.intensity;
+  r.position = l.position;
+  r.direction = l.direction.normalized();
+  r.cosInner = std::cos(l.innerConeRad);
+  r.cosOuter = std::cos(l.outerConeRad);
+  r.edgeU = l.edgeU;
+  r.edgeV = l.edgeV;
+  const Vec3f c = l.edgeU.cross(l.edgeV);
+  r.area = c.norm();
+  r.normal = r.area > 0.0f ? Vec3f(c / r.area) : Vec3f(0, 1, 0);
+  return r;
+}
+
+}  // namespace
+
+CompiledScene::CompiledScene(const SceneDesc& desc, int threads) {
+  const std::string config = threads > 0 ? fmt::format("threads={}", threads) : std::string();
+  device_ = rtcNewDevice(config.empty() ? nullptr : config.c_str());
+  if (!device_) fail(desc.source, "cannot create the Embree device (error {})", int(rtcGetDeviceError(nullptr)));
+  rtcSetDeviceErrorFunction(device_, embreeError, nullptr);
+  // Refraction must see back faces from inside the glass; the Debian build never culls, but a
+  // custom Embree with culling would silently break every glass object.
+  if (rtcGetDeviceProperty(device_, RTC_DEVICE_PROPERTY_BACKFACE_CULLING_ENABLED))
+    fail("embree", "this Embree build culls back faces; prolit needs a build without EMBREE_BACKFACE_CULLING");
+
+  textures_ = desc.textures;
+  for (const MaterialDesc& m : desc.materials) materials_.push_back(compileMaterial(m));
+  for (const LightDesc& l : desc.lights) lights_.push_back(compileLight(l));
+  const TextureData* envMap = desc.environment.texture >= 0 ? &textures_[desc.environment.texture] : nullptr;
+  environment_ = std::make_unique<EnvironmentLight>(desc.environment, envMap);
+
+  for (const MeshData& md : desc.meshes) {
+    const MeshReport report = validateMesh(md);
+    (void)report;
+    Mesh mesh;
+    mesh.scene = rtcNewScene(device_);
+    rtcSetSceneBuildQuality(mesh.scene, RTC_BUILD_QUALITY_HIGH);
+    // Closed glass meshes must not leak rays through shared edges (Mitsuba #1149).
+    rtcSetSceneFlags(mesh.scene, RTC_SCENE_FLAG_ROBUST);
+    RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(
+        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), md.positions.size()));
+    for (size_t i = 0; i < md.positions.size(); ++i) {
+      v[3 * i] = md.positions[i].x();
+      v[3 * i + 1] = md.positions[i].y();
+      v[3 * i + 2] = md.positions[i].z();
+    }
+    auto* idx = static_cast<uint32_t*>(
+        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), md.triangleCount()));
+    std::copy(md.indices.begin(), md.indices.end(), idx);
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(mesh.scene, geom);
+    rtcReleaseGeometry(geom);
+    rtcCommitScene(mesh.scene);
+    mesh.normals = md.normals;
+    mesh.uvs = md.uvs;
+    mesh.indices = md.indices;
+    meshes_.push_back(std::move(mesh));
+  }
+
+  top_ = rtcNewScene(device_);
+  rtcSetSceneBuildQuality(top_, RTC_BUILD_QUALITY_LOW);
+  rtcSetSceneFlags(top_, RTC_SCENE_FLAG_DYNAMIC | RTC_SCENE_FLAG_ROBUST);
+  for (size_t i = 0; i < desc.objects.size(); ++i) {
+    const ObjectDesc& od = desc.objects[i];
+    RTCGeometry inst = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(inst, meshes_[od.mesh].scene);
+    const bool glass = desc.materials[od.material].type == MaterialType::Dielectric;
+    rtcSetGeometryMask(inst, glass ? kMaskDielectric : kMaskOpaque);
+    Object o{od.mesh, od.material, od.instanceId, od.classId, 0u, od.worldFromObject, Mat3f::Identity()};
+    o.geomId = rtcAttachGeometry(top_, inst);
+    rtcReleaseGeometry(inst);
+    if (objectOfGeomId_.size() <= o.geomId) objectOfGeomId_.resize(o.geomId + 1, -1);
+    objectOfGeomId_[o.geomId] = int(i);
+    objects_.push_back(o);
+    setObjectTransform(int(i), od.worldFromObject);
+  }
+  commit();
+  RTCBounds b;
+  rtcGetSceneBounds(top_, &b);
+  const Vec3f lo(b.lower_x, b.lower_y, b.lower_z), hi(b.upper_x, b.upper_y, b.upper_z);
+  sceneRadius_ = std::max(1e-3f, 0.5f * (hi - lo).norm());
+}
+
+CompiledScene::~CompiledScene() {
+  if (top_) rtcReleaseScene(top_);
+  for (Mesh& m : meshes_)
+    if (m.scene) rtcReleaseScene(m.scene);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+void CompiledScene::setObjectTransform(int object, const Mat4f& worldFromObject) {
+  Object& o = objects_[object];
+  o.worldFromObject = worldFromObject;
+  o.normalFromObject = worldFromObject.topLeftCorner<3, 3>().inverse().transpose();
+  RTCGeometry inst = rtcGetGeometry(top_, o.geomId);
+  rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, worldFromObject.data());
+  rtcCommitGeometry(inst);
+}
+
+void CompiledScene::commit() { rtcCommitScene(top_); }
+
+namespace {
+inline void setupRay(RTCRayHit& rh, const Vec3f& o, const Vec3f& d, float tMax, unsigned mask) {
+  rh.ray.org_x = o.x();
+  rh.ray.org_y = o.y();
+  rh.ray.org_z = o.z();
+  rh.ray.tnear = 0.0f;
+  rh.ray.dir_x = d.x();
+  rh.ray.dir_y = d.y();
+  rh.ray.dir_z = d.z();
+  rh.ray.time = 0.0f;
+  rh.ray.tfar = tMax;
+  // The Debian Embree is built with ray masks: a zero mask would miss everything.
+  rh.ray.mask = mask;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+}  // namespace
+
+void CompiledScene::fillHit(const RTCRayHit& rh, SurfaceHit& hit) const {
+  const int object = objectOfGeomId_[rh.hit.instID[0]];
+  const Object& o = objects_[object];
+  const Mesh& m = meshes_[o.mesh];
+  hit.object = object;
+  hit.t = rh.ray.tfar;
+  hit.p = Vec3f(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z) + rh.ray.tfar * Vec3f(rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z);
+  const Vec3f ngObj(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+  hit.ng = (o.normalFromObject * ngObj).normalized();
+  const uint32_t* tri = &m.indices[3 * size_t(rh.hit.primID)];
+  const float u = rh.hit.u, v = rh.hit.v, w = 1.0f - u - v;
+  if (!m.normals.empty()) {
+    const Vec3f nsObj = w * m.normals[tri[0]] + u * m.normals[tri[1]] + v * m.normals[tri[2]];
+    Vec3f ns = (o.normalFromObject * nsObj);
+    const float len = ns.norm();
+    ns = len > 0.0f ? Vec3f(ns / len) : hit.ng;
+    hit.ns = ns.dot(hit.ng) < 0.0f ? Vec3f(-ns) : ns;
+  } else {
+    hit.ns = hit.ng;
+  }
+  hit.uv = m.uvs.empty() ? Vec2f(u, v) : Vec2f(w * m.uvs[tri[0]] + u * m.uvs[tri[1]] + v * m.uvs[tri[2]]);
+}
+
+bool CompiledScene::intersect(const Vec3f& o, const Vec3f& d, float tMax, unsigned mask, SurfaceHit& hit) const {
+  alignas(16) RTCRayHit rh;
+  setupRay(rh, o, d, tMax, mask);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcIntersect1(top_, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  fillHit(rh, hit);
+  return true;
+}
+
+bool CompiledScene::occluded(const Vec3f& o, const Vec3f& d, float tMax, unsigned mask) const {
+  alignas(16) RTCRayHit rh;
+  setupRay(rh, o, d, tMax, mask);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcOccluded1(top_, &ctx, &rh.ray);
+  return rh.ray.tfar < 0.0f;
+}
+
+void CompiledScene::intersectCoherent(const Vec3f* origins, const Vec3f* dirs, int count, unsigned mask, SurfaceHit* hits) const {
+  constexpr int kBatch = 256;
+  alignas(16) RTCRayHit rays[kBatch];
+  for (int start = 0; start < count; start += kBatch) {
+    const int n = std::min(kBatch, count - start);
+    for (int i = 0; i < n; ++i) setupRay(rays[i], origins[start + i], dirs[start + i], std::numeric_limits<float>::infinity(), mask);
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcIntersect1M(top_, &ctx, rays, unsigned(n), sizeof(RTCRayHit));
+    for (int i = 0; i < n; ++i) {
+      if (rays[i].hit.geomID == RTC_INVALID_GEOMETRY_ID)
+        hits[start + i].object = -1;
+      else
+        fillHit(rays[i], hits[start + i]);
+    }
+  }
+}
+
+Rgb CompiledScene::sampleTexture(int texture, const Vec2f& uv) const {
+  const TextureData& t = textures_[texture];
+  // Texel centres at (i + 0.5) / size; repeat wrapping; row 0 = top (v = 0), as glTF.
+  const float x = uv.x() * t.width - 0.5f, y = uv.y() * t.height - 0.5f;
+  const float fx = std::floor(x), fy = std::floor(y);
+  const float ax = x - fx, ay = y - fy;
+  auto wrap = [](long i, int n) { return int(((i % n) + n) % n); };
+  const int x0 = wrap(long(fx), t.width), x1 = wrap(long(fx) + 1, t.width);
+  const int y0 = wrap(long(fy), t.height), y1 = wrap(long(fy) + 1, t.height);
+  auto at = [&](int xx, int yy) {
+    const float* p = &t.rgb[(size_t(yy) * t.width + xx) * 3];
+    return Rgb(p[0], p[1], p[2]);
+  };
+  return (1 - ay) * ((1 - ax) * at(x0, y0) + ax * at(x1, y0)) + ay * ((1 - ax) * at(x0, y1) + ax * at(x1, y1));
+}
+
+}  // namespace prolit

@@ -1,0 +1,236 @@
+#include "integrators.h"
+
+#include <prolit/renderer/labels.h>
+#include <prolit/renderer/render.h>
+#include <prolit/renderer/shading.h>
+
+#include <tbb/blocked_range3d.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <xmmintrin.h>
+#include <pmmintrin.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+namespace prolit {
+namespace {
+
+constexpr int kTile = 8;
+
+// Per-view camera constants hoisted out of the pixel loop.
+struct ViewCamera {
+  Mat3f worldFromCameraRot;
+  Vec3f origin;
+  Vec3f forward;  // world direction of the camera z axis (for z-depth)
+  float fx, fy, cx, cy;
+
+  ViewCamera(const LightFieldRig& rig, int view) {
+    const Mat4d w = rig.worldFromView(view);
+    const Mat3d k = rig.intrinsics(view);
+    worldFromCameraRot = w.topLeftCorner<3, 3>().cast<float>();
+    origin = w.topRightCorner<3, 1>().cast<float>();
+    forward = worldFromCameraRot.col(2);
+    fx = float(k(0, 0));
+    fy = float(k(1, 1));
+    cx = float(k(0, 2));
+    cy = float(k(1, 2));
+  }
+  /// Direction through OpenCV pixel coordinate (u, v).
+  Vec3f direction(float u, float v) const {
+    return (worldFromCameraRot * Vec3f((u - cx) / fx, (v - cy) / fy, 1.0f)).normalized();
+  }
+};
+
+// Stratified sub-pixel position of sample s in [0,1)^2: a jittered grid when spp is a square,
+// otherwise the R2 low-discrepancy sequence with a per-pixel random shift.
+Vec2f pixelSample(int s, int spp, detail::SampleRng& rng, float shiftX, float shiftY) {
+  const int n = int(std::lround(std::sqrt(double(spp))));
+  if (n * n == spp) {
+    return Vec2f((float(s % n) + rng.next()) / float(n), (float(s / n) + rng.next()) / float(n));
+  }
+  const float a1 = 0.7548776662f, a2 = 0.5698402910f;
+  float x = shiftX + a1 * float(s + 1), y = shiftY + a2 * float(s + 1);
+  return Vec2f(x - std::floor(x), y - std::floor(y));
+}
+
+struct Scratch {
+  std::vector<Vec3f> origins, dirs;
+  std::vector<SurfaceHit> hits;
+  std::vector<Vec2f> subpixel;
+};
+
+struct ScopedFlushDenormals {
+  unsigned int ftz = _MM_GET_FLUSH_ZERO_MODE(), daz = _MM_GET_DENORMALS_ZERO_MODE();
+  ScopedFlushDenormals() {
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+  }
+  ~ScopedFlushDenormals() {
+    _MM_SET_FLUSH_ZERO_MODE(ftz);
+    _MM_SET_DENORMALS_ZERO_MODE(daz);
+  }
+};
+
+void renderLabels(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings, ViewLabels& out,
+                  std::atomic<uint64_t>& rays) {
+  const int w = rig.spec().width, h = rig.spec().height;
+  const size_t n = size_t(w) * h;
+  const ViewCamera cam(rig, out.view);
+  const float inf = std::numeric_limits<float>::infinity();
+  out.depthFirst.assign(n, inf);
+  out.depthOpaque.assign(n, inf);
+  out.instanceId.assign(n, 0);
+  out.classId.assign(n, 0);
+  out.normal.assign(3 * n, 0.0f);
+  std::vector<uint8_t> dielectric(n, 0);
+  const Mat3f cameraFromWorld = cam.worldFromCameraRot.transpose();
+  tbb::parallel_for(0, h, [&](int y) {
+    ScopedFlushDenormals ftz;
+    std::vector<Vec3f> origins(w, cam.origin), dirs(w);
+    std::vector<SurfaceHit> first(w), opaque(w);
+    for (int x = 0; x < w; ++x) dirs[x] = cam.direction(float(x), float(y));
+    scene.intersectCoherent(origins.data(), dirs.data(), w, kMaskAll, first.data());
+    scene.intersectCoherent(origins.data(), dirs.data(), w, kMaskOpaque, opaque.data());
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      if (first[x].object >= 0) {
+        const SurfaceHit& hit = first[x];
+        out.depthFirst[i] = hit.t * dirs[x].dot(cam.forward);
+        out.instanceId[i] = uint16_t(scene.instanceIdOf(hit.object));
+        out.classId[i] = uint16_t(scene.classIdOf(hit.object));
+        dielectric[i] = scene.materialOf(hit.object).type == MaterialType::Dielectric;
+        // Normal facing the camera, in the view's OpenCV frame.
+        Vec3f nCam = cameraFromWorld * (hit.ns.dot(dirs[x]) > 0.0f ? Vec3f(-hit.ns) : hit.ns);
+        out.normal[3 * i] = nCam.x();
+        out.normal[3 * i + 1] = nCam.y();
+        out.normal[3 * i + 2] = nCam.z();
+      }
+      if (opaque[x].object >= 0) out.depthOpaque[i] = opaque[x].t * dirs[x].dot(cam.forward);
+    }
+    rays += 2 * uint64_t(w);
+  });
+  out.segmentation = segmentationFromIds(out.instanceId, dielectric, w, h, settings.boundaryWidth);
+}
+
+}  // namespace
+
+LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::optional<tbb::global_control> threadCap;
+  if (settings.threads > 0) threadCap.emplace(tbb::global_control::max_allowed_parallelism, size_t(settings.threads));
+  ScopedFlushDenormals ftz;
+
+  const int w = rig.spec().width, h = rig.spec().height, views = rig.viewCount();
+  const int spp = std::max(1, settings.spp);
+  LightFieldImage out;
+  out.width = w;
+  out.height = h;
+  out.views.assign(views, std::vector<float>(size_t(w) * h * 3, 0.0f));
+  std::vector<ViewCamera> cams;
+  for (int v = 0; v < views; ++v) cams.emplace_back(rig, v);
+
+  std::atomic<uint64_t> rays{0}, truncated{0}, invalid{0};
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
+  // Work item: one 8x8 tile of one view; primaries of a tile are traced as one coherent stream.
+  tbb::parallel_for(tbb::blocked_range3d<int>(0, views, 1, 0, tilesY, 1, 0, tilesX, 1), [&](const tbb::blocked_range3d<int>& r) {
+    ScopedFlushDenormals ftzTask;
+    Scratch& s = scratch.local();
+    detail::PathCounters counters;
+    uint64_t invalidLocal = 0;
+    for (int v = r.pages().begin(); v < r.pages().end(); ++v)
+      for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty)
+        for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
+          const ViewCamera& cam = cams[v];
+          const int x0 = tx * kTile, y0 = ty * kTile;
+          const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
+          const size_t count = size_t(x1 - x0) * (y1 - y0) * spp;
+          s.origins.assign(count, cam.origin);
+          s.dirs.resize(count);
+          s.hits.resize(count);
+          s.subpixel.resize(count);
+          size_t k = 0;
+          for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+              // Per-pixel stream (sample index -1) for the stratification shift.
+              detail::SampleRng pixelRng(settings.seed, v, x, y, -1);
+              const float sx = pixelRng.next(), sy = pixelRng.next();
+              for (int i = 0; i < spp; ++i, ++k) {
+                detail::SampleRng rng(settings.seed, v, x, y, i);
+                s.subpixel[k] = pixelSample(i, spp, rng, sx, sy);
+                s.dirs[k] = cam.direction(float(x) - 0.5f + s.subpixel[k].x(), float(y) - 0.5f + s.subpixel[k].y());
+              }
+            }
+          scene.intersectCoherent(s.origins.data(), s.dirs.data(), int(count), kMaskAll, s.hits.data());
+          counters.rays += count;
+          k = 0;
+          float* img = out.views[v].data();
+          for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+              Rgb sum = Rgb::Zero();
+              for (int i = 0; i < spp; ++i, ++k) {
+                detail::SampleRng rng(settings.seed, v, x, y, i);
+                // The sub-pixel position consumed the first numbers; skip them for independence.
+                rng.next();
+                rng.next();
+                const Rgb L = detail::traceRadiance(scene, settings, cam.origin, s.dirs[k], &s.hits[k], rng, counters);
+                if (allFinite(L) && (L >= 0.0f).all())
+                  sum += L;
+                else
+                  ++invalidLocal;
+              }
+              const Rgb mean = sum / float(spp);
+              float* p = img + (size_t(y) * w + x) * 3;
+              p[0] = mean.x();
+              p[1] = mean.y();
+              p[2] = mean.z();
+            }
+        }
+    rays += counters.rays;
+    truncated += counters.truncated;
+    invalid += invalidLocal;
+  });
+
+  if (settings.labels) {
+    std::vector<int> labelViews{rig.centreView()};
+    if (settings.labelsAllViews)
+      for (int v = 0; v < views; ++v)
+        if (v != rig.centreView()) labelViews.push_back(v);
+    for (int v : labelViews) {
+      ViewLabels lab;
+      lab.view = v;
+      renderLabels(scene, rig, settings, lab, rays);
+      out.labels.push_back(std::move(lab));
+    }
+  }
+  out.stats.cameraSamples = uint64_t(views) * w * h * spp;
+  out.stats.rays = rays;
+  out.stats.truncatedPaths = truncated;
+  out.stats.invalidSamples = invalid;
+  out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+Rgb renderSample(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings, int view, int x, int y,
+                 int sample) {
+  ScopedFlushDenormals ftz;
+  const ViewCamera cam(rig, view);
+  detail::SampleRng pixelRng(settings.seed, view, x, y, -1);
+  const float sx = pixelRng.next(), sy = pixelRng.next();
+  detail::SampleRng rng(settings.seed, view, x, y, sample);
+  const Vec2f sub = pixelSample(sample, std::max(1, settings.spp), rng, sx, sy);
+  detail::SampleRng traceRng(settings.seed, view, x, y, sample);
+  traceRng.next();
+  traceRng.next();
+  detail::PathCounters counters;
+  const Vec3f d = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
+  return detail::traceRadiance(scene, settings, cam.origin, d, nullptr, traceRng, counters);
+}
+
+}  // namespace prolit

@@ -1,0 +1,13 @@
+# prolit::scenes - the plain-data scene description and its readers (JSON, glTF, assimp, images).
+add_library(prolit_scenes
+  src/scene_desc.cpp
+  src/scene_json.cpp
+  src/shapes.cpp
+  src/import_gltf.cpp
+  src/import_assimp.cpp
+  src/mesh_validate.cpp
+  src/texture_io.cpp)
+add_library(prolit::scenes ALIAS prolit_scenes)
+target_include_directories(prolit_scenes PUBLIC include)
+target_link_libraries(prolit_scenes PUBLIC prolit::core nlohmann_json::nlohmann_json
+  PRIVATE assimp::assimp TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO)

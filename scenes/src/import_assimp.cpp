@@ -1,0 +1,220 @@
+// loadMeshFile: assimp scene -> one merged MeshData in the file's frame.
+//
+// Strictness: assimp repairs some malformed input and only says so in its log (e.g. the OBJ
+// reader drops an empty "f" line with "Ignoring empty face" and still returns a mesh). A mesh
+// repaired behind our back is not the mesh in the file, so errors assimp logs while reading are
+// turned into prolit::Error. Errors about materials and textures are ignored: loadMeshFile keeps
+// geometry only, and a plain OBJ without its .mtl logs "failed to locate material".
+//
+// Allocation guard: assimp 5.2's OFF reader allocates its face array from the header's count
+// before reading a single face, so a bogus count (assimp's invalid/OutOfMemory.off claims 3.5e11
+// faces) costs ~16 GB and a minute before it fails. The header is checked against the file size
+// first.
+#include <prolit/core/error.h>
+#include <prolit/scenes/import.h>
+
+#include <assimp/DefaultLogger.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/LogStream.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace prolit {
+namespace {
+
+/// Errors logged by assimp on this thread while a ScopedLogCapture is alive. Assimp's logger is
+/// process-wide, but a read runs entirely on the calling thread, so a thread-local sink keeps
+/// concurrent loadMeshFile calls apart.
+thread_local std::vector<std::string>* tlLoggedErrors = nullptr;
+
+class ErrorSink : public Assimp::LogStream {
+ public:
+  void write(const char* message) override {
+    // The first few messages say what is wrong; a reader that logs per element must not make
+    // the capture grow with the file.
+    if (tlLoggedErrors && tlLoggedErrors->size() < 16) tlLoggedErrors->emplace_back(message);
+  }
+};
+
+class ScopedLogCapture {
+ public:
+  explicit ScopedLogCapture(std::vector<std::string>& errors) {
+    static std::once_flag once;
+    std::call_once(once, [] {
+      if (Assimp::DefaultLogger::isNullLogger()) Assimp::DefaultLogger::create("", Assimp::Logger::NORMAL, 0);
+      Assimp::DefaultLogger::get()->attachStream(new ErrorSink, Assimp::Logger::Err);  // logger owns it
+    });
+    tlLoggedErrors = &errors;
+  }
+  ~ScopedLogCapture() { tlLoggedErrors = nullptr; }
+  ScopedLogCapture(const ScopedLogCapture&) = delete;
+  ScopedLogCapture& operator=(const ScopedLogCapture&) = delete;
+};
+
+/// "Error, T0: OBJ: Ignoring empty face\n" -> "OBJ: Ignoring empty face".
+std::string stripLogPrefix(std::string message) {
+  if (const size_t colon = message.find(": "); message.rfind("Error", 0) == 0 && colon != std::string::npos)
+    message.erase(0, colon + 2);
+  while (!message.empty() && std::isspace(static_cast<unsigned char>(message.back()))) message.pop_back();
+  return message;
+}
+
+bool concernsGeometry(const std::string& message) {
+  std::string lower = message;
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+  return lower.find("material") == std::string::npos && lower.find("texture") == std::string::npos;
+}
+
+/// Rejects OFF headers whose vertex and face counts cannot fit in the file (every vertex and face
+/// takes at least one byte in text and binary OFF). Mirrors assimp's header grammar:
+/// [ST][C][N][4][n]OFF [dimension] vertices faces edges, with '#' comments.
+void checkOffHeader(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> tokens;
+  std::string line;
+  while (tokens.size() < 4 && std::getline(in, line)) {
+    std::istringstream words(line.substr(0, line.find('#')));
+    for (std::string word; tokens.size() < 4 && words >> word;) tokens.push_back(word);
+  }
+  size_t next = 0;
+  if (next < tokens.size() && tokens[next].size() >= 3 && tokens[next].ends_with("OFF")) {
+    const bool hasDimension = tokens[next].size() >= 4 && tokens[next][tokens[next].size() - 4] == 'n';
+    next += hasDimension ? 2 : 1;
+  }
+  if (next + 1 >= tokens.size()) return;  // let assimp report the malformed header
+  unsigned long long vertices = 0, faces = 0;
+  const auto parse = [](const std::string& t, unsigned long long& v) {
+    return std::from_chars(t.data(), t.data() + t.size(), v).ec == std::errc();
+  };
+  if (!parse(tokens[next], vertices) || !parse(tokens[next + 1], faces)) return;
+  const auto bytes = static_cast<unsigned long long>(std::filesystem::file_size(path));
+  if (vertices > bytes || faces > bytes || vertices + faces > bytes)
+    fail(path, "OFF header claims {} vertices and {} faces, more than a {}-byte file can hold", vertices, faces, bytes);
+}
+
+bool hasExtension(const std::string& path, const char* extension) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == extension;
+}
+
+Mat4d toEigen(const aiMatrix4x4& m) {
+  Mat4d out;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) out(r, c) = m[r][c];
+  return out;
+}
+
+struct MergeState {
+  const aiScene* scene = nullptr;
+  const std::string* path = nullptr;
+  bool keepNormals = true;
+  bool keepUvs = true;
+  MeshData out;
+};
+
+bool isTriangleMesh(const aiMesh& mesh) { return (mesh.mPrimitiveTypes & aiPrimitiveType_TRIANGLE) && mesh.mNumVertices > 0; }
+
+void appendMesh(MergeState& state, const aiMesh& mesh, const Mat4d& fileFromMesh, const std::string& nodeName) {
+  const Mat3d linear = fileFromMesh.topLeftCorner<3, 3>();
+  const double det = linear.determinant();
+  if (det == 0.0 || !std::isfinite(det)) fail(*state.path, "node '{}' has a singular or non-finite transform", nodeName);
+  const Mat3d normalMatrix = linear.inverse().transpose();
+  MeshData& out = state.out;
+  if (out.positions.size() + mesh.mNumVertices > std::numeric_limits<uint32_t>::max())
+    fail(*state.path, "more than 2^32 vertices after merging");
+  const auto base = static_cast<uint32_t>(out.positions.size());
+  for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+    const aiVector3D& p = mesh.mVertices[v];
+    out.positions.push_back((fileFromMesh * Eigen::Vector4d(p.x, p.y, p.z, 1.0)).head<3>().cast<float>());
+    if (state.keepNormals) {
+      const aiVector3D& n = mesh.mNormals[v];
+      out.normals.push_back((normalMatrix * Vec3d(n.x, n.y, n.z)).normalized().cast<float>());
+    }
+    if (state.keepUvs) out.uvs.emplace_back(mesh.mTextureCoords[0][v].x, mesh.mTextureCoords[0][v].y);
+  }
+  // A mirroring transform flips the winding; swap two corners so the geometric normal keeps
+  // agreeing with the (transformed) shading normals.
+  const bool mirrored = det < 0.0;
+  for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+    const aiFace& face = mesh.mFaces[f];
+    if (face.mNumIndices != 3) continue;  // points/lines that share the mesh with triangles
+    out.indices.push_back(base + face.mIndices[0]);
+    out.indices.push_back(base + face.mIndices[mirrored ? 2 : 1]);
+    out.indices.push_back(base + face.mIndices[mirrored ? 1 : 2]);
+  }
+}
+
+void visit(MergeState& state, const aiNode& node, const Mat4d& fileFromParent, int depth) {
+  if (depth > 1024) fail(*state.path, "node hierarchy deeper than 1024 levels");
+  const Mat4d fileFromNode = fileFromParent * toEigen(node.mTransformation);
+  for (unsigned i = 0; i < node.mNumMeshes; ++i) {
+    if (node.mMeshes[i] >= state.scene->mNumMeshes) fail(*state.path, "node '{}' references a missing mesh", node.mName.C_Str());
+    const aiMesh& mesh = *state.scene->mMeshes[node.mMeshes[i]];
+    if (isTriangleMesh(mesh)) appendMesh(state, mesh, fileFromNode, node.mName.C_Str());
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c) visit(state, *node.mChildren[c], fileFromNode, depth + 1);
+}
+
+/// Normals/uvs are kept only when every triangle mesh has them, so the merged arrays stay one
+/// per position.
+void chooseAttributes(MergeState& state) {
+  for (unsigned m = 0; m < state.scene->mNumMeshes; ++m) {
+    const aiMesh& mesh = *state.scene->mMeshes[m];
+    if (!isTriangleMesh(mesh)) continue;
+    state.keepNormals &= mesh.HasNormals();
+    state.keepUvs &= mesh.HasTextureCoords(0) && mesh.mNumUVComponents[0] >= 2;
+  }
+}
+
+}  // namespace
+
+MeshData loadMeshFile(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) fail(path, "file not found");
+  if (hasExtension(path, ".off")) checkOffHeader(path);
+  Assimp::Importer importer;
+  // aiProcess_FlipUVs: assimp's uv origin is bottom-left; ours (like glTF) is top-left.
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
+                         aiProcess_ValidateDataStructure | aiProcess_FlipUVs;
+  std::vector<std::string> loggedErrors;
+  const aiScene* scene = nullptr;
+  try {
+    ScopedLogCapture capture(loggedErrors);
+    scene = importer.ReadFile(path, flags);
+  } catch (const std::exception& e) {
+    fail(path, "import failed: {}", e.what());
+  }
+  if (!scene) fail(path, "import failed: {}", importer.GetErrorString());
+  if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) fail(path, "import is incomplete (file holds no full scene)");
+  for (const std::string& message : loggedErrors) {
+    const std::string text = stripLogPrefix(message);
+    if (concernsGeometry(text)) fail(path, "importer reported a problem: {}", text);
+  }
+
+  MergeState state;
+  state.scene = scene;
+  state.path = &path;
+  chooseAttributes(state);
+  if (scene->mRootNode) visit(state, *scene->mRootNode, Mat4d::Identity(), 0);
+  if (state.out.indices.empty()) fail(path, "contains no triangle mesh");
+  if (!state.keepNormals) state.out.normals.clear();
+  if (!state.keepUvs) state.out.uvs.clear();
+  state.out.name = std::filesystem::path(path).stem().string();
+  state.out.source = path;
+  validateMesh(state.out);
+  return std::move(state.out);
+}
+
+}  // namespace prolit

@@ -1,0 +1,404 @@
+#include <prolit/core/error.h>
+#include <prolit/scenes/import.h>
+#include <prolit/scenes/scene_json.h>
+#include <prolit/scenes/shapes.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace prolit {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+// Context for semantic errors: the file and the JSON pointer of the value being read.
+struct Ctx {
+  std::string file;
+  std::string ptr;
+  Ctx at(const std::string& key) const { return {file, ptr + "/" + key}; }
+  Ctx at(size_t i) const { return {file, ptr + "/" + std::to_string(i)}; }
+  std::string where() const { return file + " at " + (ptr.empty() ? "/" : ptr); }
+};
+
+void checkKeys(const json& j, const Ctx& c, std::initializer_list<const char*> allowed) {
+  if (!j.is_object()) fail(c.where(), "expected an object");
+  std::set<std::string> ok(allowed.begin(), allowed.end());
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (!ok.count(it.key())) {
+      std::string list;
+      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+      fail(c.where(), "unknown key '{}' (allowed: {})", it.key(), list);
+    }
+}
+
+double number(const json& j, const Ctx& c) {
+  if (!j.is_number()) fail(c.where(), "expected a number");
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) fail(c.where(), "value is not finite");
+  return v;
+}
+
+template <int N>
+Eigen::Matrix<double, N, 1> vec(const json& j, const Ctx& c) {
+  if (!j.is_array() || j.size() != N) fail(c.where(), "expected an array of {} numbers", N);
+  Eigen::Matrix<double, N, 1> v;
+  for (int i = 0; i < N; ++i) v[i] = number(j[i], c.at(i));
+  return v;
+}
+
+Rgb color(const json& j, const Ctx& c) {
+  if (j.is_number()) return Rgb::Constant(float(number(j, c)));
+  return vec<3>(j, c).cast<float>().array();
+}
+
+std::string string(const json& j, const Ctx& c) {
+  if (!j.is_string()) fail(c.where(), "expected a string");
+  return j.get<std::string>();
+}
+
+std::string resolvePath(const std::string& p, const Ctx& c) {
+  const fs::path base = fs::path(c.file).parent_path();
+  const fs::path full = fs::path(p).is_absolute() ? fs::path(p) : base / p;
+  if (!fs::exists(full)) fail(c.where(), "file '{}' not found", full.string());
+  return full.lexically_normal().string();
+}
+
+Mat4d matrixRowMajor(const json& j, const Ctx& c) {
+  if (!j.is_array() || j.size() != 4) fail(c.where(), "expected a 4x4 row-major matrix (array of 4 rows)");
+  Mat4d m;
+  for (int r = 0; r < 4; ++r) m.row(r) = vec<4>(j[r], c.at(r)).transpose();
+  return m;
+}
+
+// {"translation":[x,y,z], "rotation_axis_angle_deg":[ax,ay,az,deg] | "rotation_quat_xyzw":[...],
+//  "scale": s | [sx,sy,sz]} or {"matrix": 4x4 row-major}.
+Mat4d transform(const json& j, const Ctx& c) {
+  checkKeys(j, c, {"translation", "rotation_axis_angle_deg", "rotation_quat_xyzw", "scale", "matrix"});
+  if (j.contains("matrix")) {
+    if (j.size() != 1) fail(c.where(), "'matrix' excludes translation/rotation/scale");
+    return matrixRowMajor(j["matrix"], c.at("matrix"));
+  }
+  Eigen::Affine3d t = Eigen::Affine3d::Identity();
+  if (j.contains("translation")) t.translate(vec<3>(j["translation"], c.at("translation")));
+  if (j.contains("rotation_axis_angle_deg") && j.contains("rotation_quat_xyzw"))
+    fail(c.where(), "give one rotation, not both");
+  if (j.contains("rotation_axis_angle_deg")) {
+    const Vec4d a = vec<4>(j["rotation_axis_angle_deg"], c.at("rotation_axis_angle_deg"));
+    if (a.head<3>().norm() < 1e-12) fail(c.at("rotation_axis_angle_deg").where(), "rotation axis is zero");
+    t.rotate(Eigen::AngleAxisd(a[3] * std::numbers::pi / 180.0, a.head<3>().normalized()));
+  }
+  if (j.contains("rotation_quat_xyzw")) {
+    const Vec4d q = vec<4>(j["rotation_quat_xyzw"], c.at("rotation_quat_xyzw"));
+    if (q.norm() < 1e-12) fail(c.at("rotation_quat_xyzw").where(), "quaternion is zero");
+    t.rotate(Quatd(q[3], q[0], q[1], q[2]).normalized());
+  }
+  if (j.contains("scale")) {
+    const json& s = j["scale"];
+    const Vec3d sc = s.is_number() ? Vec3d::Constant(number(s, c.at("scale"))) : vec<3>(s, c.at("scale"));
+    if ((sc.array() == 0.0).any()) fail(c.at("scale").where(), "scale must not be zero");
+    t.scale(sc);
+  }
+  return t.matrix();
+}
+
+class SceneReader {
+ public:
+  SceneReader(SceneDesc& scene, std::string file) : scene_(scene), file_(std::move(file)) {}
+
+  void read(const json& root) {
+    const Ctx c{file_, ""};
+    checkKeys(root, c, {"prolit_scene", "seed", "rig", "textures", "materials", "objects", "gltf", "lights", "environment", "description"});
+    if (!root.contains("prolit_scene")) fail(c.where(), "missing 'prolit_scene': 1 (format version)");
+    if (root["prolit_scene"] != 1) fail(c.at("prolit_scene").where(), "unsupported format version (this build reads 1)");
+    if (root.contains("seed")) scene_.seed = uint64_t(number(root["seed"], c.at("seed")));
+    if (root.contains("textures")) readTextures(root["textures"], c.at("textures"));
+    if (root.contains("materials")) readMaterials(root["materials"], c.at("materials"));
+    if (root.contains("gltf")) readGltf(root["gltf"], c.at("gltf"));
+    if (root.contains("objects")) readObjects(root["objects"], c.at("objects"));
+    if (root.contains("lights")) readLights(root["lights"], c.at("lights"));
+    if (root.contains("environment")) readEnvironment(root["environment"], c.at("environment"));
+    if (root.contains("rig")) readRig(root["rig"], c.at("rig"));
+  }
+
+ private:
+  void readTextures(const json& j, const Ctx& c) {
+    if (!j.is_object()) fail(c.where(), "expected an object of name -> texture");
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const Ctx ci = c.at(it.key());
+      checkKeys(*it, ci, {"file", "srgb"});
+      if (!it->contains("file")) fail(ci.where(), "missing 'file'");
+      const bool srgb = it->value("srgb", true);
+      textures_[it.key()] = int(scene_.textures.size());
+      scene_.textures.push_back(loadTexture(resolvePath(string((*it)["file"], ci.at("file")), ci), srgb));
+    }
+  }
+
+  int textureRef(const json& j, const Ctx& c) {
+    const std::string name = string(j, c);
+    auto it = textures_.find(name);
+    if (it == textures_.end()) fail(c.where(), "unknown texture '{}'", name);
+    return it->second;
+  }
+
+  void readMaterials(const json& j, const Ctx& c) {
+    if (!j.is_object()) fail(c.where(), "expected an object of name -> material");
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const Ctx ci = c.at(it.key());
+      const json& m = *it;
+      checkKeys(m, ci, {"type", "color", "texture", "ior", "attenuation_color", "attenuation_distance", "thin_walled",
+                        "priority", "specular_tint", "roughness", "radiance", "two_sided"});
+      MaterialDesc d;
+      d.name = it.key();
+      const std::string type = m.contains("type") ? string(m["type"], ci.at("type")) : "";
+      static const std::map<std::string, MaterialType> types = {{"diffuse", MaterialType::Diffuse},
+                                                               {"dielectric", MaterialType::Dielectric},
+                                                               {"conductor", MaterialType::Conductor},
+                                                               {"emitter", MaterialType::Emitter}};
+      if (!types.count(type)) fail(ci.at("type").where(), "type must be diffuse, dielectric, conductor or emitter");
+      d.type = types.at(type);
+      if (m.contains("color")) d.baseColor = color(m["color"], ci.at("color"));
+      if (m.contains("texture")) d.baseColorTexture = textureRef(m["texture"], ci.at("texture"));
+      if (m.contains("ior")) d.ior = float(number(m["ior"], ci.at("ior")));
+      if (m.contains("attenuation_color")) d.attenuationColor = color(m["attenuation_color"], ci.at("attenuation_color"));
+      if (m.contains("attenuation_distance")) d.attenuationDistance = float(number(m["attenuation_distance"], ci.at("attenuation_distance")));
+      if (m.contains("thin_walled")) d.thinWalled = m["thin_walled"].get<bool>();
+      if (m.contains("priority")) d.mediumPriority = int(number(m["priority"], ci.at("priority")));
+      if (m.contains("specular_tint")) d.specularTint = color(m["specular_tint"], ci.at("specular_tint"));
+      if (m.contains("roughness")) d.roughness = float(number(m["roughness"], ci.at("roughness")));
+      if (m.contains("radiance")) d.emission = color(m["radiance"], ci.at("radiance"));
+      if (m.contains("two_sided")) d.twoSidedEmission = m["two_sided"].get<bool>();
+      materials_[d.name] = int(scene_.materials.size());
+      scene_.materials.push_back(d);
+    }
+  }
+
+  void readGltf(const json& j, const Ctx& c) {
+    if (!j.is_array()) fail(c.where(), "expected an array of glTF includes");
+    for (size_t i = 0; i < j.size(); ++i) {
+      const Ctx ci = c.at(i);
+      checkKeys(j[i], ci, {"file", "transform", "light_units"});
+      if (!j[i].contains("file")) fail(ci.where(), "missing 'file'");
+      GltfImportOptions opt;
+      if (j[i].contains("light_units")) {
+        const std::string u = string(j[i]["light_units"], ci.at("light_units"));
+        if (u != "radiometric" && u != "photometric") fail(ci.at("light_units").where(), "must be radiometric or photometric");
+        opt.radiometricLightUnits = u == "radiometric";
+      }
+      const Mat4d t = j[i].contains("transform") ? transform(j[i]["transform"], ci.at("transform")) : Mat4d::Identity();
+      importGltf(resolvePath(string(j[i]["file"], ci.at("file")), ci), scene_, t.cast<float>(), opt);
+    }
+  }
+
+  MeshData shape(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"type", "size", "radius", "rings", "profile", "segments", "uv_repeat", "crease_deg"});
+    const std::string type = string(j.value("type", json()), c.at("type"));
+    const int segments = j.contains("segments") ? int(number(j["segments"], c.at("segments"))) : 128;
+    if (type == "box") return makeBox(vec<3>(j.at("size"), c.at("size")).cast<float>());
+    if (type == "sphere")
+      return makeSphere(float(number(j.at("radius"), c.at("radius"))), j.contains("rings") ? int(number(j["rings"], c.at("rings"))) : 48);
+    if (type == "quad")
+      return makeQuad(vec<2>(j.at("size"), c.at("size")).cast<float>(),
+                      j.contains("uv_repeat") ? float(number(j["uv_repeat"], c.at("uv_repeat"))) : 1.0f);
+    if (type == "wine_cup") return makeLathe(wineCupProfile(), segments);
+    if (type == "lathe") {
+      const json& p = j.at("profile");
+      if (!p.is_array()) fail(c.at("profile").where(), "expected an array of [radius, height] points");
+      std::vector<Vec2f> prof;
+      for (size_t i = 0; i < p.size(); ++i) prof.push_back(vec<2>(p[i], c.at("profile").at(i)).cast<float>());
+      return makeLathe(prof, segments, j.contains("crease_deg") ? float(number(j["crease_deg"], c.at("crease_deg"))) : 40.0f);
+    }
+    fail(c.at("type").where(), "unknown shape type '{}' (box, sphere, quad, lathe, wine_cup)", type);
+  }
+
+  void readObjects(const json& j, const Ctx& c) {
+    if (!j.is_array()) fail(c.where(), "expected an array of objects");
+    for (size_t i = 0; i < j.size(); ++i) {
+      const Ctx ci = c.at(i);
+      const json& o = j[i];
+      checkKeys(o, ci, {"name", "shape", "mesh", "material", "class", "class_id", "instance_id", "transform"});
+      ObjectDesc d;
+      d.name = o.contains("name") ? string(o["name"], ci.at("name")) : "object" + std::to_string(i);
+      if (o.contains("shape") == o.contains("mesh")) fail(ci.where(), "give exactly one of 'shape' or 'mesh'");
+      MeshData mesh;
+      try {
+        mesh = o.contains("shape") ? shape(o["shape"], ci.at("shape")) : loadMeshFile(resolvePath(string(o["mesh"], ci.at("mesh")), ci));
+      } catch (const json::exception& e) {
+        fail(ci.at("shape").where(), "{}", e.what());
+      } catch (const Error& e) {
+        if (o.contains("shape")) fail(ci.at("shape").where(), "{}", e.what());
+        throw;
+      }
+      mesh.name = d.name;
+      d.mesh = int(scene_.meshes.size());
+      scene_.meshes.push_back(std::move(mesh));
+      if (!o.contains("material")) fail(ci.where(), "missing 'material'");
+      const std::string mat = string(o["material"], ci.at("material"));
+      if (!materials_.count(mat)) fail(ci.at("material").where(), "unknown material '{}'", mat);
+      d.material = materials_[mat];
+      if (o.contains("class")) d.className = string(o["class"], ci.at("class"));
+      if (o.contains("class_id")) d.classId = int(number(o["class_id"], ci.at("class_id")));
+      if (o.contains("instance_id")) d.instanceId = int(number(o["instance_id"], ci.at("instance_id")));
+      if (o.contains("transform")) d.worldFromObject = transform(o["transform"], ci.at("transform")).cast<float>();
+      scene_.objects.push_back(d);
+    }
+  }
+
+  void readLights(const json& j, const Ctx& c) {
+    if (!j.is_array()) fail(c.where(), "expected an array of lights");
+    for (size_t i = 0; i < j.size(); ++i) {
+      const Ctx ci = c.at(i);
+      const json& l = j[i];
+      checkKeys(l, ci, {"name", "type", "position", "direction", "intensity", "irradiance", "radiance", "color",
+                        "inner_cone_deg", "outer_cone_deg", "corner", "edge_u", "edge_v", "target"});
+      LightDesc d;
+      d.name = l.contains("name") ? string(l["name"], ci.at("name")) : "light" + std::to_string(i);
+      const std::string type = string(l.value("type", json()), ci.at("type"));
+      const Rgb tint = l.contains("color") ? color(l["color"], ci.at("color")) : Rgb(1, 1, 1);
+      auto scalarOrRgb = [&](const char* key) {
+        if (!l.contains(key)) fail(ci.where(), "{} light needs '{}'", type, key);
+        return Rgb(color(l[key], ci.at(key)) * tint);
+      };
+      auto direction = [&]() -> Vec3f {
+        if (l.contains("direction")) return vec<3>(l["direction"], ci.at("direction")).cast<float>().normalized();
+        if (l.contains("target") && l.contains("position"))
+          return (vec<3>(l["target"], ci.at("target")) - vec<3>(l["position"], ci.at("position"))).cast<float>().normalized();
+        fail(ci.where(), "{} light needs 'direction' (or 'position' and 'target')", type);
+      };
+      if (type == "point" || type == "spot") {
+        d.type = type == "point" ? LightType::Point : LightType::Spot;
+        d.position = vec<3>(l.at("position"), ci.at("position")).cast<float>();
+        d.intensity = scalarOrRgb("intensity");
+        if (type == "spot") {
+          d.direction = direction();
+          d.innerConeRad = degToRad(float(l.contains("inner_cone_deg") ? number(l["inner_cone_deg"], ci.at("inner_cone_deg")) : 0.0));
+          d.outerConeRad = degToRad(float(l.contains("outer_cone_deg") ? number(l["outer_cone_deg"], ci.at("outer_cone_deg")) : 45.0));
+        }
+      } else if (type == "directional") {
+        d.type = LightType::Directional;
+        d.direction = direction();
+        d.intensity = scalarOrRgb("irradiance");
+      } else if (type == "rect") {
+        d.type = LightType::Rect;
+        d.position = vec<3>(l.at("corner"), ci.at("corner")).cast<float>();
+        d.edgeU = vec<3>(l.at("edge_u"), ci.at("edge_u")).cast<float>();
+        d.edgeV = vec<3>(l.at("edge_v"), ci.at("edge_v")).cast<float>();
+        d.intensity = scalarOrRgb("radiance");
+      } else {
+        fail(ci.at("type").where(), "unknown light type '{}' (point, spot, directional, rect)", type);
+      }
+      scene_.lights.push_back(d);
+    }
+  }
+
+  void readEnvironment(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"color", "map", "intensity", "rotation_deg"});
+    EnvironmentDesc& e = scene_.environment;
+    if (j.contains("color")) e.color = color(j["color"], c.at("color"));
+    if (j.contains("map")) {
+      e.texture = int(scene_.textures.size());
+      scene_.textures.push_back(loadTexture(resolvePath(string(j["map"], c.at("map")), c), /*srgb=*/false));
+    }
+    if (j.contains("intensity")) e.intensity = float(number(j["intensity"], c.at("intensity")));
+    if (j.contains("rotation_deg")) e.rotationDeg = float(number(j["rotation_deg"], c.at("rotation_deg")));
+  }
+
+  void readRig(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"rows", "cols", "baseline", "width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "focus_distance",
+                     "look_at", "world_from_camera", "camera"});
+    RigSpec& r = scene_.rig;
+    auto num = [&](const char* key, auto& out) {
+      if (j.contains(key)) out = static_cast<std::decay_t<decltype(out)>>(number(j[key], c.at(key)));
+    };
+    num("rows", r.rows);
+    num("cols", r.cols);
+    num("baseline", r.baseline);
+    num("width", r.width);
+    num("height", r.height);
+    num("hfov_deg", r.hfovDeg);
+    num("fx", r.fx);
+    num("fy", r.fy);
+    num("cx", r.cx);
+    num("cy", r.cy);
+    num("focus_distance", r.focusDistance);
+    const int poses = int(j.contains("look_at")) + int(j.contains("world_from_camera")) + int(j.contains("camera"));
+    if (poses > 1) fail(c.where(), "give one of look_at, world_from_camera or camera");
+    if (j.contains("look_at")) {
+      const Ctx cl = c.at("look_at");
+      checkKeys(j["look_at"], cl, {"eye", "target", "up"});
+      const Vec3d up = j["look_at"].contains("up") ? vec<3>(j["look_at"]["up"], cl.at("up")) : Vec3d(0, 1, 0);
+      try {
+        scene_.rigWorldFromCamera =
+            lookAtWorldFromCamera(vec<3>(j["look_at"].at("eye"), cl.at("eye")), vec<3>(j["look_at"].at("target"), cl.at("target")), up);
+      } catch (const Error& e) {
+        fail(cl.where(), "{}", e.what());
+      }
+    }
+    if (j.contains("world_from_camera")) scene_.rigWorldFromCamera = matrixRowMajor(j["world_from_camera"], c.at("world_from_camera"));
+    if (j.contains("camera")) {
+      const std::string name = string(j["camera"], c.at("camera"));
+      for (const NamedCamera& cam : scene_.cameras)
+        if (cam.name == name) scene_.rigWorldFromCamera = cam.worldFromCamera;
+      if (!scene_.rigWorldFromCamera) fail(c.at("camera").where(), "no camera named '{}' in the scene", name);
+    }
+    r.resolve(c.where());
+  }
+
+  SceneDesc& scene_;
+  std::string file_;
+  std::map<std::string, int> textures_, materials_;
+};
+
+std::string lineColumn(const std::string& text, size_t byte) {
+  size_t line = 1, col = 1;
+  for (size_t i = 0; i < std::min(byte, text.size()); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(col);
+}
+
+}  // namespace
+
+SceneDesc loadScene(const std::string& path) {
+  SceneDesc scene;
+  scene.source = path;
+  if (!fs::exists(path)) fail(path, "scene file not found");
+  const std::string ext = fs::path(path).extension().string();
+  if (ext == ".gltf" || ext == ".glb") {
+    importGltf(path, scene, Mat4f::Identity());
+    scene.rig.resolve(path);
+  } else {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) fail(path, "cannot open scene file");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string text = ss.str();
+    json root;
+    try {
+      root = json::parse(text);
+    } catch (const json::parse_error& e) {
+      fail(path, "malformed JSON at {}: {}", lineColumn(text, e.byte == 0 ? 0 : e.byte - 1), e.what());
+    }
+    try {
+      SceneReader(scene, path).read(root);
+    } catch (const json::exception& e) {  // e.g. at() on a missing key or a bool of the wrong type
+      fail(path, "{}", e.what());
+    }
+    scene.rig.resolve(path);
+  }
+  if (scene.objects.empty()) fail(path, "scene has no objects");
+  finalizeScene(scene);
+  return scene;
+}
+
+}  // namespace prolit

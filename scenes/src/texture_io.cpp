@@ -1,0 +1,54 @@
+#include <prolit/core/error.h>
+#include <prolit/scenes/import.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <filesystem>
+#include <vector>
+
+namespace prolit {
+namespace {
+
+/// IEC 61966-2-1 sRGB decoding (the exact piecewise curve, not a 2.2 power).
+float srgbToLinear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
+
+}  // namespace
+
+TextureData loadTexture(const std::string& path, bool srgb) {
+  if (!std::filesystem::exists(path)) fail(path, "image file not found");
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) fail(path, "cannot open image: {}", OIIO::geterror());
+  const OIIO::ImageSpec spec = in->spec();
+  const int channels = spec.nchannels;
+  if (spec.width < 1 || spec.height < 1 || channels < 1)
+    fail(path, "image has no pixels ({} x {}, {} channels)", spec.width, spec.height, channels);
+
+  std::vector<float> pixels(size_t(spec.width) * spec.height * channels);
+  // OIIO converts integer formats to [0, 1] floats; row 0 is the top row as stored.
+  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
+    fail(path, "cannot decode image: {}", in->geterror());
+  in->close();
+
+  // Float formats (EXR, HDR) hold linear values by convention; integer formats are display
+  // encoded and only decoded when the caller says they are sRGB (colour, not data, textures).
+  const bool decode = srgb && !spec.format.is_floating_point();
+  TextureData tex;
+  tex.source = path;
+  tex.width = spec.width;
+  tex.height = spec.height;
+  tex.rgb.resize(size_t(spec.width) * spec.height * 3);
+  const size_t pixelCount = size_t(spec.width) * spec.height;
+  for (size_t i = 0; i < pixelCount; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      // Grey (and grey + alpha) replicates channel 0; alpha and extra channels are dropped.
+      const float v = pixels[i * channels + (channels >= 3 ? c : 0)];
+      if (!std::isfinite(v))
+        fail(path, "pixel ({}, {}) channel {} is NaN/Inf", i % spec.width, i / spec.width, channels >= 3 ? c : 0);
+      tex.rgb[i * 3 + c] = decode ? srgbToLinear(v) : v;
+    }
+  }
+  return tex;
+}
+
+}  // namespace prolit

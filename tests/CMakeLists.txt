@@ -1,0 +1,6 @@
+include(GoogleTest)
+add_subdirectory(core)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenes/test_import.cpp)
+  add_subdirectory(scenes)
+endif()
+add_subdirectory(renderer)

@@ -1,0 +1,280 @@
+// Renders of scenes with known answers: Snell offsets, the furnace, Beer-Lambert through a slab,
+// light-field disparity of a plane, exact labels, and bit-identical output across thread counts.
+#include "test_scenes.h"
+
+#include <prolit/renderer/compiled_scene.h>
+#include <prolit/renderer/labels.h>
+#include <prolit/renderer/render.h>
+#include <prolit/renderer/shading.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+namespace prolit {
+namespace {
+
+using namespace prolit::testing;
+
+LightFieldRig rigLookingDownZ(int rows, int cols, int w, int h, double hfov, const Vec3d& eye, double focus = 0.0) {
+  RigSpec spec;
+  spec.rows = rows;
+  spec.cols = cols;
+  spec.width = w;
+  spec.height = h;
+  spec.hfovDeg = hfov;
+  spec.focusDistance = focus;
+  spec.resolve("test");
+  return LightFieldRig(spec, lookAtWorldFromCamera(eye, eye + Vec3d(0, 0, -1), Vec3d(0, 1, 0)));
+}
+
+TEST(GlassSlab, LateralShiftMatchesSnellOffset) {
+  // A 2 cm slab (y in [-0.01, 0.01]); a ray at 40 deg to the normal comes out parallel to itself,
+  // displaced by h sin(theta - theta_t) / cos(theta_t).
+  SceneDesc s;
+  addObject(s, makeBox(Vec3f(2.0f, 0.02f, 2.0f)), addMaterial(s, glass(1.5f)), Mat4f::Identity());
+  finalizeScene(s);
+  const CompiledScene scene(s, 1);
+  const float theta = degToRad(40.0f);
+  const Vec3f d0(std::sin(theta), -std::cos(theta), 0.0f);
+  const Vec3f o0 = Vec3f(0, 0.1f, 0) - 0.5f * d0;
+  SurfaceHit in, out;
+  ASSERT_TRUE(scene.intersect(o0, d0, 1e9f, kMaskAll, in));
+  EXPECT_NEAR(in.p.y(), 0.01f, 1e-6f);
+  float cosT;
+  const Vec3f n1 = in.ng;  // outward, facing the ray
+  fresnelDielectric(-d0.dot(n1), 1.5f, cosT);
+  const Vec3f d1 = refract(d0, n1, 1.5f, cosT);
+  ASSERT_TRUE(scene.intersect(offsetRayOrigin(in.p, in.ng, d1), d1, 1e9f, kMaskAll, out));
+  EXPECT_NEAR(out.p.y(), -0.01f, 1e-6f);
+  const Vec3f n2 = -out.ng;  // inside: the normal facing the ray is the inward one
+  fresnelDielectric(-d1.dot(n2), 1.0f / 1.5f, cosT);
+  const Vec3f d2 = refract(d1, n2, 1.0f / 1.5f, cosT);
+  EXPECT_LT((d2 - d0).norm(), 1e-5f);  // exits parallel
+  const float thetaT = std::asin(std::sin(theta) / 1.5f);
+  const float expected = 0.02f * std::sin(theta - thetaT) / std::cos(thetaT);
+  // Perpendicular distance between the incident line and the exit line.
+  const Vec3f w = out.p - o0;
+  const float shift = (w - w.dot(d0) * d0).norm();
+  // Tolerance: the self-intersection offset (~2 um at this scale) moves the inner segment.
+  EXPECT_NEAR(shift, expected, 4e-6f);
+}
+
+class Furnace : public ::testing::TestWithParam<IntegratorType> {};
+
+TEST_P(Furnace, GlassSphereInUniformEnvironmentRendersTheEnvironment) {
+  SceneDesc s;
+  addObject(s, makeSphere(0.1f, 64), addMaterial(s, glass(1.5f)), Mat4f::Identity());
+  s.environment.color = Rgb(0.5f, 0.25f, 1.0f);
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  const LightFieldRig rig = rigLookingDownZ(1, 1, 48, 48, 30, Vec3d(0, 0, 0.5));
+  RenderSettings st;
+  st.integrator = GetParam();
+  st.spp = 4;
+  st.labels = true;
+  const LightFieldImage img = renderLightField(scene, rig, st);
+  int glassPixels = 0;
+  for (uint8_t seg : img.labels[0].segmentation) glassPixels += seg != 0;
+  EXPECT_GT(glassPixels, 400);  // the sphere covers a good part of the view
+  double worst = 0;
+  for (size_t i = 0; i < img.views[0].size(); i += 3)
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(img.views[0][i + c]) - s.environment.color[c]));
+  EXPECT_LT(worst, 2e-3) << "a lossless glass sphere must neither create nor destroy radiance";
+  EXPECT_EQ(img.stats.invalidSamples, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(BothIntegrators, Furnace, ::testing::Values(IntegratorType::Specular, IntegratorType::Path));
+
+TEST(Absorption, SlabTransmittanceMatchesBeerLambertWithInterreflections) {
+  // A 1 cm slab facing the camera, sigma_a from attenuation colour 0.5 at 1 cm, background
+  // radiance 1 behind it and black in front. Near-normal incidence: the light reaching the camera
+  // is (1-R)^2 t / (1 - R^2 t^2) with t = exp(-sigma h) (incoherent multiple reflections).
+  SceneDesc s;
+  MaterialDesc g = glass(1.5f);
+  g.attenuationColor = Rgb(0.5f, 0.25f, 0.8f);
+  g.attenuationDistance = 0.01f;
+  addObject(s, makeBox(Vec3f(4.0f, 4.0f, 0.01f)), addMaterial(s, g), Mat4f::Identity());
+  MaterialDesc lamp;
+  lamp.type = MaterialType::Emitter;
+  lamp.emission = Rgb::Ones();
+  Mat4f behind = translation(0, 0, -0.5f);
+  behind.topLeftCorner<3, 3>() = Eigen::AngleAxisf(kPi / 2, Vec3f::UnitX()).toRotationMatrix();  // quad normal +y -> +z
+  addObject(s, makeQuad(Vec2f(50.0f, 50.0f)), addMaterial(s, lamp), behind);
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  const LightFieldRig rig = rigLookingDownZ(1, 1, 8, 8, 1.0, Vec3d(0, 0, 1.0));
+  for (IntegratorType integrator : {IntegratorType::Specular, IntegratorType::Path}) {
+    RenderSettings st;
+    st.integrator = integrator;
+    st.spp = integrator == IntegratorType::Path ? 4096 : 16;
+    st.splitDepth = 8;
+    st.labels = false;
+    const LightFieldImage img = renderLightField(scene, rig, st);
+    const double r = fresnelDielectric(1.0f, 1.5f);
+    for (int c = 0; c < 3; ++c) {
+      const double t = g.attenuationColor[c];  // h equals the attenuation distance
+      const double expected = (1 - r) * (1 - r) * t / (1 - r * r * t * t);
+      double mean = 0;
+      for (size_t i = 0; i < img.views[0].size(); i += 3) mean += img.views[0][i + c];
+      mean /= img.views[0].size() / 3;
+      EXPECT_NEAR(mean, expected, integrator == IntegratorType::Path ? 4e-3 : 2e-4) << "channel " << c;
+    }
+  }
+}
+
+// Sub-pixel horizontal shift s such that b(x) ~ a(x + s), by Gauss-Newton on the central region
+// with Catmull-Rom interpolation of a (luminance of linear RGB).
+double measureShift(const std::vector<float>& a, const std::vector<float>& b, int w, int h, double guess) {
+  auto lum = [&](const std::vector<float>& img, int x, int y) {
+    const float* p = &img[(size_t(y) * w + x) * 3];
+    return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+  };
+  auto sampleA = [&](double x, int y, double& deriv) {
+    const int i = int(std::floor(x));
+    const double t = x - i;
+    const double p0 = lum(a, i - 1, y), p1 = lum(a, i, y), p2 = lum(a, i + 1, y), p3 = lum(a, i + 2, y);
+    const double c1 = 0.5 * (p2 - p0), c2 = p0 - 2.5 * p1 + 2 * p2 - 0.5 * p3, c3 = 0.5 * (p3 - p0) + 1.5 * (p1 - p2);
+    deriv = c1 + 2 * c2 * t + 3 * c3 * t * t;
+    return p1 + c1 * t + c2 * t * t + c3 * t * t * t;
+  };
+  double s = guess;
+  const int margin = 12;
+  for (int it = 0; it < 20; ++it) {
+    double num = 0, den = 0;
+    for (int y = margin; y < h - margin; ++y)
+      for (int x = margin; x < w - margin; ++x) {
+        double g;
+        const double r = lum(b, x, y) - sampleA(x + s, y, g);
+        num += r * g;
+        den += g * g;
+      }
+    s += num / den;
+  }
+  return s;
+}
+
+struct DisparityCase {
+  double depth, focus;
+};
+
+class PlaneDisparity : public ::testing::TestWithParam<DisparityCase> {};
+
+TEST_P(PlaneDisparity, AdjacentViewsShiftByFocalTimesBaselineOverDepth) {
+  const DisparityCase c = GetParam();
+  SceneDesc s;
+  s.textures.push_back(smoothTexture(1024));
+  Mat4f facing = translation(0, 0, -float(c.depth));
+  facing.topLeftCorner<3, 3>() = Eigen::AngleAxisf(kPi / 2, Vec3f::UnitX()).toRotationMatrix();
+  addObject(s, makeQuad(Vec2f(1.0f, 1.0f)), addMaterial(s, diffuse(Rgb::Ones(), 0)), facing);
+  s.environment.color = Rgb::Ones();
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  const LightFieldRig rig = rigLookingDownZ(1, 2, 96, 64, 40, Vec3d(0, 0, 0), c.focus);
+  RenderSettings st;
+  st.spp = 16;
+  st.labels = true;
+  st.labelsAllViews = true;
+  const LightFieldImage img = renderLightField(scene, rig, st);
+  // View 1 is one baseline to the right: a point at depth Z appears d px further left.
+  const double expected = rig.spec().fx * rig.spec().baseline * (1 / c.depth - (c.focus > 0 ? 1 / c.focus : 0.0));
+  const double measured = measureShift(img.views[0], img.views[1], 96, 64, 0.0);
+  EXPECT_NEAR(measured, expected, 0.05) << "depth " << c.depth << " focus " << c.focus;
+  // The depth label is z-depth, the same for every pixel of a fronto-parallel plane.
+  for (float z : img.labels[0].depthFirst) ASSERT_NEAR(z, c.depth, 1e-5 * c.depth);
+}
+
+INSTANTIATE_TEST_SUITE_P(Depths, PlaneDisparity,
+                         ::testing::Values(DisparityCase{0.25, 0.0}, DisparityCase{0.5, 0.0}, DisparityCase{0.3, 0.5},
+                                           DisparityCase{0.6, 0.4}));
+
+TEST(Segmentation, BoundaryIsTheBandOfWidthWInsideTheSilhouette) {
+  // A 20x20 square of glass: the boundary band of width w holds 20^2 - (20 - 2w)^2 pixels.
+  const int W = 40, H = 40;
+  std::vector<uint16_t> ids(W * H, 0);
+  std::vector<uint8_t> glassMask(W * H, 0);
+  for (int y = 10; y < 30; ++y)
+    for (int x = 10; x < 30; ++x) {
+      ids[y * W + x] = 7;
+      glassMask[y * W + x] = 1;
+    }
+  for (int w : {1, 2, 3}) {
+    const auto seg = segmentationFromIds(ids, glassMask, W, H, w);
+    int boundary = 0, transparent = 0;
+    for (uint8_t v : seg) {
+      boundary += v == 2;
+      transparent += v == 1;
+    }
+    EXPECT_EQ(boundary, 400 - (20 - 2 * w) * (20 - 2 * w)) << w;
+    EXPECT_EQ(transparent + boundary, 400);
+  }
+}
+
+SceneDesc demoLikeScene() {
+  SceneDesc s;
+  s.textures.push_back(smoothTexture(256));
+  addObject(s, makeLathe(wineCupProfile(), 48), addMaterial(s, glass(1.5f)), translation(0, 0.0005f, 0), 1);
+  addObject(s, makeQuad(Vec2f(1, 1), 2.0f), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
+  LightDesc l;
+  l.position = Vec3f(0.3f, 0.5f, 0.3f);
+  l.intensity = Rgb::Constant(0.5f);
+  s.lights.push_back(l);
+  s.environment.color = Rgb(0.3f, 0.35f, 0.4f);
+  finalizeScene(s);
+  return s;
+}
+
+TEST(Determinism, OneAndTwoThreadsGiveIdenticalBytes) {
+  const SceneDesc s = demoLikeScene();
+  const CompiledScene scene(s, 0);
+  RigSpec spec;
+  spec.width = spec.height = 40;
+  spec.resolve("test");
+  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0, 0.25, 0.4), Vec3d(0, 0.08, 0), Vec3d(0, 1, 0)));
+  for (IntegratorType integrator : {IntegratorType::Specular, IntegratorType::Path}) {
+    RenderSettings st;
+    st.integrator = integrator;
+    st.spp = 3;  // not a square: exercises the R2 stratification too
+    st.threads = 1;
+    const LightFieldImage a = renderLightField(scene, rig, st);
+    st.threads = 2;
+    const LightFieldImage b = renderLightField(scene, rig, st);
+    ASSERT_EQ(a.views.size(), 25u);
+    for (size_t v = 0; v < a.views.size(); ++v)
+      ASSERT_EQ(0, std::memcmp(a.views[v].data(), b.views[v].data(), a.views[v].size() * sizeof(float))) << "view " << v;
+    EXPECT_EQ(a.labels[0].instanceId, b.labels[0].instanceId);
+    st.seed = 99;  // and the seed really drives the noise
+    const LightFieldImage c = renderLightField(scene, rig, st);
+    EXPECT_NE(0, std::memcmp(a.views[0].data(), c.views[0].data(), a.views[0].size() * sizeof(float)));
+  }
+}
+
+TEST(Labels, OpaqueDepthSeesThroughGlassAndIdsMatchObjects) {
+  // A glass box in front of a plane: first-surface depth is the box front, opaque depth the plane.
+  SceneDesc s;
+  const int box = addObject(s, makeBox(Vec3f(0.1f, 0.1f, 0.1f)), addMaterial(s, glass()), translation(0, 0, -0.5f), 3);
+  Mat4f facing = translation(0, 0, -1.0f);
+  facing.topLeftCorner<3, 3>() = Eigen::AngleAxisf(kPi / 2, Vec3f::UnitX()).toRotationMatrix();
+  addObject(s, makeQuad(Vec2f(5, 5)), addMaterial(s, diffuse(Rgb::Constant(0.5f))), facing);
+  s.environment.color = Rgb::Ones();
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  const LightFieldRig rig = rigLookingDownZ(1, 1, 33, 33, 30, Vec3d(0, 0, 0));
+  RenderSettings st;
+  st.spp = 1;
+  const LightFieldImage img = renderLightField(scene, rig, st);
+  const ViewLabels& l = img.labels[0];
+  const size_t centre = 16 * 33 + 16;
+  EXPECT_NEAR(l.depthFirst[centre], 0.45f, 1e-5f);
+  EXPECT_NEAR(l.depthOpaque[centre], 1.0f, 1e-5f);
+  EXPECT_EQ(l.instanceId[centre], s.objects[box].instanceId);
+  EXPECT_EQ(l.classId[centre], 3);
+  EXPECT_EQ(l.segmentation[centre], 1);
+  EXPECT_NEAR(l.normal[3 * centre + 2], -1.0f, 1e-5f);  // facing the camera: -z in OpenCV
+  EXPECT_EQ(l.instanceId[0], s.objects[1].instanceId);   // corner sees the plane
+  EXPECT_EQ(l.segmentation[0], 0);
+}
+
+}  // namespace
+}  // namespace prolit

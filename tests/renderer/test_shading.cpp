@@ -1,0 +1,176 @@
+// Scattering maths against closed-form physics and statistical tests of the samplers.
+#include <prolit/core/rng.h>
+#include <prolit/renderer/shading.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace prolit {
+namespace {
+
+// Independent truth: Fresnel amplitude transmission coefficients (Hecht, Optics, eq. 4.44-4.45),
+// T = (n2 cos t / n1 cos i) * t^2, averaged over the two polarisations.
+double transmittanceFromAmplitudes(double cosI, double n1, double n2) {
+  const double sinT = n1 / n2 * std::sqrt(1 - cosI * cosI);
+  if (sinT >= 1) return 0;
+  const double cosT = std::sqrt(1 - sinT * sinT);
+  const double ts = 2 * n1 * cosI / (n1 * cosI + n2 * cosT);
+  const double tp = 2 * n1 * cosI / (n2 * cosI + n1 * cosT);
+  const double factor = n2 * cosT / (n1 * cosI);
+  return 0.5 * factor * (ts * ts + tp * tp);
+}
+
+TEST(Dielectric, FresnelAtNormalIncidenceIsFourPercent) {
+  EXPECT_NEAR(fresnelDielectric(1.0f, 1.5f), 0.04f, 1e-6f);
+  EXPECT_NEAR(fresnelDielectric(1.0f, 1.0f / 1.5f), 0.04f, 1e-6f);  // same from inside
+}
+
+TEST(Dielectric, ReflectancePlusTransmittanceIsOneAtAllAngles) {
+  for (double n2 : {1.33, 1.5, 2.4})
+    for (int i = 0; i <= 90; ++i) {
+      const double theta = i * std::numbers::pi / 180.0 * 0.999;
+      const double cosI = std::cos(theta);
+      const double r = fresnelDielectric(float(cosI), float(n2));
+      EXPECT_NEAR(r + transmittanceFromAmplitudes(cosI, 1.0, n2), 1.0, 2e-5) << "n2 " << n2 << " angle " << i;
+      const double rInside = fresnelDielectric(float(cosI), float(1.0 / n2));
+      EXPECT_NEAR(rInside + transmittanceFromAmplitudes(cosI, n2, 1.0), 1.0, 2e-5) << "inside, angle " << i;
+    }
+}
+
+TEST(Dielectric, TotalInternalReflectionBeyondCriticalAngleFromInsideOnly) {
+  const double critical = std::asin(1.0 / 1.5) * 180.0 / std::numbers::pi;
+  EXPECT_NEAR(critical, 41.81, 0.01);
+  auto rAt = [](double deg, float eta) { return fresnelDielectric(float(std::cos(deg * std::numbers::pi / 180.0)), eta); };
+  EXPECT_LT(rAt(critical - 0.2, 1.0f / 1.5f), 1.0f);
+  EXPECT_EQ(rAt(critical + 0.2, 1.0f / 1.5f), 1.0f);
+  EXPECT_EQ(rAt(60.0, 1.0f / 1.5f), 1.0f);
+  for (double deg = 0; deg < 89.9; deg += 0.5) EXPECT_LT(rAt(deg, 1.5f), 1.0f) << deg;  // never from outside
+}
+
+TEST(Dielectric, RefractionObeysSnellsLaw) {
+  const Vec3f n(0, 0, 1);
+  for (double deg : {0.0, 10.0, 30.0, 60.0, 85.0}) {
+    const float th = float(deg * std::numbers::pi / 180.0);
+    const Vec3f d(std::sin(th), 0, -std::cos(th));
+    float cosT;
+    fresnelDielectric(-d.dot(n), 1.5f, cosT);
+    const Vec3f t = refract(d, n, 1.5f, cosT);
+    const float sinT = std::sqrt(t.x() * t.x() + t.y() * t.y());
+    EXPECT_NEAR(std::sin(th), 1.5f * sinT, 1e-5f);
+    EXPECT_LT(t.z(), 0.0f);
+    EXPECT_NEAR(t.norm(), 1.0f, 1e-6f);
+  }
+}
+
+// Chi-square statistic for observed vs expected counts; cells with expectation < 5 are pooled.
+double chiSquare(const std::vector<double>& observed, const std::vector<double>& expected, int& dof) {
+  double chi = 0, pooledO = 0, pooledE = 0;
+  dof = -1;
+  for (size_t i = 0; i < observed.size(); ++i) {
+    if (expected[i] < 5) {
+      pooledO += observed[i];
+      pooledE += expected[i];
+      continue;
+    }
+    chi += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
+    ++dof;
+  }
+  if (pooledE >= 5) {
+    chi += (pooledO - pooledE) * (pooledO - pooledE) / pooledE;
+    ++dof;
+  }
+  return chi;
+}
+
+// Upper critical value of chi-square at significance 1e-4 (Wilson-Hilferty approximation).
+double chiSquareCritical(int dof) {
+  const double z = 3.719;  // one-sided normal quantile for 1e-4
+  const double k = dof;
+  const double a = 1.0 - 2.0 / (9 * k) + z * std::sqrt(2.0 / (9 * k));
+  return k * a * a * a;
+}
+
+TEST(DielectricSampling, ChiSquareOfReflectRefractFrequenciesMatchesFresnel) {
+  // The path integrator's sampler picks reflection with probability F. Over 12 incidence angles
+  // from both sides the counts of (reflected, refracted) must match (F, 1 - F).
+  std::vector<double> observed, expected;
+  const int n = 20000;
+  Pcg32 rng(42);
+  for (float eta : {1.5f, 1.0f / 1.5f})
+    for (int a = 0; a < 12; ++a) {
+      const float th = float(a) / 12.0f * 1.5f;
+      const Vec3f d(std::sin(th), 0, -std::cos(th));
+      const float f = fresnelDielectric(std::cos(th), eta);
+      int refl = 0;
+      for (int i = 0; i < n; ++i) {
+        Vec3f out;
+        refl += sampleSmoothDielectric(d, Vec3f(0, 0, 1), eta, rng.uniform(), out);
+        if (f < 1.0f) {
+          const bool ok = out.z() > 0 ? std::abs(out.x() - d.x()) < 1e-5f : std::abs(out.x() * eta - d.x()) < 1e-4f;
+          ASSERT_TRUE(ok) << "scattered direction is neither the mirror nor the Snell direction";
+        }
+      }
+      observed.push_back(refl);
+      expected.push_back(n * f);
+      observed.push_back(n - refl);
+      expected.push_back(n * (1 - f));
+    }
+  int dof;
+  const double chi = chiSquare(observed, expected, dof);
+  EXPECT_LT(chi, chiSquareCritical(dof)) << "dof " << dof;
+}
+
+// Bins directions on the hemisphere in (cos theta, phi) and compares with the integral of pdf.
+template <typename Sample, typename Pdf>
+void hemisphereChiSquare(Sample sample, Pdf pdf, int n) {
+  const int thetaBins = 10, phiBins = 20;
+  std::vector<double> observed(thetaBins * phiBins, 0), expected(thetaBins * phiBins, 0);
+  Pcg32 rng(7);
+  for (int i = 0; i < n; ++i) {
+    const Vec3f w = sample(rng.uniform(), rng.uniform());
+    if (w.z() <= 0) continue;
+    const int ti = std::min(thetaBins - 1, int(w.z() * thetaBins));
+    float phi = std::atan2(w.y(), w.x());
+    if (phi < 0) phi += 2 * kPi;
+    const int pi = std::min(phiBins - 1, int(phi / (2 * kPi) * phiBins));
+    observed[ti * phiBins + pi] += 1;
+  }
+  // Integrate the pdf over each bin with a midpoint rule in (cos theta, phi): dw = dcos dphi.
+  const int sub = 16;
+  for (int ti = 0; ti < thetaBins; ++ti)
+    for (int pi = 0; pi < phiBins; ++pi) {
+      double acc = 0;
+      for (int a = 0; a < sub; ++a)
+        for (int b = 0; b < sub; ++b) {
+          const double c = (ti + (a + 0.5) / sub) / thetaBins, phi = (pi + (b + 0.5) / sub) / phiBins * 2 * std::numbers::pi;
+          const double s = std::sqrt(1 - c * c);
+          acc += pdf(Vec3f(float(s * std::cos(phi)), float(s * std::sin(phi)), float(c)));
+        }
+      expected[ti * phiBins + pi] = n * acc / (sub * sub) * (1.0 / thetaBins) * (2 * std::numbers::pi / phiBins);
+    }
+  int dof;
+  const double chi = chiSquare(observed, expected, dof);
+  EXPECT_LT(chi, chiSquareCritical(dof)) << "dof " << dof;
+}
+
+TEST(Sampling, CosineHemispherePassesChiSquare) {
+  hemisphereChiSquare([](float a, float b) { return sampleCosineHemisphere(a, b); }, [](const Vec3f& w) { return w.z() / kPi; }, 200000);
+}
+
+TEST(Sampling, GgxNormalSamplingPassesChiSquare) {
+  const float alpha = 0.3f;
+  hemisphereChiSquare([&](float a, float b) { return ggxSampleH(a, b, alpha); },
+                      [&](const Vec3f& h) { return ggxD(h, alpha) * h.z(); }, 200000);
+}
+
+TEST(Srgb, EncodingRoundTripsAndMatchesTheStandardKnots) {
+  EXPECT_NEAR(srgbFromLinear(0.0031308f), 0.04045f, 1e-4f);
+  EXPECT_NEAR(srgbFromLinear(1.0f), 1.0f, 1e-6f);
+  EXPECT_NEAR(srgbFromLinear(0.214041f), 0.5f, 1e-4f);
+  for (float x = 0.0f; x <= 1.0f; x += 0.01f) EXPECT_NEAR(linearFromSrgb(srgbFromLinear(x)), x, 1e-5f);
+}
+
+}  // namespace
+}  // namespace prolit

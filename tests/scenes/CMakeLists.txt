@@ -1,0 +1,8 @@
+# Importer tests (glTF, assimp, mesh validation, textures). Malformed-input cases read the Debian
+# assimp-testmodels files under /usr/share/assimp/models and skip when they are not installed.
+include(GoogleTest)
+add_executable(prolit_scenes_import_test test_import.cpp)
+# TinyGLTF comes first on purpose: Debian's libdraco (pulled in by assimp) exports an incompatible
+# copy of the tinygltf symbols, and whichever library the executable lists first wins at run time.
+target_link_libraries(prolit_scenes_import_test PRIVATE TinyGLTF::TinyGLTF prolit::scenes GTest::gtest_main)
+gtest_discover_tests(prolit_scenes_import_test)

@@ -1,0 +1,104 @@
+#include "commands.h"
+
+#include <prolit/core/error.h>
+#include <prolit/renderer/frame_writer.h>
+#include <prolit/scenes/scene_json.h>
+
+#include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+namespace prolit::cli {
+namespace {
+
+// PSNR (dB) of an 8-bit sRGB encoding of `linear` against an 8-bit reference image file.
+double psnrAgainst(const std::vector<float>& linear, int w, int h, const std::string& refPath) {
+  auto in = OIIO::ImageInput::open(refPath);
+  if (!in) fail(refPath, "cannot read reference image: {}", OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width != w || spec.height != h || spec.nchannels < 3)
+    fail(refPath, "reference is {}x{}x{}, expected {}x{}x3", spec.width, spec.height, spec.nchannels, w, h);
+  std::vector<uint8_t> ref(size_t(w) * h * spec.nchannels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, ref.data())) fail(refPath, "decode failed: {}", in->geterror());
+  double se = 0.0;
+  for (size_t p = 0; p < size_t(w) * h; ++p)
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(encodeSrgb8(linear[3 * p + c])) - double(ref[p * spec.nchannels + c]);
+      se += d * d;
+    }
+  const double mse = se / (double(w) * h * 3);
+  return mse > 0.0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : 99.0;
+}
+
+struct BenchCommand {
+  std::string scene;
+  RenderOptions render;
+  int frames = 3;
+  std::string psnrRef;
+  std::vector<int> psnrSpp{1, 2, 4, 8, 16, 32, 64};
+
+  void run() {
+    if (scene.empty()) scene = demoScenePath();
+    SceneDesc desc = loadScene(scene);
+    const LightFieldRig rig = makeRig(desc, render);
+    RenderSettings settings = makeSettings(render);
+    CompiledScene compiled(desc, settings.threads);
+    const unsigned threads = settings.threads > 0 ? unsigned(settings.threads) : std::thread::hardware_concurrency();
+    fmt::print("scene {}\nrig {}x{} views of {}x{}, integrator {}, {} spp, {} threads\n", scene, rig.spec().rows, rig.spec().cols,
+               rig.spec().width, rig.spec().height, render.integrator, settings.spp, threads);
+    if (!psnrRef.empty()) return runPsnr(desc, compiled, rig, settings);
+
+    settings.labels = true;
+    const LightFieldImage warm = renderLightField(compiled, rig, settings);  // warm-up, and coverage
+    size_t glass = 0;
+    for (uint8_t s : warm.labels.front().segmentation) glass += s != 0;
+    fmt::print("glass covers {:.1f}% of the centre view\n", 100.0 * glass / warm.labels.front().segmentation.size());
+    for (bool labels : {true, false}) {
+      settings.labels = labels;
+      double seconds = 0.0;
+      uint64_t rays = 0;
+      for (int f = 0; f < frames; ++f) {
+        const LightFieldImage img = renderLightField(compiled, rig, settings);
+        seconds += img.stats.seconds;
+        rays += img.stats.rays;
+      }
+      fmt::print("{:<16} {:.3f} LF frames/s  {:.1f} Mrays/s  ({:.3f} s/frame over {} frames)\n", labels ? "with labels:" : "without labels:",
+                 frames / seconds, rays / seconds * 1e-6, seconds / frames, frames);
+    }
+  }
+
+  // Time to quality: renders the centre view alone at increasing spp and prints time and PSNR
+  // against a reference (e.g. a 1024-spp Cycles render of the same glTF scene).
+  void runPsnr(const SceneDesc& desc, const CompiledScene& compiled, const LightFieldRig& rig, RenderSettings settings) {
+    RigSpec one = rig.spec();
+    one.rows = one.cols = 1;
+    const LightFieldRig centre(one, rig.worldFromCamera());
+    settings.labels = false;
+    renderLightField(compiled, centre, settings);  // warm-up
+    fmt::print("{:>6} {:>10} {:>10}\n", "spp", "seconds", "PSNR dB");
+    for (int spp : psnrSpp) {
+      settings.spp = spp;
+      const LightFieldImage img = renderLightField(compiled, centre, settings);
+      fmt::print("{:>6} {:>10.4f} {:>10.2f}\n", spp, img.stats.seconds, psnrAgainst(img.views[0], img.width, img.height, psnrRef));
+    }
+  }
+};
+
+}  // namespace
+
+void registerBench(CLI::App& app) {
+  auto cmd = std::make_shared<BenchCommand>();
+  CLI::App* sub = app.add_subcommand("bench", "Measure light-field rendering throughput (LF frames/s, Mrays/s) or time to a PSNR.");
+  sub->add_option("scene", cmd->scene, "scene file (default: the bundled demo scene)")->check(CLI::ExistingFile);
+  addRenderOptions(*sub, cmd->render);
+  sub->add_option("--frames", cmd->frames, "timed frames per configuration")->check(CLI::Range(1, 10000))->capture_default_str();
+  sub->add_option("--psnr-ref", cmd->psnrRef, "8-bit sRGB reference image of the centre view: print time and PSNR per spp instead")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--psnr-spp", cmd->psnrSpp, "spp values for --psnr-ref")->capture_default_str();
+  sub->callback([cmd] { cmd->run(); });
+}
+
+}  // namespace prolit::cli

@@ -1,0 +1,44 @@
+#pragma once
+// Subcommands of the `prolit` executable. Each registers its options on the app and runs from a
+// callback; errors are prolit::Error exceptions caught in main().
+#include <prolit/core/rig.h>
+#include <prolit/renderer/render.h>
+#include <prolit/scenes/scene_desc.h>
+
+#include <CLI/CLI.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace prolit::cli {
+
+/// Options shared by `render` and `bench` that pick the integrator and place and shape the rig.
+struct RenderOptions {
+  std::string integrator = "specular";
+  int spp = 4;
+  int maxDepth = 16;
+  int splitDepth = 3;
+  bool transparentShadows = false;
+  int threads = 0;
+  uint64_t seed = 0;
+  int boundaryWidth = 2;
+  std::string camera;
+  std::optional<int> width, height;
+  std::optional<double> baseline, focusDistance, hfovDeg;
+  std::vector<double> lookAt;  // eye xyz, target xyz
+  std::optional<double> azimuthDeg, elevationDeg, distance;
+  std::vector<double> target;
+};
+
+void addRenderOptions(CLI::App& app, RenderOptions& o);
+/// Applies rig overrides and picks the rig pose; throws prolit::Error when no pose is defined.
+LightFieldRig makeRig(SceneDesc& scene, const RenderOptions& o);
+RenderSettings makeSettings(const RenderOptions& o);
+/// The bundled demo scene (scenes/demo/wine_cup.json in the source tree).
+std::string demoScenePath();
+
+void registerRender(CLI::App& app);
+void registerBench(CLI::App& app);
+
+}  // namespace prolit::cli

@@ -1,0 +1,153 @@
+#include "commands.h"
+
+#include <prolit/core/error.h>
+#include <prolit/renderer/frame_writer.h>
+#include <prolit/scenes/scene_json.h>
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+namespace prolit::cli {
+
+std::string demoScenePath() { return std::string(PROLIT_SOURCE_DIR) + "/scenes/demo/wine_cup.json"; }
+
+void addRenderOptions(CLI::App& app, RenderOptions& o) {
+  app.add_option("--integrator", o.integrator, "specular (dataset default: deterministic R/T splitting, direct light) or path (unbiased path tracer)")
+      ->check(CLI::IsMember({"specular", "path"}))
+      ->capture_default_str();
+  app.add_option("--spp", o.spp, "samples per pixel (stratified)")->check(CLI::Range(1, 1 << 16))->capture_default_str();
+  app.add_option("--max-depth", o.maxDepth, "maximum scattering events per path")->check(CLI::Range(1, 1024))->capture_default_str();
+  app.add_option("--split-depth", o.splitDepth, "specular integrator: deterministic reflection/refraction splits per sample (0-8)")
+      ->check(CLI::Range(0, 8))
+      ->capture_default_str();
+  app.add_flag("--transparent-shadows", o.transparentShadows,
+               "specular/path: shadow rays pass straight through glass, attenuated by Fresnel transmittance and absorption");
+  app.add_option("--threads", o.threads, "worker threads (0 = all cores); output is identical for any count")->check(CLI::Range(0, 1024))->capture_default_str();
+  app.add_option("--seed", o.seed, "frame seed: every random number derives from (seed, view, pixel, sample)")->capture_default_str();
+  app.add_option("--boundary-width", o.boundaryWidth, "px: transparent pixels within this distance of the silhouette contour are 'boundary'")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
+  app.add_option("--camera", o.camera, "scene camera (glTF camera node name) used as the rig's centre view");
+  app.add_option("--width", o.width, "per-view width in pixels (overrides the scene's rig)")->check(CLI::Range(1, 16384));
+  app.add_option("--height", o.height, "per-view height in pixels")->check(CLI::Range(1, 16384));
+  app.add_option("--baseline", o.baseline, "metres between adjacent views (default 0.001)")->check(CLI::NonNegativeNumber);
+  app.add_option("--focus-distance", o.focusDistance, "metres; shifts principal points so this depth has zero disparity (0 = parallel)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--hfov", o.hfovDeg, "horizontal field of view in degrees")->check(CLI::Range(0.1, 179.0));
+  app.add_option("--look-at", o.lookAt, "rig pose: eye x y z target x y z (world frame, metres, +y up)")->expected(6);
+  app.add_option("--azimuth", o.azimuthDeg, "rig pose around --target: azimuth in degrees (0 = +z side, 90 = +x side)");
+  app.add_option("--elevation", o.elevationDeg, "rig pose: elevation in degrees above the horizontal plane");
+  app.add_option("--distance", o.distance, "rig pose: distance from --target in metres")->check(CLI::PositiveNumber);
+  app.add_option("--target", o.target, "point the rig looks at with --azimuth/--elevation/--distance (default 0 0 0)")->expected(3);
+}
+
+LightFieldRig makeRig(SceneDesc& scene, const RenderOptions& o) {
+  RigSpec& r = scene.rig;
+  if (o.width) r.width = *o.width;
+  if (o.height) r.height = *o.height;
+  if (o.width || o.height || o.hfovDeg) {  // re-derive intrinsics from the FOV for the new size
+    r.fx = r.fy = 0.0;
+    r.cx = r.cy = -1.0;
+  }
+  if (o.hfovDeg) r.hfovDeg = *o.hfovDeg;
+  if (o.baseline) r.baseline = *o.baseline;
+  if (o.focusDistance) r.focusDistance = *o.focusDistance;
+  r.resolve("command line");
+  std::optional<Mat4d> pose = scene.rigWorldFromCamera;
+  if (!o.camera.empty()) {
+    pose.reset();
+    for (const NamedCamera& c : scene.cameras)
+      if (c.name == o.camera) pose = c.worldFromCamera;
+    if (!pose) {
+      std::string names;
+      for (const NamedCamera& c : scene.cameras) names += (names.empty() ? "" : ", ") + c.name;
+      fail(scene.source, "no camera named '{}' (cameras: {})", o.camera, names.empty() ? "none" : names);
+    }
+  }
+  if (!o.lookAt.empty())
+    pose = lookAtWorldFromCamera(Vec3d(o.lookAt[0], o.lookAt[1], o.lookAt[2]), Vec3d(o.lookAt[3], o.lookAt[4], o.lookAt[5]), Vec3d(0, 1, 0));
+  if (o.azimuthDeg || o.elevationDeg || o.distance) {
+    if (!o.distance) fail("command line", "--azimuth/--elevation need --distance");
+    const double az = o.azimuthDeg.value_or(0.0) * std::numbers::pi / 180.0, el = o.elevationDeg.value_or(0.0) * std::numbers::pi / 180.0;
+    const Vec3d target = o.target.empty() ? Vec3d::Zero() : Vec3d(o.target[0], o.target[1], o.target[2]);
+    const Vec3d eye = target + *o.distance * Vec3d(std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az));
+    pose = lookAtWorldFromCamera(eye, target, Vec3d(0, 1, 0));
+  }
+  if (!pose) {
+    if (scene.cameras.empty())
+      fail(scene.source, "no rig pose: the scene has no camera and no rig pose; use --look-at or --azimuth/--elevation/--distance");
+    pose = scene.cameras.front().worldFromCamera;
+  }
+  return LightFieldRig(r, *pose);
+}
+
+RenderSettings makeSettings(const RenderOptions& o) {
+  RenderSettings s;
+  s.integrator = o.integrator == "path" ? IntegratorType::Path : IntegratorType::Specular;
+  s.spp = o.spp;
+  s.maxDepth = o.maxDepth;
+  s.splitDepth = o.splitDepth;
+  s.transparentShadows = o.transparentShadows;
+  s.threads = o.threads;
+  s.seed = o.seed;
+  s.boundaryWidth = o.boundaryWidth;
+  return s;
+}
+
+namespace {
+
+struct RenderCommand {
+  std::string scene;
+  std::string out;
+  RenderOptions render;
+  bool exr = false, allLabels = false, noLabels = false, overwrite = false;
+  std::vector<int> debugPixel;
+
+  void run() {
+    SceneDesc desc = loadScene(scene);
+    const LightFieldRig rig = makeRig(desc, render);
+    RenderSettings settings = makeSettings(render);
+    if (render.seed == 0) settings.seed = desc.seed;
+    settings.labels = !noLabels;
+    settings.labelsAllViews = allLabels;
+    CompiledScene compiled(desc, settings.threads);
+    if (!debugPixel.empty()) {
+      const int v = debugPixel[0], x = debugPixel[1], y = debugPixel[2], s = debugPixel[3];
+      if (v < 0 || v >= rig.viewCount() || x < 0 || y < 0 || x >= rig.spec().width || y >= rig.spec().height || s < 0)
+        fail("--debug-pixel", "view/pixel/sample out of range");
+      const Rgb L = renderSample(compiled, rig, settings, v, x, y, s);
+      fmt::print("view {} pixel ({}, {}) sample {}: radiance {} {} {}\n", v, x, y, s, L.x(), L.y(), L.z());
+      return;
+    }
+    if (out.empty()) fail("command line", "--out is required");
+    const LightFieldImage image = renderLightField(compiled, rig, settings);
+    writeFrame(out, desc, rig, image, settings, FrameWriteOptions{exr, overwrite});
+    const RenderStats& st = image.stats;
+    fmt::print("rendered {} views of {}x{} at {} spp in {:.2f} s ({:.1f} Mrays/s)\n", rig.viewCount(), rig.spec().width,
+               rig.spec().height, settings.spp, st.seconds, st.rays / st.seconds * 1e-6);
+    if (st.truncatedPaths) fmt::print("note: {} paths reached --max-depth {} and were truncated\n", st.truncatedPaths, settings.maxDepth);
+    if (st.invalidSamples) fmt::print("warning: {} NaN/Inf samples were dropped\n", st.invalidSamples);
+    fmt::print("output: {}\n", std::filesystem::absolute(out).lexically_normal().string());
+  }
+};
+
+}  // namespace
+
+void registerRender(CLI::App& app) {
+  auto cmd = std::make_shared<RenderCommand>();
+  CLI::App* sub = app.add_subcommand("render", "Render a scene into a light field (views + labels + frame.json).");
+  sub->add_option("scene", cmd->scene, "scene file: prolit JSON scene (.json) or glTF 2.0 (.gltf/.glb)")->required()->check(CLI::ExistingFile);
+  sub->add_option("--out", cmd->out, "output folder (created atomically; must not exist unless --overwrite)");
+  addRenderOptions(*sub, cmd->render);
+  sub->add_flag("--exr", cmd->exr, "also write linear float EXR views");
+  sub->add_flag("--labels-all-views", cmd->allLabels, "write labels for every view (default: centre view only)");
+  sub->add_flag("--no-labels", cmd->noLabels, "skip the label pass");
+  sub->add_flag("--overwrite", cmd->overwrite, "replace an existing output folder");
+  sub->add_option("--debug-pixel", cmd->debugPixel, "trace one camera sample and print its radiance: view x y sample")->expected(4);
+  sub->callback([cmd] { cmd->run(); });
+}
+
+}  // namespace prolit::cli
