@@ -1,6 +1,6 @@
 include(GoogleTest)
 add_subdirectory(core)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenes/test_import.cpp)
-  add_subdirectory(scenes)
-endif()
+add_subdirectory(scenes)
 add_subdirectory(renderer)
+add_test(NAME cli.render_outputs_and_bad_input
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_cli.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})

@@ -6,16 +6,17 @@
 // turned into prolit::Error. Errors about materials and textures are ignored: loadMeshFile keeps
 // geometry only, and a plain OBJ without its .mtl logs "failed to locate material".
 //
-// Allocation guard: assimp 5.2's OFF reader allocates its face array from the header's count
-// before reading a single face, so a bogus count (assimp's invalid/OutOfMemory.off claims 3.5e11
-// faces) costs ~16 GB and a minute before it fails. The header is checked against the file size
-// first.
+// Allocation guard: assimp 5.2's OFF reader allocates its vertex and face arrays from the
+// header's counts before reading them, so a bogus count (assimp's invalid/OutOfMemory.off claims
+// 3.5e11 vertices) costs ~16 GB and a minute before it fails. The header is checked against the
+// file size first.
 #include <prolit/core/error.h>
 #include <prolit/scenes/import.h>
 
 #include <assimp/DefaultLogger.hpp>
 #include <assimp/Importer.hpp>
 #include <assimp/LogStream.hpp>
+#include <assimp/Logger.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
@@ -34,27 +35,43 @@
 namespace prolit {
 namespace {
 
-/// Errors logged by assimp on this thread while a ScopedLogCapture is alive. Assimp's logger is
-/// process-wide, but a read runs entirely on the calling thread, so a thread-local sink keeps
-/// concurrent loadMeshFile calls apart.
+/// Geometry errors logged by assimp on this thread while a ScopedLogCapture is alive.
 thread_local std::vector<std::string>* tlLoggedErrors = nullptr;
 
-class ErrorSink : public Assimp::LogStream {
+bool concernsGeometry(const std::string& message) {
+  std::string lower = message;
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+  return lower.find("material") == std::string::npos && lower.find("texture") == std::string::npos;
+}
+
+/// Assimp's logger is one process-wide object, and its DefaultLogger keeps the last message in
+/// shared state (to drop repeats), which races between threads and would hide the same error
+/// in two consecutive reads. This logger keeps no state: errors go to the calling thread's sink
+/// (a read runs entirely on the calling thread), everything else is dropped.
+class ThreadErrorLogger : public Assimp::Logger {
  public:
-  void write(const char* message) override {
-    // The first few messages say what is wrong; a reader that logs per element must not make
-    // the capture grow with the file.
-    if (tlLoggedErrors && tlLoggedErrors->size() < 16) tlLoggedErrors->emplace_back(message);
+  bool attachStream(Assimp::LogStream*, unsigned int) override { return false; }
+  bool detachStream(Assimp::LogStream*, unsigned int) override { return false; }
+
+ private:
+  void OnDebug(const char*) override {}
+  void OnVerboseDebug(const char*) override {}
+  void OnInfo(const char*) override {}
+  void OnWarn(const char*) override {}
+  void OnError(const char* message) override {
+    // A reader that logs per element must not make the capture grow with the file.
+    if (tlLoggedErrors && tlLoggedErrors->size() < 16 && concernsGeometry(message)) tlLoggedErrors->emplace_back(message);
   }
 };
 
+/// Routes assimp's errors to `errors` for its lifetime. Installs ThreadErrorLogger once, unless
+/// the program has set up an assimp logger of its own (then repairs go unreported).
 class ScopedLogCapture {
  public:
   explicit ScopedLogCapture(std::vector<std::string>& errors) {
     static std::once_flag once;
     std::call_once(once, [] {
-      if (Assimp::DefaultLogger::isNullLogger()) Assimp::DefaultLogger::create("", Assimp::Logger::NORMAL, 0);
-      Assimp::DefaultLogger::get()->attachStream(new ErrorSink, Assimp::Logger::Err);  // logger owns it
+      if (Assimp::DefaultLogger::isNullLogger()) Assimp::DefaultLogger::set(new ThreadErrorLogger);  // assimp owns it
     });
     tlLoggedErrors = &errors;
   }
@@ -62,20 +79,6 @@ class ScopedLogCapture {
   ScopedLogCapture(const ScopedLogCapture&) = delete;
   ScopedLogCapture& operator=(const ScopedLogCapture&) = delete;
 };
-
-/// "Error, T0: OBJ: Ignoring empty face\n" -> "OBJ: Ignoring empty face".
-std::string stripLogPrefix(std::string message) {
-  if (const size_t colon = message.find(": "); message.rfind("Error", 0) == 0 && colon != std::string::npos)
-    message.erase(0, colon + 2);
-  while (!message.empty() && std::isspace(static_cast<unsigned char>(message.back()))) message.pop_back();
-  return message;
-}
-
-bool concernsGeometry(const std::string& message) {
-  std::string lower = message;
-  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
-  return lower.find("material") == std::string::npos && lower.find("texture") == std::string::npos;
-}
 
 /// Rejects OFF headers whose vertex and face counts cannot fit in the file (every vertex and face
 /// takes at least one byte in text and binary OFF). Mirrors assimp's header grammar:
@@ -198,10 +201,7 @@ MeshData loadMeshFile(const std::string& path) {
   }
   if (!scene) fail(path, "import failed: {}", importer.GetErrorString());
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) fail(path, "import is incomplete (file holds no full scene)");
-  for (const std::string& message : loggedErrors) {
-    const std::string text = stripLogPrefix(message);
-    if (concernsGeometry(text)) fail(path, "importer reported a problem: {}", text);
-  }
+  if (!loggedErrors.empty()) fail(path, "importer reported a problem: {}", loggedErrors.front());
 
   MergeState state;
   state.scene = scene;

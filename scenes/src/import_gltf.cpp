@@ -228,7 +228,7 @@ class GltfImporter {
   void run();
 
  private:
-  void visitNode(int index, const Mat4d& fileFromParent);
+  void visitNode(int index, const Mat4d& fileFromParent, int depth);
   void addMeshObjects(const tinygltf::Node& node, const Mat4d& fileFromNode);
   void addLight(const tinygltf::Node& node, int index, const Mat4d& fileFromNode);
   void addCamera(const tinygltf::Node& node, int index, const Mat4d& fileFromNode);
@@ -268,7 +268,7 @@ void GltfImporter::run() {
     for (size_t i = 0; i < model_.nodes.size(); ++i)
       if (!isChild[i]) roots.push_back(int(i));
   }
-  for (int root : roots) visitNode(root, Mat4d::Identity());
+  for (int root : roots) visitNode(root, Mat4d::Identity(), 0);
 }
 
 Mat4d GltfImporter::localMatrix(const tinygltf::Node& node, int index) const {
@@ -296,8 +296,9 @@ Mat4d GltfImporter::localMatrix(const tinygltf::Node& node, int index) const {
   return m;
 }
 
-void GltfImporter::visitNode(int index, const Mat4d& fileFromParent) {
+void GltfImporter::visitNode(int index, const Mat4d& fileFromParent, int depth) {
   if (index < 0 || size_t(index) >= model_.nodes.size()) fail(path_, "node {} does not exist", index);
+  if (depth > 1024) fail(path_, "node hierarchy deeper than 1024 levels");
   // glTF node graphs are forests: a second visit means a cycle or a node with two parents.
   if (visited_[size_t(index)]) fail(path_, "node {} is reached twice (cycle or several parents)", index);
   visited_[size_t(index)] = 1;
@@ -313,7 +314,7 @@ void GltfImporter::visitNode(int index, const Mat4d& fileFromParent) {
     addCamera(node, index, fileFromNode);
   }
   if (extension(node.extensions, "KHR_lights_punctual")) addLight(node, index, fileFromNode);
-  for (int child : node.children) visitNode(child, fileFromNode);
+  for (int child : node.children) visitNode(child, fileFromNode, depth + 1);
 }
 
 void GltfImporter::addMeshObjects(const tinygltf::Node& node, const Mat4d& fileFromNode) {

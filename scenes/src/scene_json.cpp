@@ -3,6 +3,7 @@
 #include <prolit/scenes/scene_json.h>
 #include <prolit/scenes/shapes.h>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -398,6 +399,13 @@ SceneDesc loadScene(const std::string& path) {
   }
   if (scene.objects.empty()) fail(path, "scene has no objects");
   finalizeScene(scene);
+  for (const ObjectDesc& o : scene.objects) {
+    if (scene.materials[o.material].type != MaterialType::Dielectric || scene.materials[o.material].thinWalled) continue;
+    const MeshReport report = validateMesh(scene.meshes[o.mesh]);
+    if (report.openEdges > 0)
+      fmt::print(stderr, "prolit: warning: {}: dielectric object '{}' is not closed ({} open edges); refraction through it is ill-defined\n",
+                 path, o.name, report.openEdges);
+  }
   return scene;
 }
 

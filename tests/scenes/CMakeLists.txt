@@ -6,3 +6,7 @@ add_executable(prolit_scenes_import_test test_import.cpp)
 # copy of the tinygltf symbols, and whichever library the executable lists first wins at run time.
 target_link_libraries(prolit_scenes_import_test PRIVATE TinyGLTF::TinyGLTF prolit::scenes GTest::gtest_main)
 gtest_discover_tests(prolit_scenes_import_test)
+add_executable(prolit_scene_json_test test_scene_json.cpp)
+target_link_libraries(prolit_scene_json_test PRIVATE TinyGLTF::TinyGLTF prolit::scenes GTest::gtest_main)
+target_compile_definitions(prolit_scene_json_test PRIVATE PROLIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(prolit_scene_json_test)

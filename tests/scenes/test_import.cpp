@@ -5,9 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -339,6 +342,13 @@ TEST(MeshFileLoad, EveryInvalidTestModelThrowsProlitError) {
     ++checked;
   }
   EXPECT_GT(checked, 10);
+}
+
+TEST(MeshFileLoad, ObjRepairedByAssimpThrowsOnEveryRead) {
+  SKIP_WITHOUT_TEST_MODELS();
+  // assimp drops malformed2.obj's empty face line, logs an error and returns a mesh anyway.
+  const std::string path = (kModels / "invalid/malformed2.obj").string();
+  for (int read = 0; read < 2; ++read) expectError([&] { loadMeshFile(path); }, {path, "empty face"});
 }
 
 TEST(MeshFileLoad, MissingFileThrowsFileNotFound) {

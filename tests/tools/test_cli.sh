@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# End-to-end checks of the prolit CLI: outputs of a render, and bad input giving a clear error,
+# a non-zero exit and no output folder. Usage: test_cli.sh PROLIT_BINARY SOURCE_DIR
+set -uo pipefail
+prolit=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+check() {  # check <description> <condition...>
+  local what=$1
+  shift
+  if "$@"; then echo "ok   - $what"; else echo "FAIL - $what"; fails=$((fails + 1)); fi
+}
+expect_error() {  # expect_error <description> <pattern> <args...>: non-zero exit, message matches, no output
+  local what=$1 pattern=$2
+  shift 2
+  local out="$tmp/out_$RANDOM"
+  "$prolit" "$@" --out "$out" >"$tmp/stdout" 2>"$tmp/stderr"
+  local rc=$?
+  check "$what: non-zero exit" test $rc -ne 0
+  check "$what: message matches '$pattern'" grep -qE -- "$pattern" "$tmp/stderr"
+  check "$what: no output folder" test ! -e "$out"
+  check "$what: no partial folder" bash -c "! ls -a '$tmp' | grep -q partial"
+}
+
+# --- a real render of a small scene
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/frame" --width 48 --height 40 --spp 1 >"$tmp/log" 2>&1
+rc=$?
+check "render exits 0" test $rc -eq 0 || cat "$tmp/log"
+check "25 views written" test "$(ls "$tmp/frame"/view_r*_c*.png | wc -l)" -eq 25
+check "labels written" test -f "$tmp/frame/labels/view_r2_c2_segmentation.png" -a -f "$tmp/frame/labels/view_r2_c2_depth.exr"
+check "frame.json has 25 views" python3 -c "import json,sys; d=json.load(open('$tmp/frame/frame.json')); sys.exit(0 if len(d['views'])==25 and d['objects'][0]['class']=='wine_cup' else 1)"
+check "view size follows --width/--height" bash -c "oiiotool --info '$tmp/frame/view_r0_c0.png' | grep -qE '48 x +40'"
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/frame" --width 8 --height 8 --spp 1 >"$tmp/log2" 2>&1
+check "existing output folder is refused" test $? -ne 0
+check "existing output folder is kept" test -f "$tmp/frame/view_r0_c0.png"
+check "--help explains options" bash -c "'$prolit' render --help | grep -q -- '--boundary-width'"
+
+# --- bad input
+expect_error "missing scene" "not exist|not found" render "$tmp/nope.json"
+printf '{\n  "prolit_scene": 1,\n  "objects": [ oops ]\n}\n' >"$tmp/malformed.json"
+expect_error "malformed JSON" "malformed.json.*line 3" render "$tmp/malformed.json"
+printf '{"prolit_scene": 1, "objects": [], "colour": 1}\n' >"$tmp/unknown.json"
+expect_error "unknown key" "unknown.json.*unknown key 'colour'" render "$tmp/unknown.json"
+printf '{"prolit_scene": 1, "materials": {"g": {"type": "dielectric"}}, "objects": [{"mesh": "missing.ply", "material": "g"}]}\n' >"$tmp/nomesh.json"
+expect_error "missing mesh file" "missing.ply.*not found" render "$tmp/nomesh.json"
+printf '{"prolit_scene": 1, "materials": {"g": {"type": "dielectric", "ior": 0.5}}, "objects": [{"shape": {"type": "box", "size": [1,1,1]}, "material": "g"}], "rig": {"look_at": {"eye": [0,0,2], "target": [0,0,0]}}}\n' >"$tmp/badior.json"
+expect_error "impossible IOR" "badior.json.*ior" render "$tmp/badior.json"
+printf '{"prolit_scene": 1, "materials": {"g": {"type": "diffuse"}}, "objects": [{"shape": {"type": "box", "size": [1,1,1]}, "material": "g"}], "rig": {"rows": 0}}\n' >"$tmp/badrig.json"
+expect_error "impossible rig" "badrig.json.*rows" render "$tmp/badrig.json"
+if [ -d /usr/share/assimp/models/glTF2 ]; then
+  expect_error "glTF with indices out of range" "IndexOutOfRange.gltf.*(range|index)" render /usr/share/assimp/models/glTF2/IndexOutOfRange/IndexOutOfRange.gltf
+  expect_error "glTF with missing buffer" "BoxTextured.gltf" render /usr/share/assimp/models/glTF2/MissingBin/BoxTextured.gltf
+  expect_error "glTF with Inf vertices" "BoxWithInfinites.glb.*(NaN|Inf|finite)" render /usr/share/assimp/models/glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb
+fi
+# An open dielectric mesh renders, with a warning that counts the open edges.
+printf '{"prolit_scene": 1, "materials": {"g": {"type": "dielectric"}}, "objects": [{"shape": {"type": "quad", "size": [1,1]}, "material": "g"}], "rig": {"look_at": {"eye": [0,2,0.1], "target": [0,0,0]}, "width": 8, "height": 8}}\n' >"$tmp/open.json"
+"$prolit" render "$tmp/open.json" --out "$tmp/open" --spp 1 >"$tmp/stdout" 2>"$tmp/stderr"
+check "open dielectric mesh renders" test $? -eq 0
+check "open dielectric mesh warns with the edge count" grep -qE "not closed \(4 open edges\)" "$tmp/stderr"
+
+echo "$fails failure(s)"
+exit $((fails > 0))

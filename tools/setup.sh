@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# One entry point for a fresh Debian 12 machine (run as root, or with sudo available):
+#   bash tools/setup.sh demo   install what is missing, build (Release), render the demo scene
+#   bash tools/setup.sh test   install what is missing, build Release and ASan+UBSan, run all tests
+# Idempotent: packages already present are not reinstalled; builds are incremental.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode=${1:-demo}
+jobs=$(nproc)
+
+packages=(build-essential cmake ninja-build pkg-config
+  libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libassimp-dev assimp-testmodels
+  libtinygltf-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev libfmt-dev
+  libgtest-dev libgmock-dev libbenchmark-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  sudo_cmd=""
+  [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
+  $sudo_cmd apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+build() {  # build <dir> <extra cmake args...>
+  local dir=$1
+  shift
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >"$dir.configure.log" 2>&1 || { cat "$dir.configure.log"; exit 1; }
+  cmake --build "$dir" -j "$jobs"
+}
+
+case "$mode" in
+  demo)
+    mkdir -p build
+    build build -DPROLIT_BUILD_TESTS=OFF
+    rm -rf out/demo
+    ./build/tools/prolit render scenes/demo/wine_cup.json --out out/demo
+    echo "demo light field (25 views, labels, frame.json): $(pwd)/out/demo"
+    ;;
+  test)
+    mkdir -p build build-asan
+    build build
+    (cd build && ctest --output-on-failure -j "$jobs")
+    # Sanitizer build of the tests: ASan + UBSan, any report fails the run.
+    build build-asan -DPROLIT_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+      ctest --output-on-failure -j "$jobs" -LE slow)
+    echo "setup: all tests passed (Release and ASan+UBSan)"
+    ;;
+  *)
+    echo "usage: bash tools/setup.sh demo|test" >&2
+    exit 2
+    ;;
+esac
