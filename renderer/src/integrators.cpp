@@ -201,7 +201,7 @@ struct OpaqueBsdf {
 // environment. `mis` weights rect and environment samples against BSDF sampling (path
 // integrator); without it the estimate is light sampling only (specular integrator).
 Rgb directLighting(const CompiledScene& scene, const RenderSettings& settings, const SurfaceHit& hit, const OpaqueBsdf& bsdf,
-                   const Vec3f& wo, SampleRng& rng, bool mis, PathCounters& counters) {
+                   const Vec3f& wo, Sampler& rng, bool mis, PathCounters& counters) {
   Rgb L = Rgb::Zero();
   for (const RenderLight& light : scene.lights()) {
     Vec3f wi;
@@ -230,7 +230,8 @@ Rgb directLighting(const CompiledScene& scene, const RenderSettings& settings, c
         Li = light.intensity;
         break;
       case LightType::Rect: {
-        const Vec3f q = light.position + rng.next() * light.edgeU + rng.next() * light.edgeV;
+        const Vec2f u = rng.next2D();
+        const Vec3f q = light.position + u.x() * light.edgeU + u.y() * light.edgeV;
         const Vec3f toL = q - hit.p;
         const float d2 = toL.squaredNorm();
         dist = std::sqrt(d2);
@@ -254,17 +255,23 @@ Rgb directLighting(const CompiledScene& scene, const RenderSettings& settings, c
     L += f * Li * tr * w;
   }
   const EnvironmentLight& env = scene.environment();
-  if (!env.isBlack()) {
+  // A uniform sky is best left to BSDF sampling in the path integrator (cosine sampling is exact
+  // for an unoccluded diffuse surface); MIS against a uniform light sample only adds variance.
+  if (!env.isBlack() && !(mis && env.isUniform())) {
     Vec3f wi;
     float envPdf;
     Rgb Le;
     if (!mis && env.isUniform()) {  // cosine sampling is the better estimator for a uniform sky
       const Frame fr(bsdf.n);
-      wi = fr.toWorld(sampleCosineHemisphere(rng.next(), rng.next()));
+      {
+        const Vec2f u = rng.next2D();
+        wi = fr.toWorld(sampleCosineHemisphere(u.x(), u.y()));
+      }
       envPdf = std::max(1e-8f, wi.dot(bsdf.n)) * kInvPi;
       Le = env.eval(wi);
     } else {
-      Le = env.sample(rng.next(), rng.next(), wi, envPdf);
+      const Vec2f u = rng.next2D();
+      Le = env.sample(u.x(), u.y(), wi, envPdf);
     }
     float bsdfPdf;
     const Rgb f = envPdf > 0.0f ? bsdf.evalCos(wo, wi, bsdfPdf) : Rgb::Zero();
@@ -321,7 +328,7 @@ bool intersectFirst(const CompiledScene& scene, const Vec3f& o, const Vec3f& d, 
 }
 
 Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f o, Vec3f d, const SurfaceHit* firstHit,
-              SampleRng& rng, PathCounters& counters) {
+              Sampler& rng, PathCounters& counters) {
   Rgb L = Rgb::Zero(), beta = Rgb::Ones();
   MediumStack media;
   bool specular = true;
@@ -339,7 +346,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
     }
     if (!found) {
       const EnvironmentLight& env = scene.environment();
-      if (!env.isBlack()) L += beta * env.eval(d) * (specular ? 1.0f : powerHeuristic(prevPdf, env.pdf(d)));
+      if (!env.isBlack()) L += beta * env.eval(d) * ((specular || env.isUniform()) ? 1.0f : powerHeuristic(prevPdf, env.pdf(d)));
       break;
     }
     beta *= (-media.sigma(scene) * hit.t).exp();
@@ -362,7 +369,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
           continue;
         }
         Vec3f scattered;
-        const float u = rng.next();
+        const float u = rng.next1D();
         const bool reflected = m.thinWalled ? (u < f.fresnel && (scattered = reflect(d, f.n).normalized(), true))
                                             : sampleSmoothDielectric(d, f.n, f.eta, u, scattered);
         if (reflected) {
@@ -390,9 +397,11 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
         const Frame fr(bsdf.n);
         Vec3f wi;
         if (m.type == MaterialType::Diffuse) {
-          wi = fr.toWorld(sampleCosineHemisphere(rng.next(), rng.next()));
+          const Vec2f u = rng.next2D();
+          wi = fr.toWorld(sampleCosineHemisphere(u.x(), u.y()));
         } else {
-          const Vec3f h = fr.toWorld(ggxSampleH(rng.next(), rng.next(), m.alpha));
+          const Vec2f u = rng.next2D();
+          const Vec3f h = fr.toWorld(ggxSampleH(u.x(), u.y(), m.alpha));
           wi = reflect(d, h).normalized();
         }
         float pdf;
@@ -412,7 +421,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
       // beta * etaScale = 1 and is never terminated early.
       const float q = (beta * etaScale).maxCoeff();
       if (q < 1.0f) {
-        if (!(q > 0.0f) || rng.next() >= q) return L;
+        if (!(q > 0.0f) || rng.next1D() >= q) return L;
         beta /= q;
       }
     }
@@ -428,7 +437,7 @@ struct SpecularTask {
 };
 
 Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, const Vec3f& o0, const Vec3f& d0,
-                  const SurfaceHit* firstHit, SampleRng& rng, PathCounters& counters) {
+                  const SurfaceHit* firstHit, Sampler& rng, PathCounters& counters) {
   // Depth-first over the split tree with a fixed-size stack: at most splitDepth pending branches.
   constexpr int kMaxSplits = 8;
   SpecularTask stack[kMaxSplits + 1];
@@ -490,7 +499,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
           stack[top++] = refl;
           beta *= (1.0f - f.fresnel);
           transmit(scene, hit, f, o, d, media, beta);
-        } else if (rng.next() < f.fresnel) {
+        } else if (rng.next1D() < f.fresnel) {
           reflectAt(scene, hit, f, o, d);
           beta *= m.reflectionTint;
         } else {
@@ -515,7 +524,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
 }  // namespace
 
 Rgb traceRadiance(const CompiledScene& scene, const RenderSettings& settings, const Vec3f& o, const Vec3f& d,
-                  const SurfaceHit* firstHit, SampleRng& rng, PathCounters& counters) {
+                  const SurfaceHit* firstHit, Sampler& rng, PathCounters& counters) {
   switch (settings.integrator) {
     case IntegratorType::Path:
       return tracePath(scene, settings, o, d, firstHit, rng, counters);

@@ -1,7 +1,7 @@
 #pragma once
 // Internal: the two integrators, shared by the tile loop (render.cpp) and renderSample.
 // Static dispatch: materials are a closed set handled by a switch in the ray loop.
-#include <prolit/core/rng.h>
+#include <prolit/renderer/sampler.h>
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/renderer/render.h>
 
@@ -13,20 +13,10 @@ struct PathCounters {
   uint64_t truncated = 0;
 };
 
-/// The random numbers of one camera sample: a counter-based stream.
-class SampleRng {
- public:
-  SampleRng(uint64_t seed, int view, int x, int y, int sample)
-      : rng_(hashCombine(hashCombine(hashCombine(hashCombine(mix64(seed), uint64_t(view)), uint64_t(x)), uint64_t(y)), uint64_t(sample))) {}
-  float next() { return rng_.uniform(); }
-
- private:
-  Pcg32 rng_;
-};
 
 /// Radiance along a camera ray o + t d. `firstHit` is the already traced primary hit (object -1
 /// for a miss) or null to trace it here.
 Rgb traceRadiance(const CompiledScene& scene, const RenderSettings& settings, const Vec3f& o, const Vec3f& d,
-                  const SurfaceHit* firstHit, SampleRng& rng, PathCounters& counters);
+                  const SurfaceHit* firstHit, Sampler& rng, PathCounters& counters);
 
 }  // namespace prolit::detail

@@ -47,18 +47,6 @@ struct ViewCamera {
   }
 };
 
-// Stratified sub-pixel position of sample s in [0,1)^2: a jittered grid when spp is a square,
-// otherwise the R2 low-discrepancy sequence with a per-pixel random shift.
-Vec2f pixelSample(int s, int spp, detail::SampleRng& rng, float shiftX, float shiftY) {
-  const int n = int(std::lround(std::sqrt(double(spp))));
-  if (n * n == spp) {
-    return Vec2f((float(s % n) + rng.next()) / float(n), (float(s / n) + rng.next()) / float(n));
-  }
-  const float a1 = 0.7548776662f, a2 = 0.5698402910f;
-  float x = shiftX + a1 * float(s + 1), y = shiftY + a2 * float(s + 1);
-  return Vec2f(x - std::floor(x), y - std::floor(y));
-}
-
 struct Scratch {
   std::vector<Vec3f> origins, dirs;
   std::vector<SurfaceHit> hits;
@@ -158,12 +146,10 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           size_t k = 0;
           for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
-              // Per-pixel stream (sample index -1) for the stratification shift.
-              detail::SampleRng pixelRng(settings.seed, v, x, y, -1);
-              const float sx = pixelRng.next(), sy = pixelRng.next();
               for (int i = 0; i < spp; ++i, ++k) {
-                detail::SampleRng rng(settings.seed, v, x, y, i);
-                s.subpixel[k] = pixelSample(i, spp, rng, sx, sy);
+                // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
+                Sampler rng(settings.seed, v, x, y, uint32_t(i));
+                s.subpixel[k] = rng.next2D();
                 s.dirs[k] = cam.direction(float(x) - 0.5f + s.subpixel[k].x(), float(y) - 0.5f + s.subpixel[k].y());
               }
             }
@@ -175,10 +161,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
             for (int x = x0; x < x1; ++x) {
               Rgb sum = Rgb::Zero();
               for (int i = 0; i < spp; ++i, ++k) {
-                detail::SampleRng rng(settings.seed, v, x, y, i);
-                // The sub-pixel position consumed the first numbers; skip them for independence.
-                rng.next();
-                rng.next();
+                Sampler rng(settings.seed, v, x, y, uint32_t(i));
+                rng.next2D();  // the sub-pixel position, already used for the primary ray
                 const Rgb L = detail::traceRadiance(scene, settings, cam.origin, s.dirs[k], &s.hits[k], rng, counters);
                 if (allFinite(L) && (L >= 0.0f).all())
                   sum += L;
@@ -221,16 +205,11 @@ Rgb renderSample(const CompiledScene& scene, const LightFieldRig& rig, const Ren
                  int sample) {
   ScopedFlushDenormals ftz;
   const ViewCamera cam(rig, view);
-  detail::SampleRng pixelRng(settings.seed, view, x, y, -1);
-  const float sx = pixelRng.next(), sy = pixelRng.next();
-  detail::SampleRng rng(settings.seed, view, x, y, sample);
-  const Vec2f sub = pixelSample(sample, std::max(1, settings.spp), rng, sx, sy);
-  detail::SampleRng traceRng(settings.seed, view, x, y, sample);
-  traceRng.next();
-  traceRng.next();
+  Sampler rng(settings.seed, view, x, y, uint32_t(sample));
+  const Vec2f sub = rng.next2D();
   detail::PathCounters counters;
   const Vec3f d = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
-  return detail::traceRadiance(scene, settings, cam.origin, d, nullptr, traceRng, counters);
+  return detail::traceRadiance(scene, settings, cam.origin, d, nullptr, rng, counters);
 }
 
 }  // namespace prolit

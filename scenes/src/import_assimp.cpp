@@ -3,8 +3,8 @@
 // Strictness: assimp repairs some malformed input and only says so in its log (e.g. the OBJ
 // reader drops an empty "f" line with "Ignoring empty face" and still returns a mesh). A mesh
 // repaired behind our back is not the mesh in the file, so errors assimp logs while reading are
-// turned into prolit::Error. Errors about materials and textures are ignored: loadMeshFile keeps
-// geometry only, and a plain OBJ without its .mtl logs "failed to locate material".
+// turned into prolit::Error. Errors about what loadMeshFile discards (materials, textures,
+// animation, ...) are ignored: a plain OBJ without its .mtl logs "failed to locate material".
 //
 // Allocation guard: assimp 5.2's OFF reader allocates its vertex and face arrays from the
 // header's counts before reading them, so a bogus count (assimp's invalid/OutOfMemory.off claims
@@ -38,10 +38,15 @@ namespace {
 /// Geometry errors logged by assimp on this thread while a ScopedLogCapture is alive.
 thread_local std::vector<std::string>* tlLoggedErrors = nullptr;
 
+/// loadMeshFile keeps positions, normals and uv set 0 only; errors about anything else (an OBJ
+/// without its .mtl, a 3DS camera track, an extra FBX binormal layer) do not change them.
 bool concernsGeometry(const std::string& message) {
+  static constexpr const char* kIgnoredTopics[] = {"material", "texture", "animation", "camera",
+                                                   "light",    "binormal", "tangent",  "bone"};
   std::string lower = message;
   std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
-  return lower.find("material") == std::string::npos && lower.find("texture") == std::string::npos;
+  return std::none_of(std::begin(kIgnoredTopics), std::end(kIgnoredTopics),
+                      [&](const char* topic) { return lower.find(topic) != std::string::npos; });
 }
 
 /// Assimp's logger is one process-wide object, and its DefaultLogger keeps the last message in
