@@ -16,9 +16,10 @@ namespace prolit::cli {
 /// Options shared by `render` and `bench` that pick the integrator and place and shape the rig.
 struct RenderOptions {
   std::string integrator = "specular";
-  int spp = 4;
+  int spp = 2;
   int maxDepth = 16;
-  int splitDepth = 3;
+  int splitDepth = 2;
+  int maxDiffuseBounces = 1 << 20;
   bool transparentShadows = false;
   int threads = 0;
   uint64_t seed = 0;

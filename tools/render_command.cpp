@@ -20,6 +20,9 @@ void addRenderOptions(CLI::App& app, RenderOptions& o) {
       ->capture_default_str();
   app.add_option("--spp", o.spp, "samples per pixel (stratified)")->check(CLI::Range(1, 1 << 16))->capture_default_str();
   app.add_option("--max-depth", o.maxDepth, "maximum scattering events per path")->check(CLI::Range(1, 1024))->capture_default_str();
+  app.add_option("--max-diffuse-bounces", o.maxDiffuseBounces,
+                 "path integrator: bounces continued from diffuse/glossy surfaces (Cycles' 'diffuse bounces'; default unlimited)")
+      ->check(CLI::Range(0, 1 << 20));
   app.add_option("--split-depth", o.splitDepth, "specular integrator: deterministic reflection/refraction splits per sample (0-8)")
       ->check(CLI::Range(0, 8))
       ->capture_default_str();
@@ -90,6 +93,7 @@ RenderSettings makeSettings(const RenderOptions& o) {
   s.spp = o.spp;
   s.maxDepth = o.maxDepth;
   s.splitDepth = o.splitDepth;
+  s.maxDiffuseBounces = o.maxDiffuseBounces;
   s.transparentShadows = o.transparentShadows;
   s.threads = o.threads;
   s.seed = o.seed;

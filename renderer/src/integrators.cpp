@@ -334,6 +334,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
   bool specular = true;
   float prevPdf = 0.0f;
   float etaScale = 1.0f;  // product of (n_t/n_i)^2 over refractions, for Russian roulette
+  int nonSpecularBounces = 0;
   for (int depth = 0;; ++depth) {
     SurfaceHit hit;
     const bool found = depth == 0 ? intersectFirst(scene, o, d, firstHit, hit, counters)
@@ -349,7 +350,10 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
       if (!env.isBlack()) L += beta * env.eval(d) * ((specular || env.isUniform()) ? 1.0f : powerHeuristic(prevPdf, env.pdf(d)));
       break;
     }
-    beta *= (-media.sigma(scene) * hit.t).exp();
+    if (media.count > 0) {
+        const Rgb sigma = media.sigma(scene);
+        if ((sigma > 0.0f).any()) beta *= (-sigma * hit.t).exp();
+      }
     if (depth >= settings.maxDepth) {
       if ((beta > 0.0f).any()) ++counters.truncated;
       break;
@@ -394,6 +398,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
           break;
         }
         L += beta * directLighting(scene, settings, hit, bsdf, wo, rng, /*mis=*/true, counters);
+        if (++nonSpecularBounces > settings.maxDiffuseBounces) return L;
         const Frame fr(bsdf.n);
         Vec3f wi;
         if (m.type == MaterialType::Diffuse) {
@@ -428,6 +433,9 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
   }
   return L;
 }
+
+constexpr float kSplitThreshold = 0.02f;     // split when the weaker branch carries > 2% of the light
+constexpr float kRouletteThreshold = 0.01f;  // roulette branches below 1% throughput
 
 struct SpecularTask {
   Vec3f o, d;
@@ -472,10 +480,19 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
         L += beta * scene.environment().eval(d);
         break;
       }
-      beta *= (-media.sigma(scene) * hit.t).exp();
+      if (media.count > 0) {
+        const Rgb sigma = media.sigma(scene);
+        if ((sigma > 0.0f).any()) beta *= (-sigma * hit.t).exp();
+      }
       if (depth >= settings.maxDepth) {
         if ((beta > 0.0f).any()) ++counters.truncated;
         break;
+      }
+      // Russian roulette on faint branches (survival proportional to throughput): unbiased, and
+      // the noise it adds sits where the branch contributes little.
+      if (const float q = beta.maxCoeff() / kRouletteThreshold; q < 1.0f) {
+        if (!(q > 0.0f) || rng.next1D() >= q) break;
+        beta /= q;
       }
       const RenderMaterial& m = scene.materialOf(hit.object);
       const Vec3f wo = -d;
@@ -491,7 +508,10 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
           if (++falseHits > settings.maxDepth) break;
           continue;
         }
-        const bool canSplit = splitsUsed < splitBudget && f.fresnel > 0.0f && f.fresnel < 1.0f;
+        // Split only where both branches carry visible energy: a 4% reflection of a 4% branch is
+        // left to the stochastic choice, which keeps the ray count close to linear in depth.
+        const float weaker = std::min(f.fresnel, 1.0f - f.fresnel) * beta.maxCoeff();
+        const bool canSplit = splitsUsed < splitBudget && weaker > kSplitThreshold;
         if (canSplit) {
           ++splitsUsed;
           SpecularTask refl{o, d, beta * f.fresnel * m.reflectionTint, media, depth + 1};

@@ -401,7 +401,7 @@ MaterialDesc GltfImporter::convertMaterial(const tinygltf::Material& m, const st
       number(extension(m.extensions, "KHR_materials_emissive_strength"), "emissiveStrength", 1.0);
   const Rgb emission = rgbOf(m.emissiveFactor, Rgb(0.0f, 0.0f, 0.0f)) * float(emissiveStrength);
 
-  // Precedence as documented in import.h: transmission, metallic, emission, diffuse.
+  // Precedence as documented in import.h: transmission, emission, metallic, diffuse.
   if (transmission > 0.0) {
     d.type = MaterialType::Dielectric;
     d.ior = float(number(extension(m.extensions, "KHR_materials_ior"), "ior", 1.5));
@@ -415,13 +415,15 @@ MaterialDesc GltfImporter::convertMaterial(const tinygltf::Material& m, const st
     const tinygltf::Value* specular = extension(m.extensions, "KHR_materials_specular");
     d.specularFactor = float(number(specular, "specularFactor", 1.0));
     d.specularTint = color(specular, "specularColorFactor", Rgb(1.0f, 1.0f, 1.0f));
-  } else if (pbr.metallicFactor >= 0.5) {
-    d.type = MaterialType::Conductor;
-    d.roughness = float(pbr.roughnessFactor);
   } else if ((emission > 0.0f).any()) {
+    // Emission before metallic: glTF's default metallicFactor is 1, so a lamp material that never
+    // set it would otherwise become a mirror.
     d.type = MaterialType::Emitter;
     d.emission = emission;
     d.twoSidedEmission = m.doubleSided;
+  } else if (pbr.metallicFactor >= 0.5) {
+    d.type = MaterialType::Conductor;
+    d.roughness = float(pbr.roughnessFactor);
   } else {
     d.type = MaterialType::Diffuse;
     if (pbr.baseColorTexture.index >= 0) {

@@ -30,9 +30,10 @@ enum class IntegratorType {
 
 struct RenderSettings {
   IntegratorType integrator = IntegratorType::Specular;
-  int spp = 4;
+  int spp = 2;
   int maxDepth = 16;     ///< maximum scattering events per path (>= 16 recommended for glass)
-  int splitDepth = 3;    ///< specular integrator: deterministic R/T splits per camera sample
+  int maxDiffuseBounces = 1 << 20;  ///< path: continuations after diffuse/glossy hits (Cycles' diffuse bounces)
+  int splitDepth = 2;    ///< specular integrator: deterministic R/T splits per camera sample
   bool transparentShadows = false;
   int threads = 0;  ///< 0 = all cores
   uint64_t seed = 0;

@@ -12,6 +12,27 @@
 #include <cstdint>
 
 namespace prolit {
+namespace detail {
+
+constexpr uint32_t sobolSecondSlow(uint32_t i) {
+  uint32_t r = 0;
+  for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
+    if (i & 1u) r ^= v;
+  return r;
+}
+struct SobolTable {
+  uint32_t t[4][256];
+  constexpr const uint32_t* operator[](int b) const { return t[b]; }
+};
+constexpr SobolTable makeSobolTable() {
+  SobolTable table{};
+  for (int b = 0; b < 4; ++b)
+    for (uint32_t v = 0; v < 256; ++v) table.t[b][v] = sobolSecondSlow(v << (8 * b));
+  return table;
+}
+inline constexpr SobolTable kSobolTable = makeSobolTable();
+
+}  // namespace detail
 
 class Sampler {
  public:
@@ -42,12 +63,12 @@ class Sampler {
     return (v >> 16) | (v << 16);
   }
   /// Second Sobol dimension (generator matrix of v_k ^= v_k >> 1), as a 0.32 fixed-point value.
+  /// Evaluated bytewise from tables: the shuffled index uses all 32 bits.
   static uint32_t sobolSecond(uint32_t i) {
-    uint32_t r = 0;
-    for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
-      if (i & 1u) r ^= v;
-    return r;
+    return detail::kSobolTable[0][i & 0xFF] ^ detail::kSobolTable[1][(i >> 8) & 0xFF] ^ detail::kSobolTable[2][(i >> 16) & 0xFF] ^
+           detail::kSobolTable[3][i >> 24];
   }
+
   /// Owen scrambling of a 0.32 fixed-point value by a hash permutation (Laine-Karras form,
   /// constants from Burley 2020), applied in bit-reversed order.
   static uint32_t nestedUniformScramble(uint32_t x, uint32_t seed) {
@@ -62,6 +83,7 @@ class Sampler {
 
  private:
   static float toFloat(uint32_t v) { return float(v >> 8) * 0x1p-24f; }
+
 
   uint64_t key_;
   uint32_t index_;

@@ -20,7 +20,7 @@ struct GltfImportOptions {
 /// lights and cameras (converted to the OpenCV frame) of a glTF 2.0 file (.gltf or .glb).
 /// Materials: KHR_materials_transmission > 0 -> Dielectric with KHR_materials_ior (absent: 1.5),
 /// KHR_materials_volume (thicknessFactor 0 -> thin walled; attenuationColor/Distance),
-/// KHR_materials_specular; metallic >= 0.5 -> Conductor; emissive -> Emitter; else Diffuse
+/// KHR_materials_specular; else emissive -> Emitter; else metallic >= 0.5 -> Conductor; else Diffuse
 /// (metallic 0, roughness 1, specular 0 renders as Lambertian).
 void importGltf(const std::string& path, SceneDesc& scene, const Mat4f& worldFromFile,
                 const GltfImportOptions& options = {});
