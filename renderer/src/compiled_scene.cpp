@@ -223,17 +223,22 @@ void CompiledScene::intersectCoherent(const Vec3f* origins, const Vec3f* dirs, i
 Rgb CompiledScene::sampleTexture(int texture, const Vec2f& uv) const {
   const TextureData& t = textures_[texture];
   // Texel centres at (i + 0.5) / size; repeat wrapping; row 0 = top (v = 0), as glTF.
-  const float x = uv.x() * t.width - 0.5f, y = uv.y() * t.height - 0.5f;
+  const float x = (uv.x() - std::floor(uv.x())) * float(t.width) - 0.5f;
+  const float y = (uv.y() - std::floor(uv.y())) * float(t.height) - 0.5f;
   const float fx = std::floor(x), fy = std::floor(y);
   const float ax = x - fx, ay = y - fy;
-  auto wrap = [](long i, int n) { return int(((i % n) + n) % n); };
-  const int x0 = wrap(long(fx), t.width), x1 = wrap(long(fx) + 1, t.width);
-  const int y0 = wrap(long(fy), t.height), y1 = wrap(long(fy) + 1, t.height);
-  auto at = [&](int xx, int yy) {
-    const float* p = &t.rgb[(size_t(yy) * t.width + xx) * 3];
-    return Rgb(p[0], p[1], p[2]);
-  };
-  return (1 - ay) * ((1 - ax) * at(x0, y0) + ax * at(x1, y0)) + ay * ((1 - ax) * at(x0, y1) + ax * at(x1, y1));
+  // x, y lie in [-0.5, size - 0.5): the neighbours wrap by at most one period.
+  int x0 = int(fx), y0 = int(fy);
+  int x1 = x0 + 1, y1 = y0 + 1;
+  if (x0 < 0) x0 += t.width;
+  if (y0 < 0) y0 += t.height;
+  if (x1 >= t.width) x1 -= t.width;
+  if (y1 >= t.height) y1 -= t.height;
+  const float* row0 = &t.rgb[size_t(y0) * t.width * 3];
+  const float* row1 = &t.rgb[size_t(y1) * t.width * 3];
+  const Rgb c00 = Eigen::Map<const Rgb>(row0 + 3 * x0), c10 = Eigen::Map<const Rgb>(row0 + 3 * x1);
+  const Rgb c01 = Eigen::Map<const Rgb>(row1 + 3 * x0), c11 = Eigen::Map<const Rgb>(row1 + 3 * x1);
+  return (1 - ay) * ((1 - ax) * c00 + ax * c10) + ay * ((1 - ax) * c01 + ax * c11);
 }
 
 }  // namespace prolit

@@ -108,7 +108,9 @@ TEST(Absorption, SlabTransmittanceMatchesBeerLambertWithInterreflections) {
   for (IntegratorType integrator : {IntegratorType::Specular, IntegratorType::Path}) {
     RenderSettings st;
     st.integrator = integrator;
-    st.spp = integrator == IntegratorType::Path ? 4096 : 16;
+    // Faint branches (< 2% of the light) are chosen stochastically by the specular integrator
+    // too, so both need enough samples for the 1e-3 level.
+    st.spp = integrator == IntegratorType::Path ? 4096 : 256;
     st.splitDepth = 8;
     st.labels = false;
     const LightFieldImage img = renderLightField(scene, rig, st);
@@ -119,7 +121,7 @@ TEST(Absorption, SlabTransmittanceMatchesBeerLambertWithInterreflections) {
       double mean = 0;
       for (size_t i = 0; i < img.views[0].size(); i += 3) mean += img.views[0][i + c];
       mean /= img.views[0].size() / 3;
-      EXPECT_NEAR(mean, expected, integrator == IntegratorType::Path ? 4e-3 : 2e-4) << "channel " << c;
+      EXPECT_NEAR(mean, expected, integrator == IntegratorType::Path ? 4e-3 : 1e-3) << "channel " << c;
     }
   }
 }

@@ -75,7 +75,9 @@ TEST(SceneJson, DemoSceneLoadsWithItsCupTableAndLights) {
   EXPECT_EQ(s.objects[0].className, "wine_cup");
   EXPECT_EQ(s.objects[0].instanceId, 1);
   EXPECT_EQ(s.materials[s.objects[0].material].type, MaterialType::Dielectric);
-  EXPECT_EQ(s.lights.size(), 2u);
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_EQ(s.lights[0].type, LightType::Spot);
+  EXPECT_GT(s.environment.color.minCoeff(), 0.0f);  // the sky is the second light
   EXPECT_TRUE(s.rigWorldFromCamera.has_value());
   EXPECT_EQ(s.rig.rows * s.rig.cols, 25);
   EXPECT_EQ(sceneHash(s), sceneHash(loadScene(std::string(PROLIT_SOURCE_DIR) + "/scenes/demo/wine_cup.json")));
