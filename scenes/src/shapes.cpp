@@ -16,7 +16,7 @@ struct ProfileVertex {
 // appears twice, once with the normal of the segment before it and once with the one after.
 std::vector<std::vector<ProfileVertex>> profileStrips(const std::vector<Vec2f>& prof, float creaseDeg, float orientation) {
   const size_t n = prof.size();
-  auto segNormal = [&](size_t i) {  // normal of segment i -> i+1
+  auto segNormal = [&](size_t i) -> Vec2f {  // normal of segment i -> i+1 (an Eigen value, not an expression)
     const Vec2f d = (prof[i + 1] - prof[i]).normalized();
     return Vec2f(d.y(), -d.x()) * orientation;
   };
