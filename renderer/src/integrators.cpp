@@ -55,6 +55,12 @@ struct MediumStack {
     const int m = current(s);
     return m < 0 ? Rgb::Zero() : s.materialOf(m).sigmaA;
   }
+  /// Beer-Lambert attenuation of beta over t metres of the current medium.
+  void attenuate(const CompiledScene& s, float t, Rgb& beta) const {
+    if (count == 0) return;
+    const Rgb sg = sigma(s);
+    if ((sg > 0.0f).any()) beta *= (-sg * t).exp();
+  }
 };
 
 // Outcome of meeting a dielectric surface: the interface seen by the ray.
@@ -204,9 +210,9 @@ Rgb directLighting(const CompiledScene& scene, const RenderSettings& settings, c
                    const Vec3f& wo, Sampler& rng, bool mis, PathCounters& counters) {
   Rgb L = Rgb::Zero();
   for (const RenderLight& light : scene.lights()) {
-    Vec3f wi;
-    float dist;
-    Rgb Li;
+    Vec3f wi = Vec3f::UnitY();
+    float dist = kInf;
+    Rgb Li = Rgb::Zero();
     float lightPdf = 0.0f;  // solid angle, for MIS; 0 marks a delta light
     switch (light.type) {
       case LightType::Point:
@@ -350,10 +356,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
       if (!env.isBlack()) L += beta * env.eval(d) * ((specular || env.isUniform()) ? 1.0f : powerHeuristic(prevPdf, env.pdf(d)));
       break;
     }
-    if (media.count > 0) {
-        const Rgb sigma = media.sigma(scene);
-        if ((sigma > 0.0f).any()) beta *= (-sigma * hit.t).exp();
-      }
+    media.attenuate(scene, hit.t, beta);
     if (depth >= settings.maxDepth) {
       if ((beta > 0.0f).any()) ++counters.truncated;
       break;
@@ -480,10 +483,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
         L += beta * scene.environment().eval(d);
         break;
       }
-      if (media.count > 0) {
-        const Rgb sigma = media.sigma(scene);
-        if ((sigma > 0.0f).any()) beta *= (-sigma * hit.t).exp();
-      }
+      media.attenuate(scene, hit.t, beta);
       if (depth >= settings.maxDepth) {
         if ((beta > 0.0f).any()) ++counters.truncated;
         break;

@@ -1,4 +1,5 @@
 #include <prolit/core/error.h>
+#include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/scene_json.h>
 #include <prolit/scenes/shapes.h>
@@ -206,7 +207,9 @@ class SceneReader {
     if (type == "quad")
       return makeQuad(vec<2>(j.at("size"), c.at("size")).cast<float>(),
                       j.contains("uv_repeat") ? float(number(j["uv_repeat"], c.at("uv_repeat"))) : 1.0f);
-    if (type == "wine_cup") return makeLathe(wineCupProfile(), segments);
+    for (const GlasswareInfo& g : glasswareCatalogue())
+      if (type == g.name) return makeGlassware(g.name, segments);
+    if (type == "bottle_cap") return makeBottleCap(segments);
     if (type == "lathe") {
       const json& p = j.at("profile");
       if (!p.is_array()) fail(c.at("profile").where(), "expected an array of [radius, height] points");
@@ -214,7 +217,7 @@ class SceneReader {
       for (size_t i = 0; i < p.size(); ++i) prof.push_back(vec<2>(p[i], c.at("profile").at(i)).cast<float>());
       return makeLathe(prof, segments, j.contains("crease_deg") ? float(number(j["crease_deg"], c.at("crease_deg"))) : 40.0f);
     }
-    fail(c.at("type").where(), "unknown shape type '{}' (box, sphere, quad, lathe, wine_cup)", type);
+    fail(c.at("type").where(), "unknown shape type '{}' (box, sphere, quad, lathe, wine_cup, tall_cup, glass_jar, champagne_flute, bottle, bottle_cap)", type);
   }
 
   void readObjects(const json& j, const Ctx& c) {

@@ -146,40 +146,6 @@ MeshData makeQuad(const Vec2f& size, float uvRepeat) {
   return mesh;
 }
 
-std::vector<Vec2f> wineCupProfile() {
-  // Heights and radii in metres. Foot 7 cm wide, stem 8 mm, bowl 8.55 cm at its widest,
-  // rim at 17.85 cm, wall 2 mm, bowl floor 3 mm thick at the axis.
-  const float footR = 0.035f, stemR = 0.004f, bowlBottom = 0.075f, rimY = 0.1785f, wall = 0.002f;
-  const float bowlMaxR = 0.04275f;
-  auto outerR = [&](float t) {  // t in [0, 1] from bowl bottom to rim
-    return stemR + (bowlMaxR - stemR) * std::sin(t * kPi * 0.62f) / std::sin(0.8f * kPi * 0.62f);
-  };
-  std::vector<Vec2f> p;
-  p.emplace_back(0.0f, 0.0f);
-  p.emplace_back(footR, 0.0f);
-  p.emplace_back(footR, 0.002f);
-  p.emplace_back(0.012f, 0.005f);
-  p.emplace_back(stemR, 0.010f);
-  p.emplace_back(stemR, bowlBottom);
-  const int n = 24;
-  for (int i = 1; i <= n; ++i) {
-    const float t = float(i) / n;
-    p.emplace_back(std::min(outerR(t), bowlMaxR), bowlBottom + t * (rimY - bowlBottom));
-  }
-  // Rim: flat top of the wall, then down the inside.
-  const float floorY = bowlBottom + 0.012f;
-  for (int i = n; i >= 0; --i) {
-    const float t = float(i) / n;
-    const float y = bowlBottom + t * (rimY - bowlBottom);
-    if (y < floorY) break;
-    const float r = std::min(outerR(t), bowlMaxR) - wall;
-    if (r <= 0.0f) break;
-    p.emplace_back(r, y);
-  }
-  p.emplace_back(0.0f, floorY);
-  return p;
-}
-
 double signedVolume(const MeshData& mesh) {
   double v = 0.0;
   for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {

@@ -2,6 +2,8 @@
 // light-field disparity of a plane, exact labels, and bit-identical output across thread counts.
 #include "test_scenes.h"
 
+#include <prolit/scenes/glassware.h>
+
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/renderer/labels.h>
 #include <prolit/renderer/render.h>
@@ -216,7 +218,7 @@ TEST(Segmentation, BoundaryIsTheBandOfWidthWInsideTheSilhouette) {
 SceneDesc demoLikeScene() {
   SceneDesc s;
   s.textures.push_back(smoothTexture(256));
-  addObject(s, makeLathe(wineCupProfile(), 48), addMaterial(s, glass(1.5f)), translation(0, 0.0005f, 0), 1);
+  addObject(s, makeGlassware("wine_cup", 48), addMaterial(s, glass(1.5f)), translation(0, 0.0005f, 0), 1);
   addObject(s, makeQuad(Vec2f(1, 1), 2.0f), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
   LightDesc l;
   l.position = Vec3f(0.3f, 0.5f, 0.3f);

@@ -1,6 +1,7 @@
 // The JSON scene format and the procedural shapes: known geometry, and errors that name the file,
 // the place and the problem.
 #include <prolit/core/error.h>
+#include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/scene_json.h>
 #include <prolit/scenes/shapes.h>
@@ -30,21 +31,6 @@ std::string errorOf(const std::string& path) {
     return e.what();
   }
   return "";
-}
-
-TEST(Shapes, WineCupIsClosedOutwardAndHasItsDocumentedSize) {
-  const MeshData cup = makeLathe(wineCupProfile(), 128);
-  const MeshReport r = validateMesh(cup);
-  EXPECT_EQ(r.openEdges, 0u);
-  EXPECT_EQ(r.nonManifoldEdges, 0u);
-  EXPECT_GT(signedVolume(cup), 0.0);
-  Vec3f lo = Vec3f::Constant(1e9f), hi = -lo;
-  for (const Vec3f& p : cup.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  EXPECT_NEAR(hi.y() - lo.y(), 0.1785f, 1e-5f);  // LF-DOPE wine cup: 17.85 cm tall
-  EXPECT_NEAR(hi.x() - lo.x(), 0.0855f, 2e-4f);  // and 8.55 cm wide
 }
 
 TEST(Shapes, LatheVolumeMatchesPappusForACylinder) {

@@ -22,10 +22,6 @@ MeshData makeSphere(float radius, int rings = 48);
 /// Quad in the xz-plane (normal +y) of size (sx, sz) centred at the origin; UVs span [0, uvRepeat].
 MeshData makeQuad(const Vec2f& size, float uvRepeat = 1.0f);
 
-/// Profile of the demo wine cup (LF-DOPE size 8.55 x 17.85 x 8.55 cm; 2 mm bowl wall, solid stem
-/// and foot): outer surface from the foot centre up to the rim, then the inner bowl down to the axis.
-std::vector<Vec2f> wineCupProfile();
-
 /// Signed volume enclosed by a closed mesh (divergence theorem); positive when outward-oriented.
 double signedVolume(const MeshData& mesh);
 

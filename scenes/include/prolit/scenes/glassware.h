@@ -1,0 +1,40 @@
+#pragma once
+// The five ProLIT glass objects as surfaces of revolution of documented 2D profiles (metres, +y
+// up, the base at y = 0, the symmetry axis at x = z = 0). Every mesh is closed, outward-oriented and
+// has real wall thickness: an outer surface, an inner surface and a rounded rim; stems and feet are
+// solid. Sizes (width x height x depth, cm): wine cup 8.55 x 17.85 x 8.55, tall cup 9.8 x 12.0 x 9.8,
+// glass jar 10.49 x 10.69 x 10.49 (LF-DOPE's cuboids), champagne flute 7.0 x 23.0 x 7.0 and bottle
+// 6.6 x 14.5 x 6.6 without its cap (15.8 cm tall with the cap, a separate opaque mesh).
+#include <prolit/scenes/scene_desc.h>
+
+#include <string>
+#include <vector>
+
+namespace prolit {
+
+struct GlasswareInfo {
+  std::string name;          ///< "wine_cup", "tall_cup", "glass_jar", "champagne_flute", "bottle"
+  float width, height;       ///< metres, of the glass mesh (bottle without cap)
+  float wall;                ///< nominal wall thickness, metres
+  std::vector<Vec2f> profile;  ///< closed (radius, height) profile, starts and ends on the axis
+};
+
+/// All five objects, in the order above.
+const std::vector<GlasswareInfo>& glasswareCatalogue();
+/// Looks up one object by name; throws prolit::Error listing the valid names.
+const GlasswareInfo& glassware(const std::string& name);
+/// The revolved mesh of an object.
+MeshData makeGlassware(const std::string& name, int segments = 128);
+/// The bottle's screw cap (opaque), in the bottle's frame.
+MeshData makeBottleCap(int segments = 128);
+
+/// Closed profile of a thick-walled vessel: `outer` runs from the axis at the base (radius 0) up to
+/// the rim; the cavity starts at outer[cavityStart] (below it the object is solid: foot, stem, thick
+/// floor). The inner surface is the outer one offset inwards by `wall` (along the profile normal),
+/// the rim is a half-round of diameter `wall`, and the cavity floor is flat.
+std::vector<Vec2f> vesselProfile(const std::vector<Vec2f>& outer, size_t cavityStart, float wall);
+
+/// Volume of the solid of revolution of a closed profile (Pappus, exact for the polyline).
+double profileVolume(const std::vector<Vec2f>& profile);
+
+}  // namespace prolit
