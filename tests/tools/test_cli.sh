@@ -30,12 +30,15 @@ rc=$?
 check "render exits 0" test $rc -eq 0 || cat "$tmp/log"
 check "25 views written" test "$(ls "$tmp/frame"/view_r*_c*.png | wc -l)" -eq 25
 check "labels written" test -f "$tmp/frame/labels/view_r2_c2_segmentation.png" -a -f "$tmp/frame/labels/view_r2_c2_depth.exr"
-check "frame.json has 25 views" python3 -c "import json,sys; d=json.load(open('$tmp/frame/frame.json')); sys.exit(0 if len(d['views'])==25 and d['objects'][0]['class']=='wine_cup' else 1)"
+check "frame.json has 25 views" test "$(grep -c '"name": "view_r' "$tmp/frame/frame.json")" -eq 25
+check "frame.json names the cup's class" grep -q '"class": "wine_cup"' "$tmp/frame/frame.json"
 check "view size follows --width/--height" bash -c "oiiotool --info '$tmp/frame/view_r0_c0.png' | grep -qE '48 x +40'"
 "$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/frame" --width 8 --height 8 --spp 1 >"$tmp/log2" 2>&1
 check "existing output folder is refused" test $? -ne 0
 check "existing output folder is kept" test -f "$tmp/frame/view_r0_c0.png"
 check "--help explains options" bash -c "'$prolit' render --help | grep -q -- '--boundary-width'"
+"$prolit" render "$src/scenes/demo/wine_cup.json" --width 32 --height 32 --spp 4 --debug-pixel 12 16 16 3 >"$tmp/dbg" 2>&1
+check "--debug-pixel prints one sample's radiance" grep -qE "view 12 pixel \(16, 16\) sample 3: radiance [0-9.e+-]+ [0-9.e+-]+ [0-9.e+-]+" "$tmp/dbg"
 
 # --- bad input
 expect_error "missing scene" "not exist|not found" render "$tmp/nope.json"

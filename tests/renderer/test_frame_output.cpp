@@ -1,0 +1,133 @@
+// The written frame read back with independent readers (nlohmann-json, OpenImageIO): poses and
+// intrinsics in frame.json project the object's own mesh onto the pixels its instance id labels,
+// and the view geometry in the file is the 5x5, 1 mm grid it claims to be.
+#include "test_scenes.h"
+
+#include <prolit/renderer/frame_writer.h>
+#include <prolit/renderer/render.h>
+#include <prolit/scenes/glassware.h>
+
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+namespace prolit {
+namespace {
+
+using namespace prolit::testing;
+namespace fs = std::filesystem;
+
+template <typename T>
+std::vector<T> readImage(const fs::path& p, OIIO::TypeDesc type, int& w, int& h) {
+  auto in = OIIO::ImageInput::open(p.string());
+  EXPECT_TRUE(in) << p;
+  if (!in) return {};
+  w = in->spec().width;
+  h = in->spec().height;
+  std::vector<T> data(size_t(w) * h * in->spec().nchannels);
+  EXPECT_TRUE(in->read_image(0, 0, 0, in->spec().nchannels, type, data.data()));
+  return data;
+}
+
+Mat3d mat3(const nlohmann::json& j) {
+  Mat3d m;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = j[r][c].get<double>();
+  return m;
+}
+
+TEST(FrameOutput, PosesAndIntrinsicsProjectTheMeshOntoItsInstanceMask) {
+  SceneDesc s;
+  s.textures.push_back(smoothTexture(128));
+  Mat4f cupPose = translation(0.01f, 0.0005f, -0.02f);
+  cupPose.topLeftCorner<3, 3>() = Eigen::AngleAxisf(0.3f, Vec3f(0.2f, 1.0f, 0.1f).normalized()).toRotationMatrix();
+  addObject(s, makeGlassware("tall_cup", 64), addMaterial(s, glass()), cupPose, 2);
+  addObject(s, makeQuad(Vec2f(2, 2)), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
+  s.environment.color = Rgb::Constant(0.5f);
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  RigSpec spec;
+  spec.width = 96;
+  spec.height = 80;
+  spec.focusDistance = 0.35;
+  spec.resolve("test");
+  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0.05, 0.2, 0.3), Vec3d(0, 0.06, 0), Vec3d(0, 1, 0)));
+  RenderSettings st;
+  st.spp = 1;
+  const LightFieldImage img = renderLightField(scene, rig, st);
+  const fs::path dir = fs::temp_directory_path() / "prolit_frame_output_test";
+  fs::remove_all(dir);
+  writeFrame(dir.string(), s, rig, img, st, FrameWriteOptions{});
+
+  nlohmann::json frame;
+  std::ifstream(dir / "frame.json") >> frame;
+  ASSERT_EQ(frame["views"].size(), 25u);
+  const nlohmann::json& cup = frame["objects"][0];
+  ASSERT_EQ(cup["class_id"], 2);
+  const nlohmann::json& pose = cup["pose_camera_from_object"];
+  const Mat3d R = mat3(pose["R"]);
+  const Vec3d t(pose["t_m"][0].get<double>(), pose["t_m"][1].get<double>(), pose["t_m"][2].get<double>());
+  const nlohmann::json& centreView = frame["views"][12];
+  ASSERT_EQ(centreView["name"], "view_r2_c2");
+  const Mat3d K = mat3(centreView["K"]);
+
+  int w, h;
+  const auto ids = readImage<uint16_t>(dir / "labels/view_r2_c2_instance.png", OIIO::TypeDesc::UINT16, w, h);
+  const auto depth = readImage<float>(dir / "labels/view_r2_c2_depth.exr", OIIO::TypeDesc::FLOAT, w, h);
+  ASSERT_EQ(w, 96);
+  ASSERT_EQ(h, 80);
+  int visible = 0, mismatched = 0;
+  for (const Vec3f& v : s.meshes[0].positions) {  // the object's own geometry, object frame
+    if (v.y() < 0.004f) continue;  // the base touches the floor: depth cannot tell them apart there
+    const Vec3d pc = R * v.cast<double>() + t;
+    const Vec3d uvw = K * pc;
+    const int u = int(std::lround(uvw.x() / uvw.z())), vv = int(std::lround(uvw.y() / uvw.z()));
+    if (u < 0 || vv < 0 || u >= w || vv >= h) continue;
+    const size_t i = size_t(vv) * w + u;
+    if (std::abs(depth[i] - pc.z()) > 0.002) continue;  // hidden or at a silhouette: not checkable
+    ++visible;
+    mismatched += ids[i] != cup["instance_id"].get<int>();
+  }
+  EXPECT_GT(visible, 200);
+  EXPECT_LT(mismatched, visible / 50) << mismatched << " of " << visible << " visible vertices land off the mask";
+
+  // The centre point is the projection of the bounding-box centre in every view.
+  const Vec3d cObj(cup["centre_object_m"][0].get<double>(), cup["centre_object_m"][1].get<double>(), cup["centre_object_m"][2].get<double>());
+  const Vec3d cCam = R * cObj + t;
+  const Vec3d proj = K * cCam;
+  EXPECT_NEAR(cup["centre_2d_per_view"][12][0].get<double>(), proj.x() / proj.z(), 1e-6);
+  EXPECT_NEAR(cup["centre_2d_per_view"][12][1].get<double>(), proj.y() / proj.z(), 1e-6);
+
+  // View geometry: one rotation, optical centres on a 1 mm grid, row 0 above row 1 (camera -y).
+  auto pose4 = [&](int k) {
+    Mat4d m;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m(r, c) = frame["views"][k]["world_from_camera"][r][c].get<double>();
+    return m;
+  };
+  const Mat4d c12 = pose4(12);
+  for (int k = 0; k < 25; ++k) {
+    const Mat4d m = pose4(k);
+    EXPECT_LT((m.topLeftCorner<3, 3>() - c12.topLeftCorner<3, 3>()).norm(), 1e-12);
+    const Vec3d offset = c12.topLeftCorner<3, 3>().transpose() * (m.topRightCorner<3, 1>() - c12.topRightCorner<3, 1>());
+    EXPECT_NEAR(offset.x(), 0.001 * (k % 5 - 2), 1e-9);
+    EXPECT_NEAR(offset.y(), 0.001 * (k / 5 - 2), 1e-9);
+    EXPECT_NEAR(offset.z(), 0.0, 1e-9);
+  }
+  // A point on the focus plane projects to the same pixel in every view.
+  const Vec3d onFocus(0.01, -0.02, 0.35);
+  const Vec3d world = c12.topLeftCorner<3, 3>() * onFocus + c12.topRightCorner<3, 1>();
+  for (int k = 0; k < 25; ++k) {
+    const Mat4d m = pose4(k);
+    const Vec3d q = mat3(frame["views"][k]["K"]) * (m.topLeftCorner<3, 3>().transpose() * (world - m.topRightCorner<3, 1>()));
+    EXPECT_NEAR(q.x() / q.z(), (K * onFocus).x() / onFocus.z(), 1e-6) << k;
+    EXPECT_NEAR(q.y() / q.z(), (K * onFocus).y() / onFocus.z(), 1e-6) << k;
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace prolit
