@@ -4,6 +4,7 @@ add_library(prolit_scenes
   src/scene_json.cpp
   src/shapes.cpp
   src/glassware.cpp
+  src/mesh_export.cpp
   src/import_gltf.cpp
   src/import_assimp.cpp
   src/mesh_validate.cpp

@@ -41,5 +41,6 @@ std::string demoScenePath();
 
 void registerRender(CLI::App& app);
 void registerBench(CLI::App& app);
+void registerAssets(CLI::App& app);
 
 }  // namespace prolit::cli

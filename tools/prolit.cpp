@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   prolit::cli::registerRender(app);
   prolit::cli::registerBench(app);
+  prolit::cli::registerAssets(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

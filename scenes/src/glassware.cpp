@@ -135,6 +135,36 @@ double profileVolume(const std::vector<Vec2f>& prof) {
   return std::abs(std::numbers::pi * v);
 }
 
+double profileDiameter(const std::vector<Vec2f>& prof) {
+  // Two points of the surface at azimuths phi1, phi2: the distance is largest for opposite
+  // azimuths, giving sqrt((r1 + r2)^2 + (y1 - y2)^2).
+  double best = 0.0;
+  for (const Vec2f& a : prof)
+    for (const Vec2f& b : prof) best = std::max(best, std::hypot(double(a.x()) + b.x(), double(a.y()) - b.y()));
+  return best;
+}
+
+nlohmann::json glasswareModelsInfo() {
+  nlohmann::json info = nlohmann::json::object();
+  int classId = 1;
+  for (const GlasswareInfo& g : glasswareCatalogue()) {
+    float rMax = 0.0f, yMin = 1e9f, yMax = -1e9f;
+    for (const Vec2f& p : g.profile) {
+      rMax = std::max(rMax, p.x());
+      yMin = std::min(yMin, p.y());
+      yMax = std::max(yMax, p.y());
+    }
+    info[g.name] = {{"class_id", classId++},
+                    {"diameter_m", profileDiameter(g.profile)},
+                    {"min_m", {-rMax, yMin, -rMax}},
+                    {"size_m", {2 * rMax, yMax - yMin, 2 * rMax}},
+                    {"volume_m3", profileVolume(g.profile)},
+                    {"wall_m", g.wall},
+                    {"symmetries_continuous", {{{"axis", {0, 1, 0}}, {"offset_m", {0, 0, 0}}}}}};
+  }
+  return info;
+}
+
 const std::vector<GlasswareInfo>& glasswareCatalogue() {
   static const std::vector<GlasswareInfo> catalogue{wineCup(), tallCup(), glassJar(), champagneFlute(), bottle()};
   return catalogue;

@@ -3,11 +3,14 @@
 #include <prolit/core/error.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
+#include <prolit/scenes/mesh_export.h>
 #include <prolit/scenes/shapes.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <numeric>
 
 namespace prolit {
 namespace {
@@ -86,6 +89,97 @@ TEST(GlasswareCatalogue, BottleCapIsClosedAndCoversTheNeck) {
   const MeshData cap = makeBottleCap(64);
   EXPECT_EQ(validateMesh(cap).openEdges, 0u);
   EXPECT_GT(signedVolume(cap), 0.0);
+}
+
+}  // namespace
+}  // namespace prolit
+
+namespace prolit {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(GlasswareExport, PlyAndGlbReadBackByAssimpAndTinygltfAreTheSameClosedMesh) {
+  const fs::path dir = fs::temp_directory_path() / "prolit_glassware_export";
+  fs::remove_all(dir);
+  const MeshData mesh = makeGlassware("glass_jar", 64);
+  MaterialDesc glass;
+  glass.type = MaterialType::Dielectric;
+  glass.ior = 1.52f;
+  writePly((dir / "jar.ply").string(), mesh);
+  writeGlb((dir / "jar.glb").string(), mesh, glass, 0.003f);
+  const MeshData ply = loadMeshFile((dir / "jar.ply").string());  // assimp's PLY reader
+  EXPECT_EQ(ply.triangleCount(), mesh.triangleCount());
+  EXPECT_NEAR(signedVolume(ply), signedVolume(mesh), 1e-9);
+  SceneDesc scene;
+  importGltf((dir / "jar.glb").string(), scene, Mat4f::Identity());  // tinygltf's reader
+  ASSERT_EQ(scene.meshes.size(), 1u);
+  EXPECT_EQ(scene.meshes[0].positions, mesh.positions);
+  EXPECT_EQ(scene.meshes[0].indices, mesh.indices);
+  ASSERT_EQ(scene.materials.size(), 1u);
+  EXPECT_EQ(scene.materials[0].type, MaterialType::Dielectric);
+  EXPECT_FLOAT_EQ(scene.materials[0].ior, 1.52f);
+  EXPECT_FALSE(scene.materials[0].thinWalled);  // volume thickness > 0: a solid glass body
+  EXPECT_FALSE(fs::exists(dir / "jar.ply.partial"));
+  fs::remove_all(dir);
+}
+
+TEST(GlasswareExport, PointCloudLiesOnTheSurfaceAndIsUniformInArea) {
+  const MeshData mesh = makeGlassware("tall_cup", 48);
+  const auto points = samplePointCloud(mesh, 20000, 5);
+  ASSERT_EQ(points.size(), 20000u);
+  // Every point lies on some triangle (brute force on a subset).
+  for (size_t i = 0; i < points.size(); i += 97) {
+    double best = 1e9;
+    for (size_t t = 0; t < mesh.triangleCount(); ++t) {
+      const Vec3d a = mesh.positions[mesh.indices[3 * t]].cast<double>(), b = mesh.positions[mesh.indices[3 * t + 1]].cast<double>(),
+                  c = mesh.positions[mesh.indices[3 * t + 2]].cast<double>();
+      const Vec3d n = (b - a).cross(c - a).normalized(), p = points[i].position.cast<double>();
+      const double d = std::abs((p - a).dot(n));
+      // Inside test by barycentric signs.
+      const Vec3d q = p - d * n * ((p - a).dot(n) > 0 ? 1 : -1);
+      const double s1 = (b - a).cross(q - a).dot(n), s2 = (c - b).cross(q - b).dot(n), s3 = (a - c).cross(q - c).dot(n);
+      if (s1 >= -1e-12 && s2 >= -1e-12 && s3 >= -1e-12) best = std::min(best, d);
+    }
+    ASSERT_LT(best, 1e-6) << "point " << i;
+  }
+  // Counts per height band follow the surface area per band (chi-square, 10 bands).
+  const int bands = 10;
+  std::vector<double> area(bands, 0.0), count(bands, 0.0);
+  const float height = glassware("tall_cup").height;
+  for (size_t t = 0; t < mesh.triangleCount(); ++t) {
+    const Vec3f a = mesh.positions[mesh.indices[3 * t]], b = mesh.positions[mesh.indices[3 * t + 1]], c = mesh.positions[mesh.indices[3 * t + 2]];
+    // Split each triangle's area by sub-sampling its barycentric grid.
+    const double ta = 0.5 * (b - a).cross(c - a).norm();
+    const int k = 8;
+    for (int i = 0; i < k; ++i)
+      for (int j = 0; j < k - i; ++j) {
+        const Vec3f p = a + (i + 1.0f / 3) / k * (b - a) + (j + 1.0f / 3) / k * (c - a);
+        area[std::min(bands - 1, int(p.y() / height * bands))] += ta / (k * (k + 1) / 2.0);
+      }
+  }
+  for (const auto& p : points) count[std::min(bands - 1, int(p.position.y() / height * bands))] += 1;
+  const double total = std::accumulate(area.begin(), area.end(), 0.0);
+  double chi = 0;
+  for (int b = 0; b < bands; ++b) {
+    const double e = area[b] / total * points.size();
+    chi += (count[b] - e) * (count[b] - e) / e;
+  }
+  EXPECT_LT(chi, 33.7);  // chi-square, 9 dof, p = 1e-4 (band areas carry a small sub-sampling error)
+}
+
+TEST(GlasswareExport, ModelsInfoDiameterMatchesBruteForceOverMeshVertices) {
+  const nlohmann::json info = glasswareModelsInfo();
+  for (const GlasswareInfo& g : glasswareCatalogue()) {
+    const MeshData m = makeGlassware(g.name, 16);  // even segment count: opposite vertices exist
+    double best = 0;
+    for (const Vec3f& a : m.positions)
+      for (const Vec3f& b : m.positions) best = std::max(best, double((a - b).norm()));
+    EXPECT_NEAR(info[g.name]["diameter_m"].get<double>(), best, 1e-6) << g.name;
+    EXPECT_EQ(info[g.name]["symmetries_continuous"][0]["axis"], nlohmann::json({0, 1, 0}));
+  }
+  EXPECT_EQ(info["wine_cup"]["class_id"], 1);
+  EXPECT_EQ(info["bottle"]["class_id"], 5);
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 // 6.6 x 14.5 x 6.6 without its cap (15.8 cm tall with the cap, a separate opaque mesh).
 #include <prolit/scenes/scene_desc.h>
 
+#include <nlohmann/json.hpp>
+
 #include <string>
 #include <vector>
 
@@ -33,6 +35,15 @@ MeshData makeBottleCap(int segments = 128);
 /// floor). The inner surface is the outer one offset inwards by `wall` (along the profile normal),
 /// the rim is a half-round of diameter `wall`, and the cavity floor is flat.
 std::vector<Vec2f> vesselProfile(const std::vector<Vec2f>& outer, size_t cavityStart, float wall);
+
+/// Diameter (largest distance between two points) of the revolved profile, metres: the BOP
+/// models_info "diameter". Exact for the surface of revolution and for any even segment count.
+double profileDiameter(const std::vector<Vec2f>& profile);
+
+/// models_info for the catalogue (metres): per class name its class_id (catalogue order from 1),
+/// diameter_m, min_m, size_m, volume_m3 (of the solid of revolution), wall_m and the continuous
+/// symmetry about +y through the origin (BOP symmetries_continuous form).
+nlohmann::json glasswareModelsInfo();
 
 /// Volume of the solid of revolution of a closed profile (Pappus, exact for the polyline).
 double profileVolume(const std::vector<Vec2f>& profile);
