@@ -87,6 +87,45 @@ TEST_P(Furnace, GlassSphereInUniformEnvironmentRendersTheEnvironment) {
   EXPECT_EQ(img.stats.invalidSamples, 0u);
 }
 
+// A hollow glass shell (outer r 0.1, inner 0.09) filled with water that overlaps the wall by
+// 0.5 mm, glass with the higher priority: rays see air->glass, glass->water, water->glass,
+// glass->air. The radiance scalings (n_i/n_t)^2 only cancel if every interface uses the right pair
+// of indices, so a wrong nested-media decision shows up as a non-furnace image.
+TEST_P(Furnace, LiquidInGlassShellConservesRadiance) {
+  SceneDesc s;
+  MeshData shell = makeSphere(0.1f, 48);
+  const MeshData inner = makeSphere(0.09f, 48);
+  const uint32_t base = uint32_t(shell.positions.size());
+  for (size_t i = 0; i < inner.positions.size(); ++i) {
+    shell.positions.push_back(inner.positions[i]);
+    shell.normals.push_back(-inner.normals[i]);  // the cavity's surface faces inwards
+    shell.uvs.push_back(inner.uvs[i]);
+  }
+  for (size_t t = 0; t < inner.indices.size(); t += 3)
+    shell.indices.insert(shell.indices.end(), {base + inner.indices[t], base + inner.indices[t + 2], base + inner.indices[t + 1]});
+  MaterialDesc g = glass(1.5f);
+  g.mediumPriority = 2;
+  MaterialDesc water = glass(1.33f);
+  water.name = "water";
+  water.mediumPriority = 1;
+  addObject(s, shell, addMaterial(s, g), Mat4f::Identity(), 1);
+  addObject(s, makeSphere(0.0905f, 48), addMaterial(s, water), Mat4f::Identity(), 2);
+  s.environment.color = Rgb(0.5f, 0.25f, 1.0f);
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  const LightFieldRig rig = rigLookingDownZ(1, 1, 40, 40, 30, Vec3d(0, 0, 0.5));
+  RenderSettings st;
+  st.integrator = GetParam();
+  st.spp = 4;
+  st.maxDepth = 64;
+  const LightFieldImage img = renderLightField(scene, rig, st);
+  double worst = 0;
+  for (size_t i = 0; i < img.views[0].size(); i += 3)
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(img.views[0][i + c]) - s.environment.color[c]));
+  EXPECT_LT(worst, 3e-3);
+  EXPECT_EQ(img.labels[0].instanceId[20 * 40 + 20], s.objects[0].instanceId);  // the shell is seen first
+}
+
 INSTANTIATE_TEST_SUITE_P(BothIntegrators, Furnace, ::testing::Values(IntegratorType::Specular, IntegratorType::Path));
 
 TEST(Absorption, SlabTransmittanceMatchesBeerLambertWithInterreflections) {
