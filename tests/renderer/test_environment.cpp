@@ -1,5 +1,6 @@
 // Environment maps: the importance-sampling density is normalised and matches the sampled
 // directions (chi-square), and a diffuse surface under a map receives the analytic irradiance.
+#include "stats.h"
 #include "test_scenes.h"
 
 #include <prolit/core/rng.h>
@@ -81,16 +82,9 @@ TEST(EnvironmentMap, SampledDirectionsFollowThePdf) {
         }
       expected[yi * aBins + ai] = n * acc / (sub * sub) * (2.0 / yBins) * (2 * std::numbers::pi / aBins);
     }
-  double chi = 0;
-  int dof = -1;
-  for (size_t i = 0; i < observed.size(); ++i)
-    if (expected[i] >= 5) {
-      chi += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
-      ++dof;
-    }
-  // Wilson-Hilferty upper 1e-4 quantile.
-  const double k = dof, zq = 3.719, a = 1 - 2 / (9 * k) + zq * std::sqrt(2 / (9 * k));
-  EXPECT_LT(chi, k * a * a * a) << "dof " << dof;
+  int dof;
+  const double chi = chiSquare(observed, expected, dof);
+  EXPECT_LT(chi, chiSquareCritical(dof)) << "dof " << dof;
 }
 
 TEST(EnvironmentMap, DiffusePlaneReceivesTheAnalyticIrradiance) {

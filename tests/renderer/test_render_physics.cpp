@@ -80,9 +80,7 @@ TEST_P(Furnace, GlassSphereInUniformEnvironmentRendersTheEnvironment) {
   int glassPixels = 0;
   for (uint8_t seg : img.labels[0].segmentation) glassPixels += seg != 0;
   EXPECT_GT(glassPixels, 400);  // the sphere covers a good part of the view
-  double worst = 0;
-  for (size_t i = 0; i < img.views[0].size(); i += 3)
-    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(img.views[0][i + c]) - s.environment.color[c]));
+  const double worst = maxDeviation(img.views[0], s.environment.color);
   EXPECT_LT(worst, 2e-3) << "a lossless glass sphere must neither create nor destroy radiance";
   EXPECT_EQ(img.stats.invalidSamples, 0u);
 }
@@ -119,9 +117,7 @@ TEST_P(Furnace, LiquidInGlassShellConservesRadiance) {
   st.spp = 4;
   st.maxDepth = 64;
   const LightFieldImage img = renderLightField(scene, rig, st);
-  double worst = 0;
-  for (size_t i = 0; i < img.views[0].size(); i += 3)
-    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(img.views[0][i + c]) - s.environment.color[c]));
+  const double worst = maxDeviation(img.views[0], s.environment.color);
   EXPECT_LT(worst, 3e-3);
   EXPECT_EQ(img.labels[0].instanceId[20 * 40 + 20], s.objects[0].instanceId);  // the shell is seen first
 }

@@ -63,4 +63,12 @@ inline TextureData smoothTexture(int size) {
   return t;
 }
 
+/// Largest per-channel difference between a linear RGB image and a constant colour.
+inline double maxDeviation(const std::vector<float>& rgb, const Rgb& c) {
+  double worst = 0;
+  for (size_t i = 0; i < rgb.size(); i += 3)
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(double(rgb[i + k]) - c[k]));
+  return worst;
+}
+
 }  // namespace prolit::testing

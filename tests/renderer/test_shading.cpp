@@ -2,6 +2,8 @@
 #include <prolit/core/rng.h>
 #include <prolit/renderer/shading.h>
 
+#include "stats.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +11,9 @@
 
 namespace prolit {
 namespace {
+
+using prolit::testing::chiSquare;
+using prolit::testing::chiSquareCritical;
 
 // Independent truth: Fresnel amplitude transmission coefficients (Hecht, Optics, eq. 4.44-4.45),
 // T = (n2 cos t / n1 cos i) * t^2, averaged over the two polarisations.
@@ -62,34 +67,6 @@ TEST(Dielectric, RefractionObeysSnellsLaw) {
     EXPECT_LT(t.z(), 0.0f);
     EXPECT_NEAR(t.norm(), 1.0f, 1e-6f);
   }
-}
-
-// Chi-square statistic for observed vs expected counts; cells with expectation < 5 are pooled.
-double chiSquare(const std::vector<double>& observed, const std::vector<double>& expected, int& dof) {
-  double chi = 0, pooledO = 0, pooledE = 0;
-  dof = -1;
-  for (size_t i = 0; i < observed.size(); ++i) {
-    if (expected[i] < 5) {
-      pooledO += observed[i];
-      pooledE += expected[i];
-      continue;
-    }
-    chi += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
-    ++dof;
-  }
-  if (pooledE >= 5) {
-    chi += (pooledO - pooledE) * (pooledO - pooledE) / pooledE;
-    ++dof;
-  }
-  return chi;
-}
-
-// Upper critical value of chi-square at significance 1e-4 (Wilson-Hilferty approximation).
-double chiSquareCritical(int dof) {
-  const double z = 3.719;  // one-sided normal quantile for 1e-4
-  const double k = dof;
-  const double a = 1.0 - 2.0 / (9 * k) + z * std::sqrt(2.0 / (9 * k));
-  return k * a * a * a;
 }
 
 TEST(DielectricSampling, ChiSquareOfReflectRefractFrequenciesMatchesFresnel) {
