@@ -68,8 +68,9 @@ CompiledScene::CompiledScene(const SceneDesc& desc, int threads) {
   environment_ = std::make_unique<EnvironmentLight>(desc.environment, envMap);
 
   for (const MeshData& md : desc.meshes) {
-    const MeshReport report = validateMesh(md);
-    (void)report;
+    // Embree trusts its buffers: out-of-range indices or NaN vertices must never reach it, whoever
+    // built the SceneDesc (loaders validate too; generated scenes may not).
+    validateMesh(md);
     Mesh mesh;
     mesh.scene = rtcNewScene(device_);
     rtcSetSceneBuildQuality(mesh.scene, RTC_BUILD_QUALITY_HIGH);

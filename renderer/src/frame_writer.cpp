@@ -91,9 +91,6 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
   j["views"] = views;
 
   const Mat4d cameraFromWorld = rig.worldFromCamera().inverse();
-  const ViewLabels* centre = nullptr;
-  for (const ViewLabels& l : image.labels)
-    if (l.view == rig.centreView()) centre = &l;
   json objects = json::array();
   for (const ObjectDesc& o : scene.objects) {
     const MeshData& mesh = scene.meshes[o.mesh];
@@ -158,7 +155,6 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
                       {"map", scene.environment.texture >= 0 ? json(scene.textures[scene.environment.texture].source) : json(nullptr)},
                       {"intensity", scene.environment.intensity},
                       {"rotation_deg", scene.environment.rotationDeg}};
-  (void)centre;
   return j;
 }
 

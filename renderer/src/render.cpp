@@ -50,7 +50,6 @@ struct ViewCamera {
 struct Scratch {
   std::vector<Vec3f> origins, dirs;
   std::vector<SurfaceHit> hits;
-  std::vector<Vec2f> subpixel;
 };
 
 struct ScopedFlushDenormals {
@@ -142,15 +141,14 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           s.origins.assign(count, cam.origin);
           s.dirs.resize(count);
           s.hits.resize(count);
-          s.subpixel.resize(count);
           size_t k = 0;
           for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
               for (int i = 0; i < spp; ++i, ++k) {
                 // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
                 Sampler rng(settings.seed, v, x, y, uint32_t(i));
-                s.subpixel[k] = rng.next2D();
-                s.dirs[k] = cam.direction(float(x) - 0.5f + s.subpixel[k].x(), float(y) - 0.5f + s.subpixel[k].y());
+                const Vec2f sub = rng.next2D();
+                s.dirs[k] = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
               }
             }
           scene.intersectCoherent(s.origins.data(), s.dirs.data(), int(count), kMaskAll, s.hits.data());

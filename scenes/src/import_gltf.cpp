@@ -5,6 +5,7 @@
 // the uv origin at the top-left of the image, which is our row-0-top texture convention.
 // Accessors are read with explicit bounds checks instead of trusting the file, and every mesh
 // goes through validateMesh, so bad indices and NaN/Inf data end as prolit::Error.
+#include <prolit/core/color.h>
 #include <prolit/core/error.h>
 #include <prolit/scenes/import.h>
 
@@ -461,10 +462,6 @@ std::string decodeUri(const std::string& uri) {
   return out;
 }
 
-/// IEC 61966-2-1 sRGB decoding. Same curve as texture_io.cpp's, which decodes files read
-/// through OIIO; here we decode the pixels tinygltf has already unpacked.
-float srgbToLinear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
-
 TextureData GltfImporter::convertImage(int imageIndex) {
   const tinygltf::Image& image = model_.images[size_t(imageIndex)];
   const bool external = !image.uri.empty() && image.uri.rfind("data:", 0) != 0;
@@ -487,7 +484,7 @@ TextureData GltfImporter::convertImage(int imageIndex) {
          pixels * size_t(image.component) * size_t(bytesPerChannel));
 
   float lut8[256];
-  for (int i = 0; i < 256; ++i) lut8[i] = srgbToLinear(float(i) / 255.0f);
+  for (int i = 0; i < 256; ++i) lut8[i] = linearFromSrgb(float(i) / 255.0f);
   TextureData tex;
   tex.source = where;
   tex.width = image.width;
@@ -498,7 +495,7 @@ TextureData GltfImporter::convertImage(int imageIndex) {
       // Grey (+ alpha) replicates channel 0; alpha is dropped.
       const size_t at = (i * size_t(image.component) + size_t(image.component >= 3 ? c : 0)) * size_t(bytesPerChannel);
       tex.rgb[i * 3 + size_t(c)] =
-          bytesPerChannel == 1 ? lut8[image.image[at]] : srgbToLinear(load<uint16_t>(&image.image[at]) / 65535.0f);
+          bytesPerChannel == 1 ? lut8[image.image[at]] : linearFromSrgb(load<uint16_t>(&image.image[at]) / 65535.0f);
     }
   return tex;
 }

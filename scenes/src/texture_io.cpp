@@ -1,3 +1,4 @@
+#include <prolit/core/color.h>
 #include <prolit/core/error.h>
 #include <prolit/scenes/import.h>
 
@@ -8,12 +9,6 @@
 #include <vector>
 
 namespace prolit {
-namespace {
-
-/// IEC 61966-2-1 sRGB decoding (the exact piecewise curve, not a 2.2 power).
-float srgbToLinear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
-
-}  // namespace
 
 TextureData loadTexture(const std::string& path, bool srgb) {
   if (!std::filesystem::exists(path)) fail(path, "image file not found");
@@ -45,7 +40,7 @@ TextureData loadTexture(const std::string& path, bool srgb) {
       const float v = pixels[i * channels + (channels >= 3 ? c : 0)];
       if (!std::isfinite(v))
         fail(path, "pixel ({}, {}) channel {} is NaN/Inf", i % spec.width, i / spec.width, channels >= 3 ? c : 0);
-      tex.rgb[i * 3 + c] = decode ? srgbToLinear(v) : v;
+      tex.rgb[i * 3 + c] = decode ? linearFromSrgb(v) : v;
     }
   }
   return tex;

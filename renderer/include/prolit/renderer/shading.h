@@ -2,6 +2,7 @@
 // Scattering maths used in the ray loop: Fresnel, refraction, sampling warps, GGX. All functions
 // are pure, inline and allocation-free. Directions are unit vectors; `n` is the unit normal on the
 // side the light arrives from unless stated otherwise.
+#include <prolit/core/color.h>
 #include <prolit/core/math.h>
 
 #include <algorithm>
@@ -122,12 +123,5 @@ inline float powerHeuristic(float pdfA, float pdfB) {
   const float a = pdfA * pdfA, b = pdfB * pdfB;
   return a + b > 0.0f ? a / (a + b) : 0.0f;
 }
-
-inline float srgbFromLinear(float x) {
-  if (!(x > 0.0f)) return 0.0f;
-  if (x >= 1.0f) return 1.0f;
-  return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
-}
-inline float linearFromSrgb(float x) { return x <= 0.04045f ? x / 12.92f : std::pow((x + 0.055f) / 1.055f, 2.4f); }
 
 }  // namespace prolit
