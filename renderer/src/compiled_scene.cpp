@@ -69,8 +69,9 @@ CompiledScene::CompiledScene(const SceneDesc& desc, int threads) {
 
   for (const MeshData& md : desc.meshes) {
     // Embree trusts its buffers: out-of-range indices or NaN vertices must never reach it, whoever
-    // built the SceneDesc (loaders validate too; generated scenes may not).
-    validateMesh(md);
+    // built the SceneDesc (loaders check too; generated scenes may not). Structure only: the
+    // edge analysis is the loader's job.
+    checkMeshStructure(md);
     Mesh mesh;
     mesh.scene = rtcNewScene(device_);
     rtcSetSceneBuildQuality(mesh.scene, RTC_BUILD_QUALITY_HIGH);
@@ -115,10 +116,6 @@ CompiledScene::CompiledScene(const SceneDesc& desc, int threads) {
     setObjectTransform(int(i), od.worldFromObject);
   }
   commit();
-  RTCBounds b;
-  rtcGetSceneBounds(top_, &b);
-  const Vec3f lo(b.lower_x, b.lower_y, b.lower_z), hi(b.upper_x, b.upper_y, b.upper_z);
-  sceneRadius_ = std::max(1e-3f, 0.5f * (hi - lo).norm());
 }
 
 CompiledScene::~CompiledScene() {

@@ -50,6 +50,7 @@ struct ViewCamera {
 struct Scratch {
   std::vector<Vec3f> origins, dirs;
   std::vector<SurfaceHit> hits;
+  std::vector<Sampler> samplers;  // each sample's sampler, past its sub-pixel dimension
 };
 
 struct ScopedFlushDenormals {
@@ -141,12 +142,13 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           s.origins.assign(count, cam.origin);
           s.dirs.resize(count);
           s.hits.resize(count);
+          s.samplers.clear();  // keeps its capacity: no allocation after the first tiles
           size_t k = 0;
           for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
               for (int i = 0; i < spp; ++i, ++k) {
                 // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
-                Sampler rng(settings.seed, v, x, y, uint32_t(i));
+                Sampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(i));
                 const Vec2f sub = rng.next2D();
                 s.dirs[k] = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
               }
@@ -159,9 +161,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
             for (int x = x0; x < x1; ++x) {
               Rgb sum = Rgb::Zero();
               for (int i = 0; i < spp; ++i, ++k) {
-                Sampler rng(settings.seed, v, x, y, uint32_t(i));
-                rng.next2D();  // the sub-pixel position, already used for the primary ray
-                const Rgb L = detail::traceRadiance(scene, settings, cam.origin, s.dirs[k], &s.hits[k], rng, counters);
+                const Rgb L = detail::traceRadiance(scene, settings, cam.origin, s.dirs[k], &s.hits[k], s.samplers[k], counters);
                 if (allFinite(L) && (L >= 0.0f).all())
                   sum += L;
                 else

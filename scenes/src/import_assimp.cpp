@@ -218,7 +218,7 @@ MeshData loadMeshFile(const std::string& path) {
   if (!state.keepUvs) state.out.uvs.clear();
   state.out.name = std::filesystem::path(path).stem().string();
   state.out.source = path;
-  validateMesh(state.out);
+  checkMeshStructure(state.out);
   return std::move(state.out);
 }
 

@@ -366,7 +366,7 @@ int GltfImporter::meshFor(int meshIndex, int primitiveIndex) {
     data.indices.resize(data.positions.size());
     for (size_t i = 0; i < data.indices.size(); ++i) data.indices[i] = uint32_t(i);
   }
-  validateMesh(data);  // throws for bad indices, NaN/Inf and attribute count mismatches
+  checkMeshStructure(data);  // throws for bad indices, NaN/Inf and attribute count mismatches
   slot = int(scene_.meshes.size());
   scene_.meshes.push_back(std::move(data));
   return slot;

@@ -21,9 +21,9 @@ size_t firstNonFinite(const std::vector<Vec>& v) {
   return kNone;
 }
 
-/// Throws for the structural problems listed in import.h; the edge statistics below rely on them
-/// having been ruled out.
-void checkStructure(const MeshData& mesh) {
+}  // namespace
+
+void checkMeshStructure(const MeshData& mesh) {
   const std::string& where = mesh.source.empty() ? mesh.name : mesh.source;
   const size_t n = mesh.positions.size();
   if (n == 0 || mesh.indices.empty()) fail(where, "mesh is empty ({} vertices, {} indices)", n, mesh.indices.size());
@@ -40,6 +40,8 @@ void checkStructure(const MeshData& mesh) {
   if (const size_t bad = firstNonFinite(mesh.normals); bad != kNone) fail(where, "vertex {} has a NaN/Inf normal", bad);
   if (const size_t bad = firstNonFinite(mesh.uvs); bad != kNone) fail(where, "vertex {} has a NaN/Inf uv", bad);
 }
+
+namespace {
 
 /// Maps every vertex to the first vertex with the same position bits, so that seams where
 /// normals or uvs are split do not count as open edges. -0 and +0 are treated as equal.
@@ -78,7 +80,7 @@ bool zeroArea(const Vec3f& a, const Vec3f& b, const Vec3f& c) {
 }  // namespace
 
 MeshReport validateMesh(const MeshData& mesh) {
-  checkStructure(mesh);
+  checkMeshStructure(mesh);
   const std::vector<uint32_t> ids = weldedIds(mesh.positions);
   MeshReport report;
   std::vector<uint64_t> edges;

@@ -402,8 +402,10 @@ SceneDesc loadScene(const std::string& path) {
   }
   if (scene.objects.empty()) fail(path, "scene has no objects");
   finalizeScene(scene);
+  std::set<int> checked;  // glTF meshes can be shared by several objects
   for (const ObjectDesc& o : scene.objects) {
     if (scene.materials[o.material].type != MaterialType::Dielectric || scene.materials[o.material].thinWalled) continue;
+    if (!checked.insert(o.mesh).second) continue;
     const MeshReport report = validateMesh(scene.meshes[o.mesh]);
     if (report.openEdges > 0)
       fmt::print(stderr, "prolit: warning: {}: dielectric object '{}' is not closed ({} open edges); refraction through it is ill-defined\n",

@@ -88,8 +88,6 @@ class CompiledScene {
     return m.texture >= 0 ? Rgb(m.baseColor * sampleTexture(m.texture, uv)) : m.baseColor;
   }
   int objectCount() const { return static_cast<int>(objects_.size()); }
-  /// Bounding sphere radius of the whole scene (for offsets and directional lights).
-  float sceneRadius() const { return sceneRadius_; }
 
  private:
   struct Mesh {
@@ -115,7 +113,6 @@ class CompiledScene {
   std::vector<TextureData> textures_;
   std::vector<RenderLight> lights_;
   std::unique_ptr<EnvironmentLight> environment_;
-  float sceneRadius_ = 1.0f;
 };
 
 /// Offset for spawning a ray at p that leaves the surface with geometric normal ng towards the

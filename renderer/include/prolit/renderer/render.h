@@ -40,7 +40,6 @@ struct RenderSettings {
   bool labels = true;
   bool labelsAllViews = false;  ///< labels for all views (default: centre view only)
   int boundaryWidth = 2;        ///< px, see segmentation rule in labels.h
-  bool collectStats = true;
 };
 
 /// Per-view label images (pixel-centre ray; never averaged). Row-major, row 0 = top.

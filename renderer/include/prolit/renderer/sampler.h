@@ -53,7 +53,6 @@ class Sampler {
     const uint32_t i = nestedUniformScramble(index_, uint32_t(h));
     return toFloat(nestedUniformScramble(reverseBits(i), uint32_t(h >> 32)));
   }
-  int dimensionsUsed() const { return int(dimension_); }
 
   static uint32_t reverseBits(uint32_t v) {
     v = ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);

@@ -38,6 +38,11 @@ struct MeshReport {
 
 /// Throws prolit::Error (naming mesh.source) for an empty mesh, an index count not divisible by
 /// 3, indices out of range, NaN/Inf positions/normals/uvs, or attribute arrays of the wrong size.
+/// The cheap part of validateMesh: O(n), no edge analysis. Enough before handing buffers to Embree.
+void checkMeshStructure(const MeshData& mesh);
+
+/// checkMeshStructure, then edge statistics: throws prolit::Error (naming mesh.source) for an empty mesh, an index count not divisible by
+/// 3, indices out of range, NaN/Inf positions/normals/uvs, or attribute arrays of the wrong size.
 /// Returns edge statistics for the caller to warn about (e.g. open dielectric meshes).
 MeshReport validateMesh(const MeshData& mesh);
 
