@@ -34,6 +34,9 @@ void writeImage(const fs::path& path, int w, int h, int channels, OIIO::TypeDesc
   if (!out) fail(path.string(), "cannot create image writer: {}", OIIO::geterror());
   OIIO::ImageSpec spec(w, h, channels, type);
   if (path.extension() == ".exr") spec.attribute("compression", "zip");
+  // OpenEXR output stamps the current time unless DateTime is set; empty means "write none", so
+  // the same frame gives the same bytes on every run.
+  spec.attribute("DateTime", "");
   if (!out->open(path.string(), spec)) fail(path.string(), "cannot open for writing: {}", out->geterror());
   if (!out->write_image(type, data)) fail(path.string(), "write failed: {}", out->geterror());
   if (!out->close()) fail(path.string(), "close failed: {}", out->geterror());

@@ -33,6 +33,9 @@ check "labels written" test -f "$tmp/frame/labels/view_r2_c2_segmentation.png" -
 check "frame.json has 25 views" test "$(grep -c '"name": "view_r' "$tmp/frame/frame.json")" -eq 25
 check "frame.json names the cup's class" grep -q '"class": "wine_cup"' "$tmp/frame/frame.json"
 check "view size follows --width/--height" bash -c "oiiotool --info '$tmp/frame/view_r0_c0.png' | grep -qE '48 x +40'"
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/again" --width 48 --height 40 --spp 1 --exr --threads 1 >/dev/null 2>&1
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/frame_exr" --width 48 --height 40 --spp 1 --exr --threads 2 >/dev/null 2>&1
+check "same scene and seed give identical files on 1 and 2 threads (EXR included)" diff -r "$tmp/again" "$tmp/frame_exr"
 "$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/frame" --width 8 --height 8 --spp 1 >"$tmp/log2" 2>&1
 check "existing output folder is refused" test $? -ne 0
 check "existing output folder is kept" test -f "$tmp/frame/view_r0_c0.png"
