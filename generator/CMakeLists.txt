@@ -1,14 +1,14 @@
-# prolit::generator - sample generation: rigid-body physics for falling objects (Bullet, double
-# precision). Scenario sampling, rig tracking and dataset writing will join it.
+# prolit::generator - ProLIT samples: scenario files, randomisation, rigid-body physics for falling
+# objects (Bullet, double precision), flying motion and the tracking rig.
 find_path(BULLET_INCLUDE_DIR btBulletDynamicsCommon.h PATH_SUFFIXES bullet REQUIRED)
 foreach(lib BulletDynamics BulletCollision LinearMath)
   find_library(BULLET_${lib}_LIBRARY ${lib}-float64 REQUIRED)
   list(APPEND PROLIT_BULLET_LIBRARIES ${BULLET_${lib}_LIBRARY})
 endforeach()
-add_library(prolit_generator src/physics.cpp)
+add_library(prolit_generator src/physics.cpp src/scenario.cpp src/sampler.cpp src/contact_sheet.cpp)
 add_library(prolit::generator ALIAS prolit_generator)
 target_include_directories(prolit_generator PUBLIC include)
 target_include_directories(prolit_generator SYSTEM PRIVATE ${BULLET_INCLUDE_DIR})
 # The float64 build of Debian's Bullet: millimetre contacts on decimetre objects need doubles.
-target_compile_definitions(prolit_generator PRIVATE BT_USE_DOUBLE_PRECISION)
-target_link_libraries(prolit_generator PUBLIC prolit::core PRIVATE ${PROLIT_BULLET_LIBRARIES})
+set_source_files_properties(src/physics.cpp PROPERTIES COMPILE_DEFINITIONS BT_USE_DOUBLE_PRECISION)
+target_link_libraries(prolit_generator PUBLIC prolit::core prolit::scenes prolit::renderer PRIVATE ${PROLIT_BULLET_LIBRARIES} OpenImageIO::OpenImageIO)

@@ -2,6 +2,9 @@
 add_library(prolit_scenes
   src/scene_desc.cpp
   src/scene_json.cpp
+  src/json_read.cpp
+  src/environments.cpp
+  src/procedural_texture.cpp
   src/shapes.cpp
   src/glassware.cpp
   src/mesh_export.cpp

@@ -38,6 +38,8 @@ LightFieldRig makeRig(SceneDesc& scene, const RenderOptions& o);
 RenderSettings makeSettings(const RenderOptions& o);
 /// The bundled demo scene (scenes/demo/wine_cup.json in the source tree).
 std::string demoScenePath();
+/// The bundled ProLIT scenario (scenes/scenarios/prolit.json in the source tree).
+std::string defaultScenarioPath();
 
 void registerRender(CLI::App& app);
 void registerBench(CLI::App& app);

@@ -1,6 +1,8 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
+#include <prolit/generator/contact_sheet.h>
+#include <prolit/generator/sampler.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/scene_json.h>
 
@@ -13,6 +15,7 @@
 namespace prolit::cli {
 
 std::string demoScenePath() { return std::string(PROLIT_SOURCE_DIR) + "/scenes/demo/wine_cup.json"; }
+std::string defaultScenarioPath() { return std::string(PROLIT_SOURCE_DIR) + "/scenes/scenarios/prolit.json"; }
 
 void addRenderOptions(CLI::App& app, RenderOptions& o) {
   app.add_option("--integrator", o.integrator, "specular (dataset default: deterministic R/T splitting, direct light) or path (unbiased path tracer)")
@@ -109,8 +112,59 @@ struct RenderCommand {
   RenderOptions render;
   bool exr = false, allLabels = false, noLabels = false, overwrite = false;
   std::vector<int> debugPixel;
+  std::string scenario;
+  int64_t frame = 0;
+  int contactSheet = 0, sheetColumns = 4;
+
+  // One ProLIT sample (scenario, seed, frame) with its labels; the scenario's render block
+  // decides the image (only --threads, which never changes the output, applies).
+  void runScenario() {
+    if (!scene.empty()) fail("command line", "give a scene file or --scenario, not both");
+    if (out.empty()) fail("command line", "--out is required");
+    if (contactSheet > 0) return runContactSheet();
+    const FrameSampler sampler(loadScenario(scenario));
+    FrameSample sample = sampler.sample(render.seed, frame);
+    sample.settings.threads = render.threads;
+    sample.settings.labelsAllViews = allLabels;
+    sample.settings.labels = !noLabels;
+    const CompiledScene compiled(sample.scene, sample.settings.threads);
+    const LightFieldImage image = renderLightField(compiled, sample.rig, sample.settings);
+    FrameWriteOptions wo;
+    wo.exr = exr;
+    wo.overwrite = overwrite;
+    wo.labelledObjectsOnly = true;
+    wo.sample = sample.record;
+    writeFrame(out, sample.scene, sample.rig, image, sample.settings, wo);
+    fmt::print("sample seed {} frame {} ({}, {}{}): {} views in {:.2f} s\n", render.seed, frame, sample.record["environment"]["name"].get<std::string>(),
+               sample.record["motion"]["mode"].get<std::string>(), sample.inView ? "" : ", NOT all targets in view", sample.rig.viewCount(),
+               image.stats.seconds);
+    fmt::print("output: {}\n", std::filesystem::absolute(out).lexically_normal().string());
+  }
+
+  // Centre views of frames frame .. frame + contactSheet - 1 with labels drawn over them.
+  void runContactSheet() {
+    Scenario sc = loadScenario(scenario);
+    const FrameSampler sampler(sc);
+    if (std::filesystem::exists(out) && !overwrite) fail(out, "exists (use --overwrite)");
+    std::vector<SheetTile> tiles;
+    for (int i = 0; i < contactSheet; ++i) {
+      FrameSample sample = sampler.sample(render.seed, frame + i);
+      RigSpec one = sample.rig.spec();  // the centre view alone: same intrinsics, no offset
+      one.rows = one.cols = 1;
+      const LightFieldRig rig(one, sample.rig.worldFromCamera());
+      sample.settings.threads = render.threads;
+      const CompiledScene compiled(sample.scene, sample.settings.threads);
+      const LightFieldImage image = renderLightField(compiled, rig, sample.settings);
+      tiles.push_back(annotatedCentreView(image, rig, sample.scene));
+      fmt::print("frame {}: {} {}\n", frame + i, sample.record["environment"]["name"].get<std::string>(), sample.record["motion"]["mode"].get<std::string>());
+    }
+    writeContactSheet(out, tiles, sheetColumns);
+    fmt::print("contact sheet: {}\n", std::filesystem::absolute(out).lexically_normal().string());
+  }
 
   void run() {
+    if (!scenario.empty()) return runScenario();
+    if (scene.empty()) fail("command line", "give a scene file or --scenario FILE");
     SceneDesc desc = loadScene(scene);
     const LightFieldRig rig = makeRig(desc, render);
     RenderSettings settings = makeSettings(render);
@@ -128,7 +182,10 @@ struct RenderCommand {
     }
     if (out.empty()) fail("command line", "--out is required");
     const LightFieldImage image = renderLightField(compiled, rig, settings);
-    writeFrame(out, desc, rig, image, settings, FrameWriteOptions{exr, overwrite});
+    FrameWriteOptions wo;
+    wo.exr = exr;
+    wo.overwrite = overwrite;
+    writeFrame(out, desc, rig, image, settings, wo);
     const RenderStats& st = image.stats;
     fmt::print("rendered {} views of {}x{} at {} spp in {:.2f} s ({:.1f} Mrays/s)\n", rig.viewCount(), rig.spec().width,
                rig.spec().height, settings.spp, st.seconds, st.rays / st.seconds * 1e-6);
@@ -143,7 +200,14 @@ struct RenderCommand {
 void registerRender(CLI::App& app) {
   auto cmd = std::make_shared<RenderCommand>();
   CLI::App* sub = app.add_subcommand("render", "Render a scene into a light field (views + labels + frame.json).");
-  sub->add_option("scene", cmd->scene, "scene file: prolit JSON scene (.json) or glTF 2.0 (.gltf/.glb)")->required()->check(CLI::ExistingFile);
+  sub->add_option("scene", cmd->scene, "scene file: prolit JSON scene (.json) or glTF 2.0 (.gltf/.glb)")->check(CLI::ExistingFile);
+  sub->add_option("--scenario", cmd->scenario, "render one ProLIT sample of a scenario file (with --seed and --frame) instead of a scene")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--frame", cmd->frame, "scenario frame index (sample = f(scenario, seed, frame))")->check(CLI::NonNegativeNumber);
+  sub->add_option("--contact-sheet", cmd->contactSheet,
+                  "with --scenario: render the centre views of N frames from --frame on, with segmentation and pose axes, into the PNG --out")
+      ->check(CLI::Range(1, 1024));
+  sub->add_option("--sheet-columns", cmd->sheetColumns, "contact sheet columns")->check(CLI::Range(1, 64))->capture_default_str();
   sub->add_option("--out", cmd->out, "output folder (created atomically; must not exist unless --overwrite)");
   addRenderOptions(*sub, cmd->render);
   sub->add_flag("--exr", cmd->exr, "also write linear float EXR views");

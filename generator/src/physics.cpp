@@ -4,6 +4,8 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -197,7 +199,9 @@ DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings&
     auto compound = std::make_unique<btCompoundShape>(true, 0);
     std::vector<btScalar> masses;
     double totalVolume = 0.0;
-    for (const ConvexPiece& piece : latheCollisionPieces(b.profile, settings.sectors, settings.profileTolerance)) {
+    const std::vector<ConvexPiece> pieces =
+        b.pieces.empty() ? latheCollisionPieces(b.profile, b.sectors > 0 ? b.sectors : settings.sectors, settings.profileTolerance) : b.pieces;
+    for (const ConvexPiece& piece : pieces) {
       auto hull = std::make_unique<btConvexHullShape>();
       for (const Vec3d& p : piece.points) hull->addPoint(btVector3(p.x(), p.y(), p.z()), false);
       hull->recalcLocalAabb();
@@ -235,6 +239,11 @@ DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings&
     body->setCcdMotionThreshold(0.001);
     body->setCcdSweptSphereRadius(0.0008);
     body->setSleepingThresholds(btScalar(settings.restSpeed), btScalar(settings.restAngularSpeed));
+    // Air drag and rolling resistance, small enough not to change a fall visibly, let rolling
+    // bodies (bottles and cylinders on their side) come to rest instead of rocking for seconds.
+    body->setDamping(btScalar(settings.linearDamping), btScalar(settings.angularDamping));
+    body->setRollingFriction(btScalar(settings.rollingFriction));
+    body->setSpinningFriction(btScalar(settings.rollingFriction));
     world.addRigidBody(body.get());
     principals.push_back(principal);
     compounds.push_back(std::move(compound));
@@ -263,6 +272,10 @@ DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings&
     }
   }
   result.finalPoses = poses();
+  if (std::getenv("PROLIT_DEBUG_PHYSICS"))
+    for (size_t i = 0; i < rigid.size(); ++i)
+      std::fprintf(stderr, "body %zu: v %.4f m/s w %.4f rad/s y %.4f\n", i, rigid[i]->getLinearVelocity().length(),
+                   rigid[i]->getAngularVelocity().length(), rigid[i]->getWorldTransform().getOrigin().y());
   for (const auto& body : rigid) world.removeRigidBody(body.get());
   world.removeRigidBody(&support);
   return result;

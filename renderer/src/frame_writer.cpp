@@ -66,7 +66,8 @@ const char* lightTypeName(LightType t) {
 
 uint8_t encodeSrgb8(float linear) { return uint8_t(std::lround(srgbFromLinear(linear) * 255.0f)); }
 
-json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFieldImage& image, const RenderSettings& settings) {
+json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFieldImage& image, const RenderSettings& settings,
+               const FrameWriteOptions& options) {
   json j;
   j["format"] = "prolit-frame";
   j["format_version"] = 1;
@@ -95,7 +96,12 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
 
   const Mat4d cameraFromWorld = rig.worldFromCamera().inverse();
   json objects = json::array();
+  int background = 0;
   for (const ObjectDesc& o : scene.objects) {
+    if (options.labelledObjectsOnly && o.classId == 0) {
+      ++background;
+      continue;
+    }
     const MeshData& mesh = scene.meshes[o.mesh];
     Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
     for (const Vec3f& p : mesh.positions) {
@@ -149,6 +155,7 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
     objects.push_back(obj);
   }
   j["objects"] = objects;
+  if (options.labelledObjectsOnly) j["background_objects"] = background;
   json lights = json::array();
   for (const LightDesc& l : scene.lights)
     lights.push_back({{"name", l.name}, {"type", lightTypeName(l.type)}, {"intensity", rgbJson(l.intensity)},
@@ -158,6 +165,7 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
                       {"map", scene.environment.texture >= 0 ? json(scene.textures[scene.environment.texture].source) : json(nullptr)},
                       {"intensity", scene.environment.intensity},
                       {"rotation_deg", scene.environment.rotationDeg}};
+  if (!options.sample.is_null()) j["sample"] = options.sample;
   return j;
 }
 
@@ -194,7 +202,7 @@ void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFi
     }
     {
       std::ofstream f(tmp / "frame.json");
-      f << frameJson(scene, rig, image, settings).dump(2) << "\n";
+      f << frameJson(scene, rig, image, settings, options).dump(2) << "\n";
       if (!f) fail((tmp / "frame.json").string(), "write failed (disk full?)");
     }
     if (fs::exists(out)) fs::remove_all(out);

@@ -1,6 +1,7 @@
 #include <prolit/core/error.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
+#include <prolit/scenes/json_read.h>
 #include <prolit/scenes/scene_json.h>
 #include <prolit/scenes/shapes.h>
 
@@ -17,97 +18,7 @@ namespace prolit {
 namespace {
 
 namespace fs = std::filesystem;
-using json = nlohmann::json;
-
-// Context for semantic errors: the file and the JSON pointer of the value being read.
-struct Ctx {
-  std::string file;
-  std::string ptr;
-  Ctx at(const std::string& key) const { return {file, ptr + "/" + key}; }
-  Ctx at(size_t i) const { return {file, ptr + "/" + std::to_string(i)}; }
-  std::string where() const { return file + " at " + (ptr.empty() ? "/" : ptr); }
-};
-
-void checkKeys(const json& j, const Ctx& c, std::initializer_list<const char*> allowed) {
-  if (!j.is_object()) fail(c.where(), "expected an object");
-  std::set<std::string> ok(allowed.begin(), allowed.end());
-  for (auto it = j.begin(); it != j.end(); ++it)
-    if (!ok.count(it.key())) {
-      std::string list;
-      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-      fail(c.where(), "unknown key '{}' (allowed: {})", it.key(), list);
-    }
-}
-
-double number(const json& j, const Ctx& c) {
-  if (!j.is_number()) fail(c.where(), "expected a number");
-  const double v = j.get<double>();
-  if (!std::isfinite(v)) fail(c.where(), "value is not finite");
-  return v;
-}
-
-template <int N>
-Eigen::Matrix<double, N, 1> vec(const json& j, const Ctx& c) {
-  if (!j.is_array() || j.size() != N) fail(c.where(), "expected an array of {} numbers", N);
-  Eigen::Matrix<double, N, 1> v;
-  for (int i = 0; i < N; ++i) v[i] = number(j[i], c.at(i));
-  return v;
-}
-
-Rgb color(const json& j, const Ctx& c) {
-  if (j.is_number()) return Rgb::Constant(float(number(j, c)));
-  return vec<3>(j, c).cast<float>().array();
-}
-
-std::string string(const json& j, const Ctx& c) {
-  if (!j.is_string()) fail(c.where(), "expected a string");
-  return j.get<std::string>();
-}
-
-std::string resolvePath(const std::string& p, const Ctx& c) {
-  const fs::path base = fs::path(c.file).parent_path();
-  const fs::path full = fs::path(p).is_absolute() ? fs::path(p) : base / p;
-  if (!fs::exists(full)) fail(c.where(), "file '{}' not found", full.string());
-  return full.lexically_normal().string();
-}
-
-Mat4d matrixRowMajor(const json& j, const Ctx& c) {
-  if (!j.is_array() || j.size() != 4) fail(c.where(), "expected a 4x4 row-major matrix (array of 4 rows)");
-  Mat4d m;
-  for (int r = 0; r < 4; ++r) m.row(r) = vec<4>(j[r], c.at(r)).transpose();
-  return m;
-}
-
-// {"translation":[x,y,z], "rotation_axis_angle_deg":[ax,ay,az,deg] | "rotation_quat_xyzw":[...],
-//  "scale": s | [sx,sy,sz]} or {"matrix": 4x4 row-major}.
-Mat4d transform(const json& j, const Ctx& c) {
-  checkKeys(j, c, {"translation", "rotation_axis_angle_deg", "rotation_quat_xyzw", "scale", "matrix"});
-  if (j.contains("matrix")) {
-    if (j.size() != 1) fail(c.where(), "'matrix' excludes translation/rotation/scale");
-    return matrixRowMajor(j["matrix"], c.at("matrix"));
-  }
-  Eigen::Affine3d t = Eigen::Affine3d::Identity();
-  if (j.contains("translation")) t.translate(vec<3>(j["translation"], c.at("translation")));
-  if (j.contains("rotation_axis_angle_deg") && j.contains("rotation_quat_xyzw"))
-    fail(c.where(), "give one rotation, not both");
-  if (j.contains("rotation_axis_angle_deg")) {
-    const Vec4d a = vec<4>(j["rotation_axis_angle_deg"], c.at("rotation_axis_angle_deg"));
-    if (a.head<3>().norm() < 1e-12) fail(c.at("rotation_axis_angle_deg").where(), "rotation axis is zero");
-    t.rotate(Eigen::AngleAxisd(a[3] * std::numbers::pi / 180.0, a.head<3>().normalized()));
-  }
-  if (j.contains("rotation_quat_xyzw")) {
-    const Vec4d q = vec<4>(j["rotation_quat_xyzw"], c.at("rotation_quat_xyzw"));
-    if (q.norm() < 1e-12) fail(c.at("rotation_quat_xyzw").where(), "quaternion is zero");
-    t.rotate(Quatd(q[3], q[0], q[1], q[2]).normalized());
-  }
-  if (j.contains("scale")) {
-    const json& s = j["scale"];
-    const Vec3d sc = s.is_number() ? Vec3d::Constant(number(s, c.at("scale"))) : vec<3>(s, c.at("scale"));
-    if ((sc.array() == 0.0).any()) fail(c.at("scale").where(), "scale must not be zero");
-    t.scale(sc);
-  }
-  return t.matrix();
-}
+using namespace json_read;
 
 class SceneReader {
  public:
@@ -358,19 +269,6 @@ class SceneReader {
   std::map<std::string, int> textures_, materials_;
 };
 
-std::string lineColumn(const std::string& text, size_t byte) {
-  size_t line = 1, col = 1;
-  for (size_t i = 0; i < std::min(byte, text.size()); ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      col = 1;
-    } else {
-      ++col;
-    }
-  }
-  return "line " + std::to_string(line) + ", column " + std::to_string(col);
-}
-
 }  // namespace
 
 SceneDesc loadScene(const std::string& path) {
@@ -382,17 +280,7 @@ SceneDesc loadScene(const std::string& path) {
     importGltf(path, scene, Mat4f::Identity());
     scene.rig.resolve(path);
   } else {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) fail(path, "cannot open scene file");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    const std::string text = ss.str();
-    json root;
-    try {
-      root = json::parse(text);
-    } catch (const json::parse_error& e) {
-      fail(path, "malformed JSON at {}: {}", lineColumn(text, e.byte == 0 ? 0 : e.byte - 1), e.what());
-    }
+    const json root = parseFile(path);
     try {
       SceneReader(scene, path).read(root);
     } catch (const json::exception& e) {  // e.g. at() on a missing key or a bool of the wrong type

@@ -33,7 +33,9 @@ std::vector<std::array<Vec2d, 3>> profileTriangles(const std::vector<Vec2f>& pro
 std::vector<ConvexPiece> latheCollisionPieces(const std::vector<Vec2f>& profile, int sectors, double tolerance = 0.0);
 
 struct DropBody {
-  std::vector<Vec2f> profile;  ///< closed profile (starts and ends on the axis)
+  std::vector<Vec2f> profile;  ///< closed profile (starts and ends on the axis); ignored when `pieces` is set
+  std::vector<ConvexPiece> pieces;  ///< explicit collision shape (object frame), e.g. the hull of a user mesh
+  int sectors = 0;             ///< collision sectors for this body's profile (0 = DropSettings::sectors)
   double mass = 0.2;           ///< kg
   Mat4d worldFromObject = Mat4d::Identity();  ///< initial pose (rigid)
   Vec3d linearVelocity = Vec3d::Zero();       ///< m/s
@@ -50,6 +52,8 @@ struct DropSettings {
   int sectors = 24;                          ///< collision-shape sectors per body (chord error 0.9% of r)
   double profileTolerance = 2e-4;            ///< m, profile simplification for the collision shape
   double friction = 0.6, restitution = 0.1;  ///< glass on wood, roughly
+  double linearDamping = 0.02, angularDamping = 0.2;  ///< per second (Bullet's damping factors)
+  double rollingFriction = 0.01;  ///< Bullet rolling/spinning friction: rolling bodies stop within ~1 s
   int captureEvery = 0;                      ///< > 0: record poses every this many steps (the fall)
 };
 

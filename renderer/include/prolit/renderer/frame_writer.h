@@ -24,11 +24,15 @@ namespace prolit {
 struct FrameWriteOptions {
   bool exr = false;        ///< also write linear EXR views
   bool overwrite = false;  ///< replace an existing output folder
+  /// List only labelled objects (class id > 0) under "objects"; background geometry is counted in
+  /// "background_objects". Environments have hundreds of background pieces nobody needs poses of.
+  bool labelledObjectsOnly = false;
+  nlohmann::json sample;  ///< written as frame.json "sample" when not null (scenario, seed, sampled values)
 };
 
 /// The frame.json document for a rendered frame.
 nlohmann::json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFieldImage& image,
-                         const RenderSettings& settings);
+                         const RenderSettings& settings, const FrameWriteOptions& options = {});
 
 /// Writes the frame to `outDir`. Throws prolit::Error naming the path on any I/O failure; the
 /// output folder then does not exist (or is unchanged when it existed).

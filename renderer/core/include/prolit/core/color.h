@@ -13,3 +13,20 @@ inline float srgbFromLinear(float x) {
 inline float linearFromSrgb(float x) { return x <= 0.04045f ? x / 12.92f : std::pow((x + 0.055f) / 1.055f, 2.4f); }
 
 }  // namespace prolit
+
+#include <prolit/core/math.h>
+
+namespace prolit {
+
+/// CIE 1931 2-degree colour matching functions at wavelength `nm`, the multi-lobe Gaussian fit of
+/// Wyman, Sloan and Shirley (JCGT 2013), accurate to about 1% of the tabulated functions.
+Vec3d cieXyzMatching(double nm);
+
+/// CIE xy chromaticity of a black body (Planck's law) at `kelvin`, integrated over 360-830 nm.
+Vec2d blackbodyChromaticity(double kelvin);
+
+/// Linear sRGB (Rec. 709 primaries, D65) colour of a black body at `kelvin`, scaled to luminance
+/// Y = 1; negative components (outside the gamut, below ~1000 K) are clamped to 0.
+Rgb rgbFromTemperature(double kelvin);
+
+}  // namespace prolit

@@ -1,0 +1,65 @@
+#pragma once
+// FrameSampler: turns (scenario, seed, frame index) into a render-ready ProLIT sample - the scene
+// (environment, glass objects with sampled materials and optional liquid, distractors, lights,
+// sky), the tracking light-field rig and the render settings - as a pure function of the three.
+//
+// Frames come in sequences of Scenario::framesPerSequence: frame k belongs to sequence
+// k / framesPerSequence, and everything but the motion phase and the camera orbit is drawn per
+// sequence, from counter-based streams keyed by (seed, sequence, aspect), so changing one range
+// does not reshuffle the others. Flying objects follow smooth sums of sinusoids inside the flight
+// volume with constant-rate rotation; falling objects are simulated with Bullet from release to
+// rest and the sequence's frames are spread over that time (the last frame is at rest).
+//
+// Thread safety: sample() may be called from several threads; the per-sequence state (environment,
+// physics) is computed once and cached (a small LRU guarded by a mutex).
+#include <prolit/core/rig.h>
+#include <prolit/generator/physics.h>
+#include <prolit/generator/scenario.h>
+#include <prolit/renderer/render.h>
+#include <prolit/scenes/scene_desc.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+namespace prolit {
+
+struct FrameSample {
+  SceneDesc scene;  ///< finalized
+  LightFieldRig rig;
+  RenderSettings settings;   ///< the scenario's render block; seed derived from (seed, frame)
+  std::vector<int> targets;  ///< indices into scene.objects of the labelled (glass) objects
+  int sequence = 0, phase = 0;  ///< frame = sequence * framesPerSequence + phase
+  bool inView = false;       ///< every target's bounding box lies inside every view (with margin)
+  nlohmann::json record;     ///< every sampled value, for frame.json "sample"
+  double samplingSeconds = 0.0;  ///< this frame's scene assembly and rig placement
+  double sequenceSeconds = 0.0;  ///< environment build and motion (incl. physics) of the sequence; 0 when cached
+  double physicsSeconds = 0.0;   ///< the Bullet part of sequenceSeconds
+};
+
+/// The liquid filling a lathe vessel's cavity up to `fill` (0-1) of its height, as a closed
+/// (radius, height) profile that overlaps the glass by `overlap` metres (the glass must then win
+/// by medium priority). Throws prolit::Error if the profile has no cavity.
+std::vector<Vec2f> liquidProfile(const std::vector<Vec2f>& vesselProfile, double fill, double overlap = 5e-4);
+
+class FrameSampler {
+ public:
+  explicit FrameSampler(Scenario scenario);
+  ~FrameSampler();
+  FrameSample sample(uint64_t seed, int64_t frame) const;
+  const Scenario& scenario() const { return scenario_; }
+
+  struct Sequence;  // per-sequence state (opaque)
+
+ private:
+  std::shared_ptr<const Sequence> sequence(uint64_t seed, int64_t index) const;
+
+  Scenario scenario_;
+  mutable std::mutex mutex_;
+  mutable std::vector<std::pair<std::pair<uint64_t, int64_t>, std::shared_ptr<const Sequence>>> cache_;
+};
+
+}  // namespace prolit

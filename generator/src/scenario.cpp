@@ -1,0 +1,351 @@
+#include <prolit/core/error.h>
+#include <prolit/core/rng.h>
+#include <prolit/generator/scenario.h>
+#include <prolit/scenes/glassware.h>
+#include <prolit/scenes/json_read.h>
+
+#include <set>
+
+namespace prolit {
+namespace {
+
+using namespace json_read;
+
+// [min, max] or a single number; checked against [lo, hi].
+Range range(const json& j, const Ctx& c, double lo, double hi) {
+  Range r;
+  if (j.is_number()) {
+    r.min = r.max = number(j, c);
+  } else {
+    if (!j.is_array() || j.size() != 2) fail(c.where(), "expected [min, max] or a number");
+    r.min = number(j[0], c.at(0));
+    r.max = number(j[1], c.at(1));
+    if (r.min > r.max) fail(c.where(), "empty range: min {} > max {}", r.min, r.max);
+  }
+  if (r.min < lo || r.max > hi) fail(c.where(), "range [{}, {}] outside the allowed [{}, {}]", r.min, r.max, lo, hi);
+  return r;
+}
+
+IntRange intRange(const json& j, const Ctx& c, int lo, int hi) {
+  IntRange r;
+  if (j.is_number()) {
+    r.min = r.max = integer(j, c);
+  } else {
+    if (!j.is_array() || j.size() != 2) fail(c.where(), "expected [min, max] or an integer");
+    r.min = integer(j[0], c.at(0));
+    r.max = integer(j[1], c.at(1));
+    if (r.min > r.max) fail(c.where(), "empty range: min {} > max {}", r.min, r.max);
+  }
+  if (r.min < lo || r.max > hi) fail(c.where(), "range [{}, {}] outside the allowed [{}, {}]", r.min, r.max, lo, hi);
+  return r;
+}
+
+double probability(const json& j, const Ctx& c) {
+  const double p = number(j, c);
+  if (p < 0.0 || p > 1.0) fail(c.where(), "probability {} outside [0, 1]", p);
+  return p;
+}
+
+double positive(const json& j, const Ctx& c) {
+  const double v = number(j, c);
+  if (!(v > 0.0)) fail(c.where(), "must be > 0");
+  return v;
+}
+
+constexpr double kInf = 1e30;
+
+class ScenarioReader {
+ public:
+  explicit ScenarioReader(Scenario& s) : s_(s) {}
+
+  void read(const json& root) {
+    const Ctx c{s_.source, ""};
+    checkKeys(root, c, {"prolit_scenario", "description", "rig", "render", "sequence", "objects", "distractors", "environments",
+                        "environment", "lights", "motion", "camera"});
+    if (!root.contains("prolit_scenario")) fail(c.where(), "missing 'prolit_scenario': 1 (format version)");
+    if (root["prolit_scenario"] != 1) fail(c.at("prolit_scenario").where(), "unsupported format version (this build reads 1)");
+    if (root.contains("description")) s_.description = string(root["description"], c.at("description"));
+    if (root.contains("rig")) readRig(root["rig"], c.at("rig"));
+    s_.rig.resolve(c.at("rig").where());
+    if (root.contains("render")) readRender(root["render"], c.at("render"));
+    if (root.contains("sequence")) readSequence(root["sequence"], c.at("sequence"));
+    if (!root.contains("objects")) fail(c.where(), "missing 'objects'");
+    readObjects(root["objects"], c.at("objects"));
+    if (root.contains("distractors")) readDistractors(root["distractors"], c.at("distractors"));
+    if (!root.contains("environments")) fail(c.where(), "missing 'environments'");
+    readEnvironments(root["environments"], c.at("environments"));
+    if (root.contains("environment")) readEnvironmentRanges(root["environment"], c.at("environment"));
+    if (root.contains("lights")) readLights(root["lights"], c.at("lights"));
+    if (root.contains("motion")) readMotion(root["motion"], c.at("motion"));
+    if (root.contains("camera")) readCamera(root["camera"], c.at("camera"));
+  }
+
+ private:
+  void readRig(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"rows", "cols", "baseline", "width", "height", "hfov_deg"});
+    RigSpec& r = s_.rig;
+    if (j.contains("rows")) r.rows = integer(j["rows"], c.at("rows"));
+    if (j.contains("cols")) r.cols = integer(j["cols"], c.at("cols"));
+    if (j.contains("baseline")) r.baseline = number(j["baseline"], c.at("baseline"));
+    if (j.contains("width")) r.width = integer(j["width"], c.at("width"));
+    if (j.contains("height")) r.height = integer(j["height"], c.at("height"));
+    if (j.contains("hfov_deg")) r.hfovDeg = number(j["hfov_deg"], c.at("hfov_deg"));
+  }
+
+  void readRender(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"integrator", "spp", "max_depth", "split_depth", "boundary_width", "transparent_shadows"});
+    RenderSettings& r = s_.render;
+    if (j.contains("integrator")) {
+      const std::string i = string(j["integrator"], c.at("integrator"));
+      if (i != "specular" && i != "path") fail(c.at("integrator").where(), "must be specular or path");
+      r.integrator = i == "path" ? IntegratorType::Path : IntegratorType::Specular;
+    }
+    auto count = [&](const char* key, int& out, int lo, int hi) {
+      if (!j.contains(key)) return;
+      out = integer(j[key], c.at(key));
+      if (out < lo || out > hi) fail(c.at(key).where(), "{} outside [{}, {}]", out, lo, hi);
+    };
+    count("spp", r.spp, 1, 1 << 16);
+    count("max_depth", r.maxDepth, 1, 1024);
+    count("split_depth", r.splitDepth, 0, 8);
+    count("boundary_width", r.boundaryWidth, 0, 64);
+    if (j.contains("transparent_shadows")) r.transparentShadows = boolean(j["transparent_shadows"], c.at("transparent_shadows"));
+  }
+
+  void readSequence(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"frames", "frame_interval_s"});
+    if (j.contains("frames")) {
+      s_.framesPerSequence = integer(j["frames"], c.at("frames"));
+      if (s_.framesPerSequence < 1 || s_.framesPerSequence > 100000) fail(c.at("frames").where(), "must be in [1, 100000]");
+    }
+    if (j.contains("frame_interval_s")) s_.frameInterval = positive(j["frame_interval_s"], c.at("frame_interval_s"));
+  }
+
+  void readObjects(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"classes", "count", "glass", "liquid"});
+    if (!j.contains("classes")) fail(c.where(), "missing 'classes'");
+    const json& cl = j["classes"];
+    const Ctx cc = c.at("classes");
+    if (!cl.is_array() || cl.empty()) fail(cc.where(), "expected a non-empty array of class names or {{name, mesh, class_id}}");
+    std::set<std::string> names;
+    std::set<int> ids;
+    for (size_t i = 0; i < cl.size(); ++i) {
+      const Ctx ci = cc.at(i);
+      ObjectClassSpec o;
+      if (cl[i].is_string()) {
+        o.name = cl[i].get<std::string>();
+      } else {
+        checkKeys(cl[i], ci, {"name", "mesh", "class_id", "scale", "mass_kg"});
+        if (!cl[i].contains("name")) fail(ci.where(), "missing 'name'");
+        o.name = string(cl[i]["name"], ci.at("name"));
+        if (cl[i].contains("mesh")) o.meshFile = resolvePath(string(cl[i]["mesh"], ci.at("mesh")), ci.at("mesh"));
+        if (cl[i].contains("class_id")) o.classId = integer(cl[i]["class_id"], ci.at("class_id"));
+        if (cl[i].contains("scale")) o.scale = positive(cl[i]["scale"], ci.at("scale"));
+        if (cl[i].contains("mass_kg")) o.massKg = positive(cl[i]["mass_kg"], ci.at("mass_kg"));
+      }
+      if (o.meshFile.empty()) {
+        const auto& cat = glasswareCatalogue();
+        size_t k = 0;
+        while (k < cat.size() && cat[k].name != o.name) ++k;
+        if (k == cat.size())
+          fail(ci.where(), "'{}' is not a built-in model (wine_cup, tall_cup, glass_jar, champagne_flute, bottle); give 'mesh' for a user class",
+               o.name);
+        if (o.classId == 0) o.classId = int(k) + 1;  // the catalogue's class ids (models_info.json)
+      } else if (o.classId == 0) {
+        fail(ci.where(), "user class '{}' needs a 'class_id' (> 5 keeps it apart from the built-in models)", o.name);
+      }
+      if (o.classId < 1 || o.classId > 65535) fail(ci.where(), "class_id must be in [1, 65535]");
+      if (!names.insert(o.name).second) fail(ci.where(), "class '{}' listed twice", o.name);
+      if (!ids.insert(o.classId).second) fail(ci.where(), "class_id {} used twice", o.classId);
+      s_.classes.push_back(o);
+    }
+    if (j.contains("count")) s_.objectCount = intRange(j["count"], c.at("count"), 1, 16);
+    if (j.contains("glass")) {
+      const json& g = j["glass"];
+      const Ctx gc = c.at("glass");
+      checkKeys(g, gc, {"ior", "tint_probability", "tint_strength", "attenuation_distance"});
+      if (g.contains("ior")) s_.glass.ior = range(g["ior"], gc.at("ior"), 1.0001, 3.0);
+      if (g.contains("tint_probability")) s_.glass.tintProbability = probability(g["tint_probability"], gc.at("tint_probability"));
+      if (g.contains("tint_strength")) s_.glass.tintStrength = range(g["tint_strength"], gc.at("tint_strength"), 0.0, 0.99);
+      if (g.contains("attenuation_distance"))
+        s_.glass.attenuationDistance = range(g["attenuation_distance"], gc.at("attenuation_distance"), 1e-4, kInf);
+    }
+    if (j.contains("liquid")) {
+      const json& l = j["liquid"];
+      const Ctx lc = c.at("liquid");
+      checkKeys(l, lc, {"probability", "fill", "ior", "tint_strength", "attenuation_distance", "max_tilt_deg"});
+      LiquidSpec& q = s_.liquid;
+      if (l.contains("probability")) q.probability = probability(l["probability"], lc.at("probability"));
+      if (l.contains("fill")) q.fill = range(l["fill"], lc.at("fill"), 0.01, 0.95);
+      if (l.contains("ior")) q.ior = range(l["ior"], lc.at("ior"), 1.0001, 3.0);
+      if (l.contains("tint_strength")) q.tintStrength = range(l["tint_strength"], lc.at("tint_strength"), 0.0, 0.99);
+      if (l.contains("attenuation_distance")) q.attenuationDistance = range(l["attenuation_distance"], lc.at("attenuation_distance"), 1e-4, kInf);
+      if (l.contains("max_tilt_deg")) q.maxTiltDeg = range(l["max_tilt_deg"], lc.at("max_tilt_deg"), 0.0, 90.0).max;
+    }
+  }
+
+  void readDistractors(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"count", "size", "metal_probability"});
+    if (j.contains("count")) s_.distractors.count = intRange(j["count"], c.at("count"), 0, 16);
+    if (j.contains("size")) s_.distractors.size = range(j["size"], c.at("size"), 0.005, 0.5);
+    if (j.contains("metal_probability")) s_.distractors.metalProbability = probability(j["metal_probability"], c.at("metal_probability"));
+  }
+
+  void readEnvironments(const json& j, const Ctx& c) {
+    if (!j.is_array() || j.empty()) fail(c.where(), "expected a non-empty array of environments");
+    double total = 0.0;
+    for (size_t i = 0; i < j.size(); ++i) {
+      const Ctx ci = c.at(i);
+      EnvironmentChoice e;
+      if (j[i].is_string()) {
+        e.name = j[i].get<std::string>();
+      } else {
+        checkKeys(j[i], ci, {"name", "weight", "gltf", "map", "support", "bounds"});
+        if (!j[i].contains("name")) fail(ci.where(), "missing 'name'");
+        e.name = string(j[i]["name"], ci.at("name"));
+        if (j[i].contains("weight")) {
+          e.weight = number(j[i]["weight"], ci.at("weight"));
+          if (e.weight < 0.0) fail(ci.at("weight").where(), "weight must be >= 0");
+        }
+        if (j[i].contains("gltf")) e.gltf = resolvePath(string(j[i]["gltf"], ci.at("gltf")), ci.at("gltf"));
+        if (j[i].contains("map")) e.map = resolvePath(string(j[i]["map"], ci.at("map")), ci.at("map"));
+        if (j[i].contains("support")) {
+          const Ctx sc = ci.at("support");
+          checkKeys(j[i]["support"], sc, {"top_centre", "half_extent"});
+          e.support.name = "support";
+          e.support.topCentre = vec<3>(j[i]["support"].at("top_centre"), sc.at("top_centre"));
+          e.support.halfExtent = vec<2>(j[i]["support"].at("half_extent"), sc.at("half_extent"));
+          if ((e.support.halfExtent.array() <= 0.0).any()) fail(sc.at("half_extent").where(), "half extents must be > 0");
+        }
+        if (j[i].contains("bounds")) {
+          const Ctx bc = ci.at("bounds");
+          checkKeys(j[i]["bounds"], bc, {"min", "max"});
+          e.boundsMin = vec<3>(j[i]["bounds"].at("min"), bc.at("min"));
+          e.boundsMax = vec<3>(j[i]["bounds"].at("max"), bc.at("max"));
+          if ((e.boundsMin.array() >= e.boundsMax.array()).any()) fail(bc.where(), "bounds min must be below max on every axis");
+        }
+      }
+      bool builtin = false;
+      for (const std::string& n : builtinEnvironmentNames()) builtin |= n == e.name;
+      if (builtin && !e.gltf.empty()) fail(ci.where(), "'{}' is a built-in environment; give a user environment another name", e.name);
+      if (!builtin && e.gltf.empty())
+        fail(ci.where(), "'{}' is not a built-in environment (room, temple, forest); a user environment needs 'gltf' and 'support'", e.name);
+      if (!builtin && e.support.name.empty()) fail(ci.where(), "user environment '{}' needs 'support' (top_centre, half_extent)", e.name);
+      total += e.weight;
+      s_.environments.choices.push_back(e);
+    }
+    if (!(total > 0.0)) fail(c.where(), "no environment has a weight > 0");
+  }
+
+  void readEnvironmentRanges(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"map_intensity", "map_rotation_deg", "color_jitter"});
+    EnvironmentSpec& e = s_.environments;
+    if (j.contains("map_intensity")) e.mapIntensity = range(j["map_intensity"], c.at("map_intensity"), 0.0, 1e6);
+    if (j.contains("map_rotation_deg")) e.mapRotationDeg = range(j["map_rotation_deg"], c.at("map_rotation_deg"), -360.0, 720.0);
+    if (j.contains("color_jitter")) e.colorJitter = range(j["color_jitter"], c.at("color_jitter"), 0.0, 0.9).max;
+  }
+
+  void readLights(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"count", "types", "temperature_k", "rgb_probability", "point_intensity_w_sr", "directional_irradiance_w_m2",
+                     "distance_m", "elevation_deg", "azimuth_deg", "spot_cone_deg"});
+    LightsSpec& l = s_.lights;
+    if (j.contains("count")) l.count = intRange(j["count"], c.at("count"), 0, 16);
+    if (j.contains("types")) {
+      const Ctx tc = c.at("types");
+      checkKeys(j["types"], tc, {"point", "spot", "directional"});
+      auto weight = [&](const char* key, double& out) {
+        if (!j["types"].contains(key)) return (void)(out = 0.0);
+        out = number(j["types"][key], tc.at(key));
+        if (out < 0.0) fail(tc.at(key).where(), "weight must be >= 0");
+      };
+      weight("point", l.pointWeight);
+      weight("spot", l.spotWeight);
+      weight("directional", l.directionalWeight);
+      if (!(l.pointWeight + l.spotWeight + l.directionalWeight > 0.0)) fail(tc.where(), "no light type has a weight > 0");
+    }
+    if (j.contains("temperature_k")) l.temperatureK = range(j["temperature_k"], c.at("temperature_k"), 1000.0, 40000.0);
+    if (j.contains("rgb_probability")) l.rgbProbability = probability(j["rgb_probability"], c.at("rgb_probability"));
+    if (j.contains("point_intensity_w_sr")) l.pointIntensity = range(j["point_intensity_w_sr"], c.at("point_intensity_w_sr"), 0.0, 1e6);
+    if (j.contains("directional_irradiance_w_m2"))
+      l.directionalIrradiance = range(j["directional_irradiance_w_m2"], c.at("directional_irradiance_w_m2"), 0.0, 1e6);
+    if (j.contains("distance_m")) l.distance = range(j["distance_m"], c.at("distance_m"), 0.01, 1e4);
+    if (j.contains("elevation_deg")) l.elevationDeg = range(j["elevation_deg"], c.at("elevation_deg"), -90.0, 90.0);
+    if (j.contains("azimuth_deg")) l.azimuthDeg = range(j["azimuth_deg"], c.at("azimuth_deg"), -360.0, 720.0);
+    if (j.contains("spot_cone_deg")) l.spotConeDeg = range(j["spot_cone_deg"], c.at("spot_cone_deg"), 1.0, 89.0);
+  }
+
+  void readMotion(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"modes", "flying", "falling"});
+    MotionSpec& m = s_.motion;
+    if (j.contains("modes")) {
+      const Ctx mc = c.at("modes");
+      checkKeys(j["modes"], mc, {"flying", "falling"});
+      m.flyingWeight = j["modes"].contains("flying") ? number(j["modes"]["flying"], mc.at("flying")) : 0.0;
+      m.fallingWeight = j["modes"].contains("falling") ? number(j["modes"]["falling"], mc.at("falling")) : 0.0;
+      if (m.flyingWeight < 0.0 || m.fallingWeight < 0.0 || !(m.flyingWeight + m.fallingWeight > 0.0))
+        fail(mc.where(), "mode weights must be >= 0 with a positive sum");
+    }
+    if (j.contains("flying")) {
+      const json& f = j["flying"];
+      const Ctx fc = c.at("flying");
+      checkKeys(f, fc, {"height_above_support_m", "half_extent_m", "speed_m_s", "angular_speed_deg_s"});
+      if (f.contains("height_above_support_m")) m.flying.heightAboveSupport = range(f["height_above_support_m"], fc.at("height_above_support_m"), 0.0, 100.0);
+      if (f.contains("half_extent_m")) {
+        m.flying.halfExtent = vec<3>(f["half_extent_m"], fc.at("half_extent_m"));
+        if ((m.flying.halfExtent.array() < 0.0).any()) fail(fc.at("half_extent_m").where(), "half extents must be >= 0");
+      }
+      if (f.contains("speed_m_s")) m.flying.speed = range(f["speed_m_s"], fc.at("speed_m_s"), 0.0, 100.0);
+      if (f.contains("angular_speed_deg_s")) m.flying.angularSpeedDeg = range(f["angular_speed_deg_s"], fc.at("angular_speed_deg_s"), 0.0, 10000.0);
+    }
+    if (j.contains("falling")) {
+      const json& f = j["falling"];
+      const Ctx fc = c.at("falling");
+      checkKeys(f, fc, {"drop_height_m", "tilt_deg", "spin_deg_s", "max_settle_s"});
+      if (f.contains("drop_height_m")) m.falling.dropHeight = range(f["drop_height_m"], fc.at("drop_height_m"), 0.0, 10.0);
+      if (f.contains("tilt_deg")) m.falling.tiltDeg = range(f["tilt_deg"], fc.at("tilt_deg"), 0.0, 180.0);
+      if (f.contains("spin_deg_s")) m.falling.spinDeg = range(f["spin_deg_s"], fc.at("spin_deg_s"), 0.0, 10000.0);
+      if (f.contains("max_settle_s")) m.falling.maxSettleSeconds = range(f["max_settle_s"], fc.at("max_settle_s"), 0.1, 60.0).max;
+    }
+  }
+
+  void readCamera(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"azimuth_deg", "elevation_deg", "distance_m", "roll_deg", "orbit_deg_s", "focus_at_target", "min_in_view_fraction",
+                     "margin_px", "clearance_m"});
+    CameraSpec& k = s_.camera;
+    if (j.contains("azimuth_deg")) k.azimuthDeg = range(j["azimuth_deg"], c.at("azimuth_deg"), -360.0, 720.0);
+    if (j.contains("elevation_deg")) k.elevationDeg = range(j["elevation_deg"], c.at("elevation_deg"), -89.0, 89.0);
+    if (j.contains("distance_m")) k.distance = range(j["distance_m"], c.at("distance_m"), 0.01, 1e4);
+    if (j.contains("roll_deg")) k.rollDeg = range(j["roll_deg"], c.at("roll_deg"), -180.0, 180.0);
+    if (j.contains("orbit_deg_s")) k.orbitDegPerSecond = range(j["orbit_deg_s"], c.at("orbit_deg_s"), -3600.0, 3600.0);
+    if (j.contains("focus_at_target")) k.focusAtTarget = boolean(j["focus_at_target"], c.at("focus_at_target"));
+    if (j.contains("min_in_view_fraction")) k.minInViewFraction = probability(j["min_in_view_fraction"], c.at("min_in_view_fraction"));
+    if (j.contains("margin_px")) k.marginPx = range(j["margin_px"], c.at("margin_px"), 0.0, 1000.0).max;
+    if (j.contains("clearance_m")) k.clearance = range(j["clearance_m"], c.at("clearance_m"), 0.0, 10.0).max;
+  }
+
+  Scenario& s_;
+};
+
+// Hash of the parsed document (nlohmann's object keys are sorted, so key order does not matter).
+uint64_t documentHash(const json& j) {
+  uint64_t h = 0x70726f6c6974ULL;
+  for (unsigned char ch : j.dump()) h = hashCombine(h, ch);
+  return h;
+}
+
+}  // namespace
+
+Scenario loadScenario(const std::string& path) {
+  Scenario s;
+  s.source = path;
+  const json root = parseFile(path);
+  try {
+    ScenarioReader(s).read(root);
+  } catch (const json::exception& e) {
+    fail(path, "{}", e.what());
+  }
+  s.hash = documentHash(root);
+  return s;
+}
+
+}  // namespace prolit
