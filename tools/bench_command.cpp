@@ -1,6 +1,7 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
+#include <prolit/generator/sampler.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/scene_json.h>
 
@@ -40,7 +41,47 @@ struct BenchCommand {
   std::string psnrRef;
   std::vector<int> psnrSpp{1, 2, 4, 8, 16, 32, 64};
 
+  std::string scenario;
+
+  // Per environment: seconds per sample spent sampling the scene (environment build, assembly,
+  // rig placement), in physics (falling sequences) and rendering (BVH build + the 25 views with
+  // labels). Every frame starts a new sequence, so nothing is amortised over a sequence: the worst
+  // case; in a dataset the environment and the physics are computed once per sequence.
+  void runScenario() {
+    const Scenario base = loadScenario(scenario);
+    const unsigned threads = render.threads > 0 ? unsigned(render.threads) : std::thread::hardware_concurrency();
+    fmt::print("scenario {}: {} samples per environment, {} threads, {}x{} views of {}x{}, {} spp\n", scenario, frames, threads, base.rig.rows,
+               base.rig.cols, base.rig.width, base.rig.height, base.render.spp);
+    fmt::print("{:<10} {:>12} {:>12} {:>12} {:>17} {:>17}\n", "env", "sampling s", "physics s", "render s", "(samp+phys)/rend",
+               fmt::format("amortised/{}", base.framesPerSequence));
+    for (const EnvironmentChoice& env : base.environments.choices) {
+      Scenario sc = base;
+      sc.environments.choices = {env};
+      sc.framesPerSequence = 1;
+      const FrameSampler sampler(sc);
+      double sampling = 0.0, physics = 0.0, rendering = 0.0, perSequence = 0.0, perFrame = 0.0;
+      for (int f = 0; f < frames; ++f) {
+        FrameSample sample = sampler.sample(render.seed, f);
+        sample.settings.threads = render.threads;
+        const auto t0 = std::chrono::steady_clock::now();
+        const CompiledScene compiled(sample.scene, sample.settings.threads);
+        const double compile = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const LightFieldImage image = renderLightField(compiled, sample.rig, sample.settings);
+        sampling += sample.samplingSeconds + sample.sequenceSeconds - sample.physicsSeconds;
+        physics += sample.physicsSeconds;
+        perSequence += sample.sequenceSeconds;
+        perFrame += sample.samplingSeconds;
+        rendering += image.stats.seconds + compile;  // the BVH build is the renderer's set-up
+      }
+      // Amortised: the sequence part (environment, motion, physics) once per framesPerSequence frames.
+      const double amortised = perSequence / base.framesPerSequence + perFrame;
+      fmt::print("{:<10} {:>12.4f} {:>12.4f} {:>12.4f} {:>16.1f}% {:>16.1f}%\n", env.name, sampling / frames, physics / frames, rendering / frames,
+                 100.0 * (sampling + physics) / rendering, 100.0 * amortised / rendering);
+    }
+  }
+
   void run() {
+    if (!scenario.empty()) return runScenario();
     if (scene.empty()) scene = demoScenePath();
     SceneDesc desc = loadScene(scene);
     const LightFieldRig rig = makeRig(desc, render);
@@ -98,6 +139,8 @@ void registerBench(CLI::App& app) {
   sub->add_option("--psnr-ref", cmd->psnrRef, "8-bit sRGB reference image of the centre view: print time and PSNR per spp instead")
       ->check(CLI::ExistingFile);
   sub->add_option("--psnr-spp", cmd->psnrSpp, "spp values for --psnr-ref")->capture_default_str();
+  sub->add_option("--scenario", cmd->scenario, "time scene sampling, physics and rendering per sample for each environment of a scenario")
+      ->check(CLI::ExistingFile);
   sub->callback([cmd] { cmd->run(); });
 }
 

@@ -4,8 +4,6 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -272,10 +270,6 @@ DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings&
     }
   }
   result.finalPoses = poses();
-  if (std::getenv("PROLIT_DEBUG_PHYSICS"))
-    for (size_t i = 0; i < rigid.size(); ++i)
-      std::fprintf(stderr, "body %zu: v %.4f m/s w %.4f rad/s y %.4f\n", i, rigid[i]->getLinearVelocity().length(),
-                   rigid[i]->getAngularVelocity().length(), rigid[i]->getWorldTransform().getOrigin().y());
   for (const auto& body : rigid) world.removeRigidBody(body.get());
   world.removeRigidBody(&support);
   return result;

@@ -185,7 +185,7 @@ EnvironmentInfo buildTemple(SceneDesc& scene, const EnvironmentStyle& style) {
   const int marbleTex = b.texture(TextureKind::Stone, Rgb(0.68f, 0.66f, 0.62f));
   const int groundMat = b.textured("ground", groundTex), tileMat = b.textured("steps", tileTex);
   const int marbleMat = b.textured("marble", marbleTex);
-  b.add("ground", makeQuad(Vec2f(80, 80), 40.0f), groundMat, Mat4f::Identity());
+  b.add("ground", makeQuad(Vec2f(80, 80), 20.0f), groundMat, Mat4f::Identity());
   b.box("step0", {-4.5f, 0, -3.5f}, {4.5f, 0.2f, 3.5f}, tileMat);
   b.box("step1", {-4.2f, 0.2f, -3.2f}, {4.2f, 0.4f, 3.2f}, tileMat);
   b.box("step2", {-3.9f, 0.4f, -2.9f}, {3.9f, 0.6f, 2.9f}, tileMat);
@@ -221,7 +221,7 @@ EnvironmentInfo buildTemple(SceneDesc& scene, const EnvironmentStyle& style) {
   b.sky(Rgb(0.12f, 0.22f, 0.5f), Rgb(0.45f, 0.47f, 0.5f), Rgb(0.15f, 0.13f, 0.11f), 0.35f);
   EnvironmentInfo info;
   info.name = "temple";
-  info.supports = {{"altar", Vec3d(0, 1.45, 0), Vec2d(0.55, 0.4)}, {"platform", Vec3d(0, 0.6, 0), Vec2d(1.5, 1.5)}};
+  info.supports = {{"altar", Vec3d(0, 1.45, 0), Vec2d(0.55, 0.4)}, {"platform", Vec3d(0, 0.6, 1.4), Vec2d(1.5, 0.5)}};
   info.boundsMin = Vec3d(-10, 0.3, -10);
   info.boundsMax = Vec3d(10, 6, 10);
   return info;
@@ -239,7 +239,7 @@ EnvironmentInfo buildForest(SceneDesc& scene, const EnvironmentStyle& style) {
   const int grassMat = b.textured("grass", grassTex), barkMat = b.textured("bark", barkTex);
   const int leafMat = b.textured("leaves", leafTex), rockMat = b.textured("rock", rockTex);
   const int stumpMat = b.textured("stump", stumpTex);
-  b.add("ground", makeQuad(Vec2f(120, 120), 60.0f), grassMat, Mat4f::Identity());
+  b.add("ground", makeQuad(Vec2f(120, 120), 40.0f), grassMat, Mat4f::Identity());
   // Stump: top at 0.55 m, radius 0.4 m, flared roots.
   b.add("stump", makeLathe({{0, 0}, {0.55f, 0}, {0.45f, 0.08f}, {0.41f, 0.2f}, {0.4f, 0.55f}, {0, 0.55f}}, 48), stumpMat, Mat4f::Identity());
   for (int i = 0; i < 28; ++i) {
@@ -259,12 +259,12 @@ EnvironmentInfo buildForest(SceneDesc& scene, const EnvironmentStyle& style) {
     }
   }
   for (int i = 0; i < 12; ++i) {
-    const float a = b.uniform(0.0f, 2 * kPi), r = b.uniform(1.8f, 15.0f), s = b.uniform(0.15f, 0.6f);
+    const float a = b.uniform(0.0f, 2 * kPi), r = b.uniform(2.6f, 15.0f), s = b.uniform(0.15f, 0.6f);
     b.add("rock" + std::to_string(i), makeSphere(1.0f, 12), rockMat,
           Builder::trs(Vec3f(r * std::sin(a), 0.1f * s, r * std::cos(a)), b.uniform(0.0f, kPi), Vec3f(s * 1.3f, s * 0.6f, s)));
   }
   for (int i = 0; i < 10; ++i) {
-    const float a = b.uniform(0.0f, 2 * kPi), r = b.uniform(2.2f, 12.0f), s = b.uniform(0.3f, 0.7f);
+    const float a = b.uniform(0.0f, 2 * kPi), r = b.uniform(2.8f, 12.0f), s = b.uniform(0.3f, 0.7f);
     b.add("bush" + std::to_string(i), makeSphere(1.0f, 12), leafMat,
           Builder::trs(Vec3f(r * std::sin(a), 0.3f * s, r * std::cos(a)), 0.0f, Vec3f(s, 0.75f * s, s)));
   }
@@ -272,7 +272,7 @@ EnvironmentInfo buildForest(SceneDesc& scene, const EnvironmentStyle& style) {
     const float a = b.uniform(0.0f, 2 * kPi);
     Eigen::Affine3f t = Eigen::Affine3f::Identity();
     t.translate(Vec3f(2.6f * std::sin(a), 0.22f, 2.6f * std::cos(a)))
-        .rotate(Eigen::AngleAxisf(a + kPi / 2, Vec3f::UnitY()))
+        .rotate(Eigen::AngleAxisf(a, Vec3f::UnitY()))  // lathe axis -> tangential
         .rotate(Eigen::AngleAxisf(kPi / 2, Vec3f::UnitZ()))
         .translate(Vec3f(0, -1.5f, 0));
     b.add("log", makeLathe({{0, 0}, {0.22f, 0}, {0.22f, 3.0f}, {0, 3.0f}}, 24), barkMat, t.matrix());

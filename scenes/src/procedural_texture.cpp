@@ -62,25 +62,25 @@ TextureData makeProceduralTexture(TextureKind kind, const Rgb& tint, uint64_t se
           const float fu = u * 4.0f - tx, fv = v * 4.0f - ty;
           const bool mortar = fu < 0.03f || fv < 0.03f;
           const float tone = 0.8f + 0.4f * lattice(tx, ty, 4, seed + 7);
-          shade = mortar ? 0.45f : tone * (0.75f + 0.5f * tileableFbm(u, v, 8, 5, seed));
+          shade = mortar ? 0.45f : tone * (0.8f + 0.4f * tileableFbm(u, v, 8, 3, seed));
           break;
         }
         case TextureKind::Stone:
-          shade = 0.6f + 0.8f * tileableFbm(u, v, 6, 6, seed);
+          shade = 0.7f + 0.6f * tileableFbm(u, v, 4, 4, seed);
           break;
         case TextureKind::Bark: {  // vertical furrows
           const float n = tileableFbm(u, v, 8, 4, seed);
           const float furrow = 0.5f + 0.5f * std::sin(twoPi * (12.0f * u + 2.0f * n));
-          shade = 0.45f + 0.8f * furrow * (0.6f + 0.4f * tileableFbm(u, v, 32, 2, seed + 3));
+          shade = 0.55f + 0.6f * furrow * (0.75f + 0.25f * tileableFbm(u, v, 8, 2, seed + 3));
           break;
         }
         case TextureKind::Grass: {  // green with dirt patches
           const float patch = tileableFbm(u, v, 4, 4, seed);
-          const float blades = tileableFbm(u, v, 64, 2, seed + 5);
+          const float blades = tileableFbm(u, v, 16, 2, seed + 5);
           const Rgb dirt(0.16f, 0.11f, 0.06f);
           const float w = std::clamp((patch - 0.55f) * 5.0f, 0.0f, 1.0f);
           colour = tint * (1.0f - w) + dirt * w;
-          shade = 0.7f + 0.6f * blades;
+          shade = 0.8f + 0.4f * blades;
           break;
         }
         case TextureKind::Plaster:

@@ -66,5 +66,24 @@ printf '{"prolit_scene": 1, "materials": {"g": {"type": "dielectric"}}, "objects
 check "open dielectric mesh renders" test $? -eq 0
 check "open dielectric mesh warns with the edge count" grep -qE "not closed \(4 open edges\)" "$tmp/stderr"
 
+# --- scenario samples: one (scenario, seed, frame) gives identical bytes on 1 and 2 threads ---
+scn="$src/tests/generator/data/small.json"
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --threads 1 --out "$tmp/s1" >/dev/null
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --threads 2 --out "$tmp/s2" >/dev/null
+check "scenario render writes frame.json with the sample record" grep -q '"scenario_hash"' "$tmp/s1/frame.json"
+(cd "$tmp/s1" && find . -type f | sort) > "$tmp/s1.list"
+(cd "$tmp/s2" && find . -type f | sort) > "$tmp/s2.list"
+check "scenario renders write the same files on 1 and 2 threads" cmp -s "$tmp/s1.list" "$tmp/s2.list"
+same=1
+while read -r f; do cmp -s "$tmp/s1/$f" "$tmp/s2/$f" || { echo "differs: $f"; same=0; }; done < "$tmp/s1.list"
+check "scenario renders are byte-identical on 1 and 2 threads" test "$same" = 1
+"$prolit" render --scenario "$scn" --seed 3 --contact-sheet 4 --sheet-columns 2 --out "$tmp/sheet.png" >/dev/null
+check "contact sheet is a PNG" oiiotool --info "$tmp/sheet.png"
+printf '{"prolit_scenario": 1, "objects": {"classes": ["wine_cup"]}, "environments": ["room"], "camera": {"distance_m": [0.6, 0.3]}}' > "$tmp/bad_scenario.json"
+if "$prolit" render --scenario "$tmp/bad_scenario.json" --out "$tmp/bad_out" 2>"$tmp/scn_err"; then rc=0; else rc=$?; fi
+check "invalid scenario exits 1" test "$rc" = 1
+check "invalid scenario error names the file and key" grep -q "bad_scenario.json at /camera/distance_m: empty range" "$tmp/scn_err"
+check "invalid scenario writes nothing" test ! -e "$tmp/bad_out"
+
 echo "$fails failure(s)"
 exit $((fails > 0))

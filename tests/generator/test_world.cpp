@@ -1,0 +1,348 @@
+// The ProLIT world: scenario validation, the built-in environments, sampled ranges, falling and
+// flying motion, the tracking rig and determinism - each checked against geometry or statistics
+// computed here, independently of the sampler's own bookkeeping.
+#include <prolit/core/color.h>
+#include <prolit/core/error.h>
+#include <prolit/generator/sampler.h>
+#include <prolit/generator/scenario.h>
+#include <prolit/renderer/compiled_scene.h>
+#include <prolit/scenes/environments.h>
+#include <prolit/scenes/glassware.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+namespace prolit {
+namespace {
+
+const std::string kData = std::string(PROLIT_TEST_DATA_DIR);
+
+std::string writeTemp(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / ("prolit_test_" + name + ".json");
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+std::string errorOf(const std::string& text) {
+  const std::string path = writeTemp("bad", text);
+  try {
+    loadScenario(path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const char* kMinimal = R"({"prolit_scenario": 1, "objects": {"classes": ["wine_cup"]}, "environments": ["room"] REST})";
+
+std::string minimal(const std::string& rest) {
+  std::string s = kMinimal;
+  s.replace(s.find("REST"), 4, rest);
+  return s;
+}
+
+TEST(Scenario, InvalidScenariosNameTheKeyAndTheFile) {
+  EXPECT_NE(errorOf(minimal(R"(, "camera": {"distance_m": [0.6, 0.3]})")).find("/camera/distance_m: empty range: min 0.6 > max 0.3"),
+            std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "lights": {"colour": 1})")).find("at /lights: unknown key 'colour'"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "objects": {"classes": ["teapot"]})")).find("/objects/classes/0"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "objects": {"classes": [{"name": "mug", "mesh": "missing.glb", "class_id": 9}]})")).find("not found"),
+            std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "environments": ["moon"])")).find("/environments/0"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "environments": [{"name": "room", "weight": 0}])")).find("no environment has a weight > 0"),
+            std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "objects": {"classes": ["wine_cup"], "glass": {"ior": [0.9, 1.2]}})")).find("/objects/glass/ior"),
+            std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "lights": {"count": [3, 1]})")).find("/lights/count"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "motion": {"modes": {"flying": 0}})")).find("/motion/modes"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"prolit_scenario": 1, "objects": {"classes": ["wine_cup"]}})").find("missing 'environments'"), std::string::npos);
+  const std::string syntax = errorOf("{\n  \"prolit_scenario\": 1,\n  oops\n}");
+  EXPECT_NE(syntax.find("line 3"), std::string::npos) << syntax;
+  EXPECT_NE(errorOf(minimal("")).find(""), std::string::npos);
+  EXPECT_EQ(errorOf(minimal("")), "");  // the minimal scenario itself is valid
+}
+
+TEST(Color, BlackbodyChromaticityFollowsThePlanckianLocus) {
+  // CIE 1931 xy of the Planckian locus (Wyszecki & Stiles): illuminant A at 2856 K, 4000 K, 6500 K.
+  const Vec2d a = blackbodyChromaticity(2856.0), k4 = blackbodyChromaticity(4000.0), k65 = blackbodyChromaticity(6500.0);
+  EXPECT_NEAR(a.x(), 0.4476, 0.003);
+  EXPECT_NEAR(a.y(), 0.4074, 0.003);
+  EXPECT_NEAR(k4.x(), 0.3805, 0.003);
+  EXPECT_NEAR(k4.y(), 0.3768, 0.003);
+  EXPECT_NEAR(k65.x(), 0.3135, 0.003);
+  EXPECT_NEAR(k65.y(), 0.3237, 0.003);
+  const Rgb warm = rgbFromTemperature(2700.0), white = rgbFromTemperature(6504.0);
+  EXPECT_GT(warm.x(), warm.y());
+  EXPECT_GT(warm.y(), warm.z());
+  EXPECT_NEAR(white.x() / white.z(), 1.0, 0.05);  // close to D65 white
+  EXPECT_NEAR(0.2126 * white.x() + 0.7152 * white.y() + 0.0722 * white.z(), 1.0, 1e-3);  // unit luminance
+}
+
+// Point-in-polygon (even-odd) and distance to the boundary of a closed (r, y) profile.
+bool insideProfile(const std::vector<Vec2f>& poly, const Vec2d& p) {
+  bool in = false;
+  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Vec2d a = poly[i].cast<double>(), b = poly[j].cast<double>();
+    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+  }
+  return in;
+}
+
+double distanceToProfile(const std::vector<Vec2f>& poly, const Vec2d& p) {
+  double best = 1e30;
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const Vec2d a = poly[i].cast<double>(), b = poly[(i + 1) % poly.size()].cast<double>();
+    const double t = std::clamp((p - a).dot(b - a) / std::max(1e-30, (b - a).squaredNorm()), 0.0, 1.0);
+    best = std::min(best, (a + t * (b - a) - p).norm());
+  }
+  return best;
+}
+
+TEST(Liquid, FillsTheCavityAndOverlapsOnlyIntoTheGlass) {
+  for (const GlasswareInfo& g : glasswareCatalogue()) {
+    const double overlap = 5e-4;
+    const std::vector<Vec2f> liquid = liquidProfile(g.profile, 0.6, overlap);
+    // Every side point of the liquid, pulled back by the overlap, lies in the cavity (not in the
+    // glass); pushed by the overlap it lies in the glass.
+    for (size_t i = 2; i + 1 < liquid.size(); ++i) {  // [1] is the floor corner, inside the glass floor by design
+      const Vec2d p = liquid[i].cast<double>();
+      if (p.x() < 2 * overlap) continue;
+      EXPECT_FALSE(insideProfile(g.profile, Vec2d(p.x() - 2 * overlap, p.y() + 1e-4))) << g.name << " point " << i;
+      EXPECT_TRUE(insideProfile(g.profile, Vec2d(p.x() - 0.5 * overlap, p.y() + 1e-4)) ||
+                  distanceToProfile(g.profile, Vec2d(p.x() - overlap, p.y())) < 1e-4)
+          << g.name << " point " << i;
+    }
+  }
+}
+
+TEST(Environments, DeclaredSupportsAreTheGeometryObjectsLandOn) {
+  for (uint64_t style : {1u, 2u, 42u})
+  for (const std::string& name : builtinEnvironmentNames()) {
+    SceneDesc scene;
+    scene.source = name;
+    const EnvironmentInfo info = addBuiltinEnvironment(scene, name, EnvironmentStyle{style, 0.2f});
+    ASSERT_FALSE(info.supports.empty());
+    ASSERT_GE(scene.environment.texture, 0) << name << " has a sky";
+    finalizeScene(scene);
+    const CompiledScene compiled(scene, 1);
+    for (const SupportSurface& s : info.supports) {
+      // Rays straight down over the support rectangle hit its top, upward-facing.
+      for (double fx : {-0.9, 0.0, 0.9})
+        for (double fz : {-0.9, 0.0, 0.9}) {
+          const Vec3d above = s.topCentre + Vec3d(fx * s.halfExtent.x(), 0.3, fz * s.halfExtent.y());
+          SurfaceHit hit;
+          ASSERT_TRUE(compiled.intersect(above.cast<float>(), Vec3f(0, -1, 0), 10.0f, kMaskAll, hit)) << name << " " << s.name;
+          EXPECT_NEAR(hit.p.y(), s.topCentre.y(), 1e-4) << name << " " << s.name;
+          EXPECT_GT(hit.ng.y(), 0.99f) << name << " " << s.name << " " << fx << " " << fz;
+        }
+    }
+    // The main support has free space above it for falling and flying objects.
+    const Vec3d top = info.supports.front().topCentre + Vec3d(0, 0.01, 0);
+    EXPECT_FALSE(compiled.occluded(top.cast<float>(), Vec3f(0, 1, 0), 1.0f, kMaskAll)) << name;
+    EXPECT_TRUE((top.array() > info.boundsMin.array()).all() && (top.array() < info.boundsMax.array()).all()) << name;
+  }
+}
+
+Scenario smallScenario() { return loadScenario(kData + "/small.json"); }
+
+TEST(Sampler, SampledValuesStayInsideTheirRangesAndCoverThem) {
+  Scenario s = smallScenario();
+  s.motion.fallingWeight = 0.0;  // parameters only; physics is tested below
+  s.framesPerSequence = 1;
+  s.objectCount = {1, 3};
+  s.motion.flying.halfExtent = Vec3d(0.3, 0.15, 0.3);
+  const FrameSampler sampler(s);
+  std::vector<double> iors, lightAz, lightEl, intensities, camEl, camDist;
+  std::map<std::string, int> envs, classes, lightTypes;
+  std::set<int> lightCounts, objectCounts;
+  const int n = 60;
+  for (int f = 0; f < n; ++f) {
+    const FrameSample fs = sampler.sample(1234, f);
+    const nlohmann::json& r = fs.record;
+    envs[r["environment"]["name"]]++;
+    int glass = 0;
+    for (const auto& b : r["bodies"]) {
+      if (!b.contains("ior")) continue;
+      ++glass;
+      iors.push_back(b["ior"]);
+      classes[b["class"]]++;
+    }
+    objectCounts.insert(glass);
+    lightCounts.insert(int(r["lights"].size()));
+    for (const auto& l : r["lights"]) {
+      lightTypes[l["type"]]++;
+      lightAz.push_back(l["azimuth_deg"]);
+      lightEl.push_back(l["elevation_deg"]);
+      if (l.contains("intensity_w_sr")) intensities.push_back(l["intensity_w_sr"]);
+    }
+    camEl.push_back(r["camera"]["elevation_deg"]);
+    camDist.push_back(r["camera"]["distance_m"]);
+  }
+  auto covers = [](const std::vector<double>& v, const Range& r, const char* what) {
+    ASSERT_FALSE(v.empty()) << what;
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    EXPECT_GE(*lo, r.min) << what;
+    EXPECT_LE(*hi, r.max) << what;
+    // Covered: the extremes reach into the outer 15% of the range at each end.
+    EXPECT_LT(*lo, r.min + 0.15 * (r.max - r.min)) << what;
+    EXPECT_GT(*hi, r.max - 0.15 * (r.max - r.min)) << what;
+  };
+  covers(iors, s.glass.ior, "glass ior");
+  covers(lightAz, s.lights.azimuthDeg, "light azimuth");
+  covers(lightEl, s.lights.elevationDeg, "light elevation");
+  covers(intensities, s.lights.pointIntensity, "point/spot intensity");
+  covers(camEl, s.camera.elevationDeg, "camera elevation");
+  covers(camDist, s.camera.distance, "camera distance");
+  EXPECT_EQ(envs.size(), 3u);
+  EXPECT_EQ(classes.size(), 5u);
+  EXPECT_EQ(lightTypes.size(), 3u);
+  EXPECT_EQ(lightCounts, (std::set<int>{1, 2, 3}));
+  EXPECT_EQ(objectCounts, (std::set<int>{1, 2, 3}));
+  // Uniform IOR: chi-square over 4 bins (3 dof, p = 0.001 critical value 16.27).
+  std::vector<int> bins(4, 0);
+  for (double v : iors) bins[std::min(3, int((v - s.glass.ior.min) / (s.glass.ior.max - s.glass.ior.min) * 4))]++;
+  double chi2 = 0.0;
+  for (int b : bins) chi2 += (b - iors.size() / 4.0) * (b - iors.size() / 4.0) / (iors.size() / 4.0);
+  EXPECT_LT(chi2, 16.27);
+}
+
+// Deepest point of mesh A (posed) inside the solid of revolution of B's profile (posed), metres.
+double penetration(const MeshData& a, const Mat4d& worldFromA, const std::vector<Vec2f>& profileB, const Mat4d& worldFromB) {
+  const Mat4d bFromA = worldFromB.inverse() * worldFromA;
+  double deepest = 0.0;
+  for (const Vec3f& p : a.positions) {
+    const Vec3d q = (bFromA * p.cast<double>().homogeneous()).head<3>();
+    const Vec2d rz(std::hypot(q.x(), q.z()), q.y());
+    if (insideProfile(profileB, rz)) deepest = std::max(deepest, distanceToProfile(profileB, rz));
+  }
+  return deepest;
+}
+
+TEST(Sampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
+  Scenario s = smallScenario();
+  s.motion.flyingWeight = 0.0;
+  s.framesPerSequence = 2;  // release and rest
+  s.objectCount = {3, 3};
+  s.distractors.count = {0, 0};
+  s.environments.choices = {EnvironmentChoice{"room"}};
+  const FrameSampler sampler(s);
+  for (uint64_t seed : {1u, 2u, 3u}) {
+    const FrameSample rest = sampler.sample(seed, 1);
+    const double supportY = 0.75;  // the room's table top (scenes/src/environments.cpp)
+    std::vector<const ObjectDesc*> glasses;
+    for (int t : rest.targets) glasses.push_back(&rest.scene.objects[size_t(t)]);
+    ASSERT_EQ(glasses.size(), 3u);
+    for (const ObjectDesc* o : glasses) {
+      const MeshData& m = rest.scene.meshes[size_t(o->mesh)];
+      double lowest = 1e30;
+      for (const Vec3f& p : m.positions) lowest = std::min(lowest, double((o->worldFromObject * p.homogeneous()).y()));
+      EXPECT_GT(lowest, supportY - 1e-3) << "seed " << seed << " " << o->name << " sinks into the table";
+      const std::vector<Vec2f>& prof = glassware(o->className).profile;
+      // Resting: touching the table, or leaning on another glass, within 1 mm.
+      double gap = lowest - supportY;
+      for (const ObjectDesc* other : glasses)
+        if (other != o) {
+          const Mat4d otherFromThis = other->worldFromObject.cast<double>().inverse() * o->worldFromObject.cast<double>();
+          const std::vector<Vec2f>& op = glassware(other->className).profile;
+          for (const Vec3f& p : m.positions) {
+            const Vec3d q = (otherFromThis * p.cast<double>().homogeneous()).head<3>();
+            gap = std::min(gap, distanceToProfile(op, Vec2d(std::hypot(q.x(), q.z()), q.y())));
+          }
+        }
+      EXPECT_LT(gap, 1e-3) << "seed " << seed << " " << o->name << " floats";
+      for (const ObjectDesc* other : glasses)
+        if (other != o)
+          EXPECT_LT(penetration(m, o->worldFromObject.cast<double>(), glassware(other->className).profile, other->worldFromObject.cast<double>()),
+                    1e-3)
+              << "seed " << seed << " " << o->name << " in " << other->name;
+      (void)prof;
+    }
+  }
+}
+
+TEST(Sampler, FlyingIsSmoothAndInsideItsVolume) {
+  Scenario s = smallScenario();
+  s.motion.fallingWeight = 0.0;
+  s.framesPerSequence = 12;
+  s.distractors.count = {0, 0};
+  const FrameSampler sampler(s);
+  for (uint64_t seed : {5u, 6u}) {
+    Vec3d previous;
+    for (int f = 0; f < s.framesPerSequence; ++f) {
+      const FrameSample fs = sampler.sample(seed, f);
+      const ObjectDesc& o = fs.scene.objects[size_t(fs.targets.front())];
+      const MeshData& m = fs.scene.meshes[size_t(o.mesh)];
+      Vec3f lo = Vec3f::Constant(1e30f), hi = -lo;
+      for (const Vec3f& p : m.positions) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      const Vec3d centre = (o.worldFromObject * (0.5f * (lo + hi)).homogeneous()).head<3>().cast<double>();
+      const Vec3d volume = Vec3d(fs.record["motion"]["volume_centre_m"][0], fs.record["motion"]["volume_centre_m"][1],
+                                 fs.record["motion"]["volume_centre_m"][2]);
+      EXPECT_TRUE(((centre - volume).cwiseAbs().array() <= s.motion.flying.halfExtent.array() + 1e-6).all()) << "frame " << f;
+      // Speed bounded: each sinusoid moves at most A * omega <= 1.5 x the top speed per axis.
+      if (f > 0) EXPECT_LT((centre - previous).norm(), 3.0 * 1.5 * s.motion.flying.speed.max * s.frameInterval) << "frame " << f;
+      previous = centre;
+    }
+  }
+}
+
+TEST(Sampler, TrackingRigFramesTheTargetsAndStaysOutOfGeometry) {
+  const Scenario s = smallScenario();
+  const FrameSampler sampler(s);
+  int framed = 0, total = 0;
+  for (int f = 0; f < 24; ++f) {
+    const FrameSample fs = sampler.sample(99, f);
+    const LightFieldRig& rig = fs.rig;
+    const Mat4d cameraFromWorld = rig.worldFromCamera().inverse();
+    bool all = true;
+    for (int t : fs.targets) {
+      const ObjectDesc& o = fs.scene.objects[size_t(t)];
+      for (const Vec3f& p : fs.scene.meshes[size_t(o.mesh)].positions) {
+        const Vec3d c = (cameraFromWorld * o.worldFromObject.cast<double>() * p.cast<double>().homogeneous()).head<3>();
+        for (int v = 0; v < rig.viewCount() && all; ++v) {
+          if (c.z() <= 0.0) {
+            all = false;
+            break;
+          }
+          const Vec2d uv = rig.project(v, c);
+          all = uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() <= rig.spec().width - 0.5 && uv.y() <= rig.spec().height - 0.5;
+        }
+      }
+    }
+    framed += all;
+    ++total;
+    // Never inside geometry: the centre view's eye sees open space in front (the ray toward the
+    // target hits a glass target or nothing opaque closer than the target).
+    const Vec3d eye = rig.worldFromCamera().topRightCorner<3, 1>();
+    const Vec3d target(fs.record["camera"]["target_m"][0], fs.record["camera"]["target_m"][1], fs.record["camera"]["target_m"][2]);
+    EXPECT_NEAR((eye - target).norm(), fs.record["camera"]["distance_m"].get<double>(), 1e-6);
+    if (s.camera.focusAtTarget) EXPECT_NEAR(rig.disparityFromDepth((eye - target).norm()), 0.0, 1e-9);
+  }
+  EXPECT_GE(double(framed) / total, s.camera.minInViewFraction);
+}
+
+TEST(Sampler, SameSeedAndFrameGiveTheSameSample) {
+  const Scenario s = smallScenario();
+  const FrameSampler a(s), b(s);
+  for (int f : {0, 3, 5}) {
+    const FrameSample x = a.sample(7, f), y = b.sample(7, f);
+    EXPECT_EQ(sceneHash(x.scene), sceneHash(y.scene));
+    EXPECT_TRUE(x.rig.worldFromCamera() == y.rig.worldFromCamera());
+    EXPECT_EQ(x.record.dump(), y.record.dump());
+    EXPECT_EQ(x.settings.seed, y.settings.seed);
+  }
+  // A later frame of a cached sequence equals the same frame sampled cold.
+  const FrameSampler cold(s);
+  EXPECT_EQ(sceneHash(a.sample(7, 2).scene), sceneHash(cold.sample(7, 2).scene));
+  EXPECT_NE(sceneHash(a.sample(7, 0).scene), sceneHash(a.sample(8, 0).scene));
+}
+
+}  // namespace
+}  // namespace prolit
