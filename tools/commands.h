@@ -44,5 +44,6 @@ std::string defaultScenarioPath();
 void registerRender(CLI::App& app);
 void registerBench(CLI::App& app);
 void registerAssets(CLI::App& app);
+void registerDataset(CLI::App& app);
 
 }  // namespace prolit::cli

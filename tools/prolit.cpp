@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   prolit::cli::registerRender(app);
   prolit::cli::registerBench(app);
   prolit::cli::registerAssets(app);
+  prolit::cli::registerDataset(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -645,8 +645,10 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   scene.source = s.source;
   scene.lights.insert(scene.lights.end(), seq->lights.begin(), seq->lights.end());
   const std::vector<Mat4d>& poses = seq->poses[size_t(out.phase)];
-  auto addObject = [&](const MeshData& mesh, const MaterialDesc& mat, const Mat4d& pose, const std::string& name, const std::string& cls, int classId) {
+  auto addObject = [&](const MeshData& mesh, const MaterialDesc& mat, const Mat4d& pose, const std::string& name, const std::string& cls, int classId,
+                       int labelParent = -1) {
     ObjectDesc o;
+    o.labelParent = labelParent;
     o.name = name;
     o.className = cls;
     o.classId = classId;
@@ -666,9 +668,11 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
       centroid += (poses[i] * b.centre.homogeneous()).head<3>();
       ++targets;
     }
+    const int self = int(scene.objects.size());
     addObject(b.mesh, b.material, poses[i], b.name, b.target ? b.className : "", b.target ? b.classId : 0);
-    if (b.attachedMesh) addObject(*b.attachedMesh, *b.attachedMaterial, poses[i], b.name + "/cap", "", 0);
-    if (b.liquidMesh) addObject(*b.liquidMesh, b.liquidMaterial, poses[i], b.name + "/liquid", "", 0);
+    // The cap and the liquid are parts of the vessel in the labels (its instance and class id).
+    if (b.attachedMesh) addObject(*b.attachedMesh, *b.attachedMaterial, poses[i], b.name + "/cap", "", 0, self);
+    if (b.liquidMesh) addObject(*b.liquidMesh, b.liquidMaterial, poses[i], b.name + "/liquid", "", 0, self);
   }
   centroid /= std::max(1, targets);
 

@@ -107,7 +107,8 @@ CompiledScene::CompiledScene(const SceneDesc& desc, int threads) {
     rtcSetGeometryInstancedScene(inst, meshes_[od.mesh].scene);
     const bool glass = desc.materials[od.material].type == MaterialType::Dielectric;
     rtcSetGeometryMask(inst, glass ? kMaskDielectric : kMaskOpaque);
-    Object o{od.mesh, od.material, od.instanceId, od.classId, 0u, od.worldFromObject, Mat3f::Identity()};
+    const ObjectDesc& labelled = od.labelParent >= 0 ? desc.objects[od.labelParent] : od;  // parts label as their object
+    Object o{od.mesh, od.material, labelled.instanceId, labelled.classId, 0u, od.worldFromObject, Mat3f::Identity()};
     o.geomId = rtcAttachGeometry(top_, inst);
     rtcReleaseGeometry(inst);
     if (objectOfGeomId_.size() <= o.geomId) objectOfGeomId_.resize(o.geomId + 1, -1);

@@ -1,4 +1,5 @@
 #include <prolit/core/error.h>
+#include <prolit/core/sha256.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/renderer/shading.h>
 #include <prolit/version.h>
@@ -6,6 +7,7 @@
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -204,6 +206,15 @@ void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFi
       std::ofstream f(tmp / "frame.json");
       f << frameJson(scene, rig, image, settings, options).dump(2) << "\n";
       if (!f) fail((tmp / "frame.json").string(), "write failed (disk full?)");
+    }
+    if (options.checksums) {
+      std::vector<std::string> files;
+      for (const auto& e : fs::recursive_directory_iterator(tmp))
+        if (e.is_regular_file()) files.push_back(fs::relative(e.path(), tmp).generic_string());
+      std::sort(files.begin(), files.end());
+      std::ofstream f(tmp / kChecksumFile);
+      for (const std::string& name : files) f << sha256File((tmp / name).string()) << "  " << name << "\n";
+      if (!f) fail((tmp / kChecksumFile).string(), "write failed (disk full?)");
     }
     if (fs::exists(out)) fs::remove_all(out);
     fs::rename(tmp, out);

@@ -302,6 +302,7 @@ EnvironmentInfo addBuiltinEnvironment(SceneDesc& scene, const std::string& name,
 
 void appendScene(SceneDesc& scene, const SceneDesc& part) {
   const int meshBase = int(scene.meshes.size()), texBase = int(scene.textures.size()), matBase = int(scene.materials.size());
+  const int objectBase = int(scene.objects.size());
   scene.meshes.insert(scene.meshes.end(), part.meshes.begin(), part.meshes.end());
   scene.textures.insert(scene.textures.end(), part.textures.begin(), part.textures.end());
   for (MaterialDesc m : part.materials) {
@@ -311,6 +312,7 @@ void appendScene(SceneDesc& scene, const SceneDesc& part) {
   for (ObjectDesc o : part.objects) {
     o.mesh += meshBase;
     o.material += matBase;
+    if (o.labelParent >= 0) o.labelParent += objectBase;
     o.instanceId = 0;  // reassigned by finalizeScene
     scene.objects.push_back(o);
   }

@@ -60,6 +60,9 @@ void finalizeScene(SceneDesc& scene) {
     if (std::abs(o.worldFromObject.topLeftCorner<3, 3>().determinant()) < 1e-18f)
       fail(where, "object '{}': transform is singular (zero scale?)", o.name);
     if (o.classId < 0 || o.classId > 65535) fail(where, "object '{}': class_id {} is outside 0..65535", o.name, o.classId);
+    if (o.labelParent >= 0 &&
+        (o.labelParent >= static_cast<int>(scene.objects.size()) || &scene.objects[o.labelParent] == &o || scene.objects[o.labelParent].labelParent >= 0))
+      fail(where, "object '{}': label parent {} is not another top-level object", o.name, o.labelParent);
     if (o.instanceId == 0) {
       while (used.count(next)) ++next;
       if (next > 65535) fail(where, "more than 65535 objects: instance ids are 16-bit");
@@ -130,6 +133,7 @@ uint64_t sceneHash(const SceneDesc& s) {
     h.pod(o.classId);
     h.pod(o.instanceId);
     h.pod(o.worldFromObject);
+    h.pod(o.labelParent);
   }
   for (const LightDesc& l : s.lights) {
     h.pod(l.type);

@@ -8,6 +8,8 @@
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/scenes/environments.h>
 #include <prolit/scenes/glassware.h>
+#include <prolit/scenes/mesh_export.h>
+#include <prolit/scenes/shapes.h>
 
 #include <gtest/gtest.h>
 
@@ -229,7 +231,9 @@ TEST(Sampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
   s.framesPerSequence = 2;  // release and rest
   s.objectCount = {3, 3};
   s.distractors.count = {0, 0};
-  s.environments.choices = {EnvironmentChoice{"room"}};
+  EnvironmentChoice room;
+  room.name = "room";
+  s.environments.choices = {room};
   const FrameSampler sampler(s);
   for (uint64_t seed : {1u, 2u, 3u}) {
     const FrameSample rest = sampler.sample(seed, 1);
@@ -242,7 +246,6 @@ TEST(Sampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
       double lowest = 1e30;
       for (const Vec3f& p : m.positions) lowest = std::min(lowest, double((o->worldFromObject * p.homogeneous()).y()));
       EXPECT_GT(lowest, supportY - 1e-3) << "seed " << seed << " " << o->name << " sinks into the table";
-      const std::vector<Vec2f>& prof = glassware(o->className).profile;
       // Resting: touching the table, or leaning on another glass, within 1 mm.
       double gap = lowest - supportY;
       for (const ObjectDesc* other : glasses)
@@ -255,12 +258,12 @@ TEST(Sampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
           }
         }
       EXPECT_LT(gap, 1e-3) << "seed " << seed << " " << o->name << " floats";
-      for (const ObjectDesc* other : glasses)
-        if (other != o)
-          EXPECT_LT(penetration(m, o->worldFromObject.cast<double>(), glassware(other->className).profile, other->worldFromObject.cast<double>()),
-                    1e-3)
-              << "seed " << seed << " " << o->name << " in " << other->name;
-      (void)prof;
+      for (const ObjectDesc* other : glasses) {
+        if (other == o) continue;
+        EXPECT_LT(penetration(m, o->worldFromObject.cast<double>(), glassware(other->className).profile, other->worldFromObject.cast<double>()),
+                  1e-3)
+            << "seed " << seed << " " << o->name << " in " << other->name;
+      }
     }
   }
 }
@@ -272,7 +275,7 @@ TEST(Sampler, FlyingIsSmoothAndInsideItsVolume) {
   s.distractors.count = {0, 0};
   const FrameSampler sampler(s);
   for (uint64_t seed : {5u, 6u}) {
-    Vec3d previous;
+    Vec3d previous = Vec3d::Zero();
     for (int f = 0; f < s.framesPerSequence; ++f) {
       const FrameSample fs = sampler.sample(seed, f);
       const ObjectDesc& o = fs.scene.objects[size_t(fs.targets.front())];
@@ -287,7 +290,9 @@ TEST(Sampler, FlyingIsSmoothAndInsideItsVolume) {
                                  fs.record["motion"]["volume_centre_m"][2]);
       EXPECT_TRUE(((centre - volume).cwiseAbs().array() <= s.motion.flying.halfExtent.array() + 1e-6).all()) << "frame " << f;
       // Speed bounded: each sinusoid moves at most A * omega <= 1.5 x the top speed per axis.
-      if (f > 0) EXPECT_LT((centre - previous).norm(), 3.0 * 1.5 * s.motion.flying.speed.max * s.frameInterval) << "frame " << f;
+      if (f > 0) {
+        EXPECT_LT((centre - previous).norm(), 3.0 * 1.5 * s.motion.flying.speed.max * s.frameInterval) << "frame " << f;
+      }
       previous = centre;
     }
   }
@@ -323,7 +328,9 @@ TEST(Sampler, TrackingRigFramesTheTargetsAndStaysOutOfGeometry) {
     const Vec3d eye = rig.worldFromCamera().topRightCorner<3, 1>();
     const Vec3d target(fs.record["camera"]["target_m"][0], fs.record["camera"]["target_m"][1], fs.record["camera"]["target_m"][2]);
     EXPECT_NEAR((eye - target).norm(), fs.record["camera"]["distance_m"].get<double>(), 1e-6);
-    if (s.camera.focusAtTarget) EXPECT_NEAR(rig.disparityFromDepth((eye - target).norm()), 0.0, 1e-9);
+    if (s.camera.focusAtTarget) {
+      EXPECT_NEAR(rig.disparityFromDepth((eye - target).norm()), 0.0, 1e-9);
+    }
   }
   EXPECT_GE(double(framed) / total, s.camera.minInViewFraction);
 }
@@ -342,6 +349,47 @@ TEST(Sampler, SameSeedAndFrameGiveTheSameSample) {
   const FrameSampler cold(s);
   EXPECT_EQ(sceneHash(a.sample(7, 2).scene), sceneHash(cold.sample(7, 2).scene));
   EXPECT_NE(sceneHash(a.sample(7, 0).scene), sceneHash(a.sample(8, 0).scene));
+}
+
+}  // namespace
+}  // namespace prolit
+
+namespace prolit {
+namespace {
+
+TEST(Sampler, UserMeshClassesAndUserEnvironmentsWork) {
+  // A 6 x 10 x 6 cm box as a user object class (PLY) and a 2 x 0.5 x 2 m block as a user glTF
+  // environment whose top (y = 0.25) is the support.
+  const auto dir = std::filesystem::temp_directory_path() / "prolit_user_world";
+  std::filesystem::create_directories(dir);
+  MeshData box = makeBox(Vec3f(0.06f, 0.10f, 0.06f));
+  for (Vec3f& p : box.positions) p.y() += 0.05f;  // base at y = 0
+  writePly((dir / "box.ply").string(), box);
+  MeshData block = makeBox(Vec3f(2.0f, 0.5f, 2.0f));
+  MaterialDesc grey;
+  grey.name = "grey";
+  writeGlb((dir / "block.glb").string(), block, grey, 0.0f);
+  const std::string scenario = writeTemp("user_world", R"({
+    "prolit_scenario": 1,
+    "rig": {"width": 32, "height": 32},
+    "sequence": {"frames": 2},
+    "objects": {"classes": [{"name": "carton", "mesh": ")" + (dir / "box.ply").string() + R"(", "class_id": 7}]},
+    "environments": [{"name": "block", "gltf": ")" + (dir / "block.glb").string() + R"(",
+                       "support": {"top_centre": [0, 0.25, 0], "half_extent": [0.5, 0.5]},
+                       "bounds": {"min": [-3, 0.3, -3], "max": [3, 3, 3]}}],
+    "motion": {"modes": {"falling": 1}, "falling": {"tilt_deg": [0, 0]}}
+  })");
+  const FrameSampler sampler(loadScenario(scenario));
+  const FrameSample rest = sampler.sample(4, 1);
+  ASSERT_EQ(rest.targets.size(), 1u);
+  const ObjectDesc& o = rest.scene.objects[size_t(rest.targets[0])];
+  EXPECT_EQ(o.classId, 7);
+  EXPECT_EQ(o.className, "carton");
+  double lowest = 1e30;
+  for (const Vec3f& p : rest.scene.meshes[size_t(o.mesh)].positions) lowest = std::min(lowest, double((o.worldFromObject * p.homogeneous()).y()));
+  EXPECT_NEAR(lowest, 0.25, 1e-3);  // an upright box rests flat on the block
+  EXPECT_EQ(rest.record["environment"]["name"], "block");
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

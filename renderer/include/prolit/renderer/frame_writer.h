@@ -28,7 +28,12 @@ struct FrameWriteOptions {
   /// "background_objects". Environments have hundreds of background pieces nobody needs poses of.
   bool labelledObjectsOnly = false;
   nlohmann::json sample;  ///< written as frame.json "sample" when not null (scenario, seed, sampled values)
+  /// Also write kChecksumFile: "sha256  relative/path" per file, sorted, coreutils format
+  /// (`sha256sum -c checksums.sha256` verifies it), before the folder is renamed into place.
+  bool checksums = false;
 };
+
+inline constexpr const char* kChecksumFile = "checksums.sha256";
 
 /// The frame.json document for a rendered frame.
 nlohmann::json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFieldImage& image,

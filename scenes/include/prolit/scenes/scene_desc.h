@@ -66,6 +66,9 @@ struct ObjectDesc {
   int classId = 0;        ///< 0 = background/unlabelled
   int instanceId = 0;     ///< 16-bit, unique, > 0; assigned by finalize() when 0
   Mat4f worldFromObject = Mat4f::Identity();
+  /// Index (into SceneDesc::objects) of the object this one is a part of for labels - the liquid
+  /// in a glass, a bottle's cap: its pixels carry that object's instance and class id. -1 = itself.
+  int labelParent = -1;
 };
 
 enum class LightType { Point, Spot, Directional, Rect };

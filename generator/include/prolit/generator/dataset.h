@@ -1,0 +1,85 @@
+#pragma once
+// Native dataset generation (docs/dataset-format.md): frames of a scenario written as
+//   DIR/dataset.json                  identity (format version, scenario hash, seed, frame count, rig, classes)
+//   DIR/scenario.json                 copy of the scenario file
+//   DIR/frames/NNNNNN/                one light-field frame (docs/output-format.md) + checksums.sha256
+//   DIR/manifests/shard-IIIII-of-KKKKK.json   per shard: its frames and the sha256 of their checksums.sha256
+//   DIR/manifest.json                 every frame, assembled once all shards of a run have finished
+// Frame k is a pure function of (scenario, seed, k), so any sharding and thread count give
+// byte-identical frames. Every frame folder appears atomically (written under a hidden name and
+// renamed), so a kill at any moment loses at most the frames in flight; --resume skips complete
+// frames and removes leftovers of interrupted ones.
+#include <prolit/generator/scenario.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace prolit {
+
+struct ShardSpec {
+  int index = 0;
+  int count = 1;
+};
+
+/// Frames [begin, end) of shard `index` of `count`: contiguous, disjoint, covering [0, frames).
+struct FrameRange {
+  int64_t begin = 0, end = 0;
+};
+FrameRange shardFrames(int64_t frames, const ShardSpec& shard);
+
+/// Shard from the command line or, where a value is not given, from the environment:
+/// SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN and SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX
+/// (Kubernetes Indexed Job; the count must then be given). Throws prolit::Error when impossible.
+ShardSpec resolveShard(std::optional<int> index, std::optional<int> count);
+
+/// "000123".
+std::string frameFolderName(int64_t frame);
+
+struct GenerateOptions {
+  std::string scenarioPath;
+  std::string out;
+  int64_t frames = 0;
+  uint64_t seed = 0;
+  ShardSpec shard;
+  bool resume = false;
+  int threads = 0;
+  bool exr = false;
+  /// Called after every frame with (done, total in this shard); for progress display.
+  std::function<void(int64_t done, int64_t total, double seconds)> progress;
+};
+
+struct GenerateReport {
+  int64_t rendered = 0, skipped = 0;  ///< skipped: already complete (--resume)
+  double seconds = 0.0, renderSeconds = 0.0, writeSeconds = 0.0;
+  bool manifestWritten = false;  ///< this run assembled DIR/manifest.json (all shards done)
+};
+
+/// Generates the shard's frames. Throws prolit::Error (naming the frame and the file) on the first
+/// failure; frames finished before it stay on disk and count for --resume.
+GenerateReport generateDataset(const GenerateOptions& options);
+
+/// Writes DIR/manifest.json if every shard manifest of some shard count is present; returns
+/// whether it did. Deterministic: the same frames give the same bytes whoever assembles it.
+bool assembleManifest(const std::string& dir);
+
+/// Joins datasets generated into separate folders (same dataset.json) into `out` (hard links where
+/// possible, else copies) and writes its manifest. Throws if they differ or frames overlap.
+void mergeDatasets(const std::string& out, const std::vector<std::string>& inputs);
+
+struct ValidationProblem {
+  int64_t frame = -1;  ///< -1 = dataset level
+  std::string what;
+};
+
+/// Checks a native dataset: dataset.json and manifest, every frame present and complete, checksums,
+/// images decode with the rig's size, labels consistent with each other and with frame.json
+/// (instance vs class vs segmentation, projected centres inside masks, poses projecting the model
+/// onto its mask). Returns the problems (empty = valid).
+std::vector<ValidationProblem> validateDataset(const std::string& dir);
+
+}  // namespace prolit

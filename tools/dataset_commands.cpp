@@ -1,0 +1,110 @@
+#include "commands.h"
+
+#include <prolit/core/error.h>
+#include <prolit/generator/dataset.h>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <unistd.h>
+
+namespace prolit::cli {
+namespace {
+
+std::string duration(double s) {
+  if (!(s < 1e9)) return "?";
+  const long t = long(s + 0.5);
+  return t >= 3600 ? fmt::format("{}h{:02d}m", t / 3600, (t / 60) % 60) : fmt::format("{}m{:02d}s", t / 60, t % 60);
+}
+
+struct GenerateCommand {
+  GenerateOptions options;
+  std::string scenario;
+  std::optional<int> shardIndex, shardCount;
+
+  void run() {
+    options.scenarioPath = scenario.empty() ? defaultScenarioPath() : scenario;
+    options.shard = resolveShard(shardIndex, shardCount);
+    if (options.threads == 0)
+      if (const char* c = std::getenv("SLURM_CPUS_PER_TASK")) options.threads = std::atoi(c);
+    const bool tty = isatty(fileno(stderr));
+    auto lastLog = std::chrono::steady_clock::now();
+    options.progress = [&](int64_t done, int64_t total, double seconds) {
+      const double rate = done / std::max(1e-9, seconds);
+      const double eta = (total - done) / std::max(1e-9, rate);
+      if (tty) {
+        const int width = 30, filled = int(width * done / std::max<int64_t>(1, total));
+        fmt::print(stderr, "\r[{}{}] {}/{} frames  {:.2f} frames/s  ETA {}   ", std::string(size_t(filled), '#'),
+                   std::string(size_t(width - filled), '.'), done, total, rate, duration(eta));
+        if (done == total) fmt::print(stderr, "\n");
+      } else if (std::chrono::steady_clock::now() - lastLog > std::chrono::seconds(10) || done == total) {
+        lastLog = std::chrono::steady_clock::now();
+        fmt::print(stderr, "prolit generate: {}/{} frames, {:.2f} frames/s, ETA {}\n", done, total, rate, duration(eta));
+      }
+    };
+    const FrameRange range = shardFrames(options.frames, options.shard);
+    fmt::print("generate: shard {} of {} = frames [{}, {}) of {}, seed {}, into {}\n", options.shard.index, options.shard.count, range.begin,
+               range.end, options.frames, options.seed, options.out);
+    const GenerateReport r = generateDataset(options);
+    fmt::print("done: {} frames rendered, {} already complete, 0 failed, {:.1f} s ({:.2f} frames/s; render {:.1f} s, writing {:.1f} s overlapped)\n",
+               r.rendered, r.skipped, r.seconds, r.rendered / std::max(1e-9, r.seconds), r.renderSeconds, r.writeSeconds);
+    fmt::print("{}\n", r.manifestWritten ? "manifest.json written: the dataset is complete"
+                                        : "manifest.json not written yet: other shards have not finished");
+  }
+};
+
+struct MergeCommand {
+  std::string out;
+  std::vector<std::string> inputs;
+  void run() {
+    mergeDatasets(out, inputs);
+    fmt::print("merged {} datasets into {}\n", inputs.size(), out);
+  }
+};
+
+struct ValidateCommand {
+  std::string dir;
+  void run() {
+    const auto problems = validateDataset(dir);
+    for (const ValidationProblem& p : problems) {
+      if (p.frame >= 0)
+        fmt::print("frame {}: {}\n", p.frame, p.what);
+      else
+        fmt::print("dataset: {}\n", p.what);
+    }
+    if (!problems.empty()) fail(dir, "{} problem(s) found", problems.size());
+    fmt::print("{}: valid\n", dir);
+  }
+};
+
+}  // namespace
+
+void registerDataset(CLI::App& app) {
+  auto gen = std::make_shared<GenerateCommand>();
+  CLI::App* g = app.add_subcommand("generate", "Generate a dataset of light-field frames from a scenario (sharded, resumable).");
+  g->add_option("--scenario", gen->scenario, "scenario file (default: the bundled scenes/scenarios/prolit.json)")->check(CLI::ExistingFile);
+  g->add_option("--frames", gen->options.frames, "frames in the whole dataset")->required()->check(CLI::Range(int64_t(1), int64_t(1) << 40));
+  g->add_option("--seed", gen->options.seed, "dataset seed: frame k = f(scenario, seed, k)")->capture_default_str();
+  g->add_option("--out", gen->options.out, "dataset folder (shards may share it)")->required();
+  g->add_option("--shard-index", gen->shardIndex, "this shard (default: SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN, JOB_COMPLETION_INDEX, or 0)");
+  g->add_option("--shard-count", gen->shardCount, "number of shards (default: SLURM_ARRAY_TASK_COUNT, or 1)");
+  g->add_flag("--resume", gen->options.resume, "skip complete frames, redo interrupted ones");
+  g->add_option("--threads", gen->options.threads, "render threads (0 = SLURM_CPUS_PER_TASK or all cores); output is identical for any count")
+      ->check(CLI::Range(0, 1024));
+  g->add_flag("--exr", gen->options.exr, "also write linear EXR views");
+  g->callback([gen] { gen->run(); });
+
+  auto merge = std::make_shared<MergeCommand>();
+  CLI::App* m = app.add_subcommand("merge", "Join shards generated into separate folders into one dataset.");
+  m->add_option("out", merge->out, "merged dataset folder")->required();
+  m->add_option("inputs", merge->inputs, "shard dataset folders")->required()->check(CLI::ExistingDirectory);
+  m->callback([merge] { merge->run(); });
+
+  auto val = std::make_shared<ValidateCommand>();
+  CLI::App* v = app.add_subcommand("validate", "Check a dataset: completeness, checksums, images, label consistency; exit 1 on problems.");
+  v->add_option("dir", val->dir, "dataset folder")->required()->check(CLI::ExistingDirectory);
+  v->callback([val] { val->run(); });
+}
+
+}  // namespace prolit::cli
