@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# End-to-end checks of `prolit generate / merge / validate` on a small scenario: shards and thread
+# counts give byte-identical datasets, a kill -9 mid-run loses only frames in flight and --resume
+# completes the dataset to the same bytes, validate catches corruption, bad output folders fail.
+set -u
+prolit=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+check() {
+  local what=$1
+  shift
+  if "$@"; then echo "ok   - $what"; else echo "FAIL - $what"; fails=$((fails + 1)); fi
+}
+scn="$src/tests/generator/data/small.json"
+gen() { "$prolit" generate --scenario "$scn" --frames 10 --seed 11 "$@" >/dev/null 2>&1; }
+same_dataset() {  # frames/, dataset.json, scenario.json and manifest.json identical
+  diff -r "$1/frames" "$2/frames" >/dev/null && cmp -s "$1/manifest.json" "$2/manifest.json" &&
+    cmp -s "$1/dataset.json" "$2/dataset.json" && cmp -s "$1/scenario.json" "$2/scenario.json"
+}
+
+gen --out "$tmp/one" --threads 2
+check "one-process dataset is valid" "$prolit" validate "$tmp/one"
+check "every frame verifies with sha256sum -c" bash -c "cd '$tmp/one/frames' && for d in */; do (cd \$d && sha256sum -c --quiet checksums.sha256) || exit 1; done"
+
+gen --out "$tmp/sharded" --shard-index 2 --shard-count 3 --threads 1
+gen --out "$tmp/sharded" --shard-index 0 --shard-count 3 --threads 2
+check "manifest waits for the missing shard" test ! -e "$tmp/sharded/manifest.json"
+SLURM_ARRAY_TASK_ID=6 SLURM_ARRAY_TASK_MIN=5 SLURM_ARRAY_TASK_COUNT=3 gen --out "$tmp/sharded"
+check "3 shards (one from Slurm's environment) equal one process byte for byte" same_dataset "$tmp/one" "$tmp/sharded"
+
+gen --out "$tmp/a" --shard-index 0 --shard-count 2
+gen --out "$tmp/b" --shard-index 1 --shard-count 2
+"$prolit" merge "$tmp/merged" "$tmp/a" "$tmp/b" >/dev/null
+check "shards in separate folders merge to the one-process dataset" same_dataset "$tmp/one" "$tmp/merged"
+
+# kill -9 while frames are being written, then resume.
+"$prolit" generate --scenario "$scn" --frames 10 --seed 11 --out "$tmp/killed" --threads 1 >/dev/null 2>&1 &
+pid=$!
+for i in $(seq 200); do
+  [ "$(ls "$tmp/killed/frames" 2>/dev/null | wc -l)" -ge 3 ] && break
+  sleep 0.05
+done
+kill -9 "$pid" 2>/dev/null
+wait "$pid" 2>/dev/null
+complete=1
+for d in "$tmp/killed/frames"/*/; do
+  [ -d "$d" ] || continue
+  (cd "$d" && sha256sum -c --quiet checksums.sha256 >/dev/null 2>&1) || complete=0
+done
+check "after kill -9 every visible frame is complete" test "$complete" = 1
+check "after kill -9 validate reports the dataset incomplete" bash -c "! '$prolit' validate '$tmp/killed' >/dev/null 2>&1"
+check "rerun without --resume refuses to overwrite" bash -c "! '$prolit' generate --scenario '$scn' --frames 10 --seed 11 --out '$tmp/killed' >/dev/null 2>&1"
+gen --out "$tmp/killed" --resume
+check "--resume completes the dataset to the same bytes" same_dataset "$tmp/one" "$tmp/killed"
+check "no leftovers of the interrupted frame" bash -c "! ls -a '$tmp/killed/frames' | grep -q partial"
+
+out=$("$prolit" generate --scenario "$scn" --frames 10 --seed 12 --out "$tmp/one" --resume 2>&1)
+check "another seed into the same folder names the conflict" grep -q "holds a different dataset" <<<"$out"
+
+cp -r "$tmp/one" "$tmp/corrupt"
+printf 'x' >> "$tmp/corrupt/frames/000004/view_r2_c2.png"
+out=$("$prolit" validate "$tmp/corrupt" 2>&1)
+rc=$?
+check "validate exits 1 on a corrupted file" test "$rc" = 1
+check "validate names the frame and the file" grep -q "frame 4: view_r2_c2.png does not match its checksum" <<<"$out"
+
+touch "$tmp/plainfile"
+out=$("$prolit" generate --scenario "$scn" --frames 2 --out "$tmp/plainfile/ds" 2>&1)
+rc=$?
+check "unwritable output folder fails with exit 1" test "$rc" = 1
+check "unwritable output folder is named" grep -q "plainfile/ds" <<<"$out"
+
+echo "$fails failure(s)"
+exit $((fails > 0))
