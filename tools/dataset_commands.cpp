@@ -2,6 +2,7 @@
 
 #include <prolit/core/error.h>
 #include <prolit/generator/dataset.h>
+#include <prolit/generator/export.h>
 
 #include <fmt/format.h>
 
@@ -63,6 +64,15 @@ struct MergeCommand {
   }
 };
 
+struct ExportCommand {
+  std::string dir, format, out;
+  ExportOptions options;
+  void run() {
+    exportDataset(dir, format, out, options);
+    fmt::print("exported {} as {} into {}\n", dir, format, out);
+  }
+};
+
 struct ValidateCommand {
   std::string dir;
   void run() {
@@ -93,6 +103,7 @@ void registerDataset(CLI::App& app) {
   g->add_option("--threads", gen->options.threads, "render threads (0 = SLURM_CPUS_PER_TASK or all cores); output is identical for any count")
       ->check(CLI::Range(0, 1024));
   g->add_flag("--exr", gen->options.exr, "also write linear EXR views");
+  g->add_flag("--labels-all-views", gen->options.labelsAllViews, "write labels for all views (exporters then export every view)");
   g->callback([gen] { gen->run(); });
 
   auto merge = std::make_shared<MergeCommand>();
@@ -100,6 +111,16 @@ void registerDataset(CLI::App& app) {
   m->add_option("out", merge->out, "merged dataset folder")->required();
   m->add_option("inputs", merge->inputs, "shard dataset folders")->required()->check(CLI::ExistingDirectory);
   m->callback([merge] { merge->run(); });
+
+  auto exp = std::make_shared<ExportCommand>();
+  CLI::App* e = app.add_subcommand("export", "Export a dataset to bop, coco, ndds, hci or webdataset (docs/export-formats.md).");
+  e->add_option("dir", exp->dir, "dataset folder")->required()->check(CLI::ExistingDirectory);
+  e->add_option("--format", exp->format, "bop | coco | ndds | hci | webdataset")->required()->check(CLI::IsMember(exportFormats()));
+  e->add_option("--out", exp->out, "output folder (created atomically)")->required();
+  e->add_flag("--overwrite", exp->options.overwrite, "replace an existing output folder");
+  e->add_option("--frames-per-shard", exp->options.framesPerShard, "webdataset: frames per tar shard")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  e->add_option("--frames-per-scene", exp->options.framesPerScene, "bop: frames per scene folder")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  e->callback([exp] { exp->run(); });
 
   auto val = std::make_shared<ValidateCommand>();
   CLI::App* v = app.add_subcommand("validate", "Check a dataset: completeness, checksums, images, label consistency; exit 1 on problems.");

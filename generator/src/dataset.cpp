@@ -64,7 +64,7 @@ std::string readFile(const fs::path& path) {
   return ss.str();
 }
 
-json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames) {
+json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labelsAllViews) {
   json classes = json::array();
   const json models = glasswareModelsInfo();
   for (const ObjectClassSpec& c : s.classes) {
@@ -81,6 +81,7 @@ json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames) {
           {"seed", seed},
           {"frames", frames},
           {"frames_per_sequence", s.framesPerSequence},
+          {"labels", labelsAllViews ? "all-views" : "centre-view"},
           {"frame_folder", "frames/{frame:06d}"},
           {"rig", {{"rows", r.rows}, {"cols", r.cols}, {"baseline_m", r.baseline}, {"width", r.width}, {"height", r.height}, {"fx", r.fx}, {"fy", r.fy}}},
           {"classes", classes},
@@ -173,7 +174,7 @@ GenerateReport generateDataset(const GenerateOptions& o) {
   if (ec) fail(root.string(), "cannot create the dataset folder: {}", ec.message());
   fs::create_directories(root / "manifests", ec);
   // Identity: the first process writes it; every later one (other shards, --resume) must match.
-  const std::string identity = datasetIdentity(scenario, o.seed, o.frames).dump(2) + "\n";
+  const std::string identity = datasetIdentity(scenario, o.seed, o.frames, o.labelsAllViews).dump(2) + "\n";
   const fs::path identityPath = root / "dataset.json";
   if (fs::exists(identityPath)) {
     const std::string existing = readFile(identityPath);
@@ -245,6 +246,7 @@ GenerateReport generateDataset(const GenerateOptions& o) {
         fail(fmt::format("frame {}", k), "{}", e.what());
       }
       p->sample.settings.threads = o.threads;
+      p->sample.settings.labelsAllViews = o.labelsAllViews;
       const auto r0 = std::chrono::steady_clock::now();
       {
         const CompiledScene compiled(p->sample.scene, o.threads);

@@ -49,6 +49,7 @@ struct GenerateOptions {
   bool resume = false;
   int threads = 0;
   bool exr = false;
+  bool labelsAllViews = false;  ///< labels for all 25 views (BOP/COCO/NDDS export every view), not just the centre
   /// Called after every frame with (done, total in this shard); for progress display.
   std::function<void(int64_t done, int64_t total, double seconds)> progress;
 };

@@ -1,0 +1,300 @@
+// Exporters, each read back with a reader written here (not the exporter's code) and checked
+// against the native dataset: BOP poses + K reproject the model onto its mask, COCO RLE decodes to
+// the instance mask, NDDS cuboid centroids match the renderer's projected centres, HCI disparity
+// follows the benchmark's depth relation from parameters.cfg, WebDataset tars parse as ustar with
+// the frame's bytes (and GNU tar agrees).
+#include <prolit/core/error.h>
+#include <prolit/generator/dataset.h>
+#include <prolit/generator/export.h>
+#include <prolit/scenes/glassware.h>
+#include <prolit/scenes/import.h>
+
+#include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace prolit {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+template <class T>
+std::vector<T> image(const fs::path& p, OIIO::TypeDesc type, int& w, int& h) {
+  auto in = OIIO::ImageInput::open(p.string());
+  EXPECT_TRUE(in) << p;
+  if (!in) return {};
+  w = in->spec().width;
+  h = in->spec().height;
+  std::vector<T> px(size_t(w) * h * in->spec().nchannels);
+  in->read_image(0, 0, 0, in->spec().nchannels, type, px.data());
+  return px;
+}
+
+class Export : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / "prolit_export_test";
+    fs::remove_all(root_);
+    GenerateOptions o;
+    o.scenarioPath = std::string(PROLIT_TEST_DATA_DIR) + "/small.json";
+    o.out = (root_ / "ds").string();
+    o.frames = 2;
+    o.seed = 21;
+    o.labelsAllViews = true;
+    generateDataset(o);
+    for (const std::string& f : exportFormats()) exportDataset(o.out, f, (root_ / f).string());
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static fs::path frameDir(int64_t k) { return root_ / "ds" / "frames" / frameFolderName(k); }
+  static json frameJson(int64_t k) { return json::parse(slurp(frameDir(k) / "frame.json")); }
+  static fs::path root_;
+};
+fs::path Export::root_;
+
+TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
+  const fs::path bop = root_ / "bop";
+  const json imageMap = json::parse(slurp(bop / "image_map.json"));
+  const json gt = json::parse(slurp(bop / "train_pbr/000000/scene_gt.json"));
+  const json cam = json::parse(slurp(bop / "train_pbr/000000/scene_camera.json"));
+  const json info = json::parse(slurp(bop / "train_pbr/000000/scene_gt_info.json"));
+  const json models = json::parse(slurp(bop / "models/models_info.json"));
+  ASSERT_EQ(gt.size(), 50u);  // 2 frames x 25 views
+  int checked = 0;
+  for (auto it = gt.begin(); it != gt.end(); ++it) {
+    const std::string im = it.key();
+    const json& c = cam[im];
+    Mat3d K;
+    for (int i = 0; i < 9; ++i) K(i / 3, i % 3) = c["cam_K"][i];
+    for (size_t g = 0; g < it->size(); ++g) {
+      const json& o = (*it)[g];
+      const int objId = o["obj_id"];
+      const MeshData model = loadMeshFile((bop / "models" / fmt::format("obj_{:06d}.ply", objId)).string());  // assimp, mm
+      Mat3d R;
+      for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = o["cam_R_m2c"][i];
+      const Vec3d t(o["cam_t_m2c"][0], o["cam_t_m2c"][1], o["cam_t_m2c"][2]);
+      int w, h;
+      const auto mask = image<uint8_t>(bop / "train_pbr/000000/mask" / fmt::format("{:06d}_{:06d}.png", std::stoi(im), g), OIIO::TypeDesc::UINT8, w, h);
+      const auto visib = image<uint8_t>(bop / "train_pbr/000000/mask_visib" / fmt::format("{:06d}_{:06d}.png", std::stoi(im), g), OIIO::TypeDesc::UINT8, w, h);
+      int inside = 0, total = 0;
+      for (const Vec3f& p : model.positions) {
+        const Vec3d q = K * (R * p.cast<double>() + t);
+        const double u = q.x() / q.z(), v = q.y() / q.z();
+        ++total;
+        bool hit = false;  // within one pixel of a mask pixel (silhouette vertices sit on its edge)
+        for (int dy = -1; dy <= 1 && !hit; ++dy)
+          for (int dx = -1; dx <= 1 && !hit; ++dx) {
+            const int x = int(std::lround(u)) + dx, y = int(std::lround(v)) + dy;
+            hit = x >= 0 && y >= 0 && x < w && y < h && mask[size_t(y) * w + x];
+          }
+        inside += hit;
+      }
+      EXPECT_GT(double(inside) / total, 0.99) << "image " << im << " object " << g;
+      int visibCount = 0, allCount = 0;
+      for (size_t i = 0; i < mask.size(); ++i) {
+        EXPECT_FALSE(visib[i] && !mask[i]) << "visible pixel outside the full mask, image " << im;
+        visibCount += visib[i] != 0;
+        allCount += mask[i] != 0;
+      }
+      EXPECT_EQ(info[im][g]["px_count_visib"], visibCount);
+      EXPECT_EQ(info[im][g]["px_count_all"], allCount);
+      // Model size in mm against the catalogue (metres).
+      const json fj = frameJson(imageMap["0"][im]["frame"].get<int>());
+      const json& frameObj = fj["objects"][g];
+      EXPECT_NEAR(models[std::to_string(objId)]["size_y"].get<double>(), glassware(frameObj["class"]).height * 1000.0, 0.01 * 1000.0);
+      ++checked;
+    }
+    // Depth: uint16 * depth_scale = mm of the native depth label.
+    const json& where = imageMap["0"][im];
+    int w, h, w2, h2;
+    const auto depth16 = image<uint16_t>(bop / "train_pbr/000000/depth" / fmt::format("{:06d}.png", std::stoi(im)), OIIO::TypeDesc::UINT16, w, h);
+    const auto depthM = image<float>(frameDir(where["frame"]) / "labels" / (where["view_name"].get<std::string>() + "_depth.exr"), OIIO::TypeDesc::FLOAT, w2, h2);
+    for (size_t i = 0; i < depthM.size(); ++i)
+      if (std::isfinite(depthM[i]) && depthM[i] < 6.5) {
+        EXPECT_NEAR(depth16[i] * c["depth_scale"].get<double>(), depthM[i] * 1000.0, 0.05 + 1e-6);
+      }
+  }
+  EXPECT_EQ(checked, 50);
+}
+
+// COCO RLE: column-major runs starting with zeros.
+std::vector<uint8_t> decodeRle(const json& seg) {
+  const int h = seg["size"][0], w = seg["size"][1];
+  std::vector<uint8_t> m(size_t(w) * h, 0);
+  size_t pos = 0;
+  bool on = false;
+  for (const json& c : seg["counts"]) {
+    for (long i = 0; i < c.get<long>(); ++i, ++pos)
+      if (on) m[(pos % h) * w + pos / h] = 1;
+    on = !on;
+  }
+  EXPECT_EQ(pos, size_t(w) * h);
+  return m;
+}
+
+TEST_F(Export, CocoRleDecodesToTheInstanceMask) {
+  const json coco = json::parse(slurp(root_ / "coco/annotations.json"));
+  std::map<int, json> images;
+  for (const json& im : coco["images"]) images[im["id"]] = im;
+  ASSERT_FALSE(coco["annotations"].empty());
+  for (const json& a : coco["annotations"]) {
+    const json& im = images[a["image_id"]];
+    const json fj = frameJson(im["frame"]);
+    const std::string view = fj["views"][im["view"].get<size_t>()]["name"];
+    int w, h;
+    const auto inst = image<uint16_t>(frameDir(im["frame"]) / "labels" / (view + "_instance.png"), OIIO::TypeDesc::UINT16, w, h);
+    int id = -1;
+    for (const json& o : fj["objects"])
+      if (o["class_id"] == a["category_id"]) id = o["instance_id"];
+    const std::vector<uint8_t> m = decodeRle(a["segmentation"]);
+    int area = 0;
+    for (size_t i = 0; i < m.size(); ++i) {
+      ASSERT_EQ(m[i] != 0, inst[i] == id) << "pixel " << i;
+      area += m[i];
+    }
+    EXPECT_EQ(a["area"], area);
+    EXPECT_TRUE(fs::exists(root_ / "coco" / im["file_name"].get<std::string>()));
+  }
+}
+
+TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
+  for (int64_t k = 0; k < 2; ++k) {
+    const json fj = frameJson(k);
+    for (int v : {0, 12, 24}) {
+      const std::string view = fj["views"][size_t(v)]["name"];
+      const json nd = json::parse(slurp(root_ / "ndds" / view / fmt::format("{:06d}.json", k)));
+      ASSERT_EQ(nd["objects"].size(), fj["objects"].size());
+      for (size_t i = 0; i < nd["objects"].size(); ++i) {
+        const json& o = nd["objects"][i];
+        ASSERT_EQ(o["projected_cuboid"].size(), 9u);
+        // frame.json's centre_2d_per_view was projected by the renderer's rig (LightFieldRig::project).
+        const json& c2 = fj["objects"][i]["centre_2d_per_view"][size_t(v)];
+        EXPECT_NEAR(o["projected_cuboid_centroid"][0].get<double>(), c2[0].get<double>(), 1e-6);
+        EXPECT_NEAR(o["projected_cuboid_centroid"][1].get<double>(), c2[1].get<double>(), 1e-6);
+        EXPECT_EQ(o["projected_cuboid"][8], o["projected_cuboid_centroid"]);
+        // Centimetres: the location is the pose translation * 100 in the view's frame.
+        EXPECT_GT(o["location"][2].get<double>(), 10.0);
+        EXPECT_GE(o["visibility"].get<double>(), 0.0);
+        EXPECT_LE(o["visibility"].get<double>(), 1.0);
+      }
+      const json settings = json::parse(slurp(root_ / "ndds" / view / "_object_settings.json"));
+      for (const json& e : settings["exported_objects"]) {
+        const GlasswareInfo& g = glassware(e["class"]);
+        EXPECT_NEAR(e["cuboid_dimensions"][1].get<double>(), g.height * 100.0, 0.01 * g.height * 100.0);
+        EXPECT_NEAR(e["cuboid_dimensions"][0].get<double>(), g.width * 100.0, 0.01 * g.width * 100.0);
+      }
+    }
+  }
+}
+
+std::vector<float> readPfm(const fs::path& p, int& w, int& h) {
+  std::ifstream f(p, std::ios::binary);
+  std::string magic;
+  double scale;
+  f >> magic >> w >> h >> scale;
+  f.get();
+  EXPECT_EQ(magic, "Pf");
+  EXPECT_LT(scale, 0.0);  // little-endian
+  std::vector<float> rows(size_t(w) * h);
+  f.read(reinterpret_cast<char*>(rows.data()), std::streamsize(rows.size() * sizeof(float)));
+  std::vector<float> top(rows.size());  // PFM stores the bottom row first
+  for (int y = 0; y < h; ++y) std::memcpy(&top[size_t(y) * w], &rows[size_t(h - 1 - y) * w], sizeof(float) * size_t(w));
+  return top;
+}
+
+TEST_F(Export, HciDisparityFollowsTheBenchmarksDepthRelation) {
+  for (int64_t k = 0; k < 2; ++k) {
+    const fs::path d = root_ / "hci" / fmt::format("{:06d}", k);
+    std::map<std::string, double> cfg;
+    std::ifstream in(d / "parameters.cfg");
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto eq = line.find(" = ");
+      if (eq == std::string::npos) continue;
+      try {
+        cfg[line.substr(0, eq)] = std::stod(line.substr(eq + 3));
+      } catch (...) {
+      }
+    }
+    for (const char* key : {"focal_length_mm", "sensor_size_mm", "baseline_mm", "focus_distance_m", "num_cams_x", "image_resolution_x_px"})
+      ASSERT_TRUE(cfg.count(key)) << key;
+    const double maxRes = std::max(cfg["image_resolution_x_px"], cfg["image_resolution_y_px"]);
+    int w, h, w2, h2;
+    const auto depth = readPfm(d / "gt_depth_lowres.pfm", w, h);
+    const auto disp = readPfm(d / "gt_disp_lowres.pfm", w2, h2);
+    const fs::path fd = frameDir(k);
+    int we, he;
+    const auto exr = image<float>(fd / "labels/view_r2_c2_depth.exr", OIIO::TypeDesc::FLOAT, we, he);
+    for (size_t i = 0; i < depth.size(); ++i) {
+      ASSERT_EQ(std::isfinite(depth[i]), std::isfinite(exr[i]));
+      if (!std::isfinite(depth[i])) continue;
+      EXPECT_FLOAT_EQ(depth[i], exr[i]);  // orientation: PFM rows flipped back match the label
+      const double expected = cfg["baseline_mm"] * cfg["focal_length_mm"] * maxRes / cfg["sensor_size_mm"] / 1000.0 *
+                              (1.0 / depth[i] - 1.0 / cfg["focus_distance_m"]);
+      EXPECT_NEAR(disp[i], expected, 1e-4 * std::max(1.0, std::abs(expected)));
+    }
+    for (int v = 0; v < int(cfg["num_cams_x"] * cfg["num_cams_y"]); ++v)
+      EXPECT_EQ(slurp(d / fmt::format("input_Cam{:03d}.png", v)), slurp(fd / fmt::format("view_r{}_c{}.png", v / 5, v % 5)));
+  }
+}
+
+TEST_F(Export, WebDatasetTarsParseAsUstarWithTheFramesBytes) {
+  const std::string tar = slurp(root_ / "webdataset/prolit-000000.tar");
+  ASSERT_EQ(tar.size() % 512, 0u);
+  size_t pos = 0;
+  std::vector<std::string> names;
+  while (pos + 512 <= tar.size()) {
+    const char* hdr = tar.data() + pos;
+    if (std::all_of(hdr, hdr + 512, [](char c) { return c == 0; })) break;
+    unsigned sum = 0;
+    for (int i = 0; i < 512; ++i) sum += (i >= 148 && i < 156) ? ' ' : static_cast<unsigned char>(hdr[i]);
+    EXPECT_EQ(sum, std::stoul(std::string(hdr + 148, 6), nullptr, 8));
+    EXPECT_EQ(std::string(hdr + 257, 5), "ustar");
+    const std::string name(hdr);
+    const size_t size = std::stoul(std::string(hdr + 124, 11), nullptr, 8);
+    // key = frame folder, the rest the file's path with '/' -> '.'
+    const std::string key = name.substr(0, name.find('.'));
+    std::string rel = name.substr(name.find('.') + 1);
+    if (rel.rfind("labels.", 0) == 0) rel[6] = '/';
+    EXPECT_EQ(tar.substr(pos + 512, size), slurp(frameDir(std::stoll(key)) / rel)) << name;
+    names.push_back(name);
+    pos += 512 + (size + 511) / 512 * 512;
+  }
+  EXPECT_GT(names.size(), 50u);
+  // GNU tar lists the same members.
+  FILE* p = popen(("tar -tf " + (root_ / "webdataset/prolit-000000.tar").string()).c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::vector<std::string> listed;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) listed.emplace_back(std::string(buf, std::strlen(buf) - 1));
+  EXPECT_EQ(pclose(p), 0);
+  EXPECT_EQ(listed, names);
+}
+
+TEST_F(Export, IncompleteDatasetsAndExistingOutputsAreRefused) {
+  EXPECT_THROW(exportDataset((root_ / "ds").string(), "bop", (root_ / "bop").string()), Error);  // exists
+  EXPECT_THROW(exportDataset((root_ / "ds").string(), "obj", (root_ / "x").string()), Error);
+  fs::create_directories(root_ / "broken");
+  fs::copy_file(root_ / "ds/dataset.json", root_ / "broken/dataset.json");
+  EXPECT_THROW(exportDataset((root_ / "broken").string(), "coco", (root_ / "y").string()), Error);  // no manifest
+  EXPECT_FALSE(fs::exists(root_ / "y"));
+}
+
+}  // namespace
+}  // namespace prolit
