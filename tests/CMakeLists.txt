@@ -7,3 +7,8 @@ add_test(NAME cli.render_outputs_and_bad_input
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_cli.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.dataset_generate_resume_validate
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_dataset.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
+# Starts munged/slurmctld/slurmd on localhost (needs root and Debian's slurm-wlm + munge, which
+# tools/setup.sh installs); label "cluster" so the sanitizer pass can skip the second run.
+add_test(NAME cli.slurm_array_equals_one_process
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_slurm.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.slurm_array_equals_one_process PROPERTIES LABELS cluster TIMEOUT 600)

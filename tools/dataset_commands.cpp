@@ -1,6 +1,7 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
+#include <prolit/generator/contact_sheet.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/export.h>
 
@@ -73,6 +74,16 @@ struct ExportCommand {
   }
 };
 
+struct PreviewCommand {
+  std::string dir, out;
+  int perSheet = 24, columns = 6;
+  void run() {
+    if (out.empty()) out = dir + "/preview";
+    writeDatasetPreview(dir, out, perSheet, columns);
+    fmt::print("preview: {}/index.html\n", out);
+  }
+};
+
 struct ValidateCommand {
   std::string dir;
   void run() {
@@ -121,6 +132,14 @@ void registerDataset(CLI::App& app) {
   e->add_option("--frames-per-shard", exp->options.framesPerShard, "webdataset: frames per tar shard")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   e->add_option("--frames-per-scene", exp->options.framesPerScene, "bop: frames per scene folder")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   e->callback([exp] { exp->run(); });
+
+  auto pre = std::make_shared<PreviewCommand>();
+  CLI::App* pv = app.add_subcommand("preview", "Write contact sheets, EPI slices and an HTML index of a dataset.");
+  pv->add_option("dir", pre->dir, "dataset folder")->required()->check(CLI::ExistingDirectory);
+  pv->add_option("--out", pre->out, "output folder (default DIR/preview)");
+  pv->add_option("--per-sheet", pre->perSheet, "frames per contact sheet")->check(CLI::Range(1, 1024))->capture_default_str();
+  pv->add_option("--columns", pre->columns, "contact sheet columns")->check(CLI::Range(1, 64))->capture_default_str();
+  pv->callback([pre] { pre->run(); });
 
   auto val = std::make_shared<ValidateCommand>();
   CLI::App* v = app.add_subcommand("validate", "Check a dataset: completeness, checksums, images, label consistency; exit 1 on problems.");

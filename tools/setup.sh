@@ -12,6 +12,8 @@ packages=(build-essential cmake ninja-build pkg-config
   libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libassimp-dev assimp-testmodels
   libtinygltf-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libbullet-dev libgtest-dev libgmock-dev libbenchmark-dev)
+# The test command also runs a one-node Slurm cluster (tests/tools/test_slurm.sh).
+if [ "$mode" = test ]; then packages+=(slurm-wlm munge); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -46,7 +48,7 @@ case "$mode" in
     # Sanitizer build of the tests: ASan + UBSan, any report fails the run.
     build build-asan -DPROLIT_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-      ctest --output-on-failure -j "$jobs" -LE slow)
+      ctest --output-on-failure -j "$jobs" -LE "slow|cluster")
     echo "setup: all tests passed (Release and ASan+UBSan)"
     ;;
   *)

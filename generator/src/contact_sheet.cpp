@@ -7,6 +7,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 namespace prolit {
 namespace {
@@ -30,6 +35,34 @@ void drawLine(SheetTile& t, Vec2d a, Vec2d b, const std::array<uint8_t, 3>& c) {
 
 }  // namespace
 
+SheetTile overlayLabels(SheetTile t, const std::vector<uint8_t>& segmentation, const Mat3d& K, const std::vector<PoseAxes>& objects,
+                        double axisLength) {
+  for (size_t p = 0; p < size_t(t.width) * t.height; ++p) {
+    float c[3] = {float(t.rgb[3 * p]), float(t.rgb[3 * p + 1]), float(t.rgb[3 * p + 2])};
+    if (segmentation[p] == 1) {  // transparent: 35% cyan
+      c[0] = 0.65f * c[0];
+      c[1] = 0.65f * c[1] + 0.35f * 255.0f;
+      c[2] = 0.65f * c[2] + 0.35f * 255.0f;
+    } else if (segmentation[p] == 2) {
+      c[0] = 255.0f;
+      c[1] = c[2] = 40.0f;
+    }
+    for (int k = 0; k < 3; ++k) t.rgb[3 * p + k] = uint8_t(std::clamp(c[k], 0.0f, 255.0f));
+  }
+  auto project = [&](const Vec3d& p) { const Vec3d q = K * p; return Vec2d(q.x() / q.z(), q.y() / q.z()); };
+  const std::array<std::array<uint8_t, 3>, 3> colours = {{{255, 40, 40}, {40, 255, 40}, {60, 120, 255}}};
+  for (const PoseAxes& o : objects) {
+    // Axes from the bounding-box centre so they sit inside the object.
+    const Vec3d origin = (o.cameraFromObject * o.centre.homogeneous()).head<3>();
+    if (origin.z() <= 0.01) continue;
+    for (int a = 0; a < 3; ++a) {
+      const Vec3d end = (o.cameraFromObject * (o.centre + axisLength * Vec3d::Unit(a)).homogeneous()).head<3>();
+      if (end.z() > 0.01) drawLine(t, project(origin), project(end), colours[size_t(a)]);
+    }
+  }
+  return t;
+}
+
 SheetTile annotatedCentreView(const LightFieldImage& image, const LightFieldRig& rig, const SceneDesc& scene, double axisLength) {
   const int centre = rig.centreView();
   const ViewLabels* labels = nullptr;
@@ -41,40 +74,20 @@ SheetTile annotatedCentreView(const LightFieldImage& image, const LightFieldRig&
   t.height = image.height;
   t.rgb.resize(size_t(t.width) * t.height * 3);
   const std::vector<float>& px = image.views[size_t(centre)];
-  for (size_t p = 0; p < size_t(t.width) * t.height; ++p) {
-    float c[3] = {float(encodeSrgb8(px[3 * p])), float(encodeSrgb8(px[3 * p + 1])), float(encodeSrgb8(px[3 * p + 2]))};
-    if (labels->segmentation[p] == 1) {  // transparent: 35% cyan
-      c[0] = 0.65f * c[0];
-      c[1] = 0.65f * c[1] + 0.35f * 255.0f;
-      c[2] = 0.65f * c[2] + 0.35f * 255.0f;
-    } else if (labels->segmentation[p] == 2) {
-      c[0] = 255.0f;
-      c[1] = c[2] = 40.0f;
-    }
-    for (int k = 0; k < 3; ++k) t.rgb[3 * p + k] = uint8_t(std::clamp(c[k], 0.0f, 255.0f));
-  }
+  for (size_t i = 0; i < px.size(); ++i) t.rgb[i] = encodeSrgb8(px[i]);
   const Mat4d cameraFromWorld = rig.worldFromCamera().inverse();
+  std::vector<PoseAxes> axes;
   for (const ObjectDesc& o : scene.objects) {
     if (o.classId == 0) continue;
-    const Mat4d cameraFromObject = cameraFromWorld * o.worldFromObject.cast<double>();
-    // Axes from the bounding-box centre so they sit inside the object.
     const MeshData& m = scene.meshes[o.mesh];
     Vec3f lo = Vec3f::Constant(1e30f), hi = -lo;
     for (const Vec3f& p : m.positions) {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
-    const Vec3d c = (0.5f * (lo + hi)).cast<double>();
-    const Vec3d origin = (cameraFromObject * c.homogeneous()).head<3>();
-    if (origin.z() <= 0.01) continue;
-    const std::array<std::array<uint8_t, 3>, 3> colours = {{{255, 40, 40}, {40, 255, 40}, {60, 120, 255}}};
-    for (int a = 0; a < 3; ++a) {
-      Vec3d end = (cameraFromObject * (c + axisLength * Vec3d::Unit(a)).homogeneous()).head<3>();
-      if (end.z() <= 0.01) continue;
-      drawLine(t, rig.project(centre, origin), rig.project(centre, end), colours[size_t(a)]);
-    }
+    axes.push_back({cameraFromWorld * o.worldFromObject.cast<double>(), (0.5f * (lo + hi)).cast<double>()});
   }
-  return t;
+  return overlayLabels(std::move(t), labels->segmentation, rig.intrinsics(centre), axes, axisLength);
 }
 
 void writeContactSheet(const std::string& path, const std::vector<SheetTile>& tiles, int columns) {
@@ -107,6 +120,118 @@ void writeContactSheet(const std::string& path, const std::vector<SheetTile>& ti
   std::error_code ec;
   std::filesystem::rename(tmp, final, ec);
   if (ec) fail(path, "cannot rename contact sheet into place: {}", ec.message());
+}
+
+}  // namespace prolit
+
+namespace prolit {
+namespace {
+
+template <class T>
+std::vector<T> readImageFile(const std::filesystem::path& p, int channels, OIIO::TypeDesc type, int& w, int& h) {
+  auto in = OIIO::ImageInput::open(p.string());
+  if (!in) fail(p.string(), "cannot decode image: {}", OIIO::geterror());
+  w = in->spec().width;
+  h = in->spec().height;
+  if (in->spec().nchannels != channels) fail(p.string(), "has {} channels, expected {}", in->spec().nchannels, channels);
+  std::vector<T> px(size_t(w) * h * channels);
+  if (!in->read_image(0, 0, 0, channels, type, px.data())) fail(p.string(), "decode failed: {}", in->geterror());
+  return px;
+}
+
+std::string html(const std::string& s) {
+  std::string o;
+  for (char c : s) o += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
+  return o;
+}
+
+}  // namespace
+
+void writeDatasetPreview(const std::string& datasetDir, const std::string& out, int perSheet, int columns) {
+  namespace fs = std::filesystem;
+  using json = nlohmann::json;
+  const fs::path root(datasetDir), dst(out);
+  std::ifstream idf(root / "dataset.json");
+  if (!idf) fail((root / "dataset.json").string(), "not a dataset folder");
+  const json identity = json::parse(idf);
+  const int64_t frames = identity["frames"];
+  const int rows = identity["rig"]["rows"], cols = identity["rig"]["cols"];
+  std::error_code ec;
+  fs::create_directories(dst / "epi", ec);
+  if (ec) fail(out, "cannot create folder: {}", ec.message());
+  std::ostringstream page;
+  page << "<!doctype html><meta charset=utf-8><title>prolit dataset preview</title>"
+       << "<style>body{font-family:sans-serif;background:#222;color:#ddd}td{padding:2px 8px}img{image-rendering:pixelated}</style>"
+       << "<h1>" << html(root.filename().string()) << "</h1><p>" << frames << " frames, " << rows << "x" << cols << " views of "
+       << identity["rig"]["width"] << "x" << identity["rig"]["height"] << ". Overlays: transparent pixels cyan, boundary red, pose axes x red, y green, z blue.</p>";
+  std::vector<SheetTile> tiles;
+  int sheet = 0;
+  std::ostringstream table;
+  table << "<table><tr><th>frame</th><th>environment</th><th>motion</th><th>objects</th><th>in view</th><th>EPI (centre row)</th></tr>";
+  auto flush = [&] {
+    if (tiles.empty()) return;
+    const std::string name = fmt::format("sheet_{:03d}.png", sheet++);
+    writeContactSheet((dst / name).string(), tiles, columns);
+    page << "<p><img src=\"" << name << "\"></p>";
+    tiles.clear();
+  };
+  for (int64_t k = 0; k < frames; ++k) {
+    const fs::path fd = root / "frames" / fmt::format("{:06d}", k);
+    if (!fs::exists(fd / "frame.json")) {
+      table << "<tr><td>" << k << "</td><td colspan=5>missing</td></tr>";
+      continue;
+    }
+    std::ifstream ff(fd / "frame.json");
+    const json fj = json::parse(ff);
+    const int centre = fj["rig"]["centre_view"];
+    const std::string centreName = fj["views"][size_t(centre)]["name"];
+    int w, h;
+    SheetTile t;
+    t.rgb = readImageFile<uint8_t>(fd / (centreName + ".png"), 3, OIIO::TypeDesc::UINT8, w, h);
+    t.width = w;
+    t.height = h;
+    const auto seg = readImageFile<uint8_t>(fd / "labels" / (centreName + "_segmentation.png"), 1, OIIO::TypeDesc::UINT8, w, h);
+    Mat3d K;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) K(r, c) = fj["views"][size_t(centre)]["K"][r][c];
+    std::vector<PoseAxes> axes;
+    std::string names;
+    for (const json& o : fj["objects"]) {
+      PoseAxes a;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) a.cameraFromObject(r, c) = o["pose_camera_from_object"]["R"][r][c];
+        a.cameraFromObject(r, 3) = o["pose_camera_from_object"]["t_m"][r];
+        a.centre[r] = o["centre_object_m"][r];
+      }
+      axes.push_back(a);
+      names += (names.empty() ? "" : ", ") + o["name"].get<std::string>();
+    }
+    tiles.push_back(overlayLabels(std::move(t), seg, K, axes));
+    // EPI of the centre row of views at the middle image row; 8 px per view so the slope shows.
+    const int midRow = rows / 2, y = h / 2, repeat = 8;
+    SheetTile epi;
+    epi.width = w;
+    epi.height = cols * repeat;
+    epi.rgb.resize(size_t(epi.width) * epi.height * 3);
+    for (int c = 0; c < cols; ++c) {
+      int vw, vh;
+      const auto view = readImageFile<uint8_t>(fd / (fj["views"][size_t(midRow * cols + c)]["name"].get<std::string>() + ".png"), 3, OIIO::TypeDesc::UINT8, vw, vh);
+      for (int r = 0; r < repeat; ++r) std::copy_n(&view[size_t(y) * w * 3], size_t(w) * 3, &epi.rgb[size_t(c * repeat + r) * w * 3]);
+    }
+    const std::string epiName = fmt::format("epi/{:06d}.png", k);
+    writeContactSheet((dst / epiName).string(), {epi}, 1);
+    const json& sample = fj.contains("sample") ? fj["sample"] : json::object();
+    table << "<tr><td>" << k << "</td><td>" << html(sample.contains("environment") ? sample["environment"]["name"].get<std::string>() : "")
+          << "</td><td>" << html(sample.contains("motion") ? sample["motion"]["mode"].get<std::string>() : "") << "</td><td>" << html(names)
+          << "</td><td>" << (sample.value("in_view", false) ? "yes" : "no") << "</td><td><img src=\"" << epiName << "\"></td></tr>";
+    if (int(tiles.size()) == perSheet) flush();
+  }
+  flush();
+  table << "</table>";
+  page << table.str() << "\n";
+  std::ofstream index(dst / "index.html");
+  index << page.str();
+  if (!index) fail((dst / "index.html").string(), "write failed");
 }
 
 }  // namespace prolit

@@ -4,6 +4,7 @@
 // follows the benchmark's depth relation from parameters.cfg, WebDataset tars parse as ustar with
 // the frame's bytes (and GNU tar agrees).
 #include <prolit/core/error.h>
+#include <prolit/generator/contact_sheet.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/export.h>
 #include <prolit/scenes/glassware.h>
@@ -285,6 +286,25 @@ TEST_F(Export, WebDatasetTarsParseAsUstarWithTheFramesBytes) {
   while (std::fgets(buf, sizeof buf, p)) listed.emplace_back(std::string(buf, std::strlen(buf) - 1));
   EXPECT_EQ(pclose(p), 0);
   EXPECT_EQ(listed, names);
+}
+
+TEST_F(Export, PreviewShowsEveryFrameWithItsEpipolarPlaneImage) {
+  writeDatasetPreview((root_ / "ds").string(), (root_ / "preview").string(), 24, 6);
+  const std::string index = slurp(root_ / "preview/index.html");
+  int w, h;
+  const auto sheet = image<uint8_t>(root_ / "preview/sheet_000.png", OIIO::TypeDesc::UINT8, w, h);
+  EXPECT_EQ(w, 2 * 48 + 1);  // two frames side by side, 1 px gap
+  EXPECT_EQ(h, 48);
+  for (int64_t k = 0; k < 2; ++k) {
+    EXPECT_NE(index.find(fmt::format("epi/{:06d}.png", k)), std::string::npos);
+    int ew, eh, vw, vh;
+    const auto epi = image<uint8_t>(root_ / "preview/epi" / fmt::format("{:06d}.png", k), OIIO::TypeDesc::UINT8, ew, eh);
+    ASSERT_EQ(eh, 5 * 8);
+    for (int c = 0; c < 5; ++c) {
+      const auto view = image<uint8_t>(frameDir(k) / fmt::format("view_r2_c{}.png", c), OIIO::TypeDesc::UINT8, vw, vh);
+      for (int x = 0; x < vw * 3; ++x) ASSERT_EQ(epi[size_t(c * 8) * ew * 3 + x], view[size_t(vh / 2) * vw * 3 + x]) << "frame " << k << " view col " << c;
+    }
+  }
 }
 
 TEST_F(Export, IncompleteDatasetsAndExistingOutputsAreRefused) {

@@ -19,9 +19,26 @@ struct SheetTile {
   std::vector<uint8_t> rgb;  ///< width * height * 3
 };
 
+/// A labelled object's pose in the tile's camera and the point its axes start from (object frame).
+struct PoseAxes {
+  Mat4d cameraFromObject = Mat4d::Identity();
+  Vec3d centre = Vec3d::Zero();
+};
+
+/// Draws the overlays on an sRGB tile: segmentation (0/1/2 per pixel) and the axes of each object,
+/// projected with the pinhole K (OpenCV pixel convention). `axisLength` in metres.
+SheetTile overlayLabels(SheetTile tile, const std::vector<uint8_t>& segmentation, const Mat3d& K, const std::vector<PoseAxes>& objects,
+                        double axisLength = 0.05);
+
 /// The centre view of `image` (labels required for the centre view) with the overlays.
 /// `axisLength` in metres.
 SheetTile annotatedCentreView(const LightFieldImage& image, const LightFieldRig& rig, const SceneDesc& scene, double axisLength = 0.05);
+
+/// Writes a dataset's visual index into `out`: contact sheets of the annotated centre views
+/// (sheet_NNN.png, `perSheet` frames each), per frame an epipolar-plane image of the centre row
+/// (the parallax of the 5 views at the image's middle row, each view's row repeated 8 times), and
+/// index.html linking them with the frame's environment, motion and objects. Static files only.
+void writeDatasetPreview(const std::string& datasetDir, const std::string& out, int perSheet = 24, int columns = 6);
 
 /// Writes the tiles in a grid of `columns` (1 px dark gaps) to a PNG; tiles must share one size.
 /// Writes to a temporary name and renames, so a failed write leaves no partial file.
