@@ -408,23 +408,33 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
     if (flying) {
       const Vec3d centre = support.topCentre + Vec3d(0, r.in(s.motion.flying.heightAboveSupport), 0);
       std::vector<Flight> flights;
+      std::vector<Body> kept;
+      json dropped = json::array();
       for (size_t i = 0; i < seq->bodies.size(); ++i) {
         // Resample a body's flight until it keeps clear of the bodies placed before it at every frame.
         bool ok = false;
         for (int attempt = 0; attempt < 200 && !ok; ++attempt) {
           Flight f = sampleFlight(s, centre, r);
           ok = true;
-          for (size_t j = 0; j < i && ok; ++j)
+          for (size_t j = 0; j < kept.size() && ok; ++j)
             for (int k = 0; k < frames && ok; ++k) {
               const double t = k * s.frameInterval;
-              ok = (f.at(t) - flights[j].at(t)).norm() > seq->bodies[i].radius + seq->bodies[j].radius + 0.005;
+              ok = (f.at(t) - flights[j].at(t)).norm() > seq->bodies[i].radius + kept[j].radius + 0.005;
             }
           if (ok) flights.push_back(f);
         }
-        if (!ok)
+        if (ok) {
+          kept.push_back(std::move(seq->bodies[i]));
+        } else if (!seq->bodies[i].target) {
+          dropped.push_back(seq->bodies[i].name);  // a distractor that does not fit is left out
+        } else {
           fail(s.source, "cannot keep {} flying objects apart inside the flight volume /motion/flying/half_extent_m; enlarge it or fly fewer",
                seq->bodies.size());
+        }
       }
+      seq->bodies = std::move(kept);
+      seq->poses.assign(size_t(frames), std::vector<Mat4d>(seq->bodies.size(), Mat4d::Identity()));
+      if (!dropped.empty()) rec["motion"]["distractors_left_out"] = dropped;
       for (int k = 0; k < frames; ++k)
         for (size_t i = 0; i < seq->bodies.size(); ++i) {
           const double t = k * s.frameInterval;
