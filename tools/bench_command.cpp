@@ -1,6 +1,7 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
+#include <prolit/generator/dataset.h>
 #include <prolit/generator/sampler.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/scene_json.h>
@@ -9,6 +10,8 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <filesystem>
+#include <unistd.h>
 #include <cmath>
 #include <thread>
 
@@ -42,6 +45,50 @@ struct BenchCommand {
   std::vector<int> psnrSpp{1, 2, 4, 8, 16, 32, 64};
 
   std::string scenario;
+  int generateFrames = 0;
+
+  // End-to-end `generate` throughput (sampling, rendering, asynchronous writing with checksums)
+  // against rendering the same frames without writing, in the same run; plus the projection to
+  // the paper's 75,000 frames.
+  void runGenerate() {
+    const std::string path = scenario.empty() ? defaultScenarioPath() : scenario;
+    const Scenario sc = loadScenario(path);
+    const unsigned threads = render.threads > 0 ? unsigned(render.threads) : std::thread::hardware_concurrency();
+    double renderOnly = 0.0;
+    {
+      const FrameSampler sampler(sc);
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < generateFrames; ++k) {
+        FrameSample s = sampler.sample(render.seed, k);
+        s.settings.threads = render.threads;
+        const CompiledScene compiled(s.scene, render.threads);
+        renderLightField(compiled, s.rig, s.settings);
+      }
+      renderOnly = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+    const auto dir = std::filesystem::temp_directory_path() / fmt::format("prolit_bench_generate_{}", ::getpid());
+    std::filesystem::remove_all(dir);
+    GenerateOptions o;
+    o.scenarioPath = path;
+    o.out = dir.string();
+    o.frames = generateFrames;
+    o.seed = render.seed;
+    o.threads = render.threads;
+    const GenerateReport r = generateDataset(o);
+    uintmax_t bytes = 0;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+      if (e.is_regular_file()) bytes += e.file_size();
+    std::filesystem::remove_all(dir);
+    const double fpsRender = generateFrames / renderOnly, fpsGenerate = generateFrames / r.seconds;
+    fmt::print("scenario {}: {} frames, {} threads\n", path, generateFrames, threads);
+    fmt::print("render only (sample + BVH + 25 views + labels): {:.3f} frames/s\n", fpsRender);
+    fmt::print("generate (+ PNG/EXR/JSON writing, checksums, manifest): {:.3f} frames/s  ({:.1f} MB/frame)\n", fpsGenerate,
+               bytes / 1e6 / generateFrames);
+    fmt::print("writing costs {:.1f}% of the render-only throughput (writer thread busy {:.2f} s of {:.2f} s)\n",
+               100.0 * (1.0 - fpsGenerate / fpsRender), r.writeSeconds, r.seconds);
+    fmt::print("projected 75,000 frames: {:.1f} h on this machine ({} threads), {:.1f} core-hours\n", 75000.0 / fpsGenerate / 3600.0, threads,
+               75000.0 / fpsGenerate / 3600.0 * threads);
+  }
 
   // Per environment: seconds per sample spent sampling the scene (environment build, assembly,
   // rig placement), in physics (falling sequences) and rendering (BVH build + the 25 views with
@@ -81,6 +128,7 @@ struct BenchCommand {
   }
 
   void run() {
+    if (generateFrames > 0) return runGenerate();
     if (!scenario.empty()) return runScenario();
     if (scene.empty()) scene = demoScenePath();
     SceneDesc desc = loadScene(scene);
@@ -139,6 +187,8 @@ void registerBench(CLI::App& app) {
   sub->add_option("--psnr-ref", cmd->psnrRef, "8-bit sRGB reference image of the centre view: print time and PSNR per spp instead")
       ->check(CLI::ExistingFile);
   sub->add_option("--psnr-spp", cmd->psnrSpp, "spp values for --psnr-ref")->capture_default_str();
+  sub->add_option("--generate", cmd->generateFrames, "time `generate` end to end over N frames of --scenario (default: the bundled one) against render-only")
+      ->check(CLI::Range(1, 1000000));
   sub->add_option("--scenario", cmd->scenario, "time scene sampling, physics and rendering per sample for each environment of a scenario")
       ->check(CLI::ExistingFile);
   sub->callback([cmd] { cmd->run(); });

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One entry point for a fresh Debian 12 machine (run as root, or with sudo available):
-#   bash tools/setup.sh demo   install what is missing, build (Release), render the demo scene
+#   bash tools/setup.sh demo   install what is missing, build (Release), render the demo scene and
+#                              generate, validate and preview a small dataset of the bundled scenario
 #   bash tools/setup.sh test   install what is missing, build Release and ASan+UBSan, run all tests
 # Idempotent: packages already present are not reinstalled; builds are incremental.
 set -euo pipefail
@@ -37,9 +38,14 @@ case "$mode" in
   demo)
     mkdir -p build
     build build -DPROLIT_BUILD_TESTS=OFF
-    rm -rf out/demo
+    rm -rf out/demo out/dataset
     ./build/tools/prolit render scenes/demo/wine_cup.json --out out/demo
+    # The main job on the bundled ProLIT scenario: a small dataset (one 8-frame sequence), checked and previewed.
+    ./build/tools/prolit generate --scenario scenes/scenarios/prolit.json --frames 8 --seed 1 --out out/dataset
+    ./build/tools/prolit validate out/dataset
+    ./build/tools/prolit preview out/dataset
     echo "demo light field (25 views, labels, frame.json): $(pwd)/out/demo"
+    echo "demo dataset (8 ProLIT frames, manifest, checksums): $(pwd)/out/dataset, preview: $(pwd)/out/dataset/preview/index.html"
     ;;
   test)
     mkdir -p build build-asan

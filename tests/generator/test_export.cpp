@@ -22,6 +22,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -51,8 +52,17 @@ std::vector<T> image(const fs::path& p, OIIO::TypeDesc type, int& w, int& h) {
 class Export : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    root_ = fs::temp_directory_path() / "prolit_export_test";
+    // One folder per process: ctest runs every test of this fixture in its own process, in parallel.
+    root_ = fs::temp_directory_path() / ("prolit_export_test_" + std::to_string(::getpid()));
     fs::remove_all(root_);
+    try {
+      build();
+    } catch (const std::exception& e) {
+      setupError_ = e.what();
+    }
+  }
+  void SetUp() override { ASSERT_TRUE(setupError_.empty()) << "dataset/export set-up failed: " << setupError_; }
+  static void build() {
     GenerateOptions o;
     o.scenarioPath = std::string(PROLIT_TEST_DATA_DIR) + "/small.json";
     o.out = (root_ / "ds").string();
@@ -66,8 +76,10 @@ class Export : public ::testing::Test {
   static fs::path frameDir(int64_t k) { return root_ / "ds" / "frames" / frameFolderName(k); }
   static json frameJson(int64_t k) { return json::parse(slurp(frameDir(k) / "frame.json")); }
   static fs::path root_;
+  static std::string setupError_;
 };
 fs::path Export::root_;
+std::string Export::setupError_;
 
 TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
   const fs::path bop = root_ / "bop";
