@@ -153,7 +153,12 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
   const fs::path root(datasetDir), dst(out);
   std::ifstream idf(root / "dataset.json");
   if (!idf) fail((root / "dataset.json").string(), "not a dataset folder");
-  const json identity = json::parse(idf);
+  json identity;
+  try {
+    identity = json::parse(idf);
+  } catch (const json::exception& e) {
+    fail((root / "dataset.json").string(), "malformed: {}", e.what());
+  }
   const int64_t frames = identity["frames"];
   const int rows = identity["rig"]["rows"], cols = identity["rig"]["cols"];
   std::error_code ec;
@@ -182,7 +187,12 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
       continue;
     }
     std::ifstream ff(fd / "frame.json");
-    const json fj = json::parse(ff);
+    json fj;
+    try {
+      fj = json::parse(ff);
+    } catch (const json::exception& e) {
+      fail((fd / "frame.json").string(), "malformed: {}", e.what());
+    }
     const int centre = fj["rig"]["centre_view"];
     const std::string centreName = fj["views"][size_t(centre)]["name"];
     int w, h;
@@ -190,19 +200,30 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     t.rgb = readImageFile<uint8_t>(fd / (centreName + ".png"), 3, OIIO::TypeDesc::UINT8, w, h);
     t.width = w;
     t.height = h;
-    const auto seg = readImageFile<uint8_t>(fd / "labels" / (centreName + "_segmentation.png"), 1, OIIO::TypeDesc::UINT8, w, h);
+    int sw, sh;
+    const auto seg = readImageFile<uint8_t>(fd / "labels" / (centreName + "_segmentation.png"), 1, OIIO::TypeDesc::UINT8, sw, sh);
+    if (sw != w || sh != h) fail((fd / "labels" / (centreName + "_segmentation.png")).string(), "is {}x{}, the view is {}x{}", sw, sh, w, h);
     Mat3d K;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) K(r, c) = fj["views"][size_t(centre)]["K"][r][c];
+    // Poses are relative to the rig frame (the centre view's for odd row/column counts).
+    Mat4d rigWorld, viewWorld;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) {
+        rigWorld(r, c) = fj["rig"]["world_from_camera"][r][c];
+        viewWorld(r, c) = fj["views"][size_t(centre)]["world_from_camera"][r][c];
+      }
+    const Mat4d viewFromRig = viewWorld.inverse() * rigWorld;
     std::vector<PoseAxes> axes;
     std::string names;
-    for (const json& o : fj["objects"]) {
+    for (json& o : fj["objects"]) {
       PoseAxes a;
       for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) a.cameraFromObject(r, c) = o["pose_camera_from_object"]["R"][r][c];
         a.cameraFromObject(r, 3) = o["pose_camera_from_object"]["t_m"][r];
         a.centre[r] = o["centre_object_m"][r];
       }
+      a.cameraFromObject = viewFromRig * a.cameraFromObject;
       axes.push_back(a);
       names += (names.empty() ? "" : ", ") + o["name"].get<std::string>();
     }
@@ -215,12 +236,14 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     epi.rgb.resize(size_t(epi.width) * epi.height * 3);
     for (int c = 0; c < cols; ++c) {
       int vw, vh;
-      const auto view = readImageFile<uint8_t>(fd / (fj["views"][size_t(midRow * cols + c)]["name"].get<std::string>() + ".png"), 3, OIIO::TypeDesc::UINT8, vw, vh);
+      const std::filesystem::path viewPath = fd / (fj["views"][size_t(midRow * cols + c)]["name"].get<std::string>() + ".png");
+      const auto view = readImageFile<uint8_t>(viewPath, 3, OIIO::TypeDesc::UINT8, vw, vh);
+      if (vw != w || vh != h) fail(viewPath.string(), "is {}x{}, the centre view is {}x{}", vw, vh, w, h);
       for (int r = 0; r < repeat; ++r) std::copy_n(&view[size_t(y) * w * 3], size_t(w) * 3, &epi.rgb[size_t(c * repeat + r) * w * 3]);
     }
     const std::string epiName = fmt::format("epi/{:06d}.png", k);
     writeContactSheet((dst / epiName).string(), {epi}, 1);
-    const json& sample = fj.contains("sample") ? fj["sample"] : json::object();
+    const json sample = fj.contains("sample") ? fj["sample"] : json::object();
     table << "<tr><td>" << k << "</td><td>" << html(sample.contains("environment") ? sample["environment"]["name"].get<std::string>() : "")
           << "</td><td>" << html(sample.contains("motion") ? sample["motion"]["mode"].get<std::string>() : "") << "</td><td>" << html(names)
           << "</td><td>" << (sample.value("in_view", false) ? "yes" : "no") << "</td><td><img src=\"" << epiName << "\"></td></tr>";
@@ -231,6 +254,7 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
   page << table.str() << "\n";
   std::ofstream index(dst / "index.html");
   index << page.str();
+  index.close();
   if (!index) fail((dst / "index.html").string(), "write failed");
 }
 

@@ -41,7 +41,7 @@ void writeFileAtomic(const fs::path& path, const std::string& text) {
     std::ofstream f(tmp, std::ios::binary);
     if (!f) fail(tmp.string(), "cannot create file (folder missing or not writable?)");
     f << text;
-    f.flush();
+    f.close();  // the last buffer is written here: check after it
     if (!f) {
       std::error_code ec;
       fs::remove(tmp, ec);
@@ -64,13 +64,30 @@ std::string readFile(const fs::path& path) {
   return ss.str();
 }
 
-json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labelsAllViews) {
+// The dataset's identity. Paths never enter it (shards may spell the scenario path differently);
+// contents do: user meshes are copied into DIR/models/ and named with their sha256, user
+// environments by the sha256 of their files, so changing any input file is a different dataset.
+json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labelsAllViews, bool exr) {
   json classes = json::array();
   const json models = glasswareModelsInfo();
   for (const ObjectClassSpec& c : s.classes) {
-    json e = {{"name", c.name}, {"class_id", c.classId}, {"mesh", c.meshFile.empty() ? json("built-in") : json(c.meshFile)}};
-    if (c.meshFile.empty() && models.contains(c.name)) e["models_info"] = models[c.name];
+    json e = {{"name", c.name}, {"class_id", c.classId}};
+    if (c.meshFile.empty()) {
+      e["mesh"] = "built-in";
+      if (models.contains(c.name)) e["models_info"] = models[c.name];
+    } else {
+      e["mesh"] = "models/" + c.name + fs::path(c.meshFile).extension().string();
+      e["mesh_sha256"] = sha256File(c.meshFile);
+      e["scale"] = c.scale;
+    }
     classes.push_back(e);
+  }
+  json environments = json::array();
+  for (const EnvironmentChoice& e : s.environments.choices) {
+    json j = {{"name", e.name}, {"weight", e.weight}};
+    if (!e.gltf.empty()) j["gltf_sha256"] = sha256File(e.gltf);
+    if (!e.map.empty()) j["map_sha256"] = sha256File(e.map);
+    environments.push_back(j);
   }
   const RigSpec& r = s.rig;
   return {{"format", "prolit-dataset"},
@@ -82,10 +99,12 @@ json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labe
           {"frames", frames},
           {"frames_per_sequence", s.framesPerSequence},
           {"labels", labelsAllViews ? "all-views" : "centre-view"},
+          {"exr_views", exr},
           {"frame_folder", "frames/{frame:06d}"},
           {"rig", {{"rows", r.rows}, {"cols", r.cols}, {"baseline_m", r.baseline}, {"width", r.width}, {"height", r.height}, {"fx", r.fx}, {"fy", r.fy}}},
           {"classes", classes},
-          {"units", "metres; camera frames OpenCV (x right, y down, z forward); poses object-to-centre-camera; view k = row * cols + col from the top left"}};
+          {"environments", environments},
+          {"units", "metres; camera frames OpenCV (x right, y down, z forward); poses object-to-rig-camera; view k = row * cols + col from the top left"}};
 }
 
 std::string shardManifestName(const ShardSpec& s) { return fmt::format("shard-{:05d}-of-{:05d}.json", s.index, s.count); }
@@ -143,7 +162,8 @@ std::optional<int> envInt(const char* name) {
 }  // namespace
 
 FrameRange shardFrames(int64_t frames, const ShardSpec& s) {
-  return {frames * s.index / s.count, frames * (s.index + 1) / s.count};
+  // 128-bit products: frames (up to 2^40) times a shard index must not overflow.
+  return {int64_t(__int128(frames) * s.index / s.count), int64_t(__int128(frames) * (s.index + 1) / s.count)};
 }
 
 ShardSpec resolveShard(std::optional<int> index, std::optional<int> count) {
@@ -173,17 +193,23 @@ GenerateReport generateDataset(const GenerateOptions& o) {
   fs::create_directories(root / "frames", ec);
   if (ec) fail(root.string(), "cannot create the dataset folder: {}", ec.message());
   fs::create_directories(root / "manifests", ec);
-  // Identity: the first process writes it; every later one (other shards, --resume) must match.
-  const std::string identity = datasetIdentity(scenario, o.seed, o.frames, o.labelsAllViews).dump(2) + "\n";
+  // Identity: the first process creates it (exclusively: a hard link fails if the name exists, so
+  // two shards started together cannot both win); every later one must find the same bytes.
+  const std::string identity = datasetIdentity(scenario, o.seed, o.frames, o.labelsAllViews, o.exr).dump(2) + "\n";
   const fs::path identityPath = root / "dataset.json";
-  if (fs::exists(identityPath)) {
-    const std::string existing = readFile(identityPath);
-    if (existing != identity)
-      fail(identityPath.string(), "the folder holds a different dataset (scenario, seed, frame count or version differ); use another --out");
-  } else {
+  if (!fs::exists(identityPath)) {
     writeFileAtomic(root / "scenario.json", readFile(o.scenarioPath));
-    writeFileAtomic(identityPath, identity);
+    fs::create_directories(root / "models", ec);
+    for (const ObjectClassSpec& c : scenario.classes)
+      if (!c.meshFile.empty()) writeFileAtomic(root / "models" / (c.name + fs::path(c.meshFile).extension().string()), readFile(c.meshFile));
+    std::random_device rd;
+    const fs::path tmp = root / fmt::format(".dataset.json.partial-{:08x}", rd());
+    writeFileAtomic(tmp, identity);
+    fs::create_hard_link(tmp, identityPath, ec);  // fails when another process created it first
+    fs::remove(tmp, ec);
   }
+  if (readFile(identityPath) != identity)
+    fail(identityPath.string(), "the folder holds a different dataset (scenario, input files, seed, frame count, options or version differ); use another --out");
   const FrameRange range = shardFrames(o.frames, o.shard);
   GenerateReport report;
   std::vector<int64_t> todo;
@@ -196,13 +222,22 @@ GenerateReport generateDataset(const GenerateOptions& o) {
     }
     todo.push_back(k);
   }
-  // Leftovers of frames that were in flight when a previous run died: hidden .NNNNNN.partial-*.
-  for (const auto& e : fs::directory_iterator(root / "frames"))
-    if (e.path().filename().string().rfind('.', 0) == 0 && e.path().filename().string().find(".partial-") != std::string::npos) {
-      if (!o.resume) fail(e.path().string(), "leftover of an interrupted run; use --resume (it removes these)");
-      fs::remove_all(e.path(), ec);
+  // Leftovers of frames this shard owns that were in flight when a previous run died
+  // (".NNNNNN.partial-*"). Other shards' temporaries are never touched: they may be writing now.
+  const std::set<int64_t> mine(todo.begin(), todo.end());
+  for (const auto& e : fs::directory_iterator(root / "frames")) {
+    const std::string name = e.path().filename().string();
+    if (name.size() < 9 || name[0] != '.' || name.find(".partial-") == std::string::npos) continue;
+    int64_t k = -1;
+    try {
+      k = std::stoll(name.substr(1, name.find('.', 1) - 1));
+    } catch (...) {
+      continue;
     }
-
+    if (!mine.count(k)) continue;
+    if (!o.resume) fail(e.path().string(), "leftover of an interrupted run; use --resume (it removes these)");
+    fs::remove_all(e.path(), ec);
+  }
   const FrameSampler sampler(scenario);
   BoundedQueue<std::unique_ptr<PendingFrame>> queue(2);
   std::string writeError;
@@ -216,7 +251,10 @@ GenerateReport generateDataset(const GenerateOptions& o) {
         FrameWriteOptions wo;
         wo.exr = o.exr;
         wo.labelledObjectsOnly = true;
+        // Paths are not content: the frame names the dataset's copy of the scenario.
+        p->sample.scene.source = "scenario.json";
         wo.sample = p->sample.record;
+        wo.sample["scenario"] = "scenario.json";
         wo.checksums = true;
         writeFrame((root / "frames" / frameFolderName(p->frame)).string(), p->sample.scene, p->sample.rig, p->image, p->sample.settings, wo);
       } catch (const std::exception& e) {
@@ -285,7 +323,7 @@ bool assembleManifest(const std::string& dir) {
   const int64_t total = identity["frames"].get<int64_t>();
   // Group shard manifests by shard count; any complete group (all indices present) will do.
   std::map<int, std::map<int, fs::path>> groups;
-  const std::regex name(R"(shard-(\d{5})-of-(\d{5})\.json)");
+  const std::regex name(R"(shard-(\d+)-of-(\d+)\.json)");
   if (!fs::exists(root / "manifests")) return false;
   for (const auto& e : fs::directory_iterator(root / "manifests")) {
     std::smatch m;
@@ -408,11 +446,11 @@ void validateFrame(const fs::path& dir, int64_t frame, const json& identity, std
   } catch (const std::exception& e) {
     return problem(std::string("frame.json: ") + e.what());
   }
-  const int w = identity["rig"]["width"], h = identity["rig"]["height"];
-  const int views = identity["rig"]["rows"].get<int>() * identity["rig"]["cols"].get<int>();
+  const int w = identity.at("rig").at("width"), h = identity.at("rig").at("height");
+  const int views = identity.at("rig").at("rows").get<int>() * identity.at("rig").at("cols").get<int>();
   std::vector<uint8_t> rgb(size_t(w) * h * 3);
   std::string why;
-  for (const json& v : fj["views"])
+  for (json& v : fj["views"])
     if (!readImage(dir / (v["name"].get<std::string>() + ".png"), w, h, 3, OIIO::TypeDesc::UINT8, rgb.data(), why))
       problem(v["name"].get<std::string>() + ".png " + why);
   if (int(fj["views"].size()) != views) problem(fmt::format("frame.json lists {} views, the rig has {}", fj["views"].size(), views));
@@ -425,7 +463,7 @@ void validateFrame(const fs::path& dir, int64_t frame, const json& identity, std
   if (!readImage(base + "_class.png", w, h, 1, OIIO::TypeDesc::UINT16, cls.data(), why)) return problem("class mask " + why);
   if (!readImage(base + "_segmentation.png", w, h, 1, OIIO::TypeDesc::UINT8, seg.data(), why)) return problem("segmentation " + why);
   std::map<int, int> classOf;  // labelled instance -> class
-  for (const json& o : fj["objects"]) classOf[o["instance_id"]] = o["class_id"];
+  for (json& o : fj["objects"]) classOf[o["instance_id"]] = o["class_id"];
   for (size_t p = 0; p < inst.size(); ++p) {
     const auto it = classOf.find(inst[p]);
     const bool labelled = it != classOf.end();
@@ -440,11 +478,19 @@ void validateFrame(const fs::path& dir, int64_t frame, const json& identity, std
   }
   // Poses and K: the model's projected bounding box holds the object's mask, and the projected
   // centre (frame.json) lands on or next to it.
-  const json& view = fj["views"][size_t(centre)];
+  json& view = fj["views"][size_t(centre)];
+  // Poses are relative to the rig frame; the centre view sits there for odd row/column counts.
+  Mat4d rigWorld = Mat4d::Identity(), viewWorld = Mat4d::Identity();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) {
+      rigWorld(r, c) = fj["rig"]["world_from_camera"][r][c];
+      viewWorld(r, c) = view["world_from_camera"][r][c];
+    }
+  const Mat4d viewFromRig = viewWorld.inverse() * rigWorld;
   Mat3d K;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) K(r, c) = view["K"][r][c];
-  for (const json& o : fj["objects"]) {
+  for (json& o : fj["objects"]) {
     const int id = o["instance_id"];
     int count = 0;
     for (uint16_t v : inst) count += v == id;
@@ -452,7 +498,9 @@ void validateFrame(const fs::path& dir, int64_t frame, const json& identity, std
     Mat3d R;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) R(r, c) = o["pose_camera_from_object"]["R"][r][c];
-    const Vec3d t(o["pose_camera_from_object"]["t_m"][0], o["pose_camera_from_object"]["t_m"][1], o["pose_camera_from_object"]["t_m"][2]);
+    Vec3d t(o["pose_camera_from_object"]["t_m"][0], o["pose_camera_from_object"]["t_m"][1], o["pose_camera_from_object"]["t_m"][2]);
+    R = viewFromRig.topLeftCorner<3, 3>() * R;
+    t = viewFromRig.topLeftCorner<3, 3>() * t + viewFromRig.topRightCorner<3, 1>();
     double u0 = 1e30, v0 = 1e30, u1 = -1e30, v1 = -1e30;
     const Vec3d lo(o["bbox_object_m"]["min"][0], o["bbox_object_m"]["min"][1], o["bbox_object_m"]["min"][2]);
     const Vec3d hi(o["bbox_object_m"]["max"][0], o["bbox_object_m"]["max"][1], o["bbox_object_m"]["max"][2]);
@@ -469,7 +517,7 @@ void validateFrame(const fs::path& dir, int64_t frame, const json& identity, std
       for (int x = 0; x < w; ++x)
         if (inst[size_t(y) * w + x] == id && (x < u0 - 1 || x > u1 + 1 || y < v0 - 1 || y > v1 + 1)) ++outside;
     if (outside > 0) problem(fmt::format("object {}: {} mask pixels outside the projection of its pose", o["name"].get<std::string>(), outside));
-    const json& c2 = o["centre_2d_per_view"][size_t(centre)];
+    json& c2 = o["centre_2d_per_view"][size_t(centre)];
     if (!c2.is_null()) {
       const int cx = int(std::lround(c2[0].get<double>())), cy = int(std::lround(c2[1].get<double>()));
       bool near = false;
@@ -492,6 +540,7 @@ std::vector<ValidationProblem> validateDataset(const std::string& dir) {
   json identity;
   try {
     identity = json::parse(readFile(root / "dataset.json"));
+    (void)identity.at("rig").at("width");
   } catch (const std::exception& e) {
     return {{-1, std::string("dataset.json: ") + e.what()}};
   }
@@ -500,7 +549,7 @@ std::vector<ValidationProblem> validateDataset(const std::string& dir) {
   const int64_t total = identity["frames"];
   std::map<int64_t, std::string> expected;  // frame -> checksums digest from the manifest
   if (fs::exists(root / "manifest.json")) {
-    const json manifest = json::parse(readFile(root / "manifest.json"));
+    json manifest = json::parse(readFile(root / "manifest.json"));
     if (manifest["dataset_sha256"] != sha256File((root / "dataset.json").string())) problems.push_back({-1, "manifest.json belongs to another dataset.json"});
     for (const json& f : manifest["frames"]) expected[f["frame"].get<int64_t>()] = f["checksums_sha256"];
   } else {
@@ -514,7 +563,11 @@ std::vector<ValidationProblem> validateDataset(const std::string& dir) {
     }
     if (expected.count(k) && sha256File((frameDir / kChecksumFile).string()) != expected[k])
       problems.push_back({k, "checksums.sha256 differs from the manifest"});
-    validateFrame(frameDir, k, identity, problems);
+    try {
+      validateFrame(frameDir, k, identity, problems);
+    } catch (const std::exception& e) {  // malformed frame.json (missing keys, wrong types) or unreadable files
+      problems.push_back({k, fmt::format("{}: malformed or unreadable: {}", (frameDir / "frame.json").string(), e.what())});
+    }
   }
   return problems;
 }

@@ -41,6 +41,7 @@ void writeText(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
   std::ofstream f(p, std::ios::binary);
   f << text;
+  f.close();
   if (!f) fail(p.string(), "write failed (disk full?)");
 }
 
@@ -111,13 +112,13 @@ struct Frame {
   fs::path labelPath(int view, const std::string& what) const { return dir / "labels" / (viewName(view) + "_" + what); }
   Mat3d K(int view) const { return mat3(j["views"][size_t(view)]["K"]); }
   Mat4d worldFromView(int view) const { return mat4(j["views"][size_t(view)]["world_from_camera"]); }
-  /// Rigid camera_from_object of object `o` in view `view` (frame.json gives it for the centre view).
+  /// Rigid camera_from_object of object `o` in view `view` (frame.json gives it in the rig frame,
+  /// rig.world_from_camera, which is the centre view's for odd row and column counts).
   Mat4d viewFromObject(const json& o, int view) const {
-    Mat4d centreFromObject = Mat4d::Identity();
-    centreFromObject.topLeftCorner<3, 3>() = mat3(o["pose_camera_from_object"]["R"]);
-    for (int i = 0; i < 3; ++i) centreFromObject(i, 3) = o["pose_camera_from_object"]["t_m"][i];
-    const int centre = j["rig"]["centre_view"];
-    return worldFromView(view).inverse() * worldFromView(centre) * centreFromObject;
+    Mat4d rigFromObject = Mat4d::Identity();
+    rigFromObject.topLeftCorner<3, 3>() = mat3(o.at("pose_camera_from_object").at("R"));
+    for (int i = 0; i < 3; ++i) rigFromObject(i, 3) = o.at("pose_camera_from_object").at("t_m").at(size_t(i));
+    return worldFromView(view).inverse() * mat4(j.at("rig").at("world_from_camera")) * rigFromObject;
   }
 };
 
@@ -142,12 +143,29 @@ class Dataset {
     return f;
   }
   int views() const { return identity_["rig"]["rows"].get<int>() * identity_["rig"]["cols"].get<int>(); }
-  /// The mesh of a class in its object frame (metres): a built-in model or the user's mesh.
+  /// The mesh of a class in its object frame (metres) as it is labelled: a built-in model (the
+  /// bottle with its cap, which carries the bottle's ids) or the user's mesh copied into the
+  /// dataset, with the scenario's scale.
   MeshData classMesh(const std::string& name) const {
-    for (const json& c : identity_["classes"])
-      if (c["name"] == name) {
-        if (c["mesh"] == "built-in") return makeGlassware(name);
-        return loadMeshFile(c["mesh"].get<std::string>());
+    for (const json& c : identity_.at("classes"))
+      if (c.at("name") == name) {
+        if (c.at("mesh") == "built-in") {
+          MeshData m = makeGlassware(name);
+          if (name == "bottle") {
+            const MeshData cap = makeBottleCap();
+            const uint32_t base = uint32_t(m.positions.size());
+            m.positions.insert(m.positions.end(), cap.positions.begin(), cap.positions.end());
+            if (!m.normals.empty() && cap.normals.size() == cap.positions.size()) m.normals.insert(m.normals.end(), cap.normals.begin(), cap.normals.end());
+            if (!m.uvs.empty() && cap.uvs.size() == cap.positions.size()) m.uvs.insert(m.uvs.end(), cap.uvs.begin(), cap.uvs.end());
+            if (m.normals.size() != m.positions.size()) m.normals.clear();
+            if (m.uvs.size() != m.positions.size()) m.uvs.clear();
+            for (uint32_t i : cap.indices) m.indices.push_back(base + i);
+          }
+          return m;
+        }
+        MeshData m = loadMeshFile((root_ / c.at("mesh").get<std::string>()).string());
+        for (Vec3f& p : m.positions) p *= float(c.at("scale").get<double>());
+        return m;
       }
     fail("export", "class '{}' is not in dataset.json", name);
   }
@@ -214,9 +232,9 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
     }
     writePly((out / "models" / fmt::format("obj_{:06d}.ply", id)).string(), mesh);
     double diameter = 0.0;
-    if (c["mesh"] == "built-in") {
+    if (c["mesh"] == "built-in" && name != "bottle") {
       diameter = profileDiameter(glassware(name).profile) * 1000.0;
-    } else {  // brute force over the vertices
+    } else {  // user meshes and the bottle with its cap: brute force over the vertices
       for (size_t a = 0; a < mesh.positions.size(); ++a)
         for (size_t b = a + 1; b < mesh.positions.size(); ++b) diameter = std::max(diameter, double((mesh.positions[a] - mesh.positions[b]).norm()));
     }
@@ -453,6 +471,7 @@ void writePfm(const fs::path& p, int w, int h, const std::vector<float>& px) {
   std::ofstream f(p, std::ios::binary);
   f << "Pf\n" << w << " " << h << "\n-1\n";
   for (int y = h - 1; y >= 0; --y) f.write(reinterpret_cast<const char*>(&px[size_t(y) * w]), std::streamsize(sizeof(float) * size_t(w)));
+  f.close();
   if (!f) fail(p.string(), "write failed (disk full?)");
 }
 

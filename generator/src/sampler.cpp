@@ -33,7 +33,13 @@ class Stream {
  public:
   Stream(uint64_t seed, int64_t index, Aspect aspect, uint64_t attempt = 0)
       : rng_(hashCombine(hashCombine(hashCombine(seed, uint64_t(index)), aspect), attempt)) {}
-  double u() { return (double(rng_.nextU32() >> 5) * 67108864.0 + double(rng_.nextU32() >> 6)) * 0x1p-53; }  // [0, 1)
+  // [0, 1) with 53 random bits. Every draw is its own statement: the order in which operands or
+  // function arguments are evaluated is unspecified in C++, and a sample must not depend on it.
+  double u() {
+    const double hi = double(rng_.nextU32() >> 5);
+    const double lo = double(rng_.nextU32() >> 6);
+    return (hi * 67108864.0 + lo) * 0x1p-53;
+  }
   double in(const Range& r) { return r.lerp(u()); }
   int in(const IntRange& r) { return r.min + int(std::min<double>(r.max - r.min, std::floor(u() * (r.max - r.min + 1)))); }
   bool chance(double p) { return u() < p; }
@@ -132,7 +138,7 @@ MaterialDesc glassMaterial(const Scenario& s, Stream& r, const std::string& name
   if (r.chance(s.glass.tintProbability)) {
     // A slight tint: one random hue whose most absorbed channel keeps 1 - strength.
     const double strength = r.in(s.glass.tintStrength);
-    Rgb hue(float(r.u()), float(r.u()), float(r.u()));
+    Rgb hue{float(r.u()), float(r.u()), float(r.u())};  // braced: evaluated left to right
     hue = hue / std::max(1e-6f, hue.maxCoeff());
     m.attenuationColor = (Rgb::Ones() - float(strength) * (Rgb::Ones() - hue)).cwiseMax(0.01f);
     m.attenuationDistance = float(r.in(s.glass.attenuationDistance));
@@ -144,7 +150,7 @@ MaterialDesc glassMaterial(const Scenario& s, Stream& r, const std::string& name
 
 Rgb lightColour(const LightsSpec& l, Stream& r, json& rec) {
   if (r.chance(l.rgbProbability)) {
-    Rgb c(float(r.u()), float(r.u()), float(r.u()));
+    Rgb c{float(r.u()), float(r.u()), float(r.u())};
     c = c / std::max(1e-3f, c.maxCoeff());
     rec["color_rgb"] = rgb(c);
     return c;
@@ -384,7 +390,7 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
       b.mesh.name = b.name;
       b.pieces = {hullPiece(b.mesh)};  // every distractor shape is convex: one hull, exact
       b.material.name = b.name;
-      const Rgb colour(float(0.1 + 0.8 * r.u()), float(0.1 + 0.8 * r.u()), float(0.1 + 0.8 * r.u()));
+      const Rgb colour{float(0.1 + 0.8 * r.u()), float(0.1 + 0.8 * r.u()), float(0.1 + 0.8 * r.u())};
       if (r.chance(s.distractors.metalProbability)) {
         b.material.type = MaterialType::Conductor;
         b.material.roughness = float(0.05 + 0.4 * r.u());
@@ -453,9 +459,13 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
           const Body& b = seq->bodies[i];
           const FallingSpec& f = s.motion.falling;
           const Vec3d axis = Eigen::AngleAxisd(2.0 * kPiD * r.u(), Vec3d::UnitY()) * Vec3d::UnitX();
-          const Mat3d R = (Eigen::AngleAxisd(rad(r.in(f.tiltDeg)), axis) * Eigen::AngleAxisd(2.0 * kPiD * r.u(), Vec3d::UnitY())).toRotationMatrix();
+          const double tilt = rad(r.in(f.tiltDeg));
+          const double yaw = 2.0 * kPiD * r.u();
+          const Mat3d R = (Eigen::AngleAxisd(tilt, axis) * Eigen::AngleAxisd(yaw, Vec3d::UnitY())).toRotationMatrix();
           const double reach = std::max(0.0, 0.8 * support.halfExtent.minCoeff() - 0.5 * b.radius);
-          Vec3d at = support.topCentre + Vec3d((2.0 * r.u() - 1.0) * reach, 0.0, (2.0 * r.u() - 1.0) * reach);
+          const double ax = (2.0 * r.u() - 1.0) * reach;
+          const double az = (2.0 * r.u() - 1.0) * reach;
+          Vec3d at = support.topCentre + Vec3d(ax, 0.0, az);
           Mat4d pose = rigid(R, at - R * b.centre);
           // Lowest point at the drop height above the support, or above the bodies already placed.
           const double drop0 = r.in(f.dropHeight);
@@ -635,12 +645,12 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   if (frame < 0) fail(scenario_.source, "frame index {} is negative", frame);
   const Scenario& s = scenario_;
   FrameSample out;
-  out.sequence = int(frame / s.framesPerSequence);
+  out.sequence = frame / s.framesPerSequence;
   out.phase = int(frame % s.framesPerSequence);
   bool cached = false;
   {
     std::lock_guard lock(mutex_);
-    for (auto& [k, v] : cache_) cached |= k == std::make_pair(seed, int64_t(out.sequence));
+    for (auto& [k, v] : cache_) cached |= k == std::make_pair(seed, out.sequence);
   }
   const std::shared_ptr<const Sequence> seq = sequence(seed, out.sequence);
   if (!cached) {

@@ -79,7 +79,8 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
   j["seed"] = settings.seed;
   j["units"] = "metres; camera frames OpenCV (x right, y down, z forward); pixel (u,v) integer = pixel centre";
   const RigSpec& r = rig.spec();
-  j["rig"] = {{"rows", r.rows}, {"cols", r.cols}, {"baseline_m", r.baseline}, {"width", r.width}, {"height", r.height},
+  j["rig"] = {{"world_from_camera", matRows(rig.worldFromCamera())},  // the rig frame: object poses are relative to it
+              {"rows", r.rows}, {"cols", r.cols}, {"baseline_m", r.baseline}, {"width", r.width}, {"height", r.height},
               {"fx", r.fx}, {"fy", r.fy}, {"focus_distance_m", r.focusDistance}, {"centre_view", rig.centreView()},
               {"view_index", "k = row * cols + col, row 0 top, col 0 left"}};
   j["render"] = {{"integrator", settings.integrator == IntegratorType::Path ? "path" : "specular"},
@@ -110,6 +111,17 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
+    // Parts labelled as this object (a cap, a liquid) belong to its box: their pixels carry its id.
+    const int self = int(&o - scene.objects.data());
+    for (const ObjectDesc& part : scene.objects)
+      if (part.labelParent == self) {
+        const Mat4f objectFromPart = o.worldFromObject.inverse() * part.worldFromObject;
+        for (const Vec3f& p : scene.meshes[part.mesh].positions) {
+          const Vec3f q = (objectFromPart * p.homogeneous()).head<3>();
+          lo = lo.cwiseMin(q);
+          hi = hi.cwiseMax(q);
+        }
+      }
     const Vec3d centreObj = (0.5f * (lo + hi)).cast<double>();
     const Mat4d cameraFromObject = cameraFromWorld * o.worldFromObject.cast<double>();
     const Mat3d linear = cameraFromObject.topLeftCorner<3, 3>();
@@ -205,6 +217,7 @@ void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFi
     {
       std::ofstream f(tmp / "frame.json");
       f << frameJson(scene, rig, image, settings, options).dump(2) << "\n";
+      f.close();  // the last buffer is written here: check after it
       if (!f) fail((tmp / "frame.json").string(), "write failed (disk full?)");
     }
     if (options.checksums) {
@@ -214,6 +227,7 @@ void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFi
       std::sort(files.begin(), files.end());
       std::ofstream f(tmp / kChecksumFile);
       for (const std::string& name : files) f << sha256File((tmp / name).string()) << "  " << name << "\n";
+      f.close();
       if (!f) fail((tmp / kChecksumFile).string(), "write failed (disk full?)");
     }
     if (fs::exists(out)) fs::remove_all(out);

@@ -20,6 +20,8 @@ class Builder {
 
   float uniform(float lo, float hi) { return lo + (hi - lo) * rng_.uniform(); }
 
+  // Random draws are made one per statement or inside braced lists (left to right): argument
+  // evaluation order is unspecified in C++ and must not change the environment.
   Rgb jitter(const Rgb& c) {
     Rgb out;
     for (int i = 0; i < 3; ++i) out[i] = c[i] * uniform(1.0f - style_.colorJitter, 1.0f + style_.colorJitter);
@@ -136,7 +138,7 @@ EnvironmentInfo buildRoom(SceneDesc& scene, const EnvironmentStyle& style) {
   float z = -1.75f;
   for (int i = 0; z < -0.5f; ++i) {
     const float thick = b.uniform(0.03f, 0.07f), tall = b.uniform(0.18f, 0.3f), deep = b.uniform(0.14f, 0.22f);
-    const int mat = b.diffuse("book", Rgb(b.uniform(0.1f, 0.8f), b.uniform(0.1f, 0.8f), b.uniform(0.1f, 0.8f)));
+    const int mat = b.diffuse("book", Rgb{b.uniform(0.1f, 0.8f), b.uniform(0.1f, 0.8f), b.uniform(0.1f, 0.8f)});
     b.box("book" + std::to_string(i), {2.75f - deep, 0.9f, z}, {2.75f, 0.9f + tall, z + thick}, mat);
     z += thick + 0.004f;
   }
@@ -214,7 +216,7 @@ EnvironmentInfo buildTemple(SceneDesc& scene, const EnvironmentStyle& style) {
   }
   for (int i = 0; i < 8; ++i) {
     const float a = b.uniform(0.0f, 2 * kPi), r = b.uniform(5.5f, 18.0f);
-    const Vec3f size(b.uniform(0.4f, 1.2f), b.uniform(0.3f, 0.8f), b.uniform(0.4f, 1.0f));
+    const Vec3f size{b.uniform(0.4f, 1.2f), b.uniform(0.3f, 0.8f), b.uniform(0.4f, 1.0f)};  // braced: left to right
     b.add("block" + std::to_string(i), makeBox(size), marbleMat,
           Builder::trs(Vec3f(r * std::sin(a), 0.5f * size.y(), r * std::cos(a)), b.uniform(0.0f, kPi)));
   }

@@ -9,6 +9,8 @@
 #include <prolit/generator/export.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
+#include <prolit/scenes/mesh_export.h>
+#include <prolit/scenes/shapes.h>
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -119,6 +121,18 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
         inside += hit;
       }
       EXPECT_GT(double(inside) / total, 0.99) << "image " << im << " object " << g;
+      double u0 = 1e30, v0 = 1e30, u1 = -1e30, v1 = -1e30;
+      for (const Vec3f& p : model.positions) {
+        const Vec3d q = K * (R * p.cast<double>() + t);
+        u0 = std::min(u0, q.x() / q.z());
+        u1 = std::max(u1, q.x() / q.z());
+        v0 = std::min(v0, q.y() / q.z());
+        v1 = std::max(v1, q.y() / q.z());
+      }
+      int outside = 0;  // renderer's instance pixels outside the exported pose's projection
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) outside += visib[size_t(y) * w + x] && !(x >= u0 - 1 && x <= u1 + 1 && y >= v0 - 1 && y <= v1 + 1);
+      EXPECT_EQ(outside, 0) << "image " << im << " object " << g;
       int visibCount = 0, allCount = 0;
       for (size_t i = 0; i < mask.size(); ++i) {
         EXPECT_FALSE(visib[i] && !mask[i]) << "visible pixel outside the full mask, image " << im;
@@ -130,7 +144,10 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
       // Model size in mm against the catalogue (metres).
       const json fj = frameJson(imageMap["0"][im]["frame"].get<int>());
       const json& frameObj = fj["objects"][g];
-      EXPECT_NEAR(models[std::to_string(objId)]["size_y"].get<double>(), glassware(frameObj["class"]).height * 1000.0, 0.01 * 1000.0);
+      double height = glassware(frameObj["class"]).height;  // the bottle is labelled with its cap on
+      if (frameObj["class"] == "bottle")
+        for (const Vec3f& p : makeBottleCap().positions) height = std::max(height, double(p.y()));
+      EXPECT_NEAR(models[std::to_string(objId)]["size_y"].get<double>(), height * 1000.0, 0.01 * 1000.0);
       ++checked;
     }
     // Depth: uint16 * depth_scale = mm of the native depth label.
@@ -209,7 +226,10 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
       const json settings = json::parse(slurp(root_ / "ndds" / view / "_object_settings.json"));
       for (const json& e : settings["exported_objects"]) {
         const GlasswareInfo& g = glassware(e["class"]);
-        EXPECT_NEAR(e["cuboid_dimensions"][1].get<double>(), g.height * 100.0, 0.01 * g.height * 100.0);
+        double height = g.height;  // the bottle is labelled with its cap on
+        if (g.name == "bottle")
+          for (const Vec3f& p : makeBottleCap().positions) height = std::max(height, double(p.y()));
+        EXPECT_NEAR(e["cuboid_dimensions"][1].get<double>(), height * 100.0, 0.01 * height * 100.0);
         EXPECT_NEAR(e["cuboid_dimensions"][0].get<double>(), g.width * 100.0, 0.01 * g.width * 100.0);
       }
     }
@@ -326,6 +346,90 @@ TEST_F(Export, IncompleteDatasetsAndExistingOutputsAreRefused) {
   fs::copy_file(root_ / "ds/dataset.json", root_ / "broken/dataset.json");
   EXPECT_THROW(exportDataset((root_ / "broken").string(), "coco", (root_ / "y").string()), Error);  // no manifest
   EXPECT_FALSE(fs::exists(root_ / "y"));
+}
+
+}  // namespace
+}  // namespace prolit
+
+namespace prolit {
+namespace {
+
+// A 4 x 4 rig with a 5 cm baseline (no view at the rig origin, which is half a baseline = 2-3 px
+// away from the nearest view: poses are relative to the rig frame) and a user class
+// given in centimetres with scale 0.01: BOP models come out in mm at the scaled size and every
+// pose still reprojects its model onto its mask in every view.
+TEST(ExportEdgeCases, EvenRigAndScaledUserMeshReprojectInBop) {
+  const fs::path dir = fs::temp_directory_path() / ("prolit_export_even_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  MeshData box = makeBox(Vec3f(6.0f, 10.0f, 6.0f));  // centimetres
+  for (Vec3f& p : box.positions) p.y() += 5.0f;
+  writePly((dir / "carton_cm.ply").string(), box);
+  {
+    std::ofstream(dir / "even.json") << R"({"prolit_scenario": 1,
+      "rig": {"rows": 4, "cols": 4, "width": 40, "height": 40, "baseline": 0.05},
+      "render": {"spp": 1, "split_depth": 1},
+      "sequence": {"frames": 1},
+      "objects": {"classes": [{"name": "carton", "mesh": "carton_cm.ply", "class_id": 9, "scale": 0.01}, "glass_jar"], "count": [2, 2]},
+      "environments": ["room"],
+      "motion": {"modes": {"falling": 1}}})";
+  }
+  GenerateOptions o;
+  o.scenarioPath = (dir / "even.json").string();
+  o.out = (dir / "ds").string();
+  o.frames = 1;
+  o.seed = 2;
+  o.labelsAllViews = true;
+  generateDataset(o);
+  EXPECT_TRUE(validateDataset(o.out).empty());
+  exportDataset(o.out, "bop", (dir / "bop").string());
+  const json models = json::parse(slurp(dir / "bop/models/models_info.json"));
+  EXPECT_NEAR(models["9"]["size_y"].get<double>(), 100.0, 0.5);  // 10 cm box, scale applied, in mm
+  const json gt = json::parse(slurp(dir / "bop/train_pbr/000000/scene_gt.json"));
+  const json cam = json::parse(slurp(dir / "bop/train_pbr/000000/scene_camera.json"));
+  ASSERT_EQ(gt.size(), 16u);
+  for (auto it = gt.begin(); it != gt.end(); ++it) {
+    Mat3d K;
+    for (int i = 0; i < 9; ++i) K(i / 3, i % 3) = cam[it.key()]["cam_K"][i];
+    for (size_t g = 0; g < it->size(); ++g) {
+      const json& e = (*it)[g];
+      const MeshData model = loadMeshFile((dir / "bop/models" / fmt::format("obj_{:06d}.ply", e["obj_id"].get<int>())).string());
+      Mat3d R;
+      for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = e["cam_R_m2c"][i];
+      const Vec3d t(e["cam_t_m2c"][0], e["cam_t_m2c"][1], e["cam_t_m2c"][2]);
+      int w, h;
+      const auto mask = image<uint8_t>(dir / "bop/train_pbr/000000/mask" / fmt::format("{:06d}_{:06d}.png", std::stoi(it.key()), g), OIIO::TypeDesc::UINT8, w, h);
+      const auto visib = image<uint8_t>(dir / "bop/train_pbr/000000/mask_visib" / fmt::format("{:06d}_{:06d}.png", std::stoi(it.key()), g), OIIO::TypeDesc::UINT8, w, h);
+      int inside = 0, inImage = 0;  // two objects on a 40 px view need not both be framed: count what projects into it
+      double u0 = 1e30, v0 = 1e30, u1 = -1e30, v1 = -1e30;
+      for (const Vec3f& p : model.positions) {
+        const Vec3d q = K * (R * p.cast<double>() + t);
+        u0 = std::min(u0, q.x() / q.z());
+        u1 = std::max(u1, q.x() / q.z());
+        v0 = std::min(v0, q.y() / q.z());
+        v1 = std::max(v1, q.y() / q.z());
+        const int x = int(std::lround(q.x() / q.z())), y = int(std::lround(q.y() / q.z()));
+        if (x < 0 || y < 0 || x >= w || y >= h) continue;
+        ++inImage;
+        bool hit = false;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            hit |= x + dx >= 0 && y + dy >= 0 && x + dx < w && y + dy < h && mask[size_t(y + dy) * w + x + dx];
+        inside += hit;
+      }
+      if (inImage > 0) {
+        EXPECT_GT(double(inside) / inImage, 0.99) << "image " << it.key() << " object " << g << " obj_id " << e["obj_id"];
+      }
+      // Independent of the exporter's own masks: the renderer's instance pixels (mask_visib) lie
+      // inside the box spanned by the model projected with the exported pose and K.
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          if (visib[size_t(y) * w + x]) {
+            EXPECT_TRUE(x >= u0 - 1 && x <= u1 + 1 && y >= v0 - 1 && y <= v1 + 1) << "image " << it.key() << " pixel " << x << "," << y;
+          }
+    }
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

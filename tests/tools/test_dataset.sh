@@ -3,8 +3,8 @@
 # counts give byte-identical datasets, a kill -9 mid-run loses only frames in flight and --resume
 # completes the dataset to the same bytes, validate catches corruption, bad output folders fail.
 set -u
-prolit=$1
-src=$2
+prolit=$(readlink -f "$1")
+src=$(readlink -f "$2")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fails=0
@@ -58,6 +58,14 @@ check "no leftovers of the interrupted frame" bash -c "! ls -a '$tmp/killed/fram
 
 out=$("$prolit" generate --scenario "$scn" --frames 10 --seed 12 --out "$tmp/one" --resume 2>&1)
 check "another seed into the same folder names the conflict" grep -q "holds a different dataset" <<<"$out"
+
+# A shard's --resume must not touch another shard's in-flight frames (hidden .NNNNNN.partial-*).
+mkdir -p "$tmp/inflight/frames/.000009.partial-deadbeef"
+gen --out "$tmp/inflight" --shard-index 0 --shard-count 2 --resume
+check "resume of shard 0 leaves shard 1's in-flight frame alone" test -d "$tmp/inflight/frames/.000009.partial-deadbeef"
+gen --out "$tmp/inflight" --shard-index 1 --shard-count 2 --resume
+check "resume of shard 1 removes its own leftover" test ! -e "$tmp/inflight/frames/.000009.partial-deadbeef"
+check "scenario given by another path gives the same dataset" bash -c "cd '$src/tests/generator' && '$prolit' generate --scenario data/small.json --frames 10 --seed 11 --out '$tmp/relpath' >/dev/null 2>&1 && diff -r '$tmp/one/frames' '$tmp/relpath/frames' >/dev/null && cmp -s '$tmp/one/dataset.json' '$tmp/relpath/dataset.json'"
 
 cp -r "$tmp/one" "$tmp/corrupt"
 printf 'x' >> "$tmp/corrupt/frames/000004/view_r2_c2.png"

@@ -32,7 +32,8 @@ struct FrameSample {
   LightFieldRig rig;
   RenderSettings settings;   ///< the scenario's render block; seed derived from (seed, frame)
   std::vector<int> targets;  ///< indices into scene.objects of the labelled (glass) objects
-  int sequence = 0, phase = 0;  ///< frame = sequence * framesPerSequence + phase
+  int64_t sequence = 0;
+  int phase = 0;  ///< frame = sequence * framesPerSequence + phase
   bool inView = false;       ///< every target's bounding box lies inside every view (with margin)
   nlohmann::json record;     ///< every sampled value, for frame.json "sample"
   double samplingSeconds = 0.0;  ///< this frame's scene assembly and rig placement
