@@ -160,10 +160,10 @@ EnvironmentInfo buildRoom(SceneDesc& scene, const EnvironmentStyle& style) {
   LightDesc panel;
   panel.name = "room/ceiling_panel";
   panel.type = LightType::Rect;
-  panel.position = Vec3f(-0.6f, H - 0.01f, -0.6f);
-  panel.edgeU = Vec3f(1.2f, 0.0f, 0.0f);
-  panel.edgeV = Vec3f(0.0f, 0.0f, 1.2f);  // edgeU x edgeV = -y: emits downwards
-  panel.intensity = b.jitter(Rgb(2.2f, 2.1f, 1.9f));
+  panel.position = Vec3f(-1.0f, H - 0.01f, -1.0f);
+  panel.edgeU = Vec3f(2.0f, 0.0f, 0.0f);
+  panel.edgeV = Vec3f(0.0f, 0.0f, 2.0f);  // edgeU x edgeV = -y: emits downwards
+  panel.intensity = b.jitter(Rgb(4.0f, 3.8f, 3.5f));
   scene.lights.push_back(panel);
   EnvironmentInfo info;
   info.name = "room";
