@@ -8,6 +8,8 @@
 #include <prolit/scenes/json_read.h>
 #include <prolit/version.h>
 
+#include "file_io.h"
+
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
@@ -30,39 +32,10 @@ namespace prolit {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
+using detail::readFile;
+using detail::writeFileAtomic;
+
 namespace {
-
-// Writes `text` to `path` through a temporary sibling and a rename: readers see the old file or the
-// new one, never a partial one.
-void writeFileAtomic(const fs::path& path, const std::string& text) {
-  std::random_device rd;
-  const fs::path tmp = path.parent_path() / fmt::format(".{}.partial-{:08x}", path.filename().string(), rd());
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    if (!f) fail(tmp.string(), "cannot create file (folder missing or not writable?)");
-    f << text;
-    f.close();  // the last buffer is written here: check after it
-    if (!f) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      fail(path.string(), "write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    fail(path.string(), "cannot rename into place: {}", ec.message());
-  }
-}
-
-std::string readFile(const fs::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) fail(path.string(), "cannot read file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 // The dataset's identity. Paths never enter it (shards may spell the scenario path differently);
 // contents do: user meshes are copied into DIR/models/ and named with their sha256, user

@@ -8,6 +8,8 @@
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/mesh_export.h>
 
+#include "file_io.h"
+
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -28,14 +30,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-std::string readText(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) fail(p.string(), "cannot read file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 void writeText(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
@@ -63,22 +57,16 @@ std::vector<T> readImage(const fs::path& p, int w, int h, int channels, OIIO::Ty
   return px;
 }
 
-void writePng16(const fs::path& p, int w, int h, const std::vector<uint16_t>& px) {
+// One-channel PNG (8- or 16-bit by T), without a DateTime stamp so exports are byte-reproducible.
+template <class T>
+void writeGreyPng(const fs::path& p, int w, int h, const std::vector<T>& px) {
+  static_assert(sizeof(T) == 1 || sizeof(T) == 2);
+  const OIIO::TypeDesc type = sizeof(T) == 1 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16;
   fs::create_directories(p.parent_path());
   auto out = OIIO::ImageOutput::create(p.string());
-  OIIO::ImageSpec spec(w, h, 1, OIIO::TypeDesc::UINT16);
+  OIIO::ImageSpec spec(w, h, 1, type);
   spec.attribute("DateTime", "");
-  if (!out || !out->open(p.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT16, px.data()) || !out->close())
-    fail(p.string(), "cannot write PNG");
-}
-
-void writePng8(const fs::path& p, int w, int h, const std::vector<uint8_t>& px) {
-  fs::create_directories(p.parent_path());
-  auto out = OIIO::ImageOutput::create(p.string());
-  OIIO::ImageSpec spec(w, h, 1, OIIO::TypeDesc::UINT8);
-  spec.attribute("DateTime", "");
-  if (!out || !out->open(p.string(), spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close())
-    fail(p.string(), "cannot write PNG");
+  if (!out || !out->open(p.string(), spec) || !out->write_image(type, px.data()) || !out->close()) fail(p.string(), "cannot write PNG");
 }
 
 Mat4d mat4(const json& j) {
@@ -125,7 +113,7 @@ struct Frame {
 class Dataset {
  public:
   explicit Dataset(const std::string& dir) : root_(dir) {
-    identity_ = json::parse(readText(root_ / "dataset.json"));
+    identity_ = json::parse(detail::readFile(root_ / "dataset.json"));
     if (identity_.value("format", "") != "prolit-dataset") fail((root_ / "dataset.json").string(), "not a prolit dataset");
     if (!fs::exists(root_ / "manifest.json"))
       fail(dir, "dataset is incomplete (no manifest.json): finish the missing shards or run prolit validate");
@@ -137,7 +125,7 @@ class Dataset {
     Frame f;
     f.index = k;
     f.dir = root_ / "frames" / frameFolderName(k);
-    f.j = json::parse(readText(f.dir / "frame.json"));
+    f.j = json::parse(detail::readFile(f.dir / "frame.json"));
     f.width = f.j["rig"]["width"];
     f.height = f.j["rig"]["height"];
     return f;
@@ -272,7 +260,7 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
           const double units = depth[i] * 1000.0 / depthScale;
           d16[i] = std::isfinite(units) && units < 65535.0 ? uint16_t(std::lround(units)) : 0;
         }
-        writePng16(sd / "depth" / (imName + ".png"), w, h, d16);
+        writeGreyPng(sd / "depth" / (imName + ".png"), w, h, d16);
         const Mat4d viewFromWorld = f.worldFromView(v).inverse();
         sceneCamera[std::to_string(im)] = {{"cam_K", flat9(K)}, {"cam_R_w2c", flat9(viewFromWorld.topLeftCorner<3, 3>())},
                                            {"cam_t_w2c", {viewFromWorld(0, 3) * 1000, viewFromWorld(1, 3) * 1000, viewFromWorld(2, 3) * 1000}},
@@ -301,8 +289,8 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
               if (visib[i]) bvis.add(x, y);
             }
           const std::string maskName = fmt::format("{}_{:06d}.png", imName, gtId++);
-          writePng8(sd / "mask" / maskName, w, h, all);
-          writePng8(sd / "mask_visib" / maskName, w, h, visib);
+          writeGreyPng(sd / "mask" / maskName, w, h, all);
+          writeGreyPng(sd / "mask_visib" / maskName, w, h, visib);
           infos.push_back({{"bbox_obj", ball.xywh()}, {"bbox_visib", bvis.xywh()}, {"px_count_all", ball.count}, {"px_count_valid", valid},
                            {"px_count_visib", bvis.count}, {"visib_fract", ball.count ? double(bvis.count) / ball.count : 0.0}});
         }
@@ -576,7 +564,7 @@ void exportWebDataset(const Dataset& ds, const fs::path& out, const ExportOption
         // key "NNNNNN", extension = the file's path with '/' -> '.' (labels/view_r2_c2_depth.exr -> labels.view_r2_c2_depth.exr)
         std::string ext = rel;
         std::replace(ext.begin(), ext.end(), '/', '.');
-        tar.add(frameFolderName(k) + "." + ext, readText(fd / rel));
+        tar.add(frameFolderName(k) + "." + ext, detail::readFile(fd / rel));
       }
     }
     tar.close();

@@ -11,34 +11,24 @@ namespace {
 
 using namespace json_read;
 
-// [min, max] or a single number; checked against [lo, hi].
-Range range(const json& j, const Ctx& c, double lo, double hi) {
-  Range r;
+// [min, max] or a single value, read by `read` (number or integer) and checked against [lo, hi].
+template <class R, class T, class Read>
+R interval(const json& j, const Ctx& c, T lo, T hi, Read read, const char* single) {
+  R r;
   if (j.is_number()) {
-    r.min = r.max = number(j, c);
+    r.min = r.max = read(j, c);
   } else {
-    if (!j.is_array() || j.size() != 2) fail(c.where(), "expected [min, max] or a number");
-    r.min = number(j[0], c.at(0));
-    r.max = number(j[1], c.at(1));
+    if (!j.is_array() || j.size() != 2) fail(c.where(), "expected [min, max] or {}", single);
+    r.min = read(j[0], c.at(0));
+    r.max = read(j[1], c.at(1));
     if (r.min > r.max) fail(c.where(), "empty range: min {} > max {}", r.min, r.max);
   }
   if (r.min < lo || r.max > hi) fail(c.where(), "range [{}, {}] outside the allowed [{}, {}]", r.min, r.max, lo, hi);
   return r;
 }
 
-IntRange intRange(const json& j, const Ctx& c, int lo, int hi) {
-  IntRange r;
-  if (j.is_number()) {
-    r.min = r.max = integer(j, c);
-  } else {
-    if (!j.is_array() || j.size() != 2) fail(c.where(), "expected [min, max] or an integer");
-    r.min = integer(j[0], c.at(0));
-    r.max = integer(j[1], c.at(1));
-    if (r.min > r.max) fail(c.where(), "empty range: min {} > max {}", r.min, r.max);
-  }
-  if (r.min < lo || r.max > hi) fail(c.where(), "range [{}, {}] outside the allowed [{}, {}]", r.min, r.max, lo, hi);
-  return r;
-}
+Range range(const json& j, const Ctx& c, double lo, double hi) { return interval<Range>(j, c, lo, hi, number, "a number"); }
+IntRange intRange(const json& j, const Ctx& c, int lo, int hi) { return interval<IntRange>(j, c, lo, hi, integer, "an integer"); }
 
 double probability(const json& j, const Ctx& c) {
   const double p = number(j, c);
