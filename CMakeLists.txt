@@ -42,6 +42,7 @@ find_package(fmt REQUIRED)
 configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/prolit/version.h)
 
 add_subdirectory(renderer/core)
+add_subdirectory(renderer/io)
 add_subdirectory(scenes)
 add_subdirectory(renderer)
 add_subdirectory(assets)

@@ -8,5 +8,5 @@ add_library(prolit_renderer
   src/frame_writer.cpp)
 add_library(prolit::renderer ALIAS prolit_renderer)
 target_include_directories(prolit_renderer PUBLIC include PRIVATE src)
-target_link_libraries(prolit_renderer PUBLIC prolit::core prolit::scenes embree TBB::tbb nlohmann_json::nlohmann_json
+target_link_libraries(prolit_renderer PUBLIC prolit::core prolit::io prolit::scenes embree TBB::tbb nlohmann_json::nlohmann_json
   PRIVATE OpenImageIO::OpenImageIO)

@@ -14,7 +14,7 @@ add_library(prolit_scenes
   src/texture_io.cpp)
 add_library(prolit::scenes ALIAS prolit_scenes)
 target_include_directories(prolit_scenes PUBLIC include)
-target_link_libraries(prolit_scenes PUBLIC prolit::core nlohmann_json::nlohmann_json
+target_link_libraries(prolit_scenes PUBLIC prolit::core prolit::io nlohmann_json::nlohmann_json
   # TinyGLTF before assimp: Debian's libdraco (pulled in by assimp) exports an incompatible copy of
   # the tinygltf symbols, and the first library on the link line wins at run time.
   PRIVATE TinyGLTF::TinyGLTF assimp::assimp OpenImageIO::OpenImageIO)

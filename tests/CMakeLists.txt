@@ -3,6 +3,7 @@ add_subdirectory(core)
 add_subdirectory(scenes)
 add_subdirectory(renderer)
 add_subdirectory(generator)
+add_subdirectory(estimator)
 add_test(NAME cli.render_outputs_and_bad_input
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_cli.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.dataset_generate_resume_validate
@@ -12,3 +13,5 @@ add_test(NAME cli.dataset_generate_resume_validate
 add_test(NAME cli.slurm_array_equals_one_process
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_slurm.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.slurm_array_equals_one_process PROPERTIES LABELS cluster TIMEOUT 600)
+add_test(NAME cli.hostile_input_is_refused_and_nothing_outside_is_touched
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_abuse.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})

@@ -45,5 +45,6 @@ void registerRender(CLI::App& app);
 void registerBench(CLI::App& app);
 void registerAssets(CLI::App& app);
 void registerDataset(CLI::App& app);
+void registerEstimator(CLI::App& app);
 
 }  // namespace prolit::cli

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   prolit::cli::registerBench(app);
   prolit::cli::registerAssets(app);
   prolit::cli::registerDataset(app);
+  prolit::cli::registerEstimator(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -2,13 +2,14 @@
 #include <prolit/core/sha256.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/sampler.h>
+#include <prolit/io/files.h>
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/glassware.h>
+#include <prolit/scenes/import.h>
 #include <prolit/scenes/json_read.h>
 #include <prolit/version.h>
 
-#include "file_io.h"
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -32,8 +33,8 @@ namespace prolit {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-using detail::readFile;
-using detail::writeFileAtomic;
+using io::readFile;
+using io::writeFileAtomic;
 
 namespace {
 
@@ -161,6 +162,10 @@ GenerateReport generateDataset(const GenerateOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.frames < 1) fail("generate", "--frames must be >= 1");
   const Scenario scenario = loadScenario(o.scenarioPath);
+  // A user mesh is read as a mesh before anything is created or copied: a file that is not one
+  // ("mesh": "/etc/shadow") stops here and never lands in DIR/models.
+  for (const ObjectClassSpec& c : scenario.classes)
+    if (!c.meshFile.empty()) checkMeshStructure(loadMeshFile(c.meshFile));
   const fs::path root(o.out);
   std::error_code ec;
   fs::create_directories(root / "frames", ec);

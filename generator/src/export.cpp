@@ -1,14 +1,17 @@
 #include <prolit/core/error.h>
 #include <prolit/core/rig.h>
+#include <prolit/core/sha256.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/export.h>
+#include <prolit/io/files.h>
+#include <prolit/io/output_folder.h>
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/mesh_export.h>
+#include <prolit/version.h>
 
-#include "file_io.h"
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -113,7 +116,7 @@ struct Frame {
 class Dataset {
  public:
   explicit Dataset(const std::string& dir) : root_(dir) {
-    identity_ = json::parse(detail::readFile(root_ / "dataset.json"));
+    identity_ = json::parse(io::readFile(root_ / "dataset.json"));
     if (identity_.value("format", "") != "prolit-dataset") fail((root_ / "dataset.json").string(), "not a prolit dataset");
     if (!fs::exists(root_ / "manifest.json"))
       fail(dir, "dataset is incomplete (no manifest.json): finish the missing shards or run prolit validate");
@@ -125,7 +128,7 @@ class Dataset {
     Frame f;
     f.index = k;
     f.dir = root_ / "frames" / frameFolderName(k);
-    f.j = json::parse(detail::readFile(f.dir / "frame.json"));
+    f.j = json::parse(io::readFile(f.dir / "frame.json"));
     f.width = f.j["rig"]["width"];
     f.height = f.j["rig"]["height"];
     return f;
@@ -138,18 +141,7 @@ class Dataset {
     for (const json& c : identity_.at("classes"))
       if (c.at("name") == name) {
         if (c.at("mesh") == "built-in") {
-          MeshData m = makeGlassware(name);
-          if (name == "bottle") {
-            const MeshData cap = makeBottleCap();
-            const uint32_t base = uint32_t(m.positions.size());
-            m.positions.insert(m.positions.end(), cap.positions.begin(), cap.positions.end());
-            if (!m.normals.empty() && cap.normals.size() == cap.positions.size()) m.normals.insert(m.normals.end(), cap.normals.begin(), cap.normals.end());
-            if (!m.uvs.empty() && cap.uvs.size() == cap.positions.size()) m.uvs.insert(m.uvs.end(), cap.uvs.begin(), cap.uvs.end());
-            if (m.normals.size() != m.positions.size()) m.normals.clear();
-            if (m.uvs.size() != m.positions.size()) m.uvs.clear();
-            for (uint32_t i : cap.indices) m.indices.push_back(base + i);
-          }
-          return m;
+          return makeLabelledGlassware(name);
         }
         MeshData m = loadMeshFile((root_ / c.at("mesh").get<std::string>()).string());
         for (Vec3f& p : m.positions) p *= float(c.at("scale").get<double>());
@@ -564,7 +556,7 @@ void exportWebDataset(const Dataset& ds, const fs::path& out, const ExportOption
         // key "NNNNNN", extension = the file's path with '/' -> '.' (labels/view_r2_c2_depth.exr -> labels.view_r2_c2_depth.exr)
         std::string ext = rel;
         std::replace(ext.begin(), ext.end(), '/', '.');
-        tar.add(frameFolderName(k) + "." + ext, detail::readFile(fd / rel));
+        tar.add(frameFolderName(k) + "." + ext, io::readFile(fd / rel));
       }
     }
     tar.close();
@@ -581,29 +573,28 @@ const std::vector<std::string>& exportFormats() {
 void exportDataset(const std::string& dir, const std::string& format, const std::string& out, const ExportOptions& options) {
   if (std::find(exportFormats().begin(), exportFormats().end(), format) == exportFormats().end())
     fail("export", "unknown format '{}' (bop, coco, ndds, hci, webdataset)", format);
-  const Dataset ds(dir);
-  const fs::path target = fs::path(out).lexically_normal();
-  if (fs::exists(target) && !options.overwrite) fail(target.string(), "exists (use --overwrite to replace it)");
-  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) fail(parent.string(), "cannot create folder: {}", ec.message());
-  std::random_device rd;
-  const fs::path tmp = parent / fmt::format(".{}.partial-{:08x}", target.filename().string(), rd());
-  fs::create_directories(tmp, ec);
-  if (ec) fail(tmp.string(), "cannot create folder: {}", ec.message());
-  try {
-    if (format == "bop") exportBop(ds, tmp, options);
-    if (format == "coco") exportCoco(ds, tmp);
-    if (format == "ndds") exportNdds(ds, tmp);
-    if (format == "hci") exportHci(ds, tmp);
-    if (format == "webdataset") exportWebDataset(ds, tmp, options);
-    if (fs::exists(target)) fs::remove_all(target);
-    fs::rename(tmp, target);
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
+  io::OutputFolder folder(out, options.overwrite, {fs::path(dir)}, kExportMarker);
+  if (options.validate) {
+    const std::vector<ValidationProblem> problems = validateDataset(dir);
+    if (!problems.empty()) {
+      std::string list;
+      for (size_t i = 0; i < std::min<size_t>(problems.size(), 5); ++i)
+        list += fmt::format("\n  {}{}", problems[i].frame >= 0 ? fmt::format("frame {}: ", problems[i].frame) : "", problems[i].what);
+      fail(dir, "is not a valid dataset ({} problems; prolit validate lists them all), nothing exported:{}", problems.size(), list);
+    }
   }
+  const Dataset ds(dir);
+  const fs::path tmp = folder.staging();
+  if (format == "bop") exportBop(ds, tmp, options);
+  if (format == "coco") exportCoco(ds, tmp);
+  if (format == "ndds") exportNdds(ds, tmp);
+  if (format == "hci") exportHci(ds, tmp);
+  if (format == "webdataset") exportWebDataset(ds, tmp, options);
+  // The marker says "prolit wrote this folder": only such a folder is ever replaced by --overwrite.
+  const json marker = {{"format", "prolit-export"}, {"export_format", format}, {"generator_version", PROLIT_VERSION},
+                       {"dataset_sha256", sha256File((fs::path(dir) / "dataset.json").string())}};
+  io::writeFileAtomic(tmp / kExportMarker, marker.dump(2) + "\n");
+  folder.commit();
 }
 
 }  // namespace prolit

@@ -1,15 +1,25 @@
 #include <prolit/core/error.h>
 #include <prolit/core/rng.h>
 #include <prolit/generator/scenario.h>
+#include <prolit/io/files.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/json_read.h>
 
+#include <filesystem>
 #include <set>
 
 namespace prolit {
 namespace {
 
 using namespace json_read;
+namespace fs = std::filesystem;
+
+// A name as it may be printed: control bytes and non-ASCII shown as \xNN.
+std::string escapedName(const std::string& name) {
+  std::string out;
+  for (const unsigned char ch : name.substr(0, 80)) out += (ch >= 0x20 && ch < 0x7f) ? std::string(1, char(ch)) : fmt::format("\\x{:02x}", ch);
+  return out;
+}
 
 // [min, max] or a single value, read by `read` (number or integer) and checked against [lo, hi].
 template <class R, class T, class Read>
@@ -128,7 +138,11 @@ class ScenarioReader {
         checkKeys(cl[i], ci, {"name", "mesh", "class_id", "scale", "mass_kg"});
         if (!cl[i].contains("name")) fail(ci.where(), "missing 'name'");
         o.name = string(cl[i]["name"], ci.at("name"));
-        if (cl[i].contains("mesh")) o.meshFile = resolvePath(string(cl[i]["mesh"], ci.at("mesh")), ci.at("mesh"));
+        if (cl[i].contains("mesh")) {
+          o.meshFile = resolvePath(string(cl[i]["mesh"], ci.at("mesh")), ci.at("mesh"));
+          if (!io::isSafeFileName("mesh" + fs::path(o.meshFile).extension().string()))
+            fail(ci.at("mesh").where(), "mesh file extension '{}' is not a plain extension", escapedName(fs::path(o.meshFile).extension().string()));
+        }
         if (cl[i].contains("class_id")) o.classId = integer(cl[i]["class_id"], ci.at("class_id"));
         if (cl[i].contains("scale")) o.scale = positive(cl[i]["scale"], ci.at("scale"));
         if (cl[i].contains("mass_kg")) o.massKg = positive(cl[i]["mass_kg"], ci.at("mass_kg"));
@@ -145,6 +159,10 @@ class ScenarioReader {
         fail(ci.where(), "user class '{}' needs a 'class_id' (> 5 keeps it apart from the built-in models)", o.name);
       }
       if (o.classId < 1 || o.classId > 65535) fail(ci.where(), "class_id must be in [1, 65535]");
+      // The name becomes a file name (DIR/models/<name>.<ext>) and a key in dataset.json: refuse
+      // anything that could leave the folder or differ between the two ("../x", "/etc/x", NUL).
+      if (!io::isSafeFileName(o.name))
+        fail(ci.at("name").where(), "class name '{}' must be 1-64 characters of A-Z a-z 0-9 _ - . and not start with '.'", escapedName(o.name));
       if (!names.insert(o.name).second) fail(ci.where(), "class '{}' listed twice", o.name);
       if (!ids.insert(o.classId).second) fail(ci.where(), "class_id {} used twice", o.classId);
       s_.classes.push_back(o);

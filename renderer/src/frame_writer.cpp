@@ -1,10 +1,11 @@
 #include <prolit/core/error.h>
 #include <prolit/core/sha256.h>
+#include <prolit/io/image_io.h>
+#include <prolit/io/output_folder.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/renderer/shading.h>
 #include <prolit/version.h>
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -30,19 +31,6 @@ json mat3Rows(const Mat3d& m) {
 }
 json rgbJson(const Rgb& c) { return {c.x(), c.y(), c.z()}; }
 json vecJson(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
-
-void writeImage(const fs::path& path, int w, int h, int channels, OIIO::TypeDesc type, const void* data) {
-  auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) fail(path.string(), "cannot create image writer: {}", OIIO::geterror());
-  OIIO::ImageSpec spec(w, h, channels, type);
-  if (path.extension() == ".exr") spec.attribute("compression", "zip");
-  // OpenEXR output stamps the current time unless DateTime is set; empty means "write none", so
-  // the same frame gives the same bytes on every run.
-  spec.attribute("DateTime", "");
-  if (!out->open(path.string(), spec)) fail(path.string(), "cannot open for writing: {}", out->geterror());
-  if (!out->write_image(type, data)) fail(path.string(), "write failed: {}", out->geterror());
-  if (!out->close()) fail(path.string(), "close failed: {}", out->geterror());
-}
 
 const char* materialTypeName(MaterialType t) {
   switch (t) {
@@ -185,34 +173,31 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
 
 void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFieldRig& rig, const LightFieldImage& image,
                 const RenderSettings& settings, const FrameWriteOptions& options) {
-  const fs::path out = fs::path(outDir).lexically_normal();
-  if (fs::exists(out) && !options.overwrite)
-    fail(out.string(), "output folder already exists (use --overwrite to replace it)");
-  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  // Replaced only if it looks like a frame folder (has frame.json), never the scene's own folder.
+  std::vector<fs::path> inputs;
+  if (!scene.source.empty() && fs::exists(scene.source)) inputs.push_back(scene.source);
+  io::OutputFolder folder(outDir, options.overwrite, inputs, "frame.json");
+  const fs::path tmp = folder.staging();
   std::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) fail(parent.string(), "cannot create folder: {}", ec.message());
-  std::random_device rd;
-  const fs::path tmp = parent / fmt::format(".{}.partial-{:08x}", out.filename().string(), rd());
   fs::create_directories(tmp / "labels", ec);
   if (ec) fail(tmp.string(), "cannot create folder: {}", ec.message());
-  try {
+  {
     const int w = image.width, h = image.height;
     std::vector<uint8_t> srgb(size_t(w) * h * 3);
     for (int v = 0; v < rig.viewCount(); ++v) {
       const std::vector<float>& px = image.views[v];
       for (size_t i = 0; i < px.size(); ++i) srgb[i] = encodeSrgb8(px[i]);
-      writeImage(tmp / (rig.viewName(v) + ".png"), w, h, 3, OIIO::TypeDesc::UINT8, srgb.data());
-      if (options.exr) writeImage(tmp / (rig.viewName(v) + ".exr"), w, h, 3, OIIO::TypeDesc::FLOAT, px.data());
+      io::writeImage(tmp / (rig.viewName(v) + ".png"), w, h, 3, srgb.data());
+      if (options.exr) io::writeImage(tmp / (rig.viewName(v) + ".exr"), w, h, 3, px.data());
     }
     for (const ViewLabels& l : image.labels) {
       const fs::path base = tmp / "labels" / rig.viewName(l.view);
-      writeImage(base.string() + "_depth.exr", w, h, 1, OIIO::TypeDesc::FLOAT, l.depthFirst.data());
-      writeImage(base.string() + "_depth_opaque.exr", w, h, 1, OIIO::TypeDesc::FLOAT, l.depthOpaque.data());
-      writeImage(base.string() + "_instance.png", w, h, 1, OIIO::TypeDesc::UINT16, l.instanceId.data());
-      writeImage(base.string() + "_class.png", w, h, 1, OIIO::TypeDesc::UINT16, l.classId.data());
-      writeImage(base.string() + "_normal.exr", w, h, 3, OIIO::TypeDesc::FLOAT, l.normal.data());
-      writeImage(base.string() + "_segmentation.png", w, h, 1, OIIO::TypeDesc::UINT8, l.segmentation.data());
+      io::writeImage(base.string() + "_depth.exr", w, h, 1, l.depthFirst.data());
+      io::writeImage(base.string() + "_depth_opaque.exr", w, h, 1, l.depthOpaque.data());
+      io::writeImage(base.string() + "_instance.png", w, h, 1, l.instanceId.data());
+      io::writeImage(base.string() + "_class.png", w, h, 1, l.classId.data());
+      io::writeImage(base.string() + "_normal.exr", w, h, 3, l.normal.data());
+      io::writeImage(base.string() + "_segmentation.png", w, h, 1, l.segmentation.data());
     }
     {
       std::ofstream f(tmp / "frame.json");
@@ -230,11 +215,7 @@ void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFi
       f.close();
       if (!f) fail((tmp / kChecksumFile).string(), "write failed (disk full?)");
     }
-    if (fs::exists(out)) fs::remove_all(out);
-    fs::rename(tmp, out);
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
+    folder.commit();
   }
 }
 

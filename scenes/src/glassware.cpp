@@ -194,4 +194,18 @@ MeshData makeBottleCap(int segments) {
   return mesh;
 }
 
+MeshData makeLabelledGlassware(const std::string& name, int segments) {
+  MeshData m = makeGlassware(name, segments);
+  if (name != "bottle") return m;
+  const MeshData cap = makeBottleCap(segments);
+  const uint32_t base = uint32_t(m.positions.size());
+  m.positions.insert(m.positions.end(), cap.positions.begin(), cap.positions.end());
+  if (!m.normals.empty() && cap.normals.size() == cap.positions.size()) m.normals.insert(m.normals.end(), cap.normals.begin(), cap.normals.end());
+  if (!m.uvs.empty() && cap.uvs.size() == cap.positions.size()) m.uvs.insert(m.uvs.end(), cap.uvs.begin(), cap.uvs.end());
+  if (m.normals.size() != m.positions.size()) m.normals.clear();
+  if (m.uvs.size() != m.positions.size()) m.uvs.clear();
+  for (uint32_t i : cap.indices) m.indices.push_back(base + i);
+  return m;
+}
+
 }  // namespace prolit

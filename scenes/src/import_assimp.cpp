@@ -10,6 +10,7 @@
 // header's counts before reading them, so a bogus count (assimp's invalid/OutOfMemory.off claims
 // 3.5e11 vertices) costs ~16 GB and a minute before it fails. The header is checked against the
 // file size first.
+#include <prolit/io/files.h>
 #include <prolit/core/error.h>
 #include <prolit/scenes/import.h>
 
@@ -190,7 +191,7 @@ void chooseAttributes(MergeState& state) {
 }  // namespace
 
 MeshData loadMeshFile(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) fail(path, "file not found");
+  io::requireRegularFile(path, "mesh file");  // directories, FIFOs and /dev/zero are refused, not "not found"
   if (hasExtension(path, ".off")) checkOffHeader(path);
   Assimp::Importer importer;
   // aiProcess_FlipUVs: assimp's uv origin is bottom-left; ours (like glTF) is top-left.

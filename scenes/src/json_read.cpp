@@ -1,3 +1,4 @@
+#include <prolit/io/files.h>
 #include <prolit/scenes/json_read.h>
 
 #include <cmath>
@@ -28,11 +29,7 @@ std::string lineColumn(const std::string& text, size_t byte) {
 }  // namespace
 
 json parseFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = io::readFile(path, uint64_t(256) << 20);  // regular files only: no FIFO or /dev/zero
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {
@@ -82,7 +79,11 @@ std::string string(const json& j, const Ctx& c) {
 std::string resolvePath(const std::string& p, const Ctx& c) {
   const fs::path base = fs::path(c.file).parent_path();
   const fs::path full = fs::path(p).is_absolute() ? fs::path(p) : base / p;
-  if (!fs::exists(full)) fail(c.where(), "file '{}' not found", full.string());
+  try {
+    io::requireRegularFile(full, "input file");
+  } catch (const Error& e) {
+    fail(c.where(), "{}", e.what());
+  }
   return full.lexically_normal().string();
 }
 

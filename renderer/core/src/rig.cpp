@@ -8,21 +8,32 @@
 namespace prolit {
 
 void RigSpec::resolve(const std::string& where) {
-  if (rows < 1 || cols < 1) fail(where, "rig rows and cols must be >= 1 (got {} x {})", rows, cols);
+  // Every number is bounded before it is multiplied or reaches Embree: rows * cols must not
+  // overflow, and 1e308 or 1e-300 must fail here with the field's name, not abort in the tracer.
+  if (rows < 1 || cols < 1 || rows > 1024 || cols > 1024) fail(where, "rig rows and cols must be in [1, 1024] (got {} x {})", rows, cols);
   if (rows * cols > 1024) fail(where, "rig has {} views; at most 1024 are supported", rows * cols);
   if (width < 1 || height < 1 || width > 16384 || height > 16384)
     fail(where, "rig width/height must be in [1, 16384] (got {} x {})", width, height);
-  if (!(baseline >= 0.0) || !std::isfinite(baseline)) fail(where, "rig baseline must be a finite value >= 0 (got {})", baseline);
-  if (!(focusDistance >= 0.0) || !std::isfinite(focusDistance))
-    fail(where, "rig focus_distance must be >= 0 metres (got {})", focusDistance);
+  if (int64_t(width) * height * rows * cols > kMaxLightFieldPixels)
+    fail(where, "{} views of {} x {} px are {} pixels, more than the limit of {} (memory)", rows * cols, width, height,
+         int64_t(width) * height * rows * cols, kMaxLightFieldPixels);
+  if (!std::isfinite(baseline) || baseline < 0.0 || baseline > 10.0)
+    fail(where, "rig baseline must be in [0, 10] metres (got {})", baseline);
+  if (rows * cols > 1 && !(baseline >= 1e-6))
+    fail(where, "rig baseline must be >= 1e-6 metres for more than one view (got {}; depth from disparity needs it)", baseline);
+  if (!std::isfinite(focusDistance) || !(focusDistance == 0.0 || (focusDistance >= 1e-3 && focusDistance <= 1e6)))
+    fail(where, "rig focus_distance must be 0 (parallel) or in [0.001, 1e6] metres (got {})", focusDistance);
   if (fx <= 0.0) {
     if (!(hfovDeg > 0.0 && hfovDeg < 179.0)) fail(where, "rig hfov_deg must be in (0, 179) (got {})", hfovDeg);
     fx = 0.5 * width / std::tan(0.5 * hfovDeg * std::numbers::pi / 180.0);
   }
   if (fy <= 0.0) fy = fx;
-  if (!std::isfinite(fx) || !std::isfinite(fy)) fail(where, "rig focal length is not finite");
+  if (!std::isfinite(fx) || !std::isfinite(fy) || fx < 1e-2 || fy < 1e-2 || fx > 1e7 || fy > 1e7)
+    fail(where, "rig focal lengths must be in [0.01, 1e7] px (got fx {}, fy {})", fx, fy);
   if (cx < 0.0) cx = 0.5 * (width - 1);
   if (cy < 0.0) cy = 0.5 * (height - 1);
+  if (!std::isfinite(cx) || !std::isfinite(cy) || cx > 10.0 * width || cy > 10.0 * height)
+    fail(where, "rig principal point ({}, {}) is not finite or far outside the {} x {} image", cx, cy, width, height);
 }
 
 LightFieldRig::LightFieldRig(const RigSpec& spec, const Mat4d& worldFromCamera)
@@ -72,6 +83,9 @@ double LightFieldRig::depthFromDisparity(double d) const {
 }
 
 Mat4d lookAtWorldFromCamera(const Vec3d& eye, const Vec3d& target, const Vec3d& up) {
+  if (!eye.allFinite() || !target.allFinite() || !up.allFinite() || eye.cwiseAbs().maxCoeff() > kMaxWorldCoordinate ||
+      target.cwiseAbs().maxCoeff() > kMaxWorldCoordinate)
+    fail("look-at", "eye, target and up must be finite and within {} m of the origin", kMaxWorldCoordinate);
   const Vec3d forward = target - eye;
   if (forward.norm() < 1e-12) fail("look-at", "eye and target coincide");
   const Vec3d z = forward.normalized();

@@ -1,15 +1,20 @@
 #pragma once
 // Exporters from a native dataset (docs/dataset-format.md) to the formats users already read
 // (docs/export-formats.md): "bop", "coco", "ndds", "hci", "webdataset". Each writes into a hidden
-// sibling of `out` and renames it into place at the end, so a failed export leaves nothing behind.
+// sibling of `out` and renames it into place at the end (io::OutputFolder), so a failed export leaves
+// nothing behind and an old export is lost only once the new one is in place.
 // Unit conversions happen here, at the boundary: BOP in millimetres, NDDS in centimetres.
 #include <string>
 #include <vector>
 
 namespace prolit {
 
+/// Written into every export folder; --overwrite replaces only a folder that has it.
+inline constexpr const char* kExportMarker = "prolit-export.json";
+
 struct ExportOptions {
-  bool overwrite = false;
+  bool overwrite = false;  ///< replace an existing export folder (one with kExportMarker; never an input)
+  bool validate = true;    ///< validate the dataset first and refuse an invalid one
   int framesPerShard = 100;  ///< webdataset: frames per tar shard
   int framesPerScene = 40;   ///< bop: frames per BOP scene folder (40 x 25 views = 1000 images)
 };

@@ -29,6 +29,9 @@ const GlasswareInfo& glassware(const std::string& name);
 MeshData makeGlassware(const std::string& name, int segments = 128);
 /// The bottle's screw cap (opaque), in the bottle's frame.
 MeshData makeBottleCap(int segments = 128);
+/// The mesh an object is labelled as (its instance pixels, its box, its 2D centre): the glass model,
+/// plus the cap for the bottle (the cap's pixels carry the bottle's ids). Object frame, metres.
+MeshData makeLabelledGlassware(const std::string& name, int segments = 128);
 
 /// Closed profile of a thick-walled vessel: `outer` runs from the axis at the base (radius 0) up to
 /// the rim; the cavity starts at outer[cavityStart] (below it the object is solid: foot, stem, thick

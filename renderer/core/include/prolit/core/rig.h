@@ -16,9 +16,15 @@
 // Thread safety: immutable after construction; safe to share.
 #include <prolit/core/math.h>
 
+#include <cstdint>
 #include <string>
 
 namespace prolit {
+
+/// Largest light field (views x width x height) a rig may have: more would not fit in memory.
+inline constexpr int64_t kMaxLightFieldPixels = int64_t(1) << 28;
+/// Largest world coordinate (metres) accepted for a camera: beyond it float rays lose all precision.
+inline constexpr double kMaxWorldCoordinate = 1e6;
 
 struct RigSpec {
   int rows = 5;

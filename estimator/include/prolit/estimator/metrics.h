@@ -1,0 +1,50 @@
+#pragma once
+// Pose and segmentation metrics of the LIT evaluation (docs/estimator.md; estimator-spec section 7).
+//  - ADD and ADD-S (PoseCNN; YCB-Video toolbox): mean distance between the model points in the
+//    ground-truth pose and (ADD) the same points / (ADD-S) the nearest points in the estimated pose.
+//  - AUC of the accuracy-threshold curve up to 0.1 m exactly as the YCB-Video toolbox's VOCap:
+//    errors above the limit count as failures, the integral is exact over the empirical step curve.
+//  - Segmentation confusion metrics (Csurka et al. 2013): gAcc, mAcc, IoU per class, mIoU, wIoU.
+// Units: metres. Poses are camera-from-object (4x4 rigid). Thread safety: pure functions.
+#include <prolit/core/math.h>
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace prolit::lit {
+
+/// ADD: (1/m) sum_x |T_gt x - T_est x|.
+double addError(const std::vector<Vec3d>& points, const Mat4d& cameraFromObjectGt, const Mat4d& cameraFromObjectEst);
+/// ADD-S: (1/m) sum_x1 min_x2 |T_gt x1 - T_est x2| (nearest neighbour by a k-d tree, nanoflann).
+double addSError(const std::vector<Vec3d>& points, const Mat4d& cameraFromObjectGt, const Mat4d& cameraFromObjectEst);
+
+/// Missing estimate: an infinite error (a failure at every threshold).
+inline constexpr double kMissing = std::numeric_limits<double>::infinity();
+
+/// VOCap AUC over `errors` (one per ground-truth instance) with the curve up to `maxThreshold`,
+/// normalised to [0, 1]; 0 when there are no instances.
+double vocapAuc(const std::vector<double>& errors, double maxThreshold = 0.1);
+/// Fraction of instances with error < threshold.
+double accuracyBelow(const std::vector<double>& errors, double threshold);
+
+/// Confusion matrix n(i, j): pixels of ground-truth class i predicted as class j.
+class Confusion {
+ public:
+  explicit Confusion(int classes) : k_(classes), n_(size_t(classes) * classes, 0) {}
+  void add(int truth, int predicted, uint64_t count = 1) { n_[size_t(truth) * k_ + predicted] += count; }
+  uint64_t at(int truth, int predicted) const { return n_[size_t(truth) * k_ + predicted]; }
+  int classes() const { return k_; }
+  double globalAccuracy() const;
+  /// Mean over classes present in the ground truth.
+  double meanAccuracy() const;
+  double iou(int c) const;  ///< NaN when the class is absent from truth and prediction
+  double meanIou() const;   ///< mean over classes with a defined IoU
+  double weightedIou() const;
+
+ private:
+  int k_;
+  std::vector<uint64_t> n_;
+};
+
+}  // namespace prolit::lit

@@ -1,0 +1,43 @@
+#pragma once
+// The object models the estimator fits and scores: per class the mesh whose silhouette the particle
+// filter rasterises (coarse, for speed), the points ADD-S is computed over (all vertices of the
+// full-resolution labelled mesh, as the YCB-Video toolbox uses the model's vertices), the model-frame
+// box centre (the 2D-centre point of the labels) and the symmetry axis. Object frame, metres.
+#include <prolit/core/math.h>
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace prolit::lit {
+
+struct ObjectModel {
+  std::string name;
+  int classId = 0;
+  std::vector<Vec3f> rasterVertices;     ///< coarse mesh for silhouettes
+  std::vector<uint32_t> rasterIndices;   ///< 3 per triangle
+  std::vector<Vec3d> points;             ///< ADD-S / ADD model points
+  Vec3d bboxMin = Vec3d::Zero(), bboxMax = Vec3d::Zero();
+  Vec3d centre() const { return 0.5 * (bboxMin + bboxMax); }
+  double diameter = 0.0;                 ///< largest distance between two model points (metres)
+  bool symmetricAboutY = false;          ///< continuous rotational symmetry about the object's +y axis
+};
+
+/// The models of a dataset's classes, looked up by class name.
+class ModelSet {
+ public:
+  /// The five built-in glass models (the labelled meshes: bottle with cap).
+  static ModelSet builtin();
+  /// The classes of a native dataset (DIR/dataset.json): built-in ones and user meshes in DIR/models.
+  static ModelSet fromDataset(const std::filesystem::path& datasetDir);
+
+  /// Throws prolit::Error naming the class when it is unknown.
+  const ObjectModel& get(const std::string& className) const;
+  bool contains(const std::string& className) const { return models_.count(className) > 0; }
+
+ private:
+  std::map<std::string, ObjectModel> models_;
+};
+
+}  // namespace prolit::lit

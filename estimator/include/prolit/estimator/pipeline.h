@@ -1,0 +1,72 @@
+#pragma once
+// LIT stage 2 on a frame, and its evaluation (docs/estimator.md):
+//   stage 1 (today: the oracle, i.e. the frame's ground-truth centre-view labels: instance masks,
+//   the boundary class, projected centres) -> detections -> depth likelihood at the centre votes
+//   (with the size prior of estimator-spec 5.6) -> particle-filter pose per detection -> estimates.
+// evaluateFrames scores estimates against the frames' ground-truth poses with ADD-S and VOCap AUC,
+// per class and pooled over all instances. Everything is deterministic for (inputs, options).
+#include <prolit/estimator/depth_likelihood.h>
+#include <prolit/estimator/metrics.h>
+#include <prolit/estimator/object_model.h>
+#include <prolit/estimator/pose_filter.h>
+#include <prolit/estimator/silhouette.h>
+#include <prolit/io/frame_record.h>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace prolit::lit {
+
+struct Detection {
+  std::string className;
+  int classId = 0;
+  Vec2d centre = Vec2d::Zero();  ///< centre-view pixel of the object's cuboid centre
+  double confidence = 1.0;
+  Mask mask, boundary;           ///< transparent + boundary pixels, and boundary pixels
+  Box box;
+  int instanceId = 0;            ///< ground-truth instance (oracle stage 1), 0 if unknown
+};
+
+struct EstimatorOptions {
+  PoseFilterOptions filter;
+  DlvOptions dlv;
+  bool sizePrior = true;         ///< multiply the DLV by N(Z; f * diameter / box diagonal, 15 %)
+  double minAreaFraction = 0.001;  ///< detections smaller than this fraction of the image are dropped
+};
+
+/// Detections from the frame's ground-truth centre-view labels (the upper bound of stage 1).
+std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const ModelSet& models, const EstimatorOptions& options);
+
+struct ObjectEstimate {
+  Detection detection;
+  PoseEstimate pose;
+  double depthFromDlv = 0.0;  ///< most likely depth of the (prior-weighted) likelihood, metres
+  double seconds = 0.0;
+};
+
+/// Stage 2 for every detection of one frame (views read from the frame folder).
+std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, const std::vector<Detection>& detections, const ModelSet& models,
+                                          const EstimatorOptions& options);
+
+/// One ground-truth instance and what the estimator made of it.
+struct InstanceResult {
+  int64_t frame = 0;
+  std::string className;
+  int instanceId = 0;
+  double addS = kMissing, add = kMissing;  ///< metres; infinite when not detected
+  double seconds = 0.0;
+  double score = 0.0;
+};
+
+/// Matches estimates to ground-truth instances (by instance id for the oracle) and scores them.
+/// The ground truth is every labelled instance with at least `minAreaFraction` of the image visible
+/// in the centre view; one without an estimate scores an infinite error.
+std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,
+                                       const ModelSet& models, double minAreaFraction = 0.001);
+
+/// report.json's "pose" block: per class and "all" (pooled) AUC, ADD-S < 2 cm, mean time, counts.
+nlohmann::json poseSummary(const std::vector<InstanceResult>& results);
+
+}  // namespace prolit::lit

@@ -1,0 +1,68 @@
+#pragma once
+// Particle pose estimation by iterated likelihood weighting (estimator-spec section 6; McKenna and
+// Nait-Charif 2007): particles (cuboid-centre position in the camera frame, rotation) start from
+// the detection's centre votes and their depth likelihoods, then repeat score -> resample
+// (systematic) -> diffuse until the best score reaches `stopScore` or `iterations` are done. The
+// score of a pose is eta * IoU(silhouette, mask) + (1 - eta) * IoU(silhouette band, boundary mask)
+// over the observation's region of interest; resampling weights are exp(lambda * score). Diffusion
+// (metres, radians, standard deviations per axis) is annealed: sigma(k) = max(sigma0 * anneal^k,
+// sigmaMin). For a model symmetric about its y axis no diffusion is spent on the roll about it.
+//
+// Determinism: every random number is keyed by (seed, iteration, particle), scores are computed
+// independently per particle (TBB) and reduced in index order, so the result is the same for any
+// thread count. Thread safety: estimatePose is reentrant.
+#include <prolit/core/math.h>
+#include <prolit/estimator/depth_likelihood.h>
+#include <prolit/estimator/object_model.h>
+#include <prolit/estimator/silhouette.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace prolit::lit {
+
+struct PoseFilterOptions {
+  int particles = 400;
+  int iterations = 100;
+  double stopScore = 0.7;       ///< the paper's "max weight >= 0.7", on the raw score
+  double eta = 0.5;             ///< weight of the region IoU against the boundary IoU
+  double lambda = 20.0;         ///< resampling weight exp(lambda * score); 0 = the paper's w = score
+  double sigmaT0 = 0.08, sigmaTMin = 0.003;  ///< metres
+  double sigmaR0 = 0.4, sigmaRMin = 0.02;    ///< radians
+  double anneal = 0.9;
+  double depthFactor = 2.0;     ///< depth diffused this much more than x, y
+  double eliteFraction = 0.1;   ///< carried over unchanged in the last `eliteIterations`
+  int eliteIterations = 20;
+  uint64_t seed = 1;
+};
+
+/// What the filter fits: the object's mask and boundary pixels in the centre view (zero outside the
+/// region of interest), the region (detection box grown by 25 % per side) and the view's K.
+struct Observation {
+  Mask mask, boundary;
+  Box roi;
+  Mat3d K = Mat3d::Identity();
+};
+
+/// One centre vote: pixel, confidence and the depth likelihood there.
+struct CentreCandidate {
+  Vec2d pixel = Vec2d::Zero();
+  double weight = 1.0;
+  DepthDistribution depth;
+};
+
+struct PoseEstimate {
+  Mat4d cameraFromObject = Mat4d::Identity();  ///< model origin, rigid
+  double score = 0.0;
+  int iterations = 0;
+};
+
+/// Score of one pose (the likelihood above).
+double poseScore(const ObjectModel& model, const Observation& obs, const Mat4d& cameraFromObject, double eta);
+
+/// Particles drawn from `candidates` (P(m, k) proportional to weight_m * prob_m(k), uniform
+/// rotations) unless `start` is given, in which case all start there.
+PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, const std::vector<CentreCandidate>& candidates,
+                          const PoseFilterOptions& options, const Mat4d* start = nullptr);
+
+}  // namespace prolit::lit

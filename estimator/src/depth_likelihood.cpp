@@ -1,0 +1,161 @@
+#include <prolit/core/error.h>
+#include <prolit/estimator/depth_likelihood.h>
+#include <prolit/io/image_io.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace prolit::lit {
+namespace {
+
+// Sobel (MATLAB imgradientxy's default) per colour channel, replicated borders.
+void sobel(const std::vector<float>& img, int w, int h, std::vector<float>& gx, std::vector<float>& gy) {
+  gx.assign(img.size(), 0.0f);
+  gy.assign(img.size(), 0.0f);
+  auto at = [&](int x, int y, int c) {
+    x = std::clamp(x, 0, w - 1);
+    y = std::clamp(y, 0, h - 1);
+    return img[(size_t(y) * w + x) * 3 + c];
+  };
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const float dx = (at(x + 1, y - 1, c) + 2 * at(x + 1, y, c) + at(x + 1, y + 1, c)) - (at(x - 1, y - 1, c) + 2 * at(x - 1, y, c) + at(x - 1, y + 1, c));
+        const float dy = (at(x - 1, y + 1, c) + 2 * at(x, y + 1, c) + at(x + 1, y + 1, c)) - (at(x - 1, y - 1, c) + 2 * at(x, y - 1, c) + at(x + 1, y - 1, c));
+        gx[(size_t(y) * w + x) * 3 + c] = dx;
+        gy[(size_t(y) * w + x) * 3 + c] = dy;
+      }
+}
+
+// Catmull-Rom (bicubic, a = -0.5) sample of a 3-channel image at (x, y), replicated borders.
+// Bilinear interpolation blurs by a shift-dependent amount, which biases the cost minimum towards
+// whole-pixel shifts by a few hypothesis steps at the 0.1-1 px disparities of a 1 mm rig; the cubic
+// kernel keeps the peak within one step (tests/estimator).
+inline void catmullRom(const std::vector<float>& img, int w, int h, double x, double y, float out[3]) {
+  x = std::clamp(x, 0.0, double(w - 1));
+  y = std::clamp(y, 0.0, double(h - 1));
+  const int ix = int(std::floor(x)), iy = int(std::floor(y));
+  const double fx = x - ix, fy = y - iy;
+  auto weights = [](double t, double wt[4]) {
+    const double t2 = t * t, t3 = t2 * t;
+    wt[0] = -0.5 * t3 + t2 - 0.5 * t;
+    wt[1] = 1.5 * t3 - 2.5 * t2 + 1.0;
+    wt[2] = -1.5 * t3 + 2.0 * t2 + 0.5 * t;
+    wt[3] = 0.5 * t3 - 0.5 * t2;
+  };
+  double wx[4], wy[4];
+  weights(fx, wx);
+  weights(fy, wy);
+  double acc[3] = {0, 0, 0};
+  for (int j = 0; j < 4; ++j) {
+    const int yy = std::clamp(iy - 1 + j, 0, h - 1);
+    for (int i = 0; i < 4; ++i) {
+      const int xx = std::clamp(ix - 1 + i, 0, w - 1);
+      const double wgt = wx[i] * wy[j];
+      const float* p = &img[(size_t(yy) * w + xx) * 3];
+      acc[0] += wgt * p[0];
+      acc[1] += wgt * p[1];
+      acc[2] += wgt * p[2];
+    }
+  }
+  out[0] = float(acc[0]);
+  out[1] = float(acc[1]);
+  out[2] = float(acc[2]);
+}
+
+inline float dist3(const float a[3], const float* b) {
+  const float d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
+  return std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+}
+
+}  // namespace
+
+LightFieldImages makeLightField(const LightFieldRig& rig, std::vector<std::vector<float>> rgb) {
+  LightFieldImages lf;
+  lf.rig = rig;
+  lf.width = rig.spec().width;
+  lf.height = rig.spec().height;
+  if (int(rgb.size()) != rig.viewCount()) fail("light field", "{} views given, the rig has {}", rgb.size(), rig.viewCount());
+  lf.rgb = std::move(rgb);
+  lf.gradX.resize(lf.rgb.size());
+  lf.gradY.resize(lf.rgb.size());
+  for (size_t v = 0; v < lf.rgb.size(); ++v) {
+    if (lf.rgb[v].size() != size_t(lf.width) * lf.height * 3) fail("light field", "view {} has the wrong size", v);
+    sobel(lf.rgb[v], lf.width, lf.height, lf.gradX[v], lf.gradY[v]);
+  }
+  return lf;
+}
+
+LightFieldImages loadLightField(const std::filesystem::path& frameDir, const LightFieldRig& rig) {
+  std::vector<std::vector<float>> rgb;
+  for (int v = 0; v < rig.viewCount(); ++v) {
+    const std::filesystem::path p = frameDir / (rig.viewName(v) + ".png");
+    const io::Image<uint8_t> img = io::readImage<uint8_t>(p, 3);
+    if (img.width != rig.spec().width || img.height != rig.spec().height)
+      fail(p.string(), "is {} x {}, the rig says {} x {}", img.width, img.height, rig.spec().width, rig.spec().height);
+    std::vector<float> f(img.pixels.size());
+    for (size_t i = 0; i < f.size(); ++i) f[i] = img.pixels[i] / 255.0f;
+    rgb.push_back(std::move(f));
+  }
+  return makeLightField(rig, std::move(rgb));
+}
+
+double DepthDistribution::mode() const {
+  return depth[size_t(std::max_element(prob.begin(), prob.end()) - prob.begin())];
+}
+
+DepthDistribution depthLikelihood(const LightFieldImages& lf, int u, int v, const DlvOptions& o) {
+  const LightFieldRig& rig = lf.rig;
+  const int c = rig.centreView(), w = lf.width, h = lf.height;
+  const int rc = rig.rowOf(c), cc = rig.colOf(c);
+  const double dMax = rig.disparityFromDepth(o.minDepth), dMin = rig.disparityFromDepth(o.maxDepth);
+  DepthDistribution out;
+  const int K = std::max(2, o.hypotheses);
+  out.depth.resize(K);
+  out.cost.assign(K, 0.0);
+  std::vector<double> disparity(K);
+  for (int k = 0; k < K; ++k) {
+    disparity[k] = dMax + (dMin - dMax) * k / double(K - 1);
+    out.depth[k] = rig.depthFromDisparity(disparity[k]);
+  }
+  int samples = 0;
+  for (int a = 0; a < rig.viewCount(); ++a) {
+    if (a == c) continue;
+    const int di = rig.rowOf(a) - rc, dj = rig.colOf(a) - cc;
+    const double psi = double(std::abs(dj)) / double(std::abs(di) + std::abs(dj));
+    for (int dy = -o.windowRadius; dy <= o.windowRadius; ++dy)
+      for (int dx = -o.windowRadius; dx <= o.windowRadius; ++dx) {
+        const int x = std::clamp(u + dx, 0, w - 1), y = std::clamp(v + dy, 0, h - 1);
+        const size_t ci = (size_t(y) * w + x) * 3;
+        for (int k = 0; k < K; ++k) {
+          // a point at disparity d seen at x in the centre view is at x - d * dcol in view a (rig.h)
+          const double sx = x - disparity[k] * dj, sy = y - disparity[k] * di;
+          float I[3], Gx[3], Gy[3];
+          catmullRom(lf.rgb[a], w, h, sx, sy, I);
+          catmullRom(lf.gradX[a], w, h, sx, sy, Gx);
+          catmullRom(lf.gradY[a], w, h, sx, sy, Gy);
+          const double cI = std::min<double>(dist3(I, &lf.rgb[c][ci]), o.tau1);
+          const double cG = psi * std::min<double>(dist3(Gx, &lf.gradX[c][ci]), o.tau2) +
+                            (1 - psi) * std::min<double>(dist3(Gy, &lf.gradY[c][ci]), o.tau2);
+          out.cost[k] += (1 - o.alpha) * cI + o.alpha * cG;
+        }
+        ++samples;
+      }
+  }
+  out.prob.resize(K);
+  if (samples == 0) {  // a one-view rig: no depth information
+    std::fill(out.prob.begin(), out.prob.end(), 1.0 / K);
+    return out;
+  }
+  double minCost = 1e300;
+  for (double& s : out.cost) {
+    s /= samples;
+    minCost = std::min(minCost, s);
+  }
+  double sum = 0.0;
+  for (int k = 0; k < K; ++k) sum += out.prob[k] = std::exp(-(out.cost[k] - minCost) / o.sigma);
+  for (double& p : out.prob) p /= sum;
+  return out;
+}
+
+}  // namespace prolit::lit

@@ -1,0 +1,139 @@
+#include <prolit/estimator/metrics.h>
+
+#include <nanoflann.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace prolit::lit {
+namespace {
+
+struct PointCloud {
+  std::vector<Vec3d> pts;
+  size_t kdtree_get_point_count() const { return pts.size(); }
+  double kdtree_get_pt(size_t i, size_t d) const { return pts[i][int(d)]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const { return false; }
+};
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointCloud>, PointCloud, 3>;
+
+std::vector<Vec3d> transformed(const std::vector<Vec3d>& points, const Mat4d& m) {
+  std::vector<Vec3d> out(points.size());
+  const Mat3d r = m.topLeftCorner<3, 3>();
+  const Vec3d t = m.topRightCorner<3, 1>();
+  for (size_t i = 0; i < points.size(); ++i) out[i] = r * points[i] + t;
+  return out;
+}
+
+}  // namespace
+
+double addError(const std::vector<Vec3d>& points, const Mat4d& gt, const Mat4d& est) {
+  if (points.empty()) return 0.0;
+  const std::vector<Vec3d> a = transformed(points, gt), b = transformed(points, est);
+  double sum = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]).norm();
+  return sum / double(a.size());
+}
+
+double addSError(const std::vector<Vec3d>& points, const Mat4d& gt, const Mat4d& est) {
+  if (points.empty()) return 0.0;
+  PointCloud cloud{transformed(points, est)};
+  KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  tree.buildIndex();
+  const std::vector<Vec3d> a = transformed(points, gt);
+  double sum = 0.0;
+  for (const Vec3d& p : a) {
+    unsigned index = 0;
+    double d2 = 0.0;
+    tree.knnSearch(p.data(), 1, &index, &d2);
+    sum += std::sqrt(d2);
+  }
+  return sum / double(a.size());
+}
+
+double vocapAuc(const std::vector<double>& errors, double maxThreshold) {
+  const size_t n = errors.size();
+  if (n == 0) return 0.0;
+  std::vector<double> e;
+  for (double x : errors)
+    if (x <= maxThreshold) e.push_back(x);  // > limit (and infinity, NaN) are failures
+  if (e.empty()) return 0.0;
+  std::sort(e.begin(), e.end());
+  // VOCap: mrec = [0, rec, 0.1], mpre = [0, acc, acc_last]; area = sum (mrec[i] - mrec[i-1]) * mpre[i]
+  // over the points where mrec changes. With ties only the first index of a run counts (the
+  // toolbox's find(mrec(2:end) ~= mrec(1:end-1))), which the step below reproduces.
+  double area = 0.0, prevE = 0.0;
+  for (size_t k = 0; k < e.size(); ++k) {
+    if (k > 0 && e[k] == e[k - 1]) continue;
+    area += (e[k] - prevE) * double(k + 1) / double(n);
+    prevE = e[k];
+  }
+  area += (maxThreshold - prevE) * double(e.size()) / double(n);
+  return area / maxThreshold;
+}
+
+double accuracyBelow(const std::vector<double>& errors, double threshold) {
+  if (errors.empty()) return 0.0;
+  size_t c = 0;
+  for (double x : errors) c += x < threshold;
+  return double(c) / double(errors.size());
+}
+
+double Confusion::globalAccuracy() const {
+  uint64_t diag = 0, total = 0;
+  for (int i = 0; i < k_; ++i)
+    for (int j = 0; j < k_; ++j) {
+      total += at(i, j);
+      if (i == j) diag += at(i, j);
+    }
+  return total ? double(diag) / double(total) : std::nan("");
+}
+
+double Confusion::meanAccuracy() const {
+  double sum = 0.0;
+  int count = 0;
+  for (int i = 0; i < k_; ++i) {
+    uint64_t t = 0;
+    for (int j = 0; j < k_; ++j) t += at(i, j);
+    if (t == 0) continue;
+    sum += double(at(i, i)) / double(t);
+    ++count;
+  }
+  return count ? sum / count : std::nan("");
+}
+
+double Confusion::iou(int c) const {
+  uint64_t t = 0, p = 0;
+  for (int j = 0; j < k_; ++j) {
+    t += at(c, j);
+    p += at(j, c);
+  }
+  const uint64_t uni = t + p - at(c, c);
+  return uni ? double(at(c, c)) / double(uni) : std::nan("");
+}
+
+double Confusion::meanIou() const {
+  double sum = 0.0;
+  int count = 0;
+  for (int c = 0; c < k_; ++c)
+    if (const double v = iou(c); !std::isnan(v)) {
+      sum += v;
+      ++count;
+    }
+  return count ? sum / count : std::nan("");
+}
+
+double Confusion::weightedIou() const {
+  double sum = 0.0;
+  uint64_t total = 0;
+  for (int c = 0; c < k_; ++c) {
+    uint64_t t = 0;
+    for (int j = 0; j < k_; ++j) t += at(c, j);
+    if (t == 0) continue;
+    sum += double(t) * iou(c);
+    total += t;
+  }
+  return total ? sum / double(total) : std::nan("");
+}
+
+}  // namespace prolit::lit

@@ -1,0 +1,153 @@
+#include <prolit/core/error.h>
+#include <prolit/core/rng.h>
+#include <prolit/estimator/metrics.h>
+#include <prolit/estimator/pipeline.h>
+#include <prolit/io/image_io.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+
+namespace prolit::lit {
+
+std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const ModelSet& models, const EstimatorOptions& options) {
+  const LightFieldRig& rig = frame.rig;
+  const int c = rig.centreView(), w = rig.spec().width, h = rig.spec().height;
+  const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
+  const io::Image<uint8_t> seg = io::readImage<uint8_t>(frame.labelImage(c, "segmentation"), 1);
+  if (instance.width != w || instance.height != h || seg.width != w || seg.height != h)
+    fail(frame.labelImage(c, "instance").string(), "label images do not have the rig's size {} x {}", w, h);
+  std::vector<Detection> out;
+  for (const io::FrameObject& o : frame.objects) {
+    if (!models.contains(o.className)) fail((frame.dir / "frame.json").string(), "object '{}' has class '{}', which has no model", o.name, o.className);
+    Detection d;
+    d.className = o.className;
+    d.classId = o.classId;
+    d.instanceId = o.instanceId;
+    d.mask = Mask(w, h);
+    d.boundary = Mask(w, h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (instance.at(x, y) == o.instanceId) {
+          d.mask.at(x, y) = 1;
+          d.boundary.at(x, y) = seg.at(x, y) == 2;
+        }
+    if (double(d.mask.count()) < options.minAreaFraction * w * h) continue;
+    d.box = d.mask.bounds();
+    const std::optional<Vec2d>& centre = o.centrePerView[size_t(c)];
+    d.centre = centre ? *centre : Vec2d(0.5 * (d.box.x0 + d.box.x1), 0.5 * (d.box.y0 + d.box.y1));
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, const std::vector<Detection>& detections, const ModelSet& models,
+                                          const EstimatorOptions& options) {
+  std::vector<ObjectEstimate> out;
+  if (detections.empty()) return out;
+  const LightFieldImages lf = loadLightField(frame.dir, frame.rig);
+  const Mat3d K = frame.rig.intrinsics(frame.rig.centreView());
+  const int w = lf.width, h = lf.height;
+  for (size_t i = 0; i < detections.size(); ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Detection& d = detections[i];
+    const ObjectModel& model = models.get(d.className);
+    ObjectEstimate e;
+    e.detection = d;
+    // Region of interest: the box grown by 25 % per side (spec 6.3); the masks are cut to it.
+    Observation obs;
+    const int gx = (d.box.x1 - d.box.x0 + 1) / 4, gy = (d.box.y1 - d.box.y0 + 1) / 4;
+    obs.roi = Box{std::max(0, d.box.x0 - gx), std::max(0, d.box.y0 - gy), std::min(w - 1, d.box.x1 + gx), std::min(h - 1, d.box.y1 + gy)};
+    obs.mask = Mask(w, h);
+    obs.boundary = Mask(w, h);
+    for (int y = obs.roi.y0; y <= obs.roi.y1; ++y)
+      for (int x = obs.roi.x0; x <= obs.roi.x1; ++x) {
+        obs.mask.at(x, y) = d.mask.at(x, y);
+        obs.boundary.at(x, y) = d.boundary.at(x, y);
+      }
+    // A boundary class too small to fit (a tiny or truncated object): the band of the mask instead.
+    if (obs.boundary.count() < 8) obs.boundary = boundaryBand(obs.mask, d.box);
+    obs.K = K;
+    CentreCandidate cand;
+    cand.pixel = d.centre;
+    cand.weight = d.confidence;
+    const int u = std::clamp(int(std::lround(d.centre.x())), 0, w - 1), v = std::clamp(int(std::lround(d.centre.y())), 0, h - 1);
+    cand.depth = depthLikelihood(lf, u, v, options.dlv);
+    if (options.sizePrior) {
+      const double diag = std::hypot(d.box.x1 - d.box.x0 + 1.0, d.box.y1 - d.box.y0 + 1.0);
+      const double zBox = K(0, 0) * model.diameter / diag, sigma = 0.15 * zBox;
+      double sum = 0.0;
+      for (size_t k = 0; k < cand.depth.prob.size(); ++k) {
+        const double r = (cand.depth.depth[k] - zBox) / sigma;
+        sum += cand.depth.prob[k] *= std::exp(-0.5 * r * r);
+      }
+      if (sum > 0)
+        for (double& p : cand.depth.prob) p /= sum;
+      else  // the prior lies outside the hypotheses: keep the likelihood alone
+        cand.depth = depthLikelihood(lf, u, v, options.dlv);
+    }
+    e.depthFromDlv = cand.depth.mode();
+    PoseFilterOptions fo = options.filter;
+    fo.seed = hashCombine(options.filter.seed, i);
+    e.pose = estimatePose(model, obs, {cand}, fo);
+    e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,
+                                       const ModelSet& models, double minAreaFraction) {
+  std::vector<InstanceResult> out;
+  const int c = frame.rig.centreView();
+  const double minPixels = minAreaFraction * frame.rig.spec().width * frame.rig.spec().height;
+  for (const io::FrameObject& o : frame.objects) {
+    // The ground truth: every labelled instance visible enough in the centre view, whatever stage 1 found.
+    if (double(o.visiblePixelsIn(c)) < minPixels) continue;
+    InstanceResult r;
+    r.frame = frameIndex;
+    r.className = o.className;
+    r.instanceId = o.instanceId;
+    const ObjectModel& model = models.get(o.className);
+    for (const ObjectEstimate& e : estimates)
+      if (e.detection.instanceId == o.instanceId) {
+        r.addS = addSError(model.points, o.cameraFromObject(), e.pose.cameraFromObject);
+        r.add = addError(model.points, o.cameraFromObject(), e.pose.cameraFromObject);
+        r.seconds = e.seconds;
+        r.score = e.pose.score;
+      }
+    out.push_back(r);
+  }
+  return out;
+}
+
+nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
+  std::map<std::string, std::vector<const InstanceResult*>> byClass;
+  for (const InstanceResult& r : results) byClass[r.className].push_back(&r);
+  auto summary = [](const std::vector<const InstanceResult*>& rs) {
+    std::vector<double> errors;
+    double seconds = 0.0;
+    int detected = 0;
+    for (const InstanceResult* r : rs) {
+      errors.push_back(r->addS);
+      if (std::isfinite(r->addS)) {
+        seconds += r->seconds;
+        ++detected;
+      }
+    }
+    return nlohmann::json{{"instances", rs.size()},     {"estimated", detected},
+                          {"adds_auc", vocapAuc(errors)}, {"adds_below_2cm", accuracyBelow(errors, 0.02)},
+                          {"seconds_per_object", detected ? seconds / detected : 0.0}};
+  };
+  nlohmann::json j;
+  std::vector<const InstanceResult*> all;
+  for (const auto& [name, rs] : byClass) {
+    j["per_class"][name] = summary(rs);
+    all.insert(all.end(), rs.begin(), rs.end());
+  }
+  j["all"] = summary(all);  // pooled over instances, not the mean of the classes (spec 7.2)
+  return j;
+}
+
+}  // namespace prolit::lit

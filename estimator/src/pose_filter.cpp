@@ -1,0 +1,180 @@
+#include <prolit/core/error.h>
+#include <prolit/core/rng.h>
+#include <prolit/estimator/pose_filter.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace prolit::lit {
+namespace {
+
+struct Particle {
+  Vec3d centre = Vec3d::Zero();  ///< cuboid centre, camera frame
+  Quatd rotation = Quatd::Identity();
+};
+
+// Random numbers keyed by (seed, iteration, particle): independent of scheduling.
+class Draws {
+ public:
+  Draws(uint64_t seed, uint64_t iteration, uint64_t particle) : rng_(hashCombine(hashCombine(seed, iteration), particle)) {}
+  double uniform() { return (double(rng_.nextU32() >> 5) * 67108864.0 + double(rng_.nextU32() >> 6)) * 0x1p-53; }
+  double gaussian() {
+    const double u1 = std::max(uniform(), 1e-300), u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  }
+
+ private:
+  Pcg32 rng_;
+};
+
+Mat4d poseOf(const ObjectModel& model, const Particle& p) {
+  Mat4d m = Mat4d::Identity();
+  const Mat3d r = p.rotation.toRotationMatrix();
+  m.topLeftCorner<3, 3>() = r;
+  m.topRightCorner<3, 1>() = p.centre - r * model.centre();
+  return m;
+}
+
+Box unionBox(const Box& a, const Box& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+double boxIou(const Mask& a, const Mask& b, const Box& box) {
+  int64_t inter = 0, uni = 0;
+  for (int y = std::max(0, box.y0); y <= std::min(a.height - 1, box.y1); ++y) {
+    const uint8_t* pa = &a.pixels[size_t(y) * a.width];
+    const uint8_t* pb = &b.pixels[size_t(y) * b.width];
+    for (int x = std::max(0, box.x0); x <= std::min(a.width - 1, box.x1); ++x) {
+      inter += pa[x] & pb[x];
+      uni += pa[x] | pb[x];
+    }
+  }
+  return uni ? double(inter) / double(uni) : 0.0;
+}
+
+}  // namespace
+
+double poseScore(const ObjectModel& model, const Observation& obs, const Mat4d& cameraFromObject, double eta) {
+  thread_local Mask silhouette;
+  if (silhouette.width != obs.mask.width || silhouette.height != obs.mask.height) silhouette = Mask(obs.mask.width, obs.mask.height);
+  const Box drawn = rasteriseSilhouette(model, cameraFromObject, obs.K, silhouette);
+  const Box box = unionBox(obs.roi, Box{drawn.x0 - 2, drawn.y0 - 2, drawn.x1 + 2, drawn.y1 + 2});
+  const double region = boxIou(silhouette, obs.mask, box);
+  const Mask band = boundaryBand(silhouette, drawn);
+  const double edge = boxIou(band, obs.boundary, box);
+  return eta * region + (1.0 - eta) * edge;
+}
+
+PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, const std::vector<CentreCandidate>& candidates,
+                          const PoseFilterOptions& o, const Mat4d* start) {
+  const int n = std::max(1, o.particles);
+  std::vector<Particle> particles(n);
+  const Mat3d& K = obs.K;
+  if (start) {
+    const Mat3d r = start->topLeftCorner<3, 3>();
+    for (Particle& p : particles) {
+      p.rotation = Quatd(r);
+      p.centre = r * model.centre() + start->topRightCorner<3, 1>();
+    }
+  } else {
+    // Joint table over (candidate, depth hypothesis), drawn by systematic resampling.
+    std::vector<std::pair<int, int>> cells;
+    std::vector<double> cdf;
+    double total = 0.0;
+    for (size_t m = 0; m < candidates.size(); ++m)
+      for (size_t k = 0; k < candidates[m].depth.prob.size(); ++k) {
+        const double p = candidates[m].weight * candidates[m].depth.prob[k];
+        if (!(p > 0.0)) continue;
+        total += p;
+        cells.push_back({int(m), int(k)});
+        cdf.push_back(total);
+      }
+    if (cells.empty()) fail("pose filter", "no centre candidate with a depth likelihood to start from");
+    Draws d0(o.seed, 0xfffffff0u, 0);
+    const double offset = d0.uniform();
+    size_t cell = 0;
+    for (int i = 0; i < n; ++i) {
+      const double target = (offset + i) / n * total;
+      while (cell + 1 < cdf.size() && cdf[cell] < target) ++cell;
+      const CentreCandidate& c = candidates[size_t(cells[cell].first)];
+      const int k = cells[cell].second;
+      Draws d(o.seed, 0xfffffff1u, uint64_t(i));
+      const double u = c.pixel.x() + d.uniform() - 0.5, v = c.pixel.y() + d.uniform() - 0.5;
+      // depth uniform between the neighbouring hypotheses' midpoints
+      const std::vector<double>& z = c.depth.depth;
+      const double lo = k > 0 ? 0.5 * (z[k] + z[k - 1]) : z[k], hi = k + 1 < int(z.size()) ? 0.5 * (z[k] + z[k + 1]) : z[k];
+      const double depth = lo + (hi - lo) * d.uniform();
+      particles[i].centre = Vec3d((u - K(0, 2)) * depth / K(0, 0), (v - K(1, 2)) * depth / K(1, 1), depth);
+      // uniform rotation (Shoemake)
+      const double u1 = d.uniform(), u2 = d.uniform(), u3 = d.uniform();
+      particles[i].rotation = Quatd(std::sqrt(u1) * std::cos(2 * std::numbers::pi * u3), std::sqrt(1 - u1) * std::sin(2 * std::numbers::pi * u2),
+                                    std::sqrt(1 - u1) * std::cos(2 * std::numbers::pi * u2), std::sqrt(u1) * std::sin(2 * std::numbers::pi * u3));
+    }
+  }
+
+  PoseEstimate best;
+  best.score = -1.0;
+  std::vector<double> scores(n);
+  std::vector<Particle> next(n);
+  for (int it = 0; it < std::max(1, o.iterations); ++it) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 8), [&](const tbb::blocked_range<int>& r) {
+      for (int i = r.begin(); i < r.end(); ++i) scores[i] = poseScore(model, obs, poseOf(model, particles[i]), o.eta);
+    });
+    const int top = int(std::max_element(scores.begin(), scores.end()) - scores.begin());  // first of ties
+    best.iterations = it + 1;
+    if (scores[top] > best.score) {
+      best.score = scores[top];
+      best.cameraFromObject = poseOf(model, particles[top]);
+    }
+    if (scores[top] >= o.stopScore || it + 1 == o.iterations) break;
+    // weights, systematic resampling
+    std::vector<double> cdf(n);
+    double total = 0.0;
+    for (int i = 0; i < n; ++i) {
+      total += o.lambda > 0 ? std::exp(o.lambda * (scores[i] - scores[top])) : std::max(scores[i], 1e-12);
+      cdf[i] = total;
+    }
+    Draws dr(o.seed, uint64_t(it), 0xffffffffu);
+    const double offset = dr.uniform();
+    int j = 0;
+    for (int i = 0; i < n; ++i) {
+      const double target = (offset + i) / n * total;
+      while (j + 1 < n && cdf[j] < target) ++j;
+      next[i] = particles[j];
+    }
+    // elitist carry-over of the best particles in the final iterations (no noise)
+    int elite = 0;
+    std::vector<int> order;
+    if (it >= o.iterations - o.eliteIterations) {
+      elite = std::min(n, int(o.eliteFraction * n));
+      order.resize(n);
+      std::iota(order.begin(), order.end(), 0);
+      std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return scores[a] > scores[b]; });
+    }
+    const double sigmaT = std::max(o.sigmaT0 * std::pow(o.anneal, it), o.sigmaTMin);
+    const double sigmaR = std::max(o.sigmaR0 * std::pow(o.anneal, it), o.sigmaRMin);
+    for (int i = 0; i < n; ++i) {
+      if (i < elite) {
+        next[i] = particles[order[i]];
+        continue;
+      }
+      Draws d(o.seed, uint64_t(it) + 1, uint64_t(i));
+      Particle& p = next[i];
+      p.centre += Vec3d(sigmaT * d.gaussian(), sigmaT * d.gaussian(), o.depthFactor * sigmaT * d.gaussian());
+      Vec3d e(sigmaR * d.gaussian(), sigmaR * d.gaussian(), sigmaR * d.gaussian());
+      if (model.symmetricAboutY) e.y() = 0.0;  // roll about the symmetry axis changes nothing
+      const double angle = e.norm();
+      if (angle > 0) p.rotation = (p.rotation * Quatd(Eigen::AngleAxisd(angle, e / angle))).normalized();
+    }
+    particles.swap(next);
+  }
+  return best;
+}
+
+}  // namespace prolit::lit

@@ -1,0 +1,72 @@
+#pragma once
+// The typed reader of what prolit writes per light-field frame (docs/output-format.md) and per
+// dataset (docs/dataset-format.md): frame.json as a FrameRecord, its label images, and a dataset's
+// identity and frame list. The writer of frame.json is prolit::renderer's frameJson; this reader is
+// its pair, used by the estimator (and by anything that must not link the renderer).
+//
+// Every number read is checked (finite, in range, indices bounded by the data they index), so a
+// tampered or truncated file gives prolit::Error naming the file and the JSON key, never garbage
+// or a huge allocation. Units: metres; poses camera-from-object of the centre view (OpenCV).
+// Thread safety: plain data; the functions share no state.
+#include <prolit/core/rig.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace prolit::io {
+
+namespace fs = std::filesystem;
+
+/// One labelled object of a frame.
+struct FrameObject {
+  std::string name;       ///< object name in the scene
+  std::string className;  ///< class ("wine_cup", ...)
+  int classId = 0;        ///< >= 1
+  int instanceId = 0;     ///< value of its pixels in the instance label images, >= 1
+  Mat3d cameraRotationFromObject = Mat3d::Identity();  ///< rotation part of camera-from-object
+  Vec3d cameraFromObjectT = Vec3d::Zero();             ///< translation (metres)
+  Vec3d bboxMin = Vec3d::Zero(), bboxMax = Vec3d::Zero();  ///< object-frame box of the labelled parts
+  Vec3d centreObject = Vec3d::Zero();                  ///< box centre, object frame: the 2D-centre point
+  std::vector<std::optional<Vec2d>> centrePerView;     ///< projected centre per view (none: behind the view)
+  std::vector<std::pair<int, int64_t>> visiblePixels;  ///< (view, instance pixels) for each labelled view
+  int64_t visiblePixelsIn(int view) const;             ///< 0 when the view has no labels
+  /// The pose as one 4x4 camera-from-object transform (rigid).
+  Mat4d cameraFromObject() const;
+};
+
+struct FrameRecord {
+  fs::path dir;               ///< the frame folder
+  LightFieldRig rig;          ///< rebuilt from frame.json (intrinsics checked against every view's K)
+  std::vector<int> labelledViews;  ///< views with label images (the centre view at least)
+  std::vector<FrameObject> objects;  ///< labelled objects (class id >= 1); background geometry is skipped
+  nlohmann::json json;        ///< the whole document, for fields without a typed reader yet
+
+  fs::path viewImage(int view) const;        ///< DIR/view_rR_cC.png
+  fs::path labelImage(int view, const std::string& kind) const;  ///< DIR/labels/view_rR_cC_<kind>.<png|exr>
+  bool hasLabels(int view) const;
+};
+
+/// Reads and checks DIR/frame.json.
+FrameRecord readFrameRecord(const fs::path& frameDir);
+
+/// A native dataset's identity and the frames its manifest lists.
+struct DatasetRecord {
+  fs::path dir;
+  nlohmann::json identity;     ///< dataset.json
+  std::vector<int64_t> frames;  ///< from manifest.json, ascending
+  fs::path frameDir(int64_t frame) const;  ///< DIR/frames/NNNNNN
+};
+
+/// Reads DIR/dataset.json and DIR/manifest.json (both required; manifest entries bounded by the
+/// identity's frame count).
+DatasetRecord readDatasetRecord(const fs::path& datasetDir);
+
+/// "000123".
+std::string frameFolderName(int64_t frame);
+
+}  // namespace prolit::io

@@ -1,0 +1,33 @@
+#pragma once
+// The one image read/write wrapper (OpenImageIO stays private to prolit::io). Pixels are row-major,
+// interleaved, top row first. Writes are deterministic: the same pixels give the same bytes (no
+// time stamp in EXR headers). Errors throw prolit::Error naming the file. Thread safe.
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+namespace prolit::io {
+
+namespace fs = std::filesystem;
+
+template <typename T>
+struct Image {
+  int width = 0, height = 0, channels = 0;
+  std::vector<T> pixels;  ///< width * height * channels values
+  T at(int x, int y, int c = 0) const { return pixels[(size_t(y) * width + x) * channels + c]; }
+};
+
+/// Largest image read (pixels): a hostile header cannot make the reader allocate more.
+inline constexpr int64_t kMaxImagePixels = int64_t(1) << 28;
+
+/// Reads an image converted to T (uint8_t, uint16_t or float; integer formats are not rescaled when
+/// they already are T). `channels` > 0 requires exactly that many channels.
+template <typename T>
+Image<T> readImage(const fs::path& path, int channels = 0);
+
+void writeImage(const fs::path& path, int width, int height, int channels, const uint8_t* pixels);
+void writeImage(const fs::path& path, int width, int height, int channels, const uint16_t* pixels);
+/// .exr files are written ZIP-compressed; float pixels.
+void writeImage(const fs::path& path, int width, int height, int channels, const float* pixels);
+
+}  // namespace prolit::io

@@ -1,0 +1,63 @@
+#include <prolit/core/error.h>
+#include <prolit/io/files.h>
+#include <prolit/io/image_io.h>
+
+#include <OpenImageIO/imageio.h>
+
+namespace prolit::io {
+namespace {
+
+template <typename T>
+OIIO::TypeDesc typeOf() {
+  if constexpr (std::is_same_v<T, uint8_t>) return OIIO::TypeDesc::UINT8;
+  if constexpr (std::is_same_v<T, uint16_t>) return OIIO::TypeDesc::UINT16;
+  if constexpr (std::is_same_v<T, float>) return OIIO::TypeDesc::FLOAT;
+}
+
+void write(const fs::path& path, int w, int h, int channels, OIIO::TypeDesc type, const void* data) {
+  auto out = OIIO::ImageOutput::create(path.string());
+  if (!out) fail(path.string(), "cannot create image writer: {}", OIIO::geterror());
+  OIIO::ImageSpec spec(w, h, channels, type);
+  if (path.extension() == ".exr") spec.attribute("compression", "zip");
+  // OpenEXR output stamps the current time unless DateTime is set; empty means "write none", so
+  // the same image gives the same bytes on every run.
+  spec.attribute("DateTime", "");
+  if (!out->open(path.string(), spec)) fail(path.string(), "cannot open for writing: {}", out->geterror());
+  if (!out->write_image(type, data)) fail(path.string(), "write failed: {}", out->geterror());
+  if (!out->close()) fail(path.string(), "close failed: {}", out->geterror());
+}
+
+}  // namespace
+
+template <typename T>
+Image<T> readImage(const fs::path& path, int channels) {
+  requireRegularFile(path, "image file");
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) fail(path.string(), "cannot read image: {}", OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1)
+    fail(path.string(), "unsupported image shape {}x{}x{} (depth {})", spec.width, spec.height, spec.nchannels, spec.depth);
+  if (int64_t(spec.width) * spec.height * spec.nchannels > kMaxImagePixels * 4)
+    fail(path.string(), "image of {}x{}x{} is larger than the limit", spec.width, spec.height, spec.nchannels);
+  if (channels > 0 && spec.nchannels != channels)
+    fail(path.string(), "has {} channels, expected {}", spec.nchannels, channels);
+  Image<T> img;
+  img.width = spec.width;
+  img.height = spec.height;
+  img.channels = spec.nchannels;
+  img.pixels.resize(size_t(img.width) * img.height * img.channels);
+  if (!in->read_image(0, 0, 0, img.channels, typeOf<T>(), img.pixels.data()))
+    fail(path.string(), "cannot decode image: {}", in->geterror());
+  in->close();
+  return img;
+}
+
+template Image<uint8_t> readImage<uint8_t>(const fs::path&, int);
+template Image<uint16_t> readImage<uint16_t>(const fs::path&, int);
+template Image<float> readImage<float>(const fs::path&, int);
+
+void writeImage(const fs::path& path, int w, int h, int c, const uint8_t* p) { write(path, w, h, c, OIIO::TypeDesc::UINT8, p); }
+void writeImage(const fs::path& path, int w, int h, int c, const uint16_t* p) { write(path, w, h, c, OIIO::TypeDesc::UINT16, p); }
+void writeImage(const fs::path& path, int w, int h, int c, const float* p) { write(path, w, h, c, OIIO::TypeDesc::FLOAT, p); }
+
+}  // namespace prolit::io

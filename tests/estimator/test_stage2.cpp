@@ -1,0 +1,171 @@
+// Stage 2 against independent truths: a rendered frame's instance mask (silhouettes), a textured
+// plane at a known depth synthesised analytically (depth likelihood), the ground-truth pose of a
+// rendered glass (particle filter), and the frame reader against the writer.
+#include <prolit/core/error.h>
+#include <prolit/estimator/depth_likelihood.h>
+#include <prolit/estimator/metrics.h>
+#include <prolit/estimator/pipeline.h>
+#include <prolit/estimator/pose_filter.h>
+#include <prolit/estimator/silhouette.h>
+#include <prolit/io/frame_record.h>
+#include <prolit/io/image_io.h>
+#include <prolit/renderer/compiled_scene.h>
+#include <prolit/renderer/frame_writer.h>
+#include <prolit/renderer/render.h>
+#include <prolit/scenes/scene_json.h>
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+namespace prolit::lit {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The demo scene (a wine cup on a table, nothing in front of it) rendered once per test process.
+const fs::path& demoFrame() {
+  static const fs::path dir = [] {
+    const fs::path d = fs::temp_directory_path() / ("prolit_estimator_test_" + std::to_string(getpid()));
+    fs::remove_all(d);
+    SceneDesc scene = loadScene(PROLIT_SOURCE_DIR "/scenes/demo/wine_cup.json");
+    const CompiledScene compiled(scene);
+    scene.rig.resolve("demo");
+    const LightFieldRig rig(scene.rig, *scene.rigWorldFromCamera);
+    RenderSettings settings;
+    settings.spp = 1;
+    const LightFieldImage image = renderLightField(compiled, rig, settings);
+    FrameWriteOptions wo;
+    writeFrame((d / "frame").string(), scene, rig, image, settings, wo);
+    return d / "frame";
+  }();
+  return dir;
+}
+
+struct DemoFixture : ::testing::Test {
+  static void TearDownTestSuite() {}
+  io::FrameRecord frame = io::readFrameRecord(demoFrame());
+  ModelSet models = ModelSet::builtin();
+  EstimatorOptions options;
+};
+
+TEST_F(DemoFixture, ReaderRebuildsTheRigAndTheLabelledObject) {
+  ASSERT_EQ(frame.objects.size(), 1u);  // the table, wall and ball are background (class 0)
+  EXPECT_EQ(frame.objects[0].className, "wine_cup");
+  EXPECT_EQ(frame.rig.viewCount(), 25);
+  const Vec3d c = frame.objects[0].cameraFromObject().topLeftCorner<3, 3>() * frame.objects[0].centreObject +
+                  frame.objects[0].cameraFromObjectT;
+  const Vec2d uv = frame.rig.project(frame.rig.centreView(), c);
+  EXPECT_NEAR((uv - *frame.objects[0].centrePerView[size_t(frame.rig.centreView())]).norm(), 0.0, 1e-6);
+}
+
+TEST_F(DemoFixture, SilhouetteAtTheTruePoseMatchesTheRenderedInstanceMask) {
+  const auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  Mask sil(frame.rig.spec().width, frame.rig.spec().height);
+  rasteriseSilhouette(models.get("wine_cup"), frame.objects[0].cameraFromObject(), frame.rig.intrinsics(frame.rig.centreView()), sil);
+  EXPECT_GT(iou(sil, det[0].mask), 0.95);
+}
+
+TEST_F(DemoFixture, ParticleFilterConvergesFromThreeCentimetresAndTwentyDegreesOff) {
+  const auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  const ObjectModel& model = models.get("wine_cup");
+  const Mat4d gt = frame.objects[0].cameraFromObject();
+  Mat4d start = gt;
+  start.topLeftCorner<3, 3>() = gt.topLeftCorner<3, 3>() * Eigen::AngleAxisd(20.0 * std::numbers::pi / 180, Vec3d(1, 0, 1).normalized()).toRotationMatrix();
+  start.topRightCorner<3, 1>() += Vec3d(0.03, 0.0, 0.0);
+  Observation obs;
+  obs.mask = det[0].mask;
+  obs.boundary = det[0].boundary;
+  obs.roi = Box{0, 0, obs.mask.width - 1, obs.mask.height - 1};
+  obs.K = frame.rig.intrinsics(frame.rig.centreView());
+  PoseFilterOptions po;
+  po.particles = 150;
+  po.iterations = 60;
+  po.sigmaT0 = 0.02;
+  po.sigmaR0 = 0.2;
+  po.stopScore = 1.1;  // run all iterations
+  const PoseEstimate e = estimatePose(model, obs, {}, po, &start);
+  EXPECT_LT(addSError(model.points, gt, start), 0.05) << "the start is far off (sanity)";
+  EXPECT_LT(addSError(model.points, gt, e.cameraFromObject), 0.005);
+  {
+    const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    const PoseEstimate e1 = estimatePose(model, obs, {}, po, &start);
+    EXPECT_EQ(e1.cameraFromObject, e.cameraFromObject) << "same seed, 1 thread vs all: same result";
+    EXPECT_EQ(e1.score, e.score);
+  }
+}
+
+TEST_F(DemoFixture, OracleStageTwoFindsTheGlassFromTheLightField) {
+  options.filter.particles = 200;
+  options.filter.iterations = 60;
+  const auto det = oracleDetections(frame, models, options);
+  const auto est = estimateFrame(frame, det, models, options);
+  const auto res = scoreFrame(0, frame, est, models);
+  ASSERT_EQ(res.size(), 1u);
+  EXPECT_LT(res[0].addS, 0.02);
+  // the depth likelihood with the size prior lands near the object (cuboid centre depth)
+  const double zTrue = (frame.objects[0].cameraFromObject() * frame.objects[0].centreObject.homogeneous()).z();
+  EXPECT_NEAR(est[0].depthFromDlv, zTrue, 0.05);
+}
+
+TEST(DepthLikelihood, PeaksAtTheDepthOfATexturedPlaneWithinOneHypothesis) {
+  RigSpec s;
+  s.rows = s.cols = 5;
+  s.baseline = 0.001;
+  s.width = s.height = 96;
+  s.hfovDeg = 40;
+  s.resolve("test");
+  const LightFieldRig rig(s, Mat4d::Identity());
+  for (const double z : {0.3, 0.5, 0.9}) {
+    // fronto-parallel plane at depth z with an aperiodic texture; each view's pixel sees the plane
+    // point on its own ray (pinhole at the view's offset, rig.h): an independent rendering.
+    std::vector<std::vector<float>> views;
+    for (int v = 0; v < rig.viewCount(); ++v) {
+      const Mat3d K = rig.intrinsics(v);
+      const Vec3d o = rig.viewOffset(v);
+      std::vector<float> img(size_t(s.width) * s.height * 3);
+      for (int y = 0; y < s.height; ++y)
+        for (int x = 0; x < s.width; ++x) {
+          const double X = o.x() + (x - K(0, 2)) * z / K(0, 0), Y = o.y() + (y - K(1, 2)) * z / K(1, 1);
+          const double px = X / z * K(0, 0), py = Y / z * K(1, 1);  // plane texture in px at this depth
+          // smallest period 2 pi * 1.6 = 10 px: a band-limited texture, as a renderer's pixel filter leaves it
+          const double t = 0.5 + 0.2 * std::sin(px / 2.1) * std::cos(py / 2.9) + 0.15 * std::sin(px / 3.7 + py / 2.3) + 0.1 * std::cos(px / 1.6 - py / 5.1);
+          for (int c = 0; c < 3; ++c) img[(size_t(y) * s.width + x) * 3 + c] = float(std::clamp(t * (0.8 + 0.1 * c), 0.0, 1.0));
+        }
+      views.push_back(std::move(img));
+    }
+    const LightFieldImages lf = makeLightField(rig, std::move(views));
+    const DepthDistribution d = depthLikelihood(lf, 48, 48);
+    const double step = (rig.disparityFromDepth(0.2) - rig.disparityFromDepth(1.5)) / 127;
+    EXPECT_LE(std::abs(rig.disparityFromDepth(d.mode()) - rig.disparityFromDepth(z)), step) << "depth " << z << " found " << d.mode();
+  }
+}
+
+TEST(FrameReader, RejectsTamperedFrames) {
+  const fs::path src = demoFrame();
+  const fs::path d = src.parent_path() / "tampered";
+  fs::remove_all(d);
+  fs::copy(src, d, fs::copy_options::recursive);
+  nlohmann::json j = nlohmann::json::parse(std::ifstream(d / "frame.json"));
+  j["rig"]["centre_view"] = 400000000;
+  std::ofstream(d / "frame.json") << j.dump();
+  try {
+    io::readFrameRecord(d);
+    FAIL() << "accepted centre_view 400000000";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("centre_view"), std::string::npos) << e.what();
+  }
+  fs::remove(d / "frame.json");
+  fs::create_symlink("/dev/zero", d / "frame.json");
+  EXPECT_THROW(io::readFrameRecord(d), Error);
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace prolit::lit

@@ -1,0 +1,230 @@
+// `prolit estimate` and `prolit eval`: LIT stage 2 on frames or datasets, and the closed-loop
+// regression check (docs/estimator.md).
+#include "commands.h"
+
+#include <prolit/core/error.h>
+#include <prolit/estimator/pipeline.h>
+#include <prolit/generator/dataset.h>
+#include <prolit/io/files.h>
+#include <prolit/io/frame_record.h>
+#include <prolit/io/output_folder.h>
+#include <prolit/version.h>
+
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+namespace prolit::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+struct EstimatorCliOptions {
+  std::string stage1 = "oracle";
+  int threads = 0;
+  lit::EstimatorOptions est;
+};
+
+void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::string& seedOption) {
+  sub->add_option("--stage1", o.stage1, "where segmentation and centres come from: 'oracle' (the frame's ground-truth labels)")
+      ->capture_default_str();
+  sub->add_option("--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")->check(CLI::Range(0, 1024));
+  sub->add_option(seedOption, o.est.filter.seed, "particle-filter seed")->capture_default_str();
+  sub->add_option("--particles", o.est.filter.particles, "particles per object")->check(CLI::Range(1, 100000))->capture_default_str();
+  sub->add_option("--iterations", o.est.filter.iterations, "iteration limit")->check(CLI::Range(1, 10000))->capture_default_str();
+  sub->add_option("--stop-score", o.est.filter.stopScore, "stop once the best score reaches this")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_flag("!--no-size-prior", o.est.sizePrior, "use the depth likelihood alone, without the box-size prior");
+}
+
+// The stage-1 network (a MODEL_DIR) is not built yet: refuse it instead of ignoring it.
+void checkStage1(const EstimatorCliOptions& o) {
+  if (o.stage1 != "oracle")
+    fail("--stage1", "'{}': only 'oracle' is available (the stage-1 network is not built into this prolit yet)", o.stage1);
+}
+
+// A frame folder (has frame.json) or a dataset (has dataset.json): the frames to run on.
+struct Input {
+  std::vector<std::pair<int64_t, fs::path>> frames;
+  lit::ModelSet models;
+};
+
+Input openInput(const fs::path& in) {
+  Input r;
+  if (fs::exists(in / "dataset.json")) {
+    const io::DatasetRecord ds = io::readDatasetRecord(in);
+    for (int64_t k : ds.frames) r.frames.emplace_back(k, ds.frameDir(k));
+    r.models = lit::ModelSet::fromDataset(in);
+  } else if (fs::exists(in / "frame.json")) {
+    r.frames.emplace_back(0, in);
+    r.models = lit::ModelSet::builtin();
+  } else {
+    fail(in.string(), "is neither a prolit frame folder (frame.json) nor a dataset (dataset.json)");
+  }
+  return r;
+}
+
+json poseJson(const Mat4d& m) {
+  json R = json::array();
+  for (int r = 0; r < 3; ++r) R.push_back({m(r, 0), m(r, 1), m(r, 2)});
+  return {{"R", R}, {"t_m", {m(0, 3), m(1, 3), m(2, 3)}}};
+}
+
+// BOP results CSV (bop_toolkit inout.save_bop_results): scene_id,im_id,obj_id,score,R,t,time with R
+// row-major and t in millimetres, space separated.
+std::string bopRow(int64_t frame, const lit::ObjectEstimate& e) {
+  const Mat4d& m = e.pose.cameraFromObject;
+  return fmt::format("0,{},{},{:.6f},{:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g},{:.6f} {:.6f} {:.6f},{:.3f}\n", frame,
+                     e.detection.classId, e.pose.score, m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1), m(1, 2), m(2, 0), m(2, 1), m(2, 2),
+                     1000 * m(0, 3), 1000 * m(1, 3), 1000 * m(2, 3), e.seconds);
+}
+
+struct EstimateCommand {
+  std::string input, out;
+  bool overwrite = false;
+  EstimatorCliOptions o;
+
+  void run() {
+    checkStage1(o);
+    std::unique_ptr<tbb::global_control> threads;
+    if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
+    const Input in = openInput(input);
+    io::OutputFolder folder(out, overwrite, {fs::path(input)}, "estimates.json");
+    json frames = json::array();
+    std::string csv = "scene_id,im_id,obj_id,score,R,t,time\n";
+    for (const auto& [k, dir] : in.frames) {
+      const io::FrameRecord frame = io::readFrameRecord(dir);
+      const auto detections = lit::oracleDetections(frame, in.models, o.est);
+      const auto estimates = lit::estimateFrame(frame, detections, in.models, o.est);
+      json objs = json::array();
+      for (const lit::ObjectEstimate& e : estimates) {
+        objs.push_back({{"class", e.detection.className}, {"class_id", e.detection.classId}, {"score", e.pose.score},
+                        {"centre_px", {e.detection.centre.x(), e.detection.centre.y()}}, {"iterations", e.pose.iterations},
+                        {"depth_from_dlv_m", e.depthFromDlv}, {"seconds", e.seconds},
+                        {"pose_camera_from_object", poseJson(e.pose.cameraFromObject)}});
+        csv += bopRow(k, e);
+      }
+      frames.push_back({{"frame", k}, {"dir", dir.string()}, {"objects", objs}});
+      fmt::print("estimate: frame {}: {} objects\n", k, estimates.size());
+    }
+    const json doc = {{"format", "prolit-estimates"}, {"prolit_version", PROLIT_VERSION}, {"stage1", o.stage1},
+                      {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"frames", frames}};
+    io::writeFileAtomic(folder.staging() / "estimates.json", doc.dump(2) + "\n");
+    io::writeFileAtomic(folder.staging() / "bop_results.csv", csv);
+    folder.commit();
+    fmt::print("estimates (JSON, BOP CSV): {}\n", folder.target().string());
+  }
+};
+
+struct EvalCommand {
+  std::string dataset, scenario, out, method = "lit", baseline;
+  uint64_t scenarioSeed = 1;
+  int64_t frames = 8;
+  double tolerance = 0.02;
+  bool overwrite = false;
+  EstimatorCliOptions o;
+
+  void run() {
+    checkStage1(o);
+    if (method != "lit") fail("--method", "'{}': only 'lit' is available (PMCL is not built yet)", method);
+    if (dataset.empty() == scenario.empty()) fail("eval", "give exactly one of --dataset DIR or --scenario FILE");
+    std::unique_ptr<tbb::global_control> threads;
+    if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
+    std::vector<fs::path> inputs;
+    if (!dataset.empty()) inputs.push_back(dataset);
+    if (!scenario.empty()) inputs.push_back(scenario);
+    json baselineReport;
+    if (!baseline.empty()) {
+      try {
+        baselineReport = json::parse(io::readFile(baseline, uint64_t(64) << 20));
+      } catch (const json::exception& e) {
+        fail(baseline, "malformed JSON: {}", e.what());
+      }
+      if (!baselineReport.contains("pose") || !baselineReport["pose"].contains("all") || !baselineReport["pose"]["all"].contains("adds_auc") ||
+          !baselineReport["pose"]["all"]["adds_auc"].is_number())
+        fail(baseline, "not a prolit eval report (no pose/all/adds_auc)");
+      inputs.push_back(baseline);
+    }
+    io::OutputFolder folder(out, overwrite, inputs, "report.json");
+    fs::path data = dataset;
+    if (!scenario.empty()) {  // render the test frames into the report folder first
+      GenerateOptions g;
+      g.scenarioPath = scenario;
+      g.out = (folder.staging() / "dataset").string();
+      g.frames = frames;
+      g.seed = scenarioSeed;
+      g.threads = o.threads;
+      generateDataset(g);
+      data = g.out;
+    }
+    const Input in = openInput(data);
+    std::vector<lit::InstanceResult> results;
+    json perInstance = json::array();
+    for (const auto& [k, dir] : in.frames) {
+      const io::FrameRecord frame = io::readFrameRecord(dir);
+      const auto estimates = lit::estimateFrame(frame, lit::oracleDetections(frame, in.models, o.est), in.models, o.est);
+      for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
+        results.push_back(r);
+        perInstance.push_back({{"frame", r.frame}, {"class", r.className}, {"instance_id", r.instanceId},
+                               {"adds_m", std::isfinite(r.addS) ? json(r.addS) : json(nullptr)},
+                               {"add_m", std::isfinite(r.add) ? json(r.add) : json(nullptr)}, {"score", r.score}, {"seconds", r.seconds}});
+      }
+      fmt::print(stderr, "eval: frame {} done ({} instances so far)\n", k, results.size());
+    }
+    const json pose = lit::poseSummary(results);
+    json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", method}, {"stage1", o.stage1},
+                   {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
+                   {"options", {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
+                                {"stop_score", o.est.filter.stopScore}, {"size_prior", o.est.sizePrior}}},
+                   {"pose", pose}, {"instances", perInstance}};
+    fmt::print("{:<18} {:>9} {:>9} {:>11} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "s/object");
+    auto row = [](const std::string& name, const json& s) {
+      fmt::print("{:<18} {:>9} {:>9.3f} {:>11.3f} {:>9.2f}\n", name, s["instances"].get<int>(), s["adds_auc"].get<double>(),
+                 s["adds_below_2cm"].get<double>(), s["seconds_per_object"].get<double>());
+    };
+    if (pose.contains("per_class"))
+      for (const auto& [name, s] : pose["per_class"].items()) row(name, s);
+    row("all (pooled)", pose["all"]);
+    std::string regression;
+    if (!baselineReport.is_null()) {
+      const double old = baselineReport["pose"]["all"]["adds_auc"], now = pose["all"]["adds_auc"];
+      report["baseline"] = {{"file", baseline}, {"adds_auc", old}, {"tolerance", tolerance}};
+      if (now < old - tolerance) regression = fmt::format("pooled ADD-S AUC fell from {:.4f} to {:.4f} (tolerance {})", old, now, tolerance);
+    }
+    io::writeFileAtomic(folder.staging() / "report.json", report.dump(2) + "\n");
+    folder.commit();
+    fmt::print("report: {}\n", (folder.target() / "report.json").string());
+    if (!regression.empty()) fail(baseline, "regression: {}", regression);
+  }
+};
+
+}  // namespace
+
+void registerEstimator(CLI::App& app) {
+  auto est = std::make_shared<EstimateCommand>();
+  CLI::App* e = app.add_subcommand("estimate", "LIT stage 2: 6D poses of the glass objects in a frame folder or dataset (docs/estimator.md).");
+  e->add_option("input", est->input, "prolit frame folder or dataset folder")->required()->check(CLI::ExistingDirectory);
+  e->add_option("--out", est->out, "output folder: estimates.json and bop_results.csv")->required();
+  e->add_flag("--overwrite", est->overwrite, "replace an existing estimates folder (one holding estimates.json)");
+  addEstimatorOptions(e, est->o, "--seed");
+  e->callback([est] { est->run(); });
+
+  auto ev = std::make_shared<EvalCommand>();
+  CLI::App* v = app.add_subcommand("eval", "Closed loop: render or read test frames, run the estimator, score ADD-S AUC; --baseline makes it a regression check.");
+  v->add_option("--dataset", ev->dataset, "evaluate the frames of this dataset")->check(CLI::ExistingDirectory);
+  v->add_option("--scenario", ev->scenario, "render test frames of this scenario first (into REPORT_DIR/dataset)")->check(CLI::ExistingFile);
+  v->add_option("--seed", ev->scenarioSeed, "scenario seed of the test frames (use one no training set used)")->capture_default_str();
+  v->add_option("--frames", ev->frames, "test frames to render with --scenario")->check(CLI::Range(int64_t(1), int64_t(1) << 20))->capture_default_str();
+  v->add_option("--method", ev->method, "lit")->capture_default_str();
+  v->add_option("--out", ev->out, "report folder (report.json)")->required();
+  v->add_flag("--overwrite", ev->overwrite, "replace an existing report folder (one holding report.json)");
+  v->add_option("--baseline", ev->baseline, "an earlier report.json: exit 1 when pooled ADD-S AUC fell by more than --tolerance")->check(CLI::ExistingFile);
+  v->add_option("--tolerance", ev->tolerance, "allowed drop of pooled AUC against --baseline")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  addEstimatorOptions(v, ev->o, "--filter-seed");
+  v->callback([ev] { ev->run(); });
+}
+
+}  // namespace prolit::cli
