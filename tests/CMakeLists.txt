@@ -15,3 +15,5 @@ add_test(NAME cli.slurm_array_equals_one_process
 set_tests_properties(cli.slurm_array_equals_one_process PROPERTIES LABELS cluster TIMEOUT 600)
 add_test(NAME cli.hostile_input_is_refused_and_nothing_outside_is_touched
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_abuse.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
+add_test(NAME cli.estimate_and_eval_baseline_check
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_eval.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})

@@ -89,12 +89,17 @@ double Confusion::globalAccuracy() const {
   return total ? double(diag) / double(total) : std::nan("");
 }
 
+uint64_t Confusion::truthTotal(int c) const {
+  uint64_t t = 0;
+  for (int j = 0; j < k_; ++j) t += at(c, j);
+  return t;
+}
+
 double Confusion::meanAccuracy() const {
   double sum = 0.0;
   int count = 0;
   for (int i = 0; i < k_; ++i) {
-    uint64_t t = 0;
-    for (int j = 0; j < k_; ++j) t += at(i, j);
+    const uint64_t t = truthTotal(i);
     if (t == 0) continue;
     sum += double(at(i, i)) / double(t);
     ++count;
@@ -127,8 +132,7 @@ double Confusion::weightedIou() const {
   double sum = 0.0;
   uint64_t total = 0;
   for (int c = 0; c < k_; ++c) {
-    uint64_t t = 0;
-    for (int j = 0; j < k_; ++j) t += at(c, j);
+    const uint64_t t = truthTotal(c);
     if (t == 0) continue;
     sum += double(t) * iou(c);
     total += t;

@@ -45,6 +45,7 @@ ModelSet ModelSet::builtin() {
   int id = 1;
   for (const GlasswareInfo& g : glasswareCatalogue()) {
     s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), true);
+    s.models_[g.name].closedRasterMesh = true;  // glassware.h: every mesh is closed (the cap too)
   }
   return s;
 }

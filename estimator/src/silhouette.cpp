@@ -45,7 +45,7 @@ Box rasteriseSilhouette(const ObjectModel& model, const Mat4d& cameraFromObject,
     if (!front[i0] || !front[i1] || !front[i2]) continue;
     const Vec2d a = uv[i0], b = uv[i1], c = uv[i2];
     const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-    if (area == 0.0 || std::abs(a.x()) > maxCoord || std::abs(a.y()) > maxCoord) continue;
+    if (area == 0.0 || (model.closedRasterMesh && area < 0.0) || std::abs(a.x()) > maxCoord || std::abs(a.y()) > maxCoord) continue;
     const int x0 = std::max(0, int(std::ceil(std::min({a.x(), b.x(), c.x()}))));
     const int x1 = std::min(mask.width - 1, int(std::floor(std::max({a.x(), b.x(), c.x()}))));
     const int y0 = std::max(0, int(std::ceil(std::min({a.y(), b.y(), c.y()}))));

@@ -4,16 +4,7 @@
 # directory or a folder prolit did not write, and rig numbers that would reach Embree. For each: a
 # non-zero exit, a message naming the file or option, nothing written outside --out, nothing lost.
 set -u
-prolit=$(readlink -f "$1")
-src=$(readlink -f "$2")
-tmp=$(mktemp -d)
-trap 'chmod -R u+w "$tmp" 2>/dev/null; rm -rf "$tmp"' EXIT
-fails=0
-check() {
-  local what=$1
-  shift
-  if "$@"; then echo "ok   - $what"; else echo "FAIL - $what"; fails=$((fails + 1)); fi
-}
+source "$(dirname "$0")/check_lib.sh"
 # refused <log> <text> <command...>: exit != 0 and the message contains <text>
 refused() {
   local log=$1 text=$2

@@ -3,16 +3,7 @@
 # counts give byte-identical datasets, a kill -9 mid-run loses only frames in flight and --resume
 # completes the dataset to the same bytes, validate catches corruption, bad output folders fail.
 set -u
-prolit=$(readlink -f "$1")
-src=$(readlink -f "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-check() {
-  local what=$1
-  shift
-  if "$@"; then echo "ok   - $what"; else echo "FAIL - $what"; fails=$((fails + 1)); fi
-}
+source "$(dirname "$0")/check_lib.sh"
 scn="$src/tests/generator/data/small.json"
 gen() { "$prolit" generate --scenario "$scn" --frames 10 --seed 11 "$@" >/dev/null 2>&1; }
 same_dataset() {  # frames/, dataset.json, scenario.json and manifest.json identical

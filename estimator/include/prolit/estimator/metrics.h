@@ -35,6 +35,7 @@ class Confusion {
   void add(int truth, int predicted, uint64_t count = 1) { n_[size_t(truth) * k_ + predicted] += count; }
   uint64_t at(int truth, int predicted) const { return n_[size_t(truth) * k_ + predicted]; }
   int classes() const { return k_; }
+  uint64_t truthTotal(int c) const;  ///< pixels of ground-truth class c
   double globalAccuracy() const;
   /// Mean over classes present in the ground truth.
   double meanAccuracy() const;

@@ -22,6 +22,9 @@ struct ObjectModel {
   Vec3d centre() const { return 0.5 * (bboxMin + bboxMax); }
   double diameter = 0.0;                 ///< largest distance between two model points (metres)
   bool symmetricAboutY = false;          ///< continuous rotational symmetry about the object's +y axis
+  /// The raster mesh is closed: every silhouette pixel is covered by the triangles of either facing,
+  /// so the rasteriser draws only one facing (half the work). False for user meshes.
+  bool closedRasterMesh = false;
 };
 
 /// The models of a dataset's classes, looked up by class name.

@@ -3,7 +3,8 @@
 // mesh is projected with the view's intrinsics and its triangles filled by edge functions at pixel
 // centres (OpenCV convention: integer (u, v) is a pixel centre), without a z-buffer, because only
 // the union silhouette matters; this also fills the interior of see-through objects, as the
-// instance labels do. Triangles with a vertex at z <= 1 mm are skipped (behind or at the camera).
+// instance labels do. Triangles with a vertex at z <= 1 mm are skipped (behind or at the camera);
+// for a closed mesh only one facing is drawn (it alone covers the whole silhouette).
 // Thread safety: functions are pure; a Mask is owned by its caller.
 #include <prolit/core/math.h>
 #include <prolit/estimator/object_model.h>
