@@ -11,6 +11,7 @@ add_library(prolit_scenes
   src/import_gltf.cpp
   src/import_assimp.cpp
   src/mesh_validate.cpp
+  src/mesh_file_check.cpp
   src/texture_io.cpp)
 add_library(prolit::scenes ALIAS prolit_scenes)
 target_include_directories(prolit_scenes PUBLIC include)

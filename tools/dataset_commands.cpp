@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <unistd.h>
 
@@ -20,6 +22,34 @@ std::string duration(double s) {
   return t >= 3600 ? fmt::format("{}h{:02d}m", t / 3600, (t / 60) % 60) : fmt::format("{}m{:02d}s", t / 60, t % 60);
 }
 
+// Threads when --threads is not given: SLURM_CPUS_PER_TASK, else the cgroup CPU quota (a
+// Kubernetes CPU limit; the pool would otherwise take every core of the node), else 0 = all cores.
+int defaultThreads() {
+  if (const char* c = std::getenv("SLURM_CPUS_PER_TASK"); c && *c) {
+    char* end = nullptr;
+    const long n = std::strtol(c, &end, 10);
+    if (*end != '\0' || n < 1 || n > 4096) fail("SLURM_CPUS_PER_TASK", "must be a positive integer (got '{}')", c);
+    return int(n);
+  }
+  // The first one or two numbers of a small kernel file; empty when absent or "max".
+  auto numbers = [](const char* file) {
+    std::vector<double> out;
+    if (std::FILE* f = std::fopen(file, "r")) {
+      double a = 0, b = 0;
+      const int n = std::fscanf(f, "%lf %lf", &a, &b);
+      std::fclose(f);
+      if (n >= 1) out.push_back(a);
+      if (n >= 2) out.push_back(b);
+    }
+    return out;
+  };
+  const std::vector<double> v2 = numbers("/sys/fs/cgroup/cpu.max");  // "quota period" or "max period"
+  if (v2.size() == 2 && v2[0] > 0 && v2[1] > 0) return std::max(1, int(std::ceil(v2[0] / v2[1])));
+  const std::vector<double> q = numbers("/sys/fs/cgroup/cpu/cpu.cfs_quota_us"), p = numbers("/sys/fs/cgroup/cpu/cpu.cfs_period_us");
+  if (q.size() == 1 && p.size() == 1 && q[0] > 0 && p[0] > 0) return std::max(1, int(std::ceil(q[0] / p[0])));  // cgroup v1
+  return 0;
+}
+
 struct GenerateCommand {
   GenerateOptions options;
   std::string scenario;
@@ -27,9 +57,8 @@ struct GenerateCommand {
 
   void run() {
     options.scenarioPath = scenario.empty() ? defaultScenarioPath() : scenario;
-    options.shard = resolveShard(shardIndex, shardCount);
-    if (options.threads == 0)
-      if (const char* c = std::getenv("SLURM_CPUS_PER_TASK")) options.threads = std::atoi(c);
+    options.shard = resolveShard(shardIndex, shardCount, options.out);
+    if (options.threads == 0) options.threads = defaultThreads();
     const bool tty = isatty(fileno(stderr));
     auto lastLog = std::chrono::steady_clock::now();
     options.progress = [&](int64_t done, int64_t total, double seconds) {
@@ -49,7 +78,7 @@ struct GenerateCommand {
     fmt::print("generate: shard {} of {} = frames [{}, {}) of {}, seed {}, into {}\n", options.shard.index, options.shard.count, range.begin,
                range.end, options.frames, options.seed, options.out);
     const GenerateReport r = generateDataset(options);
-    fmt::print("done: {} frames rendered, {} already complete, 0 failed, {:.1f} s ({:.2f} frames/s; render {:.1f} s, writing {:.1f} s overlapped)\n",
+    fmt::print("done: {} frames rendered, {} already complete, {:.1f} s ({:.2f} frames/s; render {:.1f} s, writing {:.1f} s overlapped)\n",
                r.rendered, r.skipped, r.seconds, r.rendered / std::max(1e-9, r.seconds), r.renderSeconds, r.writeSeconds);
     fmt::print("{}\n", r.manifestWritten ? "manifest.json written: the dataset is complete"
                                         : "manifest.json not written yet: other shards have not finished");

@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
+#include <prolit/core/rng.h>
 #include <prolit/estimator/pipeline.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/io/files.h>
@@ -74,12 +75,13 @@ json poseJson(const Mat4d& m) {
 }
 
 // BOP results CSV (bop_toolkit inout.save_bop_results): scene_id,im_id,obj_id,score,R,t,time with R
-// row-major and t in millimetres, space separated.
-std::string bopRow(int64_t frame, const lit::ObjectEstimate& e) {
+// row-major and t in millimetres, space separated; `seconds` is the whole image's time, the same on
+// every row of the image, as bop_toolkit's evaluation requires.
+std::string bopRow(int64_t frame, const lit::ObjectEstimate& e, double seconds) {
   const Mat4d& m = e.pose.cameraFromObject;
   return fmt::format("0,{},{},{:.6f},{:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g},{:.6f} {:.6f} {:.6f},{:.3f}\n", frame,
                      e.detection.classId, e.pose.score, m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1), m(1, 2), m(2, 0), m(2, 1), m(2, 2),
-                     1000 * m(0, 3), 1000 * m(1, 3), 1000 * m(2, 3), e.seconds);
+                     1000 * m(0, 3), 1000 * m(1, 3), 1000 * m(2, 3), seconds);
 }
 
 struct EstimateCommand {
@@ -98,14 +100,18 @@ struct EstimateCommand {
     for (const auto& [k, dir] : in.frames) {
       const io::FrameRecord frame = io::readFrameRecord(dir);
       const auto detections = lit::oracleDetections(frame, in.models, o.est);
-      const auto estimates = lit::estimateFrame(frame, detections, in.models, o.est);
+      lit::EstimatorOptions est = o.est;
+      est.filter.seed = hashCombine(o.est.filter.seed, uint64_t(k));  // independent streams per frame
+      const auto estimates = lit::estimateFrame(frame, detections, in.models, est);
       json objs = json::array();
+      double frameSeconds = 0.0;
+      for (const lit::ObjectEstimate& e : estimates) frameSeconds += e.seconds;
       for (const lit::ObjectEstimate& e : estimates) {
         objs.push_back({{"class", e.detection.className}, {"class_id", e.detection.classId}, {"score", e.pose.score},
                         {"centre_px", {e.detection.centre.x(), e.detection.centre.y()}}, {"iterations", e.pose.iterations},
                         {"depth_from_dlv_m", e.depthFromDlv}, {"seconds", e.seconds},
                         {"pose_camera_from_object", poseJson(e.pose.cameraFromObject)}});
-        csv += bopRow(k, e);
+        csv += bopRow(k, e, frameSeconds);
       }
       frames.push_back({{"frame", k}, {"dir", dir.string()}, {"objects", objs}});
       fmt::print("estimate: frame {}: {} objects\n", k, estimates.size());
@@ -165,7 +171,9 @@ struct EvalCommand {
     json perInstance = json::array();
     for (const auto& [k, dir] : in.frames) {
       const io::FrameRecord frame = io::readFrameRecord(dir);
-      const auto estimates = lit::estimateFrame(frame, lit::oracleDetections(frame, in.models, o.est), in.models, o.est);
+      lit::EstimatorOptions est = o.est;
+      est.filter.seed = hashCombine(o.est.filter.seed, uint64_t(k));  // independent streams per frame
+      const auto estimates = lit::estimateFrame(frame, lit::oracleDetections(frame, in.models, est), in.models, est);
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
         perInstance.push_back({{"frame", r.frame}, {"class", r.className}, {"instance_id", r.instanceId},

@@ -118,6 +118,7 @@ DepthDistribution depthLikelihood(const LightFieldImages& lf, int u, int v, cons
     disparity[k] = dMax + (dMin - dMax) * k / double(K - 1);
     out.depth[k] = rig.depthFromDisparity(disparity[k]);
   }
+  const double aspect = rig.spec().fy / rig.spec().fx;
   int samples = 0;
   for (int a = 0; a < rig.viewCount(); ++a) {
     if (a == c) continue;
@@ -128,8 +129,9 @@ DepthDistribution depthLikelihood(const LightFieldImages& lf, int u, int v, cons
         const int x = std::clamp(u + dx, 0, w - 1), y = std::clamp(v + dy, 0, h - 1);
         const size_t ci = (size_t(y) * w + x) * 3;
         for (int k = 0; k < K; ++k) {
-          // a point at disparity d seen at x in the centre view is at x - d * dcol in view a (rig.h)
-          const double sx = x - disparity[k] * dj, sy = y - disparity[k] * di;
+          // a point at disparity d seen at x in the centre view is at x - d * dcol in view a (rig.h);
+          // vertically the shift is fy * b / Z, i.e. d * fy / fx
+          const double sx = x - disparity[k] * dj, sy = y - disparity[k] * aspect * di;
           float I[3], Gx[3], Gy[3];
           catmullRom(lf.rgb[a], w, h, sx, sy, I);
           catmullRom(lf.gradX[a], w, h, sx, sy, Gx);

@@ -27,8 +27,8 @@ ObjectModel fromMeshes(const std::string& name, int classId, const MeshData& ful
     m.bboxMax = m.bboxMax.cwiseMax(p.cast<double>());
   }
   if (m.points.empty()) fail(name, "model has no vertices");
-  // Diameter over a subsample of at most 2,000 points, then refined against all points from the
-  // farthest pair found: exact for the convex surfaces of revolution used here, a lower bound else.
+  // Diameter over a subsample of at most 2,000 points: a lower bound (exact when every vertex is
+  // used). Built-in models replace it by the exact profileDiameter below.
   const size_t step = std::max<size_t>(1, m.points.size() / 2000);
   double best = 0.0;
   for (size_t i = 0; i < m.points.size(); i += step)
@@ -46,6 +46,7 @@ ModelSet ModelSet::builtin() {
   for (const GlasswareInfo& g : glasswareCatalogue()) {
     s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), true);
     s.models_[g.name].closedRasterMesh = true;  // glassware.h: every mesh is closed (the cap too)
+    s.models_[g.name].diameter = std::max(s.models_[g.name].diameter, profileDiameter(g.profile));
   }
   return s;
 }
@@ -75,7 +76,7 @@ ModelSet ModelSet::fromDataset(const std::filesystem::path& dir) {
     }
     if (!io::isSafeFileName(name) || mesh.rfind("models/", 0) != 0 || !io::isSafeFileName(mesh.substr(7)))
       fail(idFile.string() + " at /classes", "class '{}' has an unsafe name or mesh path '{}'", name, mesh);
-    const double scale = c.value("scale", 1.0);
+    const double scale = c.contains("scale") && c["scale"].is_number() ? c["scale"].get<double>() : 1.0;
     if (!(scale > 0.0 && scale < 1e3)) fail(idFile.string() + " at /classes", "class '{}' has a bad scale", name);
     MeshData full = loadMeshFile((dir / mesh).string());
     for (Vec3f& p : full.positions) p *= float(scale);

@@ -39,17 +39,20 @@ Box rasteriseSilhouette(const ObjectModel& model, const Mat4d& cameraFromObject,
     uv[i] = front[i] ? Vec2d(K(0, 0) * p.x() / p.z() + K(0, 2), K(1, 1) * p.y() / p.z() + K(1, 2)) : Vec2d::Zero();
   }
   Box drawn{mask.width, mask.height, -1, -1};
-  const double maxCoord = 4.0 * std::max(mask.width, mask.height);
+  const double maxCoord = 1e6 + 4.0 * std::max(mask.width, mask.height);
   for (size_t f = 0; f + 2 < model.rasterIndices.size(); f += 3) {
     const uint32_t i0 = model.rasterIndices[f], i1 = model.rasterIndices[f + 1], i2 = model.rasterIndices[f + 2];
     if (!front[i0] || !front[i1] || !front[i2]) continue;
     const Vec2d a = uv[i0], b = uv[i1], c = uv[i2];
     const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-    if (area == 0.0 || (model.closedRasterMesh && area < 0.0) || std::abs(a.x()) > maxCoord || std::abs(a.y()) > maxCoord) continue;
-    const int x0 = std::max(0, int(std::ceil(std::min({a.x(), b.x(), c.x()}))));
-    const int x1 = std::min(mask.width - 1, int(std::floor(std::max({a.x(), b.x(), c.x()}))));
-    const int y0 = std::max(0, int(std::ceil(std::min({a.y(), b.y(), c.y()}))));
-    const int y1 = std::min(mask.height - 1, int(std::floor(std::max({a.y(), b.y(), c.y()}))));
+    if (area == 0.0 || (model.closedRasterMesh && area < 0.0)) continue;
+    // A vertex far outside the image (an object grazing the camera): its triangle is clipped to the
+    // image by the box below; coordinates beyond maxCoord are clamped before any int conversion.
+    const auto clampCoord = [&](double v) { return std::clamp(v, -maxCoord, maxCoord); };
+    const int x0 = std::max(0, int(std::ceil(clampCoord(std::min({a.x(), b.x(), c.x()})))));
+    const int x1 = std::min(mask.width - 1, int(std::floor(clampCoord(std::max({a.x(), b.x(), c.x()})))));
+    const int y0 = std::max(0, int(std::ceil(clampCoord(std::min({a.y(), b.y(), c.y()})))));
+    const int y1 = std::min(mask.height - 1, int(std::floor(clampCoord(std::max({a.y(), b.y(), c.y()})))));
     if (x1 < x0 || y1 < y0) continue;
     const double s = area > 0 ? 1.0 : -1.0;  // either winding: the silhouette is orientation-free
     for (int y = y0; y <= y1; ++y)

@@ -356,4 +356,6 @@ Scenario loadScenario(const std::string& path) {
   return s;
 }
 
+uint64_t scenarioDocumentHash(const std::string& path) { return documentHash(parseFile(path)); }
+
 }  // namespace prolit

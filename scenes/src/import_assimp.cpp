@@ -11,6 +11,7 @@
 // 3.5e11 vertices) costs ~16 GB and a minute before it fails. The header is checked against the
 // file size first.
 #include <prolit/io/files.h>
+#include <fmt/format.h>
 #include <prolit/core/error.h>
 #include <prolit/scenes/import.h>
 
@@ -193,6 +194,11 @@ void chooseAttributes(MergeState& state) {
 MeshData loadMeshFile(const std::string& path) {
   io::requireRegularFile(path, "mesh file");  // directories, FIFOs and /dev/zero are refused, not "not found"
   if (hasExtension(path, ".off")) checkOffHeader(path);
+  checkMeshFileStructure(path);
+  // Large meshes take tens of seconds in assimp (5 M triangles: about 30 s): say so instead of
+  // looking hung.
+  if (const auto size = std::filesystem::file_size(path); size > (uintmax_t(64) << 20))
+    fmt::print(stderr, "prolit: reading mesh {} ({} MB), this can take a while\n", path, size >> 20);
   Assimp::Importer importer;
   // aiProcess_FlipUVs: assimp's uv origin is bottom-left; ours (like glTF) is top-left.
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |

@@ -43,6 +43,24 @@ int integer(const json& j, const Ctx& c) {
   return int(v);
 }
 
+int64_t integerIn(const json& j, const Ctx& c, int64_t lo, int64_t hi) {
+  const double v = number(j, c);
+  if (v != std::floor(v) || v < double(lo) || v > double(hi)) fail(c.where(), "expected an integer in [{}, {}] (got {})", lo, hi, v);
+  return int64_t(v);
+}
+
+float real(const json& j, const Ctx& c) {
+  const double v = number(j, c);
+  if (std::abs(v) > 3.0e38) fail(c.where(), "value {} is out of range", v);
+  return float(v);
+}
+
+float positiveReal(const json& j, const Ctx& c) {
+  const float v = real(j, c);
+  if (!(v > 0.0f)) fail(c.where(), "must be > 0 (got {})", v);
+  return v;
+}
+
 bool boolean(const json& j, const Ctx& c) {
   if (!j.is_boolean()) fail(c.where(), "expected true or false");
   return j.get<bool>();
@@ -67,8 +85,10 @@ double number(const json& j, const Ctx& c) {
 }
 
 Rgb color(const json& j, const Ctx& c) {
-  if (j.is_number()) return Rgb::Constant(float(number(j, c)));
-  return vec<3>(j, c).cast<float>().array();
+  if (j.is_number()) return Rgb::Constant(real(j, c));
+  const Vec3d v = vec<3>(j, c);
+  if (v.cwiseAbs().maxCoeff() > 3.0e38) fail(c.where(), "colour component out of range");
+  return v.cast<float>().array();
 }
 
 std::string string(const json& j, const Ctx& c) {

@@ -17,6 +17,14 @@
 namespace prolit {
 namespace {
 
+template <int N>
+Eigen::Matrix<float, N, 1> positiveSize(const nlohmann::json& j, const json_read::Ctx& c) {
+  const Eigen::Matrix<double, N, 1> v = json_read::vec<N>(j, c);
+  for (int i = 0; i < N; ++i)
+    if (!(v[i] > 0.0) || v[i] > 1e6) fail(c.where(), "sizes must be in (0, 1e6] metres (got {})", v[i]);
+  return v.template cast<float>();
+}
+
 namespace fs = std::filesystem;
 using namespace json_read;
 
@@ -29,7 +37,7 @@ class SceneReader {
     checkKeys(root, c, {"prolit_scene", "seed", "rig", "textures", "materials", "objects", "gltf", "lights", "environment", "description"});
     if (!root.contains("prolit_scene")) fail(c.where(), "missing 'prolit_scene': 1 (format version)");
     if (root["prolit_scene"] != 1) fail(c.at("prolit_scene").where(), "unsupported format version (this build reads 1)");
-    if (root.contains("seed")) scene_.seed = uint64_t(number(root["seed"], c.at("seed")));
+    if (root.contains("seed")) scene_.seed = uint64_t(integerIn(root["seed"], c.at("seed"), 0, int64_t(1) << 53));
     if (root.contains("textures")) readTextures(root["textures"], c.at("textures"));
     if (root.contains("materials")) readMaterials(root["materials"], c.at("materials"));
     if (root.contains("gltf")) readGltf(root["gltf"], c.at("gltf"));
@@ -77,13 +85,13 @@ class SceneReader {
       d.type = types.at(type);
       if (m.contains("color")) d.baseColor = color(m["color"], ci.at("color"));
       if (m.contains("texture")) d.baseColorTexture = textureRef(m["texture"], ci.at("texture"));
-      if (m.contains("ior")) d.ior = float(number(m["ior"], ci.at("ior")));
+      if (m.contains("ior")) d.ior = real(m["ior"], ci.at("ior"));
       if (m.contains("attenuation_color")) d.attenuationColor = color(m["attenuation_color"], ci.at("attenuation_color"));
-      if (m.contains("attenuation_distance")) d.attenuationDistance = float(number(m["attenuation_distance"], ci.at("attenuation_distance")));
+      if (m.contains("attenuation_distance")) d.attenuationDistance = real(m["attenuation_distance"], ci.at("attenuation_distance"));
       if (m.contains("thin_walled")) d.thinWalled = m["thin_walled"].get<bool>();
-      if (m.contains("priority")) d.mediumPriority = int(number(m["priority"], ci.at("priority")));
+      if (m.contains("priority")) d.mediumPriority = int(integerIn(m["priority"], ci.at("priority"), -1000000, 1000000));
       if (m.contains("specular_tint")) d.specularTint = color(m["specular_tint"], ci.at("specular_tint"));
-      if (m.contains("roughness")) d.roughness = float(number(m["roughness"], ci.at("roughness")));
+      if (m.contains("roughness")) d.roughness = real(m["roughness"], ci.at("roughness"));
       if (m.contains("radiance")) d.emission = color(m["radiance"], ci.at("radiance"));
       if (m.contains("two_sided")) d.twoSidedEmission = m["two_sided"].get<bool>();
       materials_[d.name] = int(scene_.materials.size());
@@ -111,13 +119,13 @@ class SceneReader {
   MeshData shape(const json& j, const Ctx& c) {
     checkKeys(j, c, {"type", "size", "radius", "rings", "profile", "segments", "uv_repeat", "crease_deg"});
     const std::string type = string(j.value("type", json()), c.at("type"));
-    const int segments = j.contains("segments") ? int(number(j["segments"], c.at("segments"))) : 128;
-    if (type == "box") return makeBox(vec<3>(j.at("size"), c.at("size")).cast<float>());
+    const int segments = j.contains("segments") ? int(integerIn(j["segments"], c.at("segments"), 3, 4096)) : 128;
+    if (type == "box") return makeBox(positiveSize<3>(j.at("size"), c.at("size")));
     if (type == "sphere")
-      return makeSphere(float(number(j.at("radius"), c.at("radius"))), j.contains("rings") ? int(number(j["rings"], c.at("rings"))) : 48);
+      return makeSphere(positiveReal(j.at("radius"), c.at("radius")), j.contains("rings") ? int(integerIn(j["rings"], c.at("rings"), 3, 4096)) : 48);
     if (type == "quad")
-      return makeQuad(vec<2>(j.at("size"), c.at("size")).cast<float>(),
-                      j.contains("uv_repeat") ? float(number(j["uv_repeat"], c.at("uv_repeat"))) : 1.0f);
+      return makeQuad(positiveSize<2>(j.at("size"), c.at("size")),
+                      j.contains("uv_repeat") ? real(j["uv_repeat"], c.at("uv_repeat")) : 1.0f);
     for (const GlasswareInfo& g : glasswareCatalogue())
       if (type == g.name) return makeGlassware(g.name, segments);
     if (type == "bottle_cap") return makeBottleCap(segments);
@@ -126,7 +134,7 @@ class SceneReader {
       if (!p.is_array()) fail(c.at("profile").where(), "expected an array of [radius, height] points");
       std::vector<Vec2f> prof;
       for (size_t i = 0; i < p.size(); ++i) prof.push_back(vec<2>(p[i], c.at("profile").at(i)).cast<float>());
-      return makeLathe(prof, segments, j.contains("crease_deg") ? float(number(j["crease_deg"], c.at("crease_deg"))) : 40.0f);
+      return makeLathe(prof, segments, j.contains("crease_deg") ? real(j["crease_deg"], c.at("crease_deg")) : 40.0f);
     }
     fail(c.at("type").where(), "unknown shape type '{}' (box, sphere, quad, lathe, wine_cup, tall_cup, glass_jar, champagne_flute, bottle, bottle_cap)", type);
   }
@@ -157,8 +165,8 @@ class SceneReader {
       if (!materials_.count(mat)) fail(ci.at("material").where(), "unknown material '{}'", mat);
       d.material = materials_[mat];
       if (o.contains("class")) d.className = string(o["class"], ci.at("class"));
-      if (o.contains("class_id")) d.classId = int(number(o["class_id"], ci.at("class_id")));
-      if (o.contains("instance_id")) d.instanceId = int(number(o["instance_id"], ci.at("instance_id")));
+      if (o.contains("class_id")) d.classId = int(integerIn(o["class_id"], ci.at("class_id"), 0, 65535));
+      if (o.contains("instance_id")) d.instanceId = int(integerIn(o["instance_id"], ci.at("instance_id"), 1, 65535));
       if (o.contains("transform")) d.worldFromObject = transform(o["transform"], ci.at("transform")).cast<float>();
       scene_.objects.push_back(d);
     }
@@ -219,16 +227,22 @@ class SceneReader {
       e.texture = int(scene_.textures.size());
       scene_.textures.push_back(loadTexture(resolvePath(string(j["map"], c.at("map")), c), /*srgb=*/false));
     }
-    if (j.contains("intensity")) e.intensity = float(number(j["intensity"], c.at("intensity")));
-    if (j.contains("rotation_deg")) e.rotationDeg = float(number(j["rotation_deg"], c.at("rotation_deg")));
+    if (j.contains("intensity")) e.intensity = real(j["intensity"], c.at("intensity"));
+    if (j.contains("rotation_deg")) e.rotationDeg = real(j["rotation_deg"], c.at("rotation_deg"));
   }
 
   void readRig(const json& j, const Ctx& c) {
     checkKeys(j, c, {"rows", "cols", "baseline", "width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "focus_distance",
                      "look_at", "world_from_camera", "camera"});
     RigSpec& r = scene_.rig;
+    // Integers must be integers in range (32.5 is refused, not truncated); reals are finite and
+    // RigSpec::resolve bounds them (1e308 or 1e-308 never reach the tracer).
     auto num = [&](const char* key, auto& out) {
-      if (j.contains(key)) out = static_cast<std::decay_t<decltype(out)>>(number(j[key], c.at(key)));
+      if (!j.contains(key)) return;
+      if constexpr (std::is_integral_v<std::decay_t<decltype(out)>>)
+        out = int(integerIn(j[key], c.at(key), 1, 16384));
+      else
+        out = number(j[key], c.at(key));
     };
     num("rows", r.rows);
     num("cols", r.cols);

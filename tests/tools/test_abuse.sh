@@ -87,5 +87,99 @@ for k in cx fx; do
   check "scene rig $k extreme exits 1 naming the rig (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'rig' log"
 done
 
+# 5. validate cannot be fooled, and never hangs
+tamper() {  # tamper <name> <shell commands run inside the copy>: validate must fail
+  rm -rf "t_$1" && cp -r ds "t_$1" && (cd "t_$1" && eval "$2")
+  timeout 60 "$prolit" validate "t_$1" >log 2>&1
+  local rc=$?
+  [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ]
+}
+check "validate: manifest frame list emptied" tamper empty_list "python3 -c \"import json;m=json.load(open('manifest.json'));m['frames']=[];json.dump(m,open('manifest.json','w'))\""
+check "validate: manifest frame list shortened" tamper short_list "python3 -c \"import json;m=json.load(open('manifest.json'));m['frames']=m['frames'][:1];json.dump(m,open('manifest.json','w'))\""
+check "validate: scenario.json edited" tamper scen_edit "python3 -c \"import json;s=json.load(open('scenario.json'));s['description']='x';json.dump(s,open('scenario.json','w'))\""
+check "validate: scenario.json deleted" tamper scen_del "rm scenario.json"
+check "validate: an extra frames/000099" tamper extra_frame "cp -r frames/000000 frames/000099"
+check "validate: a leftover .dataset.json.partial-*" tamper leftover "cp dataset.json .dataset.json.partial-1234abcd"
+check "validate: a frame file linked to /dev/zero (no hang)" tamper devzero "rm frames/000000/frame.json && ln -s /dev/zero frames/000000/frame.json"
+check "validate: a frame file that is a FIFO (no hang)" tamper fifo "rm frames/000001/view_r0_c0.png && mkfifo frames/000001/view_r0_c0.png"
+check "validate: rig.centre_view = 400000000" tamper centre "python3 -c \"import json;f=json.load(open('frames/000000/frame.json'));f['rig']['centre_view']=400000000;json.dump(f,open('frames/000000/frame.json','w'))\""
+check "validate: a checksum line pointing outside the frame" tamper traversal "echo '0000000000000000000000000000000000000000000000000000000000000000  ../../dataset.json' >>frames/000000/checksums.sha256"
+user_scenario '"cup"' "$mesh"
+"$prolit" generate --scenario user.json --frames 1 --seed 1 --out ds_user >/dev/null 2>&1
+check "a dataset with a user mesh validates" "$prolit" validate ds_user
+rm -rf t_user && cp -r ds_user t_user && echo "comment x" >>t_user/models/cup.ply
+check "validate: a user mesh in models/ edited" bash -c "! '$prolit' validate t_user >log 2>&1 && grep -q 'mesh_sha256' log"
+rm -rf t_user && cp -r ds_user t_user && rm t_user/models/cup.ply
+check "validate: a user mesh in models/ deleted" bash -c "! '$prolit' validate t_user >log 2>&1"
+mkdir -p shards && "$prolit" generate --scenario user.json --frames 1 --seed 1 --out shards/a >/dev/null 2>&1
+"$prolit" merge merged shards/a >/dev/null 2>&1
+check "merge copies models/: the merged dataset validates and exports" bash -c "'$prolit' validate merged >/dev/null 2>&1 && '$prolit' export merged --format bop --out merged_bop >/dev/null 2>&1"
+
+# 6. truncated or malformed meshes are refused before assimp sees them
+python3 - <<'PY'
+v = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+f = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+head = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\nelement face 6\nproperty list uchar int vertex_indices\nend_header\n"
+body = "".join("%d %d %d\n" % p for p in v) + "".join("4 %d %d %d %d\n" % q for q in f)
+full = head + body
+open("cube.ply", "w").write(full)
+for pct in (5, 30, 60, 90, 99):
+    open("cube_%d.ply" % pct, "w").write(full[: len(head) + len(body) * pct // 100])
+open("cube_nocount.ply", "w").write(head + "".join("%d %d %d\n" % p for p in v) + "".join("%d %d %d %d\n" % q for q in f))
+import struct
+tri = struct.pack("<12fH", *([0.0] * 12), 0)
+stl = b"\0" * 80 + struct.pack("<I", 10) + tri * 10
+open("ten.stl", "wb").write(stl)
+open("ten_cut.stl", "wb").write(stl[:-30])
+asc = "solid s\n" + "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n" * 4 + "endsolid s\n"
+open("half.stl", "w").write(asc[: len(asc) // 2])
+PY
+mesh_refused() {
+  user_scenario '"cup"' "$tmp/work/$1"
+  timeout 30 "$prolit" generate --scenario user.json --frames 1 --seed 1 --out "ds_m" >log 2>&1
+  local rc=$?
+  [ "$rc" -eq 1 ] && grep -q "$1" log && test ! -e ds_m
+}
+for pct in 5 30 60 90 99; do check "PLY cut to $pct% is refused (no hang, no partial mesh)" mesh_refused "cube_$pct.ply"; done
+check "PLY faces missing their vertex count are refused (no assimp abort)" mesh_refused cube_nocount.ply
+check "a binary STL cut short is refused" mesh_refused ten_cut.stl
+check "half an ASCII STL is refused" mesh_refused half.stl
+
+# 7. cluster: shard locks
+small="$src/tests/generator/data/small.json"
+"$prolit" generate --scenario "$small" --frames 20 --seed 2 --out ds_lock --threads 1 >/dev/null 2>&1 &
+first=$!
+for _ in $(seq 100); do [ -e ds_lock/manifests/.lock-shard-00000-of-00001 ] && break; sleep 0.1; done
+"$prolit" generate --scenario "$small" --frames 20 --seed 2 --out ds_lock --threads 1 --resume >log 2>&1
+rc=$?
+wait "$first"
+check "a second run of a running shard is refused, naming the lock (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'is being generated by' log"
+check "and the first run finished a valid dataset" "$prolit" validate ds_lock
+rm -rf ds_stale && "$prolit" generate --scenario base.json --frames 2 --seed 3 --out ds_stale --shard-index 0 --shard-count 2 >/dev/null 2>&1
+echo "$(hostname) 999999" >ds_stale/manifests/.lock-shard-00001-of-00002
+check "a stale lock of a dead process on this host is taken over" bash -c "'$prolit' generate --scenario base.json --frames 2 --seed 3 --out ds_stale --shard-index 1 --shard-count 2 >log 2>&1 && test -f ds_stale/manifest.json"
+check "SLURM_CPUS_PER_TASK=-2 is refused" bash -c "! SLURM_CPUS_PER_TASK=-2 '$prolit' generate --scenario base.json --frames 1 --seed 1 --out ds_cpus >log 2>&1 && grep -q SLURM_CPUS_PER_TASK log"
+
+# 8. scene JSON numbers are not coerced
+scene_refused() {  # scene_refused <python expression editing dict s> <text>
+  python3 - "$src/scenes/demo/wine_cup.json" "$1" <<'PY'
+import json, sys, os
+s = json.load(open(sys.argv[1]))
+base = os.path.dirname(sys.argv[1])
+for tex in s.get("textures", {}).values():
+    tex["file"] = os.path.join(base, tex["file"])
+exec(sys.argv[2])
+json.dump(s, open("edited.json", "w"))
+PY
+  "$prolit" render edited.json --width 8 --height 8 --out r_edit >log 2>&1
+  local rc=$?
+  [ "$rc" -eq 1 ] && grep -q "$2" log && test ! -e r_edit
+}
+check "scene width 32.5 is refused" scene_refused "s['rig']['width'] = 32.5" "width"
+check "scene seed -1 is refused" scene_refused "s['seed'] = -1" "seed"
+check "scene intensity 1e308 is refused" scene_refused "s['lights'][0]['intensity'] = 1e308" "intensity"
+check "a zero box size is refused" scene_refused "s['objects'][1]['shape']['size'] = [0, 0.03, 0.8]" "size"
+check "instance_id 0 is refused" scene_refused "s['objects'][0]['instance_id'] = 0" "instance_id"
+
 [ "$fails" -eq 0 ] && echo "all abuse checks passed" || echo "$fails abuse checks failed"
 exit "$fails"

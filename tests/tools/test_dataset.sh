@@ -18,8 +18,10 @@ check "every frame verifies with sha256sum -c" bash -c "cd '$tmp/one/frames' && 
 gen --out "$tmp/sharded" --shard-index 2 --shard-count 3 --threads 1
 gen --out "$tmp/sharded" --shard-index 0 --shard-count 3 --threads 2
 check "manifest waits for the missing shard" test ! -e "$tmp/sharded/manifest.json"
-SLURM_ARRAY_TASK_ID=6 SLURM_ARRAY_TASK_MIN=5 SLURM_ARRAY_TASK_COUNT=3 gen --out "$tmp/sharded"
-check "3 shards (one from Slurm's environment) equal one process byte for byte" same_dataset "$tmp/one" "$tmp/sharded"
+check "a rerun of one Slurm task without --shard-count in an empty folder is refused" bash -c "! SLURM_ARRAY_TASK_ID=3 SLURM_ARRAY_TASK_MIN=3 SLURM_ARRAY_TASK_MAX=3 SLURM_ARRAY_TASK_COUNT=1 '$prolit' generate --scenario '$scn' --frames 10 --seed 11 --out '$tmp/rerun' >'$tmp/rerun.log' 2>&1 && grep -q 'pass --shard-count' '$tmp/rerun.log'"
+# A rerun of task 1 alone (sbatch --array=1): the index is the task id, the count the dataset's.
+SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_MIN=1 SLURM_ARRAY_TASK_MAX=1 SLURM_ARRAY_TASK_COUNT=1 gen --out "$tmp/sharded"
+check "3 shards (one a Slurm rerun of task 1 alone) equal one process byte for byte" same_dataset "$tmp/one" "$tmp/sharded"
 
 gen --out "$tmp/a" --shard-index 0 --shard-count 2
 gen --out "$tmp/b" --shard-index 1 --shard-count 2

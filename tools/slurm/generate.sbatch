@@ -7,8 +7,10 @@
 #          --scenario scenes/scenarios/prolit.json --frames 75000 --seed 1 --out /data/prolit
 #
 # Extra arguments go to `prolit generate`; the shard index and count come from
-# SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN and SLURM_ARRAY_TASK_COUNT, the thread count from
-# SLURM_CPUS_PER_TASK. A failed task exits non-zero; rerun it (or the whole array) with --resume.
+# SLURM_ARRAY_TASK_ID (the shard index itself) and, for a full 0..N-1 array, SLURM_ARRAY_TASK_COUNT;
+# the thread count from SLURM_CPUS_PER_TASK. A failed task exits non-zero; rerun just it
+# (sbatch --array=3 ... --resume): the count then comes from the shard manifests already in --out,
+# or pass --shard-count N. A stepped array (0-8:2) needs --shard-count.
 #SBATCH --job-name=prolit-generate
 #SBATCH --ntasks=1
 #SBATCH --output=prolit-generate_%A_%a.log

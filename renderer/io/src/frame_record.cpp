@@ -68,14 +68,16 @@ LightFieldRig readRig(const Reader& rd, const json& j) {
   if (!views.is_array() || views.size() != size_t(s.rows) * s.cols)
     fail(rd.where("/views"), "expected {} views (rows x cols)", s.rows * s.cols);
   const Mat3d kCentre = rd.matrix<3, 3>(rd.at(views[centre], "K", "/views"), fmt::format("/views/{}/K", centre));
+  // The spec's principal point is the rig frame's; a view's K adds its focus shift (rig.h), which is
+  // not zero for the centre view of an even rig.
   s.cx = kCentre(0, 2);
   s.cy = kCentre(1, 2);
-  const Mat4d worldFromCamera = rd.matrix<4, 4>(rd.at(r, "world_from_camera", "/rig"), "/rig/world_from_camera");
-  try {
-    s.resolve(rd.where("/rig"));
-  } catch (const Error&) {
-    throw;
+  if (s.focusDistance > 0.0) {
+    s.cx -= s.fx * (centre % s.cols - 0.5 * (s.cols - 1)) * s.baseline / s.focusDistance;
+    s.cy -= s.fy * (centre / s.cols - 0.5 * (s.rows - 1)) * s.baseline / s.focusDistance;
   }
+  const Mat4d worldFromCamera = rd.matrix<4, 4>(rd.at(r, "world_from_camera", "/rig"), "/rig/world_from_camera");
+  s.resolve(rd.where("/rig"));
   LightFieldRig rig(s, worldFromCamera);
   if (rig.centreView() != centre) fail(rd.where("/rig/centre_view"), "is {}, but the rig's centre view is {}", centre, rig.centreView());
   for (int v = 0; v < rig.viewCount(); ++v) {
@@ -96,7 +98,8 @@ FrameObject readObject(const Reader& rd, const json& o, const std::string& p, in
   if (ob.classId == 0) return ob;  // background geometry: not a labelled object
   const json& pose = rd.at(o, "pose_camera_from_object", p);
   ob.cameraRotationFromObject = rd.matrix<3, 3>(rd.at(pose, "R", p + "/pose_camera_from_object"), p + "/pose_camera_from_object/R");
-  if ((ob.cameraRotationFromObject.transpose() * ob.cameraRotationFromObject - Mat3d::Identity()).cwiseAbs().maxCoeff() > 1e-4)
+  if ((ob.cameraRotationFromObject.transpose() * ob.cameraRotationFromObject - Mat3d::Identity()).cwiseAbs().maxCoeff() > 1e-4 ||
+      ob.cameraRotationFromObject.determinant() < 0.0)
     fail(rd.where(p + "/pose_camera_from_object/R"), "is not a rotation");
   ob.cameraFromObjectT = rd.vec3(rd.at(pose, "t_m", p + "/pose_camera_from_object"), p + "/pose_camera_from_object/t_m");
   const json& box = rd.at(o, "bbox_object_m", p);
@@ -165,7 +168,7 @@ FrameRecord readFrameRecord(const fs::path& frameDir) {
   } catch (const json::exception& e) {
     fail(file.string(), "malformed JSON: {}", e.what());
   }
-  if (!f.json.is_object() || f.json.value("format", "") != "prolit-frame") fail(file.string(), "not a prolit frame (format != prolit-frame)");
+  if (!f.json.is_object() || !f.json.contains("format") || f.json["format"] != "prolit-frame") fail(file.string(), "not a prolit frame (format != prolit-frame)");
   f.rig = readRig(rd, f.json);
   const json& objects = rd.at(f.json, "objects", "/objects");
   if (!objects.is_array()) fail(rd.where("/objects"), "expected an array");
@@ -194,7 +197,7 @@ DatasetRecord readDatasetRecord(const fs::path& datasetDir) {
   } catch (const json::exception& e) {
     fail(idFile.string(), "malformed JSON: {}", e.what());
   }
-  if (!d.identity.is_object() || d.identity.value("format", "") != "prolit-dataset") fail(idFile.string(), "not a prolit dataset");
+  if (!d.identity.is_object() || !d.identity.contains("format") || d.identity["format"] != "prolit-dataset") fail(idFile.string(), "not a prolit dataset");
   Reader ri{idFile.string()};
   const int64_t total = ri.integer(ri.at(d.identity, "frames", "/frames"), "/frames", 1, int64_t(1) << 40);
   if (!fs::exists(manFile)) fail(datasetDir.string(), "dataset is incomplete (no manifest.json): finish the missing shards or run prolit validate");

@@ -47,25 +47,33 @@ void checkOutputTarget(const fs::path& target, const std::vector<fs::path>& inpu
   }
 }
 
-OutputFolder::OutputFolder(const fs::path& target, bool overwrite, const std::vector<fs::path>& inputs, std::string marker) {
-  checkOutputTarget(target, inputs);
-  target_ = fs::absolute(target).lexically_normal();
-  if (!target_.has_filename()) target_ = target_.parent_path();
+OutputFolder::OutputFolder(const fs::path& target, bool overwrite, const std::vector<fs::path>& inputs, std::string marker)
+    : given_(target), inputs_(inputs), marker_(std::move(marker)), overwrite_(overwrite) {
+  // The folder acted on is the one the checks saw: symlinks in its parent path resolved
+  // ("sym/../x" is the x beside sym's target); the last component itself stays (a link there is refused).
+  fs::path given = fs::path(target);
+  if (!given.has_filename()) given = given.parent_path();
+  const bool dots = given.filename() == "." || given.filename() == "..";
+  target_ = dots ? resolved(given) : resolved(fs::absolute(given).parent_path()) / given.filename();
+  checkReplaceable();
   std::error_code ec;
-  const fs::file_status st = fs::symlink_status(target_, ec);
-  if (fs::exists(st)) {
-    if (!overwrite) fail(target.string(), "exists (use --overwrite to replace it)");
-    if (!fs::is_directory(st))
-      fail(target.string(), "exists and is not a folder prolit wrote (a file or a link): refusing to replace it");
-    if (!fs::is_regular_file(fs::symlink_status(target_ / marker, ec)))
-      fail(target.string(), "does not look like prolit output (no {} inside): refusing to replace it; remove it yourself or choose another --out",
-           marker);
-  }
   fs::create_directories(target_.parent_path(), ec);
   if (ec) fail(target_.parent_path().string(), "cannot create folder: {}", ec.message());
   staging_ = hiddenSibling(target_, "partial");
   fs::create_directories(staging_, ec);
   if (ec) fail(staging_.string(), "cannot create folder: {}", ec.message());
+}
+
+void OutputFolder::checkReplaceable() const {
+  checkOutputTarget(target_, inputs_);
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(target_, ec);
+  if (!fs::exists(st)) return;
+  if (!overwrite_) fail(given_.string(), "exists (use --overwrite to replace it)");
+  if (!fs::is_directory(st)) fail(given_.string(), "exists and is not a folder prolit wrote (a file or a link): refusing to replace it");
+  if (!fs::is_regular_file(fs::symlink_status(target_ / marker_, ec)))
+    fail(given_.string(), "does not look like prolit output (no {} inside): refusing to replace it; remove it yourself or choose another --out",
+         marker_);
 }
 
 OutputFolder::~OutputFolder() {
@@ -75,6 +83,7 @@ OutputFolder::~OutputFolder() {
 }
 
 void OutputFolder::commit() {
+  checkReplaceable();  // again: something may have appeared at the target while the output was written
   std::error_code ec;
   fs::path old;
   if (fs::exists(fs::symlink_status(target_, ec))) {

@@ -32,7 +32,7 @@ struct Detection {
 struct EstimatorOptions {
   PoseFilterOptions filter;
   DlvOptions dlv;
-  bool sizePrior = true;         ///< multiply the DLV by N(Z; f * diameter / box diagonal, 15 %)
+  bool sizePrior = true;         ///< multiply the DLV by N(Z; f * diameter / box diagonal, 25 %) (spec 5.6's deviation switch)
   double minAreaFraction = 0.001;  ///< detections smaller than this fraction of the image are dropped
 };
 

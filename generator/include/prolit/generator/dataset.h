@@ -32,13 +32,18 @@ struct FrameRange {
 };
 FrameRange shardFrames(int64_t frames, const ShardSpec& shard);
 
-/// Shard from the command line or, where a value is not given, from the environment:
-/// SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN and SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX
-/// (Kubernetes Indexed Job; the count must then be given). Throws prolit::Error when impossible.
-ShardSpec resolveShard(std::optional<int> index, std::optional<int> count);
+/// Shard from the command line or, where a value is not given, from the environment: the index is
+/// SLURM_ARRAY_TASK_ID itself (so any subset of tasks can be rerun), the count --shard-count, else
+/// the one count of the shard manifests already in `datasetDir`, else SLURM_ARRAY_TASK_COUNT when
+/// the array is exactly 0..N-1; JOB_COMPLETION_INDEX (Kubernetes Indexed Job; the count must then
+/// be given). Throws prolit::Error when impossible.
+ShardSpec resolveShard(std::optional<int> index, std::optional<int> count, const std::string& datasetDir = "");
 
 /// "000123".
 std::string frameFolderName(int64_t frame);
+
+/// Most frames one shard may hold (at 1 light field per second, three years of one process).
+inline constexpr int64_t kMaxFramesPerShard = 100'000'000;
 
 struct GenerateOptions {
   std::string scenarioPath;

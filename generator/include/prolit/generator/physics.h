@@ -55,6 +55,10 @@ struct DropSettings {
   double linearDamping = 0.02, angularDamping = 0.2;  ///< per second (Bullet's damping factors)
   double rollingFriction = 0.01;  ///< Bullet rolling/spinning friction: rolling bodies stop within ~1 s
   int captureEvery = 0;                      ///< > 0: record poses every this many steps (the fall)
+  /// Wall-clock budget (s) of one simulation. Exceeding it throws prolit::Error naming the body count
+  /// (never a silently different result: the step budget above is what keeps results deterministic;
+  /// this only stops a scene so heavy, e.g. 32 stacked bodies, that the steps would take minutes).
+  double maxSeconds = 60.0;
 };
 
 struct DropResult {

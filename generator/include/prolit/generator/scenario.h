@@ -142,5 +142,8 @@ struct Scenario {
 /// Reads and validates a scenario file. Throws prolit::Error naming the file and the JSON pointer
 /// for unknown keys, wrong types, min > max, empty or impossible ranges, and missing mesh/map files.
 Scenario loadScenario(const std::string& path);
+/// Scenario::hash of a scenario file without validating or resolving it (for checking a dataset's
+/// copy DIR/scenario.json against dataset.json). Throws prolit::Error if it is not JSON.
+uint64_t scenarioDocumentHash(const std::string& path);
 
 }  // namespace prolit

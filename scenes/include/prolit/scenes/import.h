@@ -29,6 +29,11 @@ void importGltf(const std::string& path, SceneDesc& scene, const Mat4f& worldFro
 /// node transforms applied, into one mesh in the file's frame. Triangulates; keeps normals and
 /// the first UV set when present.
 MeshData loadMeshFile(const std::string& path);
+/// PLY and STL files are checked against their own headers before assimp reads them: element and
+/// list counts of ASCII and binary PLY must be all there, a binary STL must have 84 + 50 n bytes, an
+/// ASCII STL must close every facet and the solid. Throws prolit::Error naming the file; other
+/// formats pass unchecked. loadMeshFile calls it.
+void checkMeshFileStructure(const std::string& path);
 
 struct MeshReport {
   size_t openEdges = 0;       ///< edges used by exactly one triangle

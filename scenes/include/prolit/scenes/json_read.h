@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <initializer_list>
+#include <cstdint>
 #include <string>
 
 namespace prolit::json_read {
@@ -31,6 +32,12 @@ json parseFile(const std::string& path);
 void checkKeys(const json& j, const Ctx& c, std::initializer_list<const char*> allowed);
 double number(const json& j, const Ctx& c);  ///< finite number
 int integer(const json& j, const Ctx& c);    ///< integral number
+/// Integral number in [lo, hi] (no silent truncation of 32.5 or wrap of -1).
+int64_t integerIn(const json& j, const Ctx& c, int64_t lo, int64_t hi);
+/// Finite number that fits a float (1e308 is refused, not turned into infinity).
+float real(const json& j, const Ctx& c);
+/// real() > 0.
+float positiveReal(const json& j, const Ctx& c);
 bool boolean(const json& j, const Ctx& c);
 std::string string(const json& j, const Ctx& c);
 

@@ -29,10 +29,15 @@ class OutputFolder {
 
   const fs::path& staging() const { return staging_; }
   const fs::path& target() const { return target_; }
+  /// Repeats the constructor's checks (the target may have changed meanwhile), then swaps.
   void commit();
 
  private:
-  fs::path target_, staging_;
+  void checkReplaceable() const;
+  fs::path given_, target_, staging_;
+  std::vector<fs::path> inputs_;
+  std::string marker_;
+  bool overwrite_ = false;
   bool committed_ = false;
 };
 
