@@ -27,7 +27,7 @@ constexpr double kPiD = std::numbers::pi;
 double rad(double deg) { return deg * kPiD / 180.0; }
 
 // Independent random streams per aspect of a sample (so one range change does not shift others).
-enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed };
+enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset };
 
 class Stream {
  public:
@@ -269,6 +269,7 @@ struct FrameSampler::Sequence {
   std::vector<LightDesc> lights;
   Vec3d focus = Vec3d::Zero();
   double az0 = 0, el = 0, dist = 0, roll = 0, orbit = 0;
+  double offsetFraction = 0, offsetAngle = 0;  ///< look offset (CameraSpec::lookOffset), radians
   json record;
   double seconds = 0.0, physicsSeconds = 0.0;
 };
@@ -601,6 +602,10 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
     seq->dist = r.in(c.distance);
     seq->roll = r.in(c.rollDeg);
     seq->orbit = r.in(c.orbitDegPerSecond);
+    // Its own stream, so scenarios without an offset draw exactly what they drew before.
+    Stream o(seed, index, kLookOffset);
+    seq->offsetFraction = o.in(c.lookOffset);
+    seq->offsetAngle = 2.0 * std::numbers::pi * o.u();
   }
   json bodies = json::array();
   for (const Body& b : seq->bodies) bodies.push_back(b.record);
@@ -630,6 +635,20 @@ bool clearOfGeometry(const CompiledScene& scene, const Vec3d& eye, double cleara
         if (hit.t < clearance || hit.ng.dot(d) > 0.0f) return false;
       }
   return true;
+}
+
+// The rig pose looking from `eye` at `target`, rolled about its axis, then turned so that `target`
+// projects `offsetFraction` of the half image away from the image centre in direction `angle`
+// (centre-view intrinsics of `spec`). Returns the pose and the target's depth in the rig frame.
+std::pair<Mat4d, double> aimRig(const Vec3d& eye, const Vec3d& target, double rollDeg, double offsetFraction, double angle, const RigSpec& spec) {
+  Mat4d pose = lookAtWorldFromCamera(eye, target, Vec3d::UnitY());
+  pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Eigen::AngleAxisd(rad(rollDeg), Vec3d::UnitZ()).toRotationMatrix();
+  const double dist = (target - eye).norm();
+  if (offsetFraction <= 0.0) return {pose, dist};
+  const double ox = offsetFraction * std::cos(angle) * 0.5 * spec.width, oy = offsetFraction * std::sin(angle) * 0.5 * spec.height;
+  const Vec3d d = Vec3d(ox / spec.fx, oy / spec.fy, 1.0).normalized();  // target direction in the turned frame
+  pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Quatd::FromTwoVectors(d, Vec3d::UnitZ()).toRotationMatrix();
+  return {pose, dist * d.z()};
 }
 
 bool lineOfSight(const CompiledScene& scene, const Vec3d& eye, const Vec3d& target, double radius) {
@@ -705,21 +724,25 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   int attempt = 0;
   for (; attempt < 64; ++attempt) {
     double az = seq->az0 + seq->orbit * out.phase * s.frameInterval, el = seq->el, dist = seq->dist, roll = seq->roll;
+    double offset = seq->offsetFraction, angle = seq->offsetAngle;
     if (attempt > 0) {
       Stream r(seed, frame, kCamera, uint64_t(attempt));
       az = r.in(cam.azimuthDeg);
       el = r.in(cam.elevationDeg);
       dist = r.in(cam.distance);
       roll = r.in(cam.rollDeg);
+      Stream o(seed, frame, kLookOffset, uint64_t(attempt));
+      offset = o.in(cam.lookOffset);
+      angle = 2.0 * std::numbers::pi * o.u();
     }
     const Vec3d dir(std::cos(rad(el)) * std::sin(rad(az)), std::sin(rad(el)), std::cos(rad(el)) * std::cos(rad(az)));
     const Vec3d eye = centroid + dist * dir;
-    Mat4d pose = lookAtWorldFromCamera(eye, centroid, Vec3d::UnitY());
-    pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Eigen::AngleAxisd(rad(roll), Vec3d::UnitZ()).toRotationMatrix();
-    spec.focusDistance = cam.focusAtTarget ? dist : 0.0;
+    const auto [pose, targetDepth] = aimRig(eye, centroid, roll, offset, angle, spec);
+    spec.focusDistance = cam.focusAtTarget ? targetDepth : 0.0;
     rig = LightFieldRig(spec, pose);
     camRec = {{"azimuth_deg", az}, {"elevation_deg", el}, {"distance_m", dist}, {"roll_deg", roll}, {"target_m", vec3(centroid)},
               {"focus_distance_m", spec.focusDistance}, {"attempt", attempt}};
+    if (cam.lookOffset.max > 0.0) camRec["look_offset"] = {{"fraction", offset}, {"angle_deg", angle * 180.0 / std::numbers::pi}};
     const bool inside = (eye.array() >= seq->env.boundsMin.array()).all() && (eye.array() <= seq->env.boundsMax.array()).all();
     if (!inside || !clearOfGeometry(*seq->envCompiled, eye, cam.clearance + 0.5 * spec.baseline * std::max(spec.rows, spec.cols))) continue;
     bool visible = true;
@@ -761,9 +784,8 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
     attempt = 0;
     const double az = seq->az0 + seq->orbit * out.phase * s.frameInterval;
     const Vec3d dir(std::cos(rad(seq->el)) * std::sin(rad(az)), std::sin(rad(seq->el)), std::cos(rad(seq->el)) * std::cos(rad(az)));
-    Mat4d pose = lookAtWorldFromCamera(centroid + seq->dist * dir, centroid, Vec3d::UnitY());
-    pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Eigen::AngleAxisd(rad(seq->roll), Vec3d::UnitZ()).toRotationMatrix();
-    spec.focusDistance = cam.focusAtTarget ? seq->dist : 0.0;
+    const auto [pose, targetDepth] = aimRig(centroid + seq->dist * dir, centroid, seq->roll, seq->offsetFraction, seq->offsetAngle, spec);
+    spec.focusDistance = cam.focusAtTarget ? targetDepth : 0.0;
     rig = LightFieldRig(spec, pose);
     camRec = {{"azimuth_deg", az}, {"elevation_deg", seq->el}, {"distance_m", seq->dist}, {"roll_deg", seq->roll},
               {"target_m", vec3(centroid)}, {"focus_distance_m", spec.focusDistance}, {"attempt", -1}};

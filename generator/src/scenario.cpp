@@ -317,13 +317,14 @@ class ScenarioReader {
   }
 
   void readCamera(const json& j, const Ctx& c) {
-    checkKeys(j, c, {"azimuth_deg", "elevation_deg", "distance_m", "roll_deg", "orbit_deg_s", "focus_at_target", "min_in_view_fraction",
-                     "margin_px", "clearance_m"});
+    checkKeys(j, c, {"azimuth_deg", "elevation_deg", "distance_m", "roll_deg", "orbit_deg_s", "look_offset", "focus_at_target",
+                     "min_in_view_fraction", "margin_px", "clearance_m"});
     CameraSpec& k = s_.camera;
     if (j.contains("azimuth_deg")) k.azimuthDeg = range(j["azimuth_deg"], c.at("azimuth_deg"), -360.0, 720.0);
     if (j.contains("elevation_deg")) k.elevationDeg = range(j["elevation_deg"], c.at("elevation_deg"), -89.0, 89.0);
     if (j.contains("distance_m")) k.distance = range(j["distance_m"], c.at("distance_m"), 0.01, 1e4);
     if (j.contains("roll_deg")) k.rollDeg = range(j["roll_deg"], c.at("roll_deg"), -180.0, 180.0);
+    if (j.contains("look_offset")) k.lookOffset = range(j["look_offset"], c.at("look_offset"), 0.0, 0.95);
     if (j.contains("orbit_deg_s")) k.orbitDegPerSecond = range(j["orbit_deg_s"], c.at("orbit_deg_s"), -3600.0, 3600.0);
     if (j.contains("focus_at_target")) k.focusAtTarget = boolean(j["focus_at_target"], c.at("focus_at_target"));
     if (j.contains("min_in_view_fraction")) k.minInViewFraction = probability(j["min_in_view_fraction"], c.at("min_in_view_fraction"));

@@ -152,6 +152,53 @@ TEST(Environments, DeclaredSupportsAreTheGeometryObjectsLandOn) {
 
 Scenario smallScenario() { return loadScenario(kData + "/small.json"); }
 
+// 2D centres of the labelled objects in the centre view, for frames whose targets are in view.
+std::vector<Vec2d> sampledCentres(const Scenario& s, int frames, int* inView) {
+  const FrameSampler sampler(s);
+  std::vector<Vec2d> out;
+  *inView = 0;
+  for (int f = 0; f < frames; ++f) {
+    const FrameSample fs = sampler.sample(99, f);
+    *inView += fs.inView;
+    if (!fs.inView) continue;
+    const Mat4d cameraFromWorld = fs.rig.worldFromCamera().inverse();
+    for (int t : fs.targets) {
+      const ObjectDesc& o = fs.scene.objects[size_t(t)];
+      Vec3f lo = Vec3f::Constant(1e30f), hi = -lo;
+      for (const Vec3f& p : fs.scene.meshes[size_t(o.mesh)].positions) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      const Vec3d c = (cameraFromWorld * o.worldFromObject.cast<double>() * (0.5 * (lo + hi)).cast<double>().homogeneous()).head<3>();
+      out.push_back(fs.rig.project(fs.rig.centreView(), c));
+    }
+  }
+  return out;
+}
+
+TEST(Sampler, LookOffsetSpreadsTwoDCentresOverEveryQuadrantWithTargetsInView) {
+  Scenario s = smallScenario();
+  s.motion.fallingWeight = 0.0;
+  s.framesPerSequence = 1;
+  s.objectCount = {1, 1};
+  int inView = 0;
+  const int n = 120;
+  // Without an offset every centre lands on the image centre (the rig looks at it): the control.
+  for (const Vec2d& c : sampledCentres(s, 20, &inView)) EXPECT_LT((c - Vec2d(0.5 * (s.rig.width - 1), 0.5 * (s.rig.height - 1))).norm(), 2.0);
+  s.camera.lookOffset = {0.0, 0.6};
+  const std::vector<Vec2d> centres = sampledCentres(s, n, &inView);
+  EXPECT_GE(inView, int(0.95 * n)) << "the offset must not push targets out of view";
+  int quadrant[4] = {0, 0, 0, 0};
+  const double cx = 0.5 * (s.rig.width - 1), cy = 0.5 * (s.rig.height - 1);
+  double farthest = 0.0;
+  for (const Vec2d& c : centres) {
+    ++quadrant[(c.x() > cx ? 1 : 0) + (c.y() > cy ? 2 : 0)];
+    farthest = std::max(farthest, std::max(std::abs(c.x() - cx) / (0.5 * s.rig.width), std::abs(c.y() - cy) / (0.5 * s.rig.height)));
+  }
+  for (int q = 0; q < 4; ++q) EXPECT_GE(quadrant[q], int(0.15 * centres.size())) << "quadrant " << q;
+  EXPECT_GT(farthest, 0.3) << "centres reach well away from the middle";
+}
+
 TEST(Sampler, SampledValuesStayInsideTheirRangesAndCoverThem) {
   Scenario s = smallScenario();
   s.motion.fallingWeight = 0.0;  // parameters only; physics is tested below

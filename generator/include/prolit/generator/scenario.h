@@ -114,6 +114,10 @@ struct CameraSpec {
   Range distance{0.35, 0.6};
   Range rollDeg{0.0, 0.0};
   Range orbitDegPerSecond{-20.0, 20.0};
+  /// How far the targets' centroid sits from the image centre, as a fraction of the half image
+  /// (0 = centred, 1 = at the border), drawn per sequence in a uniform direction: 2D centres then
+  /// cover the image instead of all landing on its middle. Framing still keeps every target in view.
+  Range lookOffset{0.0, 0.0};
   bool focusAtTarget = true;
   double minInViewFraction = 0.95;  ///< of frames with every target inside every view
   double marginPx = 4.0;
