@@ -11,6 +11,9 @@ endif()
 
 option(PROLIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PROLIT_BUILD_TESTS "Build the GoogleTest suite" ON)
+# Invariant checks in hot loops (every ray finite and normalised before Embree sees it): on in
+# Debug builds and, by default, in the sanitizer build that CI runs.
+option(PROLIT_DEBUG_CHECKS "Check hot-loop invariants (rays) also in optimised builds" ${PROLIT_SANITIZE})
 
 # Bit-identical results across runs need identical floating-point code: no FMA contraction
 # differences between call sites, no fast-math.

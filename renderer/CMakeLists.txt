@@ -10,3 +10,6 @@ add_library(prolit::renderer ALIAS prolit_renderer)
 target_include_directories(prolit_renderer PUBLIC include PRIVATE src)
 target_link_libraries(prolit_renderer PUBLIC prolit::core prolit::io prolit::scenes embree TBB::tbb nlohmann_json::nlohmann_json
   PRIVATE OpenImageIO::OpenImageIO)
+if(PROLIT_DEBUG_CHECKS)
+  target_compile_definitions(prolit_renderer PRIVATE PROLIT_DEBUG_CHECKS)
+endif()

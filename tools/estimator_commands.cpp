@@ -38,6 +38,8 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
   sub->add_option("--particles", o.est.filter.particles, "particles per object")->check(CLI::Range(1, 100000))->capture_default_str();
   sub->add_option("--iterations", o.est.filter.iterations, "iteration limit")->check(CLI::Range(1, 10000))->capture_default_str();
   sub->add_option("--stop-score", o.est.filter.stopScore, "stop once the best score reaches this")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--stall-iterations", o.est.filter.stallIterations, "stop when the best score has not improved for this many iterations (0 = never)")
+      ->check(CLI::Range(0, 10000))->capture_default_str();
   sub->add_flag("!--no-size-prior", o.est.sizePrior, "use the depth likelihood alone, without the box-size prior");
 }
 
@@ -186,7 +188,8 @@ struct EvalCommand {
     json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", method}, {"stage1", o.stage1},
                    {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
                    {"options", {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
-                                {"stop_score", o.est.filter.stopScore}, {"size_prior", o.est.sizePrior}}},
+                                {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
+                                {"size_prior", o.est.sizePrior}}},
                    {"pose", pose}, {"instances", perInstance}};
     fmt::print("{:<18} {:>9} {:>9} {:>11} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "s/object");
     auto row = [](const std::string& name, const json& s) {

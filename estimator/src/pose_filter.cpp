@@ -122,6 +122,7 @@ PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, cons
   best.score = -1.0;
   std::vector<double> scores(n);
   std::vector<Particle> next(n);
+  int lastGain = 0;
   for (int it = 0; it < std::max(1, o.iterations); ++it) {
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 8), [&](const tbb::blocked_range<int>& r) {
       for (int i = r.begin(); i < r.end(); ++i) scores[i] = poseScore(model, obs, poseOf(model, particles[i]), o.eta);
@@ -129,10 +130,12 @@ PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, cons
     const int top = int(std::max_element(scores.begin(), scores.end()) - scores.begin());  // first of ties
     best.iterations = it + 1;
     if (scores[top] > best.score) {
+      if (scores[top] > best.score + o.stallGain) lastGain = it;
       best.score = scores[top];
       best.cameraFromObject = poseOf(model, particles[top]);
     }
     if (scores[top] >= o.stopScore || it + 1 == o.iterations) break;
+    if (o.stallIterations > 0 && it - lastGain >= o.stallIterations) break;
     // weights, systematic resampling
     std::vector<double> cdf(n);
     double total = 0.0;

@@ -1,5 +1,6 @@
 #include <prolit/core/error.h>
 #include <prolit/generator/contact_sheet.h>
+#include <prolit/io/frame_record.h>
 #include <prolit/renderer/frame_writer.h>
 
 #include <OpenImageIO/imageio.h>
@@ -186,15 +187,12 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
       table << "<tr><td>" << k << "</td><td colspan=5>missing</td></tr>";
       continue;
     }
-    std::ifstream ff(fd / "frame.json");
-    json fj;
-    try {
-      fj = json::parse(ff);
-    } catch (const json::exception& e) {
-      fail((fd / "frame.json").string(), "malformed: {}", e.what());
-    }
-    const int centre = fj["rig"]["centre_view"];
-    const std::string centreName = fj["views"][size_t(centre)]["name"];
+    // Through the typed reader first: it bounds every index (a tampered centre_view) and refuses
+    // links to /dev/zero; the fields it does not type yet are read from its checked document.
+    const io::FrameRecord record = io::readFrameRecord(fd);
+    const json& fj = record.json;
+    const int centre = record.rig.centreView();
+    const std::string centreName = record.rig.viewName(centre);
     int w, h;
     SheetTile t;
     t.rgb = readImageFile<uint8_t>(fd / (centreName + ".png"), 3, OIIO::TypeDesc::UINT8, w, h);
@@ -203,29 +201,17 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     int sw, sh;
     const auto seg = readImageFile<uint8_t>(fd / "labels" / (centreName + "_segmentation.png"), 1, OIIO::TypeDesc::UINT8, sw, sh);
     if (sw != w || sh != h) fail((fd / "labels" / (centreName + "_segmentation.png")).string(), "is {}x{}, the view is {}x{}", sw, sh, w, h);
-    Mat3d K;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) K(r, c) = fj["views"][size_t(centre)]["K"][r][c];
+    const Mat3d K = record.rig.intrinsics(centre);
     // Poses are relative to the rig frame (the centre view's for odd row/column counts).
-    Mat4d rigWorld, viewWorld;
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) {
-        rigWorld(r, c) = fj["rig"]["world_from_camera"][r][c];
-        viewWorld(r, c) = fj["views"][size_t(centre)]["world_from_camera"][r][c];
-      }
-    const Mat4d viewFromRig = viewWorld.inverse() * rigWorld;
+    const Mat4d viewFromRig = record.rig.worldFromView(centre).inverse() * record.rig.worldFromCamera();
     std::vector<PoseAxes> axes;
     std::string names;
-    for (json& o : fj["objects"]) {
+    for (const io::FrameObject& o : record.objects) {
       PoseAxes a;
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) a.cameraFromObject(r, c) = o["pose_camera_from_object"]["R"][r][c];
-        a.cameraFromObject(r, 3) = o["pose_camera_from_object"]["t_m"][r];
-        a.centre[r] = o["centre_object_m"][r];
-      }
-      a.cameraFromObject = viewFromRig * a.cameraFromObject;
+      a.cameraFromObject = viewFromRig * o.cameraFromObject();
+      a.centre = o.centreObject;
       axes.push_back(a);
-      names += (names.empty() ? "" : ", ") + o["name"].get<std::string>();
+      names += (names.empty() ? "" : ", ") + o.name;
     }
     tiles.push_back(overlayLabels(std::move(t), seg, K, axes));
     // EPI of the centre row of views at the middle image row; 8 px per view so the slope shows.
@@ -236,7 +222,7 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     epi.rgb.resize(size_t(epi.width) * epi.height * 3);
     for (int c = 0; c < cols; ++c) {
       int vw, vh;
-      const std::filesystem::path viewPath = fd / (fj["views"][size_t(midRow * cols + c)]["name"].get<std::string>() + ".png");
+      const std::filesystem::path viewPath = record.viewImage(midRow * cols + c);
       const auto view = readImageFile<uint8_t>(viewPath, 3, OIIO::TypeDesc::UINT8, vw, vh);
       if (vw != w || vh != h) fail(viewPath.string(), "is {}x{}, the centre view is {}x{}", vw, vh, w, h);
       for (int r = 0; r < repeat; ++r) std::copy_n(&view[size_t(y) * w * 3], size_t(w) * 3, &epi.rgb[size_t(c * repeat + r) * w * 3]);

@@ -309,6 +309,10 @@ GenerateReport generateDataset(const GenerateOptions& o) {
       ++report.skipped;
       continue;
     }
+    // prolit never leaves a frame folder without its checksums (folders appear by rename): this
+    // one was put there by something else, and is not ours to delete.
+    if (fs::exists(fs::symlink_status(dir)))
+      fail(dir.string(), "exists but is not a complete frame (no {}); it was not written by prolit: move it away", kChecksumFile);
     todo.push_back(k);
   }
   // Leftovers of frames this shard owns that were in flight when a previous run died

@@ -139,6 +139,11 @@ void CompiledScene::commit() { rtcCommitScene(top_); }
 
 namespace {
 inline void setupRay(RTCRayHit& rh, const Vec3f& o, const Vec3f& d, float tMax, unsigned mask) {
+#if !defined(NDEBUG) || defined(PROLIT_DEBUG_CHECKS)
+  // Embree aborts on non-finite rays; inputs are validated at the boundary, so one here is a bug.
+  PROLIT_CHECK(o.allFinite() && d.allFinite() && std::abs(d.squaredNorm() - 1.0f) < 1e-3f && !(tMax < 0.0f),
+               "ray o=({}, {}, {}) d=({}, {}, {}) tMax={}", o.x(), o.y(), o.z(), d.x(), d.y(), d.z(), tMax);
+#endif
   rh.ray.org_x = o.x();
   rh.ray.org_y = o.y();
   rh.ray.org_z = o.z();

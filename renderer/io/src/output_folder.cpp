@@ -57,6 +57,8 @@ OutputFolder::OutputFolder(const fs::path& target, bool overwrite, const std::ve
   target_ = dots ? resolved(given) : resolved(fs::absolute(given).parent_path()) / given.filename();
   checkReplaceable();
   std::error_code ec;
+  // Parent folders created here are removed again if nothing is committed (no skeleton left).
+  for (fs::path p = target_.parent_path(); !p.empty() && !fs::exists(p, ec) && p != p.root_path(); p = p.parent_path()) createdParents_.push_back(p);
   fs::create_directories(target_.parent_path(), ec);
   if (ec) fail(target_.parent_path().string(), "cannot create folder: {}", ec.message());
   staging_ = hiddenSibling(target_, "partial");
@@ -77,9 +79,10 @@ void OutputFolder::checkReplaceable() const {
 }
 
 OutputFolder::~OutputFolder() {
-  if (committed_ || staging_.empty()) return;
+  if (committed_) return;
   std::error_code ec;
-  fs::remove_all(staging_, ec);
+  if (!staging_.empty()) fs::remove_all(staging_, ec);
+  for (const fs::path& p : createdParents_) fs::remove(p, ec);  // deepest first; only if still empty
 }
 
 void OutputFolder::commit() {

@@ -25,6 +25,10 @@ struct PoseFilterOptions {
   int particles = 400;
   int iterations = 100;
   double stopScore = 0.7;       ///< the paper's "max weight >= 0.7", on the raw score
+  /// Also stop when the best score has not risen by `stallGain` within this many iterations (0 = never):
+  /// at the true pose the boundary IoU of a 2-3 px band rarely lets the score reach 0.7.
+  int stallIterations = 20;
+  double stallGain = 1e-3;
   double eta = 0.5;             ///< weight of the region IoU against the boundary IoU
   double lambda = 20.0;         ///< resampling weight exp(lambda * score); 0 = the paper's w = score
   double sigmaT0 = 0.08, sigmaTMin = 0.003;  ///< metres

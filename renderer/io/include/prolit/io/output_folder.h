@@ -36,6 +36,7 @@ class OutputFolder {
   void checkReplaceable() const;
   fs::path given_, target_, staging_;
   std::vector<fs::path> inputs_;
+  std::vector<fs::path> createdParents_;  ///< deepest first
   std::string marker_;
   bool overwrite_ = false;
   bool committed_ = false;
