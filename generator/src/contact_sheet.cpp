@@ -1,5 +1,6 @@
 #include <prolit/core/error.h>
 #include <prolit/generator/contact_sheet.h>
+#include <prolit/io/files.h>
 #include <prolit/io/frame_record.h>
 #include <prolit/renderer/frame_writer.h>
 
@@ -148,6 +149,72 @@ std::string html(const std::string& s) {
 
 }  // namespace
 
+// What a network trained on the dataset sees, in numbers: where the 2D centres fall (a heat map over
+// the image and the fraction per quadrant), how large the objects are (visible pixels), how far
+// (metres, rig frame) and from which camera elevation (degrees).
+class LabelDistribution {
+  using json = nlohmann::json;
+
+ public:
+  LabelDistribution(int width, int height) : w_(width), h_(height), heat_(kBins * kBins, 0) {}
+  void add(const std::optional<Vec2d>& centre, double pixels, double distance, double elevationDeg) {
+    ++count_;
+    pixels_.push_back(pixels);
+    distance_.push_back(distance);
+    if (std::isfinite(elevationDeg)) elevation_.push_back(elevationDeg);
+    if (!centre) return;
+    const int bx = std::clamp(int((centre->x() + 0.5) / w_ * kBins), 0, kBins - 1), by = std::clamp(int((centre->y() + 0.5) / h_ * kBins), 0, kBins - 1);
+    ++heat_[size_t(by) * kBins + bx];
+    ++quadrant_[(centre->x() > 0.5 * (w_ - 1) ? 1 : 0) + (centre->y() > 0.5 * (h_ - 1) ? 2 : 0)];
+    ++centres_;
+  }
+  int64_t count() const { return count_; }
+  void write(const std::filesystem::path& dst) const {
+    auto histogram = [](const std::vector<double>& v, const char* unit) {
+      json j = {{"unit", unit}, {"count", v.size()}};
+      if (v.empty()) return j;
+      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+      double mean = 0.0;
+      for (double x : v) mean += x / double(v.size());
+      std::vector<int64_t> bins(10, 0);
+      for (double x : v) ++bins[size_t(std::clamp(int(*hi > *lo ? (x - *lo) / (*hi - *lo) * 10 : 0), 0, 9))];
+      j["min"] = *lo;
+      j["max"] = *hi;
+      j["mean"] = mean;
+      j["bins"] = bins;  // 10 equal bins over [min, max]
+      return j;
+    };
+    const double n = double(std::max<int64_t>(1, centres_));
+    const json j = {{"instances", count_},
+                    {"centre_heatmap", {{"bins", kBins}, {"counts_row_major", heat_}}},
+                    {"centre_quadrant_fraction", {{"top_left", quadrant_[0] / n}, {"top_right", quadrant_[1] / n},
+                                                  {"bottom_left", quadrant_[2] / n}, {"bottom_right", quadrant_[3] / n}}},
+                    {"visible_pixels", histogram(pixels_, "px")},
+                    {"distance", histogram(distance_, "m")},
+                    {"camera_elevation", histogram(elevation_, "deg")}};
+    io::writeFileAtomic(dst / "distribution.json", j.dump(2) + "\n");
+    // heat map: 16 x 16 cells of 14 px, white = the most frequent cell
+    SheetTile t;
+    constexpr int cell = 14;
+    t.width = t.height = kBins * cell;
+    t.rgb.assign(size_t(t.width) * t.height * 3, 0);
+    const int64_t peak = std::max<int64_t>(1, *std::max_element(heat_.begin(), heat_.end()));
+    for (int y = 0; y < t.height; ++y)
+      for (int x = 0; x < t.width; ++x) {
+        const uint8_t v = uint8_t(255 * heat_[size_t(y / cell) * kBins + x / cell] / peak);
+        for (int c = 0; c < 3; ++c) t.rgb[(size_t(y) * t.width + x) * 3 + c] = c == 2 ? uint8_t(std::min(255, v + 40)) : v;
+      }
+    writeContactSheet((dst / "distribution.png").string(), {t}, 1);
+  }
+
+ private:
+  static constexpr int kBins = 16;
+  int w_, h_;
+  int64_t count_ = 0, centres_ = 0, quadrant_[4] = {0, 0, 0, 0};
+  std::vector<int64_t> heat_;
+  std::vector<double> pixels_, distance_, elevation_;
+};
+
 void writeDatasetPreview(const std::string& datasetDir, const std::string& out, int perSheet, int columns) {
   namespace fs = std::filesystem;
   using json = nlohmann::json;
@@ -181,6 +248,7 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     page << "<p><img src=\"" << name << "\"></p>";
     tiles.clear();
   };
+  LabelDistribution stats(identity["rig"]["width"].get<int>(), identity["rig"]["height"].get<int>());
   for (int64_t k = 0; k < frames; ++k) {
     const fs::path fd = root / "frames" / fmt::format("{:06d}", k);
     if (!fs::exists(fd / "frame.json")) {
@@ -206,7 +274,12 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     const Mat4d viewFromRig = record.rig.worldFromView(centre).inverse() * record.rig.worldFromCamera();
     std::vector<PoseAxes> axes;
     std::string names;
+    const json& sampleCam = record.json.contains("sample") && record.json["sample"].contains("camera") ? record.json["sample"]["camera"] : json();
     for (const io::FrameObject& o : record.objects) {
+      const std::optional<Vec2d>& c2 = o.centrePerView[size_t(centre)];
+      const double elevation = sampleCam.is_object() && sampleCam.contains("elevation_deg") && sampleCam["elevation_deg"].is_number()
+                                   ? sampleCam["elevation_deg"].get<double>() : std::nan("");
+      stats.add(c2, double(o.visiblePixelsIn(centre)), (viewFromRig * o.cameraFromObject()).topRightCorner<3, 1>().norm(), elevation);
       PoseAxes a;
       a.cameraFromObject = viewFromRig * o.cameraFromObject();
       a.centre = o.centreObject;
@@ -236,6 +309,10 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     if (int(tiles.size()) == perSheet) flush();
   }
   flush();
+  stats.write(dst);
+  page << "<h2>Label distribution</h2><p>2D centres of the labelled objects in the centre view (" << stats.count()
+       << " instances; numbers in distribution.json: quadrant fractions, histograms of pixel size, distance and camera elevation)</p>"
+       << "<p><img src=\"distribution.png\" width=448></p>";
   table << "</table>";
   page << table.str() << "\n";
   std::ofstream index(dst / "index.html");

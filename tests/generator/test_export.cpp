@@ -339,6 +339,33 @@ TEST_F(Export, PreviewShowsEveryFrameWithItsEpipolarPlaneImage) {
   }
 }
 
+TEST_F(Export, PreviewDistributionCountsEveryLabelledCentreOnce) {
+  writeDatasetPreview((root_ / "ds").string(), (root_ / "preview").string(), 24, 6);
+  const json d = json::parse(slurp(root_ / "preview/distribution.json"));
+  // The truth, straight from the frames' own frame.json: centre-view 2D centres of labelled objects.
+  int64_t instances = 0, quadrant[4] = {0, 0, 0, 0};
+  std::vector<int64_t> heat(16 * 16, 0);
+  for (int64_t k = 0; k < 2; ++k) {
+    const json f = json::parse(slurp(frameDir(k) / "frame.json"));
+    const int c = f["rig"]["centre_view"], w = f["rig"]["width"], h = f["rig"]["height"];
+    for (const json& o : f["objects"]) {
+      if (o["class_id"].get<int>() == 0) continue;
+      ++instances;
+      const json& uv = o["centre_2d_per_view"][size_t(c)];
+      if (uv.is_null()) continue;
+      const double u = uv[0], v = uv[1];
+      ++quadrant[(u > 0.5 * (w - 1) ? 1 : 0) + (v > 0.5 * (h - 1) ? 2 : 0)];
+      ++heat[size_t(std::clamp(int((v + 0.5) / h * 16), 0, 15)) * 16 + size_t(std::clamp(int((u + 0.5) / w * 16), 0, 15))];
+    }
+  }
+  EXPECT_EQ(d["instances"].get<int64_t>(), instances);
+  EXPECT_EQ(d["centre_heatmap"]["counts_row_major"].get<std::vector<int64_t>>(), heat);
+  const double n = double(std::max<int64_t>(1, quadrant[0] + quadrant[1] + quadrant[2] + quadrant[3]));
+  EXPECT_DOUBLE_EQ(d["centre_quadrant_fraction"]["bottom_right"].get<double>(), quadrant[3] / n);
+  EXPECT_EQ(d["visible_pixels"]["count"].get<int64_t>(), instances);
+  EXPECT_TRUE(fs::is_regular_file(root_ / "preview/distribution.png"));
+}
+
 TEST_F(Export, IncompleteDatasetsAndExistingOutputsAreRefused) {
   EXPECT_THROW(exportDataset((root_ / "ds").string(), "bop", (root_ / "bop").string()), Error);  // exists
   EXPECT_THROW(exportDataset((root_ / "ds").string(), "obj", (root_ / "x").string()), Error);
