@@ -3,6 +3,7 @@
 #include <prolit/scenes/shapes.h>
 
 #include <cmath>
+#include <optional>
 
 namespace prolit {
 namespace {
@@ -94,6 +95,33 @@ GlasswareInfo bottle() {
   return {"bottle", 2 * R, height, 0.0025f, vesselProfile(o, start, 0.0025f)};
 }
 
+// Crossing of segments ab and cd strictly inside both (2D), if any.
+std::optional<Vec2f> crossing(const Vec2f& a, const Vec2f& b, const Vec2f& c, const Vec2f& d) {
+  const Vec2f r = b - a, q = d - c;
+  const float den = r.x() * q.y() - r.y() * q.x();
+  if (std::abs(den) < 1e-12f) return std::nullopt;
+  const Vec2f ac = c - a;
+  const float t = (ac.x() * q.y() - ac.y() * q.x()) / den, u = (ac.x() * r.y() - ac.y() * r.x()) / den;
+  if (t <= 1e-6f || t >= 1 - 1e-6f || u <= 1e-6f || u >= 1 - 1e-6f) return std::nullopt;
+  return a + t * r;
+}
+
+// Removes self-intersection loops of an open polyline: where segment i crosses a later segment j,
+// the points between them are replaced by the crossing point (the outermost loop first).
+void removeLoops(std::vector<Vec2f>& pts) {
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t i = 0; i + 1 < pts.size() && !changed; ++i)
+      for (size_t j = pts.size() - 1; j > i + 2 && !changed; --j) {
+        const auto x = crossing(pts[i], pts[i + 1], pts[j - 1], pts[j]);
+        if (!x) continue;
+        pts.erase(pts.begin() + std::ptrdiff_t(i) + 1, pts.begin() + std::ptrdiff_t(j));
+        pts.insert(pts.begin() + std::ptrdiff_t(i) + 1, *x);
+        changed = true;
+      }
+  }
+}
+
 }  // namespace
 
 std::vector<Vec2f> vesselProfile(const std::vector<Vec2f>& outer, size_t cavityStart, float wall) {
@@ -112,16 +140,21 @@ std::vector<Vec2f> vesselProfile(const std::vector<Vec2f>& outer, size_t cavityS
     const float c = std::max(0.5f, n.dot(nPrev));  // miter keeps the wall thickness at corners
     inner[i] = outer[i] + (wall / c) * n;
   }
+  // Offsetting inwards by more than a feature's size (the 2 mm thread lip of the jar, the ring of
+  // the bottle's neck under a 2.5-3 mm wall) folds the inner curve into a small bow-tie loop: a
+  // self-intersecting shell with no consistent inside. Cut every loop at its crossing point.
+  std::vector<Vec2f> cavity(inner.begin() + std::ptrdiff_t(cavityStart), inner.end());
+  removeLoops(cavity);
   std::vector<Vec2f> p(outer.begin(), outer.end());
   // Half-round rim from the outer top to the inner top.
-  const Vec2f top = outer.back(), innerTop = inner.back();
+  const Vec2f top = outer.back(), innerTop = cavity.back();
   const Vec2f centre = 0.5f * (top + innerTop);
   const float r = 0.5f * (top - innerTop).norm();
   const float a0 = std::atan2(top.y() - centre.y(), top.x() - centre.x());
   appendArc(p, centre, r, a0, a0 + kPi, 8);
   p.back() = innerTop;
-  for (size_t i = outer.size() - 1; i-- > cavityStart;) p.push_back(inner[i]);
-  p.emplace_back(0.0f, inner[cavityStart].y());
+  for (size_t i = cavity.size() - 1; i-- > 0;) p.push_back(cavity[i]);
+  p.emplace_back(0.0f, cavity.front().y());
   return p;
 }
 

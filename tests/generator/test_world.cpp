@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../scenes/triangle_intersections.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -151,6 +153,19 @@ TEST(Environments, DeclaredSupportsAreTheGeometryObjectsLandOn) {
 }
 
 Scenario smallScenario() { return loadScenario(kData + "/small.json"); }
+
+TEST(Liquid, NoTwoTrianglesOfAnyLiquidVolumeIntersect) {
+  for (const GlasswareInfo& g : glasswareCatalogue()) {
+    std::vector<Vec2f> probe;
+    try {
+      probe = liquidProfile(g.profile, 0.5);
+    } catch (const Error&) {
+      continue;  // no cavity
+    }
+    for (const double fill : {0.1, 0.5, 0.95})
+      EXPECT_EQ(prolit::testing::intersectingTrianglePairs(makeLathe(liquidProfile(g.profile, fill), 48)), 0) << g.name << " fill " << fill;
+  }
+}
 
 // 2D centres of the labelled objects in the centre view, for frames whose targets are in view.
 std::vector<Vec2d> sampledCentres(const Scenario& s, int frames, int* inView) {

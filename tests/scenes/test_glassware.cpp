@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "triangle_intersections.h"
+
 #include <cmath>
 #include <filesystem>
 #include <numeric>
@@ -24,6 +26,24 @@ TEST_P(Glassware, MeshIsClosedOutwardAndManifold) {
   EXPECT_EQ(r.nonManifoldEdges, 0u);
   EXPECT_EQ(r.degenerateTriangles, 0u);
   EXPECT_GT(signedVolume(m), 0.0);
+}
+
+TEST_P(Glassware, NoTwoTrianglesIntersect) {
+  // A self-intersecting shell has no consistent inside, so refraction through it is wrong.
+  EXPECT_EQ(prolit::testing::intersectingTrianglePairs(makeGlassware(GetParam(), 48)), 0);
+}
+
+TEST(GlasswareCatalogue, TriangleIntersectionTestFindsACrossingPair) {
+  // The check itself: two triangles through each other are found, two touching ones are not.
+  MeshData m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.2f, 0.2f, -0.5f}, {0.2f, 0.2f, 0.5f}, {0.6f, 0.6f, 0.0f}, {1, 1, 0}};
+  m.indices = {0, 1, 2, 3, 4, 5};
+  EXPECT_EQ(prolit::testing::intersectingTrianglePairs(m), 1);
+  m.indices = {0, 1, 2, 1, 6, 2};  // sharing an edge
+  EXPECT_EQ(prolit::testing::intersectingTrianglePairs(m), 0);
+  m.positions.push_back({0.3f, 0.3f, 0.001f});  // far apart: no crossing
+  m.indices = {0, 1, 2, 5, 6, 7};
+  EXPECT_EQ(prolit::testing::intersectingTrianglePairs(m), 0);
 }
 
 TEST_P(Glassware, BoundingBoxMatchesTheDocumentedSize) {
