@@ -3,7 +3,6 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
-#include <prolit/core/rng.h>
 #include <prolit/estimator/pipeline.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/io/files.h>
@@ -102,9 +101,7 @@ struct EstimateCommand {
     for (const auto& [k, dir] : in.frames) {
       const io::FrameRecord frame = io::readFrameRecord(dir);
       const auto detections = lit::oracleDetections(frame, in.models, o.est);
-      lit::EstimatorOptions est = o.est;
-      est.filter.seed = hashCombine(o.est.filter.seed, uint64_t(k));  // independent streams per frame
-      const auto estimates = lit::estimateFrame(frame, detections, in.models, est);
+      const auto estimates = lit::estimateFrame(frame, k, detections, in.models, o.est);
       json objs = json::array();
       double frameSeconds = 0.0;
       for (const lit::ObjectEstimate& e : estimates) frameSeconds += e.seconds;
@@ -173,9 +170,7 @@ struct EvalCommand {
     json perInstance = json::array();
     for (const auto& [k, dir] : in.frames) {
       const io::FrameRecord frame = io::readFrameRecord(dir);
-      lit::EstimatorOptions est = o.est;
-      est.filter.seed = hashCombine(o.est.filter.seed, uint64_t(k));  // independent streams per frame
-      const auto estimates = lit::estimateFrame(frame, lit::oracleDetections(frame, in.models, est), in.models, est);
+      const auto estimates = lit::estimateFrame(frame, k, lit::oracleDetections(frame, in.models, o.est), in.models, o.est);
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
         perInstance.push_back({{"frame", r.frame}, {"class", r.className}, {"instance_id", r.instanceId},

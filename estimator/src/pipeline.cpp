@@ -42,8 +42,8 @@ std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const Mode
   return out;
 }
 
-std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, const std::vector<Detection>& detections, const ModelSet& models,
-                                          const EstimatorOptions& options) {
+std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t frameIndex, const std::vector<Detection>& detections,
+                                          const ModelSet& models, const EstimatorOptions& options) {
   std::vector<ObjectEstimate> out;
   if (detections.empty()) return out;
   const LightFieldImages lf = loadLightField(frame.dir, frame.rig);
@@ -82,19 +82,20 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, const st
     if (options.sizePrior && !cut) {
       const double diag = std::hypot(d.box.x1 - d.box.x0 + 1.0, d.box.y1 - d.box.y0 + 1.0);
       const double zBox = K(0, 0) * model.diameter / diag, sigma = 0.25 * zBox;
+      std::vector<double> weighted(cand.depth.prob.size());
       double sum = 0.0;
-      for (size_t k = 0; k < cand.depth.prob.size(); ++k) {
+      for (size_t k = 0; k < weighted.size(); ++k) {
         const double r = (cand.depth.depth[k] - zBox) / sigma;
-        sum += cand.depth.prob[k] *= std::exp(-0.5 * r * r);
+        sum += weighted[k] = cand.depth.prob[k] * std::exp(-0.5 * r * r);
       }
-      if (sum > 0)
-        for (double& p : cand.depth.prob) p /= sum;
-      else  // the prior lies outside the hypotheses: keep the likelihood alone
-        cand.depth = depthLikelihood(lf, u, v, options.dlv);
+      if (sum > 0) {  // else the prior lies outside the hypotheses: keep the likelihood alone
+        for (double& p : weighted) p /= sum;
+        cand.depth.prob = std::move(weighted);
+      }
     }
     e.depthFromDlv = cand.depth.mode();
     PoseFilterOptions fo = options.filter;
-    fo.seed = hashCombine(options.filter.seed, i);
+    fo.seed = hashCombine(hashCombine(options.filter.seed, uint64_t(frameIndex)), i);  // independent streams per frame and detection
     e.pose = estimatePose(model, obs, {cand}, fo);
     e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     out.push_back(std::move(e));

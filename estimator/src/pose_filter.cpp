@@ -45,19 +45,6 @@ Box unionBox(const Box& a, const Box& b) {
   return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
 }
 
-double boxIou(const Mask& a, const Mask& b, const Box& box) {
-  int64_t inter = 0, uni = 0;
-  for (int y = std::max(0, box.y0); y <= std::min(a.height - 1, box.y1); ++y) {
-    const uint8_t* pa = &a.pixels[size_t(y) * a.width];
-    const uint8_t* pb = &b.pixels[size_t(y) * b.width];
-    for (int x = std::max(0, box.x0); x <= std::min(a.width - 1, box.x1); ++x) {
-      inter += pa[x] & pb[x];
-      uni += pa[x] | pb[x];
-    }
-  }
-  return uni ? double(inter) / double(uni) : 0.0;
-}
-
 }  // namespace
 
 double poseScore(const ObjectModel& model, const Observation& obs, const Mat4d& cameraFromObject, double eta) {
@@ -65,9 +52,9 @@ double poseScore(const ObjectModel& model, const Observation& obs, const Mat4d& 
   if (silhouette.width != obs.mask.width || silhouette.height != obs.mask.height) silhouette = Mask(obs.mask.width, obs.mask.height);
   const Box drawn = rasteriseSilhouette(model, cameraFromObject, obs.K, silhouette);
   const Box box = unionBox(obs.roi, Box{drawn.x0 - 2, drawn.y0 - 2, drawn.x1 + 2, drawn.y1 + 2});
-  const double region = boxIou(silhouette, obs.mask, box);
+  const double region = iouInBox(silhouette, obs.mask, box);
   const Mask band = boundaryBand(silhouette, drawn);
-  const double edge = boxIou(band, obs.boundary, box);
+  const double edge = iouInBox(band, obs.boundary, box);
   return eta * region + (1.0 - eta) * edge;
 }
 

@@ -91,13 +91,19 @@ Mask boundaryBand(const Mask& m, const Box& box) {
   return band;
 }
 
-double iou(const Mask& a, const Mask& b) {
+double iouInBox(const Mask& a, const Mask& b, const Box& box) {
   int64_t inter = 0, uni = 0;
-  for (size_t i = 0; i < a.pixels.size(); ++i) {
-    inter += a.pixels[i] & b.pixels[i];
-    uni += a.pixels[i] | b.pixels[i];
+  for (int y = std::max(0, box.y0); y <= std::min(a.height - 1, box.y1); ++y) {
+    const uint8_t* pa = &a.pixels[size_t(y) * a.width];
+    const uint8_t* pb = &b.pixels[size_t(y) * b.width];
+    for (int x = std::max(0, box.x0); x <= std::min(a.width - 1, box.x1); ++x) {
+      inter += pa[x] & pb[x];
+      uni += pa[x] | pb[x];
+    }
   }
   return uni ? double(inter) / double(uni) : 0.0;
 }
+
+double iou(const Mask& a, const Mask& b) { return iouInBox(a, b, Box{0, 0, a.width - 1, a.height - 1}); }
 
 }  // namespace prolit::lit

@@ -105,7 +105,7 @@ TEST_F(DemoFixture, OracleStageTwoFindsTheGlassFromTheLightField) {
   options.filter.particles = 200;
   options.filter.iterations = 60;
   const auto det = oracleDetections(frame, models, options);
-  const auto est = estimateFrame(frame, det, models, options);
+  const auto est = estimateFrame(frame, 0, det, models, options);
   const auto res = scoreFrame(0, frame, est, models);
   ASSERT_EQ(res.size(), 1u);
   EXPECT_LT(res[0].addS, 0.02);

@@ -46,9 +46,10 @@ struct ObjectEstimate {
   double seconds = 0.0;
 };
 
-/// Stage 2 for every detection of one frame (views read from the frame folder).
-std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, const std::vector<Detection>& detections, const ModelSet& models,
-                                          const EstimatorOptions& options);
+/// Stage 2 for every detection of one frame (views read from the frame folder). The filter seed of
+/// detection i is derived from (options.filter.seed, frameIndex, i).
+std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t frameIndex, const std::vector<Detection>& detections,
+                                          const ModelSet& models, const EstimatorOptions& options);
 
 /// One ground-truth instance and what the estimator made of it.
 struct InstanceResult {

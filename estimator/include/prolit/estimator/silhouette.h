@@ -38,7 +38,9 @@ Box rasteriseSilhouette(const ObjectModel& model, const Mat4d& cameraFromObject,
 /// training boundary labels use.
 Mask boundaryBand(const Mask& m, const Box& box);
 
-/// |a & b| / |a | b| over the whole image (0 when both are empty).
+/// |a & b| / |a | b| over the pixels of `box` (clipped to the image); 0 when both are empty there.
+double iouInBox(const Mask& a, const Mask& b, const Box& box);
+/// iouInBox over the whole image.
 double iou(const Mask& a, const Mask& b);
 
 }  // namespace prolit::lit
