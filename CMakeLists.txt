@@ -13,6 +13,15 @@ option(PROLIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(PROLIT_BUILD_TESTS "Build the GoogleTest suite" ON)
 # Invariant checks in hot loops (every ray finite and normalised before Embree sees it): on in
 # Debug builds and, by default, in the sanitizer build that CI runs.
+# The stage-1 network of the estimator (prolit train / segment / eval-seg, --stage1 MODEL_DIR) needs
+# libtorch (Debian: libtorch-dev, CPU). Debian's libtorch is not built with sanitizers, so the
+# sanitizer build leaves it out by default; everything else builds without it.
+if(PROLIT_SANITIZE)
+  set(_prolit_torch_default OFF)
+else()
+  set(_prolit_torch_default ON)
+endif()
+option(PROLIT_WITH_TORCH "Build the estimator's stage-1 network with libtorch" ${_prolit_torch_default})
 option(PROLIT_DEBUG_CHECKS "Check hot-loop invariants (rays) also in optimised builds" ${PROLIT_SANITIZE})
 
 # Bit-identical results across runs need identical floating-point code: no FMA contraction
@@ -41,6 +50,9 @@ find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+if(PROLIT_WITH_TORCH)
+  find_package(Torch REQUIRED)
+endif()
 
 configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/prolit/version.h)
 

@@ -46,5 +46,6 @@ void registerBench(CLI::App& app);
 void registerAssets(CLI::App& app);
 void registerDataset(CLI::App& app);
 void registerEstimator(CLI::App& app);
+void registerNetwork(CLI::App& app);
 
 }  // namespace prolit::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   prolit::cli::registerAssets(app);
   prolit::cli::registerDataset(app);
   prolit::cli::registerEstimator(app);
+  prolit::cli::registerNetwork(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

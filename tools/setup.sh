@@ -12,7 +12,7 @@ jobs=$(nproc)
 packages=(build-essential cmake ninja-build pkg-config
   libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libassimp-dev assimp-testmodels
   libtinygltf-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev libfmt-dev
-  libbullet-dev libgtest-dev libgmock-dev libbenchmark-dev)
+  libbullet-dev libgtest-dev libgmock-dev libbenchmark-dev libnanoflann-dev libtorch-dev)
 # The test command also runs a one-node Slurm cluster (tests/tools/test_slurm.sh).
 if [ "$mode" = test ]; then packages+=(slurm-wlm munge); fi
 missing=()

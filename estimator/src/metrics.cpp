@@ -141,3 +141,48 @@ double Confusion::weightedIou() const {
 }
 
 }  // namespace prolit::lit
+
+namespace prolit::lit {
+
+std::vector<uint8_t> contourOf(const std::vector<uint8_t>& mask, int width, int height) {
+  std::vector<uint8_t> c(mask.size(), 0);
+  auto in = [&](int x, int y) { return x < 0 || y < 0 || x >= width || y >= height || mask[size_t(y) * width + x] != 0; };
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      if (mask[size_t(y) * width + x] && !(in(x - 1, y) && in(x + 1, y) && in(x, y - 1) && in(x, y + 1))) c[size_t(y) * width + x] = 1;
+  return c;
+}
+
+namespace {
+// Fraction of contour pixels of `from` with a contour pixel of `to` within theta.
+double matchedFraction(const std::vector<uint8_t>& from, const std::vector<uint8_t>& to, int width, int height, double theta) {
+  const int r = int(std::floor(theta));
+  const double theta2 = theta * theta;
+  int64_t total = 0, matched = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      if (!from[size_t(y) * width + x]) continue;
+      ++total;
+      bool hit = false;
+      for (int dy = -r; dy <= r && !hit; ++dy)
+        for (int dx = -r; dx <= r && !hit; ++dx) {
+          const int qx = x + dx, qy = y + dy;
+          if (qx < 0 || qy < 0 || qx >= width || qy >= height || double(dx * dx + dy * dy) > theta2) continue;
+          hit = to[size_t(qy) * width + qx] != 0;
+        }
+      matched += hit;
+    }
+  return total == 0 ? std::nan("") : double(matched) / double(total);
+}
+}  // namespace
+
+double bfScore(const std::vector<uint8_t>& truthMask, const std::vector<uint8_t>& predictedMask, int width, int height, double theta) {
+  const std::vector<uint8_t> gt = contourOf(truthMask, width, height), pr = contourOf(predictedMask, width, height);
+  const bool hasGt = std::find(gt.begin(), gt.end(), 1) != gt.end(), hasPr = std::find(pr.begin(), pr.end(), 1) != pr.end();
+  if (!hasGt && !hasPr) return std::nan("");
+  if (!hasGt || !hasPr) return 0.0;
+  const double precision = matchedFraction(pr, gt, width, height, theta), recall = matchedFraction(gt, pr, width, height, theta);
+  return precision + recall == 0 ? 0.0 : 2 * precision * recall / (precision + recall);
+}
+
+}  // namespace prolit::lit

@@ -2,9 +2,11 @@
 #include <prolit/estimator/metrics.h>
 #include <prolit/estimator/object_model.h>
 #include <prolit/estimator/pipeline.h>
+#include <prolit/estimator/votes.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace prolit::lit {
@@ -93,6 +95,70 @@ TEST(Confusion, MetricsOfAHandComputedMatrix) {
   EXPECT_NEAR(c.iou(0), iou0, 1e-12);
   EXPECT_NEAR(c.meanIou(), (iou0 + iou1 + iou2) / 3, 1e-12);
   EXPECT_NEAR(c.weightedIou(), (60 * iou0 + 30 * iou1 + 10 * iou2) / 100, 1e-12);
+}
+
+}  // namespace
+}  // namespace prolit::lit
+
+namespace prolit::lit {
+namespace {
+
+// BF score, worked by hand. Truth: a 4x4 square at x, y in [2, 5] of a 10x10 image; its contour is
+// its outer ring of 12 pixels. Prediction: the same square shifted right by 2 px (x in [4, 7]),
+// ring (4, 2..5), (5, 2), (6, 2), (5, 5), (6, 5), (7, 2..5). With theta = 1 px the predicted ring
+// pixels near the true ring are the column x = 4 (4 px: on it or 1 px from x = 5) and (5, 2),
+// (6, 2), (5, 5), (6, 5) (on it or 1 px from (5, 2), (5, 5)): 8 of 12; x = 7 is 2 px away. By
+// symmetry recall is 8/12 too: BF = 2/3. With theta = 2 every pixel matches (BF 1); with
+// theta = 0.5 only shared pixels count, (4, 2), (5, 2), (4, 5), (5, 5): 4 of 12, BF 1/3.
+TEST(BfScore, ShiftedSquareByHand) {
+  const int w = 10, h = 10;
+  auto square = [&](int x0) {
+    std::vector<uint8_t> m(size_t(w * h), 0);
+    for (int y = 2; y <= 5; ++y)
+      for (int x = x0; x <= x0 + 3; ++x) m[size_t(y * w + x)] = 1;
+    return m;
+  };
+  const auto truth = square(2), pred = square(4);
+  const auto ring = contourOf(truth, w, h);
+  EXPECT_EQ(std::count(ring.begin(), ring.end(), 1), 12);
+  EXPECT_NEAR(bfScore(truth, pred, w, h, 1.0), 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(bfScore(truth, pred, w, h, 2.0), 1.0, 1e-12);
+  EXPECT_NEAR(bfScore(truth, pred, w, h, 0.5), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(bfScore(truth, truth, w, h, 0.5), 1.0, 1e-12);
+}
+
+TEST(BfScore, AbsentClassIsUndefinedAndOneSidedIsZero) {
+  const std::vector<uint8_t> empty(100, 0);
+  std::vector<uint8_t> dot(100, 0);
+  dot[55] = 1;
+  EXPECT_TRUE(std::isnan(bfScore(empty, empty, 10, 10, 1.0)));
+  EXPECT_EQ(bfScore(dot, empty, 10, 10, 1.0), 0.0);
+  EXPECT_EQ(bfScore(empty, dot, 10, 10, 1.0), 0.0);
+}
+
+TEST(BfScore, ImageBorderIsNotAContour) {
+  // A mask covering the whole left half: its only contour is the column x = 4.
+  std::vector<uint8_t> m(100, 0);
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 5; ++x) m[size_t(y * 10 + x)] = 1;
+  const auto c = contourOf(m, 10, 10);
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 10; ++x) EXPECT_EQ(c[size_t(y * 10 + x)], x == 4 ? 1 : 0) << x << "," << y;
+  EXPECT_NEAR(bfThreshold(224, 224), 0.0075 * std::sqrt(2.0) * 224, 1e-12);
+}
+
+TEST(Votes, MeanShiftFindsTheStrongClusterNotTheMean) {
+  std::vector<CentreVote> votes;
+  for (int i = 0; i < 20; ++i) votes.push_back({Vec2d(50.0 + 0.1 * (i % 5), 40.0 - 0.1 * (i % 3)), 0.9});
+  for (int i = 0; i < 8; ++i) votes.push_back({Vec2d(90.0 + i, 10.0), 0.3});
+  const auto mode = meanShiftMode(votes, voteBandwidth(224));
+  ASSERT_TRUE(mode.has_value());
+  EXPECT_NEAR(mode->x(), 50.2, 0.05);  // mean of 50.0..50.4 in equal shares
+  EXPECT_NEAR(mode->y(), 40.0 - 0.1 * (0 * 7 + 1 * 7 + 2 * 6) / 20.0, 0.05);
+  EXPECT_FALSE(meanShiftMode({}, 4.0).has_value());
+  const auto top = strongestVotes(votes, 3);
+  ASSERT_EQ(top.size(), 3u);
+  EXPECT_EQ(top[0].confidence, 0.9);
 }
 
 }  // namespace

@@ -4,10 +4,12 @@
 //    ground-truth pose and (ADD) the same points / (ADD-S) the nearest points in the estimated pose.
 //  - AUC of the accuracy-threshold curve up to 0.1 m exactly as the YCB-Video toolbox's VOCap:
 //    errors above the limit count as failures, the integral is exact over the empirical step curve.
-//  - Segmentation confusion metrics (Csurka et al. 2013): gAcc, mAcc, IoU per class, mIoU, wIoU.
+//  - Segmentation confusion metrics (Csurka et al. 2013): gAcc, mAcc, IoU per class, mIoU, wIoU,
+//    and the BF (boundary F1) score of one class in one image.
 // Units: metres. Poses are camera-from-object (4x4 rigid). Thread safety: pure functions.
 #include <prolit/core/math.h>
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -47,5 +49,19 @@ class Confusion {
   int k_;
   std::vector<uint64_t> n_;
 };
+
+/// Contour pixels of a binary mask [y][x] (non-zero = inside): inside pixels with a 4-neighbour
+/// outside the mask. Pixels beyond the image border count as inside, so the border itself is not
+/// a contour (a mask cut by the image edge has no contour along the edge).
+std::vector<uint8_t> contourOf(const std::vector<uint8_t>& mask, int width, int height);
+
+/// BF score of one class in one image (Csurka et al. 2013, as MATLAB's bfscore): precision = the
+/// fraction of predicted contour pixels within `theta` px (Euclidean, between pixel centres) of a
+/// ground-truth contour pixel, recall the converse, BF = 2PR / (P + R). NaN when neither mask has
+/// a contour (the class is absent from both); 0 when only one has.
+double bfScore(const std::vector<uint8_t>& truthMask, const std::vector<uint8_t>& predictedMask, int width, int height, double theta);
+
+/// The BF distance threshold of spec 7.3: 0.75 % of the image diagonal.
+inline double bfThreshold(int width, int height) { return 0.0075 * std::hypot(double(width), double(height)); }
 
 }  // namespace prolit::lit

@@ -1,0 +1,79 @@
+#pragma once
+// A trained stage-1 model on disk and its inference (docs/estimator.md, "Model folder"):
+//   MODEL_DIR/model.pt    the network's parameters and BN buffers (torch archive)
+//   MODEL_DIR/model.json  the sidecar: architecture, front end, rig shape, input size, classes,
+//                         class weights, the weights' SHA-256, the training record
+// Loading checks the sidecar's fields and the weights' hash before torch reads a byte, so a
+// truncated or foreign file is a clear error naming it, never garbage output; an input whose rig
+// shape differs from the model's is refused by checkInput.
+// Thread safety: a LoadedModel is used by one thread at a time.
+#include <prolit/estimator/net/lit_network.h>
+#include <prolit/estimator/net/training_data.h>
+#include <prolit/estimator/votes.h>
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <filesystem>
+#include <string>
+
+namespace prolit::lit {
+
+namespace fs = std::filesystem;
+
+inline constexpr const char* kModelWeightsFile = "model.pt";
+inline constexpr const char* kModelSidecarFile = "model.json";
+
+struct ModelInfo {
+  NetworkConfig net;
+  int imageWidth = 224, imageHeight = 224;  ///< S of the offsets: the full image size trained on
+  std::array<float, kSegClasses> classWeights{1, 1, 1};
+  nlohmann::json training = nlohmann::json::object();  ///< datasets, seed, epochs, ... (free form)
+  std::string weightsSha256;                            ///< filled by saveModel / checked by loadModel
+  /// Throws prolit::Error naming `where` when a light field of rows x cols views cannot go into
+  /// this model.
+  void checkInput(int rows, int cols, const std::string& where) const;
+};
+
+struct LoadedModel {
+  ModelInfo info;
+  LitNetwork net{nullptr};
+};
+
+/// The parameters and buffers as bytes (a torch archive) and back; `where` names the source in
+/// errors (a shape or name mismatch, a truncated archive).
+std::string moduleBytes(torch::nn::Module& module);
+void loadModuleBytes(torch::nn::Module& module, const std::string& bytes, const std::string& where);
+
+/// Writes model.pt and model.json into `dir` (each atomically, weights first); sets the hash.
+void saveModel(const fs::path& dir, ModelInfo& info, LitNetwork& net);
+/// Reads and checks a model folder; the network is in eval mode on the CPU.
+LoadedModel loadModel(const fs::path& dir);
+
+/// "cpu" or "cuda" (or "cuda:N"); refuses cuda when this libtorch has none.
+torch::Device parseDevice(const std::string& name);
+
+/// The network's reading of one light field's centre view.
+struct Segmentation {
+  int width = 0, height = 0;
+  std::vector<uint8_t> labels;    ///< [y][x] argmax class (0 background, 1 transparent, 2 boundary)
+  std::vector<float> centres;     ///< [y][x][2] voted centre g = c + S * h (px)
+  std::vector<float> confidence;  ///< [y][x] b in (0, 1)
+  /// Votes of the pixels labelled transparent for which keep(x, y) is true.
+  template <typename Keep>
+  std::vector<CentreVote> votes(Keep keep) const {
+    std::vector<CentreVote> v;
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) {
+        const size_t i = size_t(y) * width + x;
+        if (labels[i] == kLabelTransparent && keep(x, y))
+          v.push_back({Vec2d(centres[2 * i], centres[2 * i + 1]), double(confidence[i])});
+      }
+    return v;
+  }
+};
+
+/// Runs the network on the whole light field (no crop, no augmentation).
+Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device = torch::kCPU);
+
+}  // namespace prolit::lit

@@ -1,0 +1,42 @@
+#pragma once
+// Scores of the stage-1 network against a frame's labels (estimator-spec 7.3): the confusion
+// metrics (gAcc, mAcc, IoU, mIoU, wIoU), the BF score per class and its mean over images (as
+// MATLAB's evaluateSemanticSegmentation: per image the mean over classes with a defined score,
+// then the mean over images), and the centre-point error: per labelled object the distance (px)
+// between its true 2D centre and the mean-shift mode of the top-100 votes of the pixels the network
+// labels transparent inside the object's true mask.
+// Thread safety: an accumulator is used by one thread.
+#include <prolit/estimator/metrics.h>
+#include <prolit/estimator/net/model.h>
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <vector>
+
+namespace prolit::lit {
+
+class SegmentationScores {
+ public:
+  void add(const Segmentation& predicted, const LightFieldExample& truth);
+  const Confusion& confusion() const { return confusion_; }
+  double meanBf() const;                   ///< NaN without images
+  double classBf(int c) const;             ///< NaN when no image defines it
+  const std::vector<double>& centreErrors() const { return centreErrors_; }
+  int64_t objects() const { return objects_; }
+  int64_t objectsWithoutVotes() const { return objectsWithoutVotes_; }
+  int64_t images() const { return int64_t(imageBf_.size()); }
+  /// gacc, macc, miou, wiou, iou/bf per class, mean_bf, centre error mean/median, counts.
+  nlohmann::json report() const;
+  /// A readable table of report().
+  std::string table() const;
+
+ private:
+  Confusion confusion_{kSegClasses};
+  std::vector<double> imageBf_;
+  std::array<std::vector<double>, kSegClasses> classBf_;
+  std::vector<double> centreErrors_;
+  int64_t objects_ = 0, objectsWithoutVotes_ = 0;
+};
+
+}  // namespace prolit::lit

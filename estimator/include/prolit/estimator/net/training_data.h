@@ -1,0 +1,76 @@
+#pragma once
+// Training examples of the stage-1 network, read from prolit frames through prolit::io, and the
+// light-field-consistent augmentation of estimator-spec 3.6: one crop for all views, photometric
+// jitter shared by all views, flips and a transpose that remap the view grid and the offset
+// targets together, never a per-view warp (that would break the EPI geometry).
+//
+// Targets (spec 3.2, prolit's labels): segmentation 0 background, 1 transparent, 2 boundary from
+// labels/<centre view>_segmentation.png; the centre g of a transparent pixel is the projected
+// bounding-box centre (centre_2d_per_view of the centre view) of the labelled object whose
+// instance id the pixel carries; pixels of unlisted instances get no centre target.
+// Units: pixels (OpenCV: integer u is the centre of pixel column u). Thread safety: plain data;
+// the functions share no state.
+#include <prolit/io/frame_record.h>
+
+#include <torch/torch.h>
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+namespace prolit::lit {
+
+inline constexpr int kSegClasses = 3;  ///< background, transparent, boundary (prolit's label values)
+inline constexpr uint8_t kLabelBackground = 0, kLabelTransparent = 1, kLabelBoundary = 2;
+
+/// One light field with its centre-view targets, kept as 8-bit pixels (a 5x5x224x224 example is
+/// 3.8 MB). Views are row-major (k = row * cols + col).
+struct LightFieldExample {
+  int rows = 0, cols = 0, width = 0, height = 0;
+  std::vector<uint8_t> rgb;          ///< [view][y][x][3]
+  std::vector<uint8_t> seg;          ///< [y][x] label; empty for an unlabelled input
+  std::vector<float> centre;         ///< [y][x][2] target centre g (px), NaN where there is none
+  int views() const { return rows * cols; }
+};
+
+/// Views of a frame folder (every view image) plus, when the centre view is labelled, its targets.
+/// Throws prolit::Error naming the file for a missing view, a wrong size or bad labels.
+LightFieldExample readExample(const io::FrameRecord& frame, bool withTargets = true);
+
+/// Pixel counts per segmentation class over examples.
+std::array<int64_t, kSegClasses> classCounts(const std::vector<const LightFieldExample*>& examples);
+
+/// Class weights of the cross-entropy (spec 3.3, the authors' rule): w_c = 1 / p_c with the
+/// boundary count replaced by background / 50; scaled to mean 1. Throws prolit::Error when there
+/// are no transparent pixels (nothing to learn).
+std::array<float, kSegClasses> classWeights(const std::array<int64_t, kSegClasses>& counts);
+
+/// One draw of the augmentation. `crop` is the side of the square crop (the whole image when it
+/// is 0 or at least the image size).
+struct Augmentation {
+  int cropX = 0, cropY = 0, cropWidth = 0, cropHeight = 0;
+  bool flipX = false, flipY = false, transpose = false;
+  std::array<float, 3> gain{1, 1, 1};  ///< per colour channel, the same for every view
+  float offset = 0.0f;                 ///< added after the gain (value / 255 units)
+
+  /// Draws crop position, flips, transpose (only for square rigs) and jitter.
+  static Augmentation draw(const LightFieldExample& ex, int crop, bool geometric, bool photometric, std::mt19937_64& rng);
+  /// The whole image, unchanged.
+  static Augmentation identity(const LightFieldExample& ex);
+};
+
+/// Network input [3, V, h, w] (value / 255 after jitter, clamped to [0, 1]) of one augmented
+/// example: output view (r, c) pixel (x, y) is source view/pixel after the inverse flips and the
+/// transpose (see the .cpp). A transpose swaps rows/cols and needs a square rig.
+torch::Tensor augmentedInput(const LightFieldExample& ex, const Augmentation& a);
+
+/// Targets of one augmented example: seg [h, w] int64, offset [2, h, w] float = (g - c) / S with
+/// S = (imageWidth, imageHeight) of the model, and mask [h, w] bool (transparent pixels with a
+/// centre target). Offsets are transformed with the pixels (flips negate, transpose swaps).
+struct Targets {
+  torch::Tensor seg, offset, mask;
+};
+Targets augmentedTargets(const LightFieldExample& ex, const Augmentation& a, int imageWidth, int imageHeight);
+
+}  // namespace prolit::lit

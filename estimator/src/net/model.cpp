@@ -1,0 +1,177 @@
+#include <prolit/estimator/net/model.h>
+
+#include <prolit/core/error.h>
+#include <prolit/core/sha256.h>
+#include <prolit/io/files.h>
+#include <prolit/version.h>
+
+#include <fmt/format.h>
+
+#include <sstream>
+
+namespace prolit::lit {
+
+using json = nlohmann::json;
+
+void ModelInfo::checkInput(int rows, int cols, const std::string& where) const {
+  if (rows != net.rigRows || cols != net.rigCols)
+    throw Error("", fmt::format("{}: the light field has {}x{} views ({}), the model was trained for {}x{} ({})", where, rows, cols,
+                            rows * cols, net.rigRows, net.rigCols, net.viewCount()));
+}
+
+std::string moduleBytes(torch::nn::Module& module) {
+  torch::serialize::OutputArchive archive;
+  module.save(archive);
+  std::ostringstream out;
+  archive.save_to(out);
+  return out.str();
+}
+
+void loadModuleBytes(torch::nn::Module& module, const std::string& bytes, const std::string& where) {
+  try {
+    // Module::load replaces each tensor with the archived one whatever its shape, so the shapes
+    // are compared with the module's own: weights of another architecture or rig are refused.
+    std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
+    for (const auto& p : module.named_parameters()) shapes.emplace_back(p.key(), p.value().sizes().vec());
+    for (const auto& b : module.named_buffers()) shapes.emplace_back(b.key(), b.value().sizes().vec());
+    torch::serialize::InputArchive archive;
+    archive.load_from(bytes.data(), bytes.size());
+    module.load(archive);
+    size_t i = 0;
+    for (const auto& p : module.named_parameters()) {
+      if (p.value().sizes().vec() != shapes[i].second)
+        throw Error(where, fmt::format("tensor {} has shape [{}], this network's is [{}] (weights of another architecture or rig)",
+                                       p.key(), fmt::join(p.value().sizes().vec(), ", "), fmt::join(shapes[i].second, ", ")));
+      ++i;
+    }
+    for (const auto& b : module.named_buffers()) {
+      if (b.value().sizes().vec() != shapes[i].second)
+        throw Error(where, fmt::format("buffer {} has shape [{}], this network's is [{}]", b.key(), fmt::join(b.value().sizes().vec(), ", "),
+                                       fmt::join(shapes[i].second, ", ")));
+      ++i;
+    }
+  } catch (const c10::Error& e) {
+    const std::string msg = e.what_without_backtrace();
+    throw Error("", fmt::format("{}: not a weights archive of this network ({})", where, msg.substr(0, msg.find('\n'))));
+  }
+}
+
+namespace {
+
+json sidecarJson(const ModelInfo& info, int64_t parameters) {
+  return {{"format", "prolit-lit-model"},
+          {"format_version", 1},
+          {"prolit_version", PROLIT_VERSION},
+          {"arch", info.net.arch},
+          {"front_end", info.net.frontEnd},
+          {"rig", {{"rows", info.net.rigRows}, {"cols", info.net.rigCols}}},
+          {"input", {{"width", info.imageWidth}, {"height", info.imageHeight}, {"layout", "[B, 3, rows*cols, H, W], uint8 / 255"}}},
+          {"classes", {"background", "transparent", "boundary"}},
+          {"offsets", "h = (g - c) / (width, height) of input"},
+          {"class_weights", info.classWeights},
+          {"weights", {{"file", kModelWeightsFile}, {"sha256", info.weightsSha256}, {"parameters", parameters}}},
+          {"training", info.training}};
+}
+
+// Strict reads of the sidecar: the error names the file and the key.
+template <typename T>
+T field(const json& j, const json::json_pointer& key, const fs::path& file) {
+  if (!j.contains(key)) throw Error("", fmt::format("{}: missing {}", file.string(), key.to_string()));
+  try {
+    return j.at(key).get<T>();
+  } catch (const json::exception&) {
+    throw Error("", fmt::format("{}: {} has the wrong type", file.string(), key.to_string()));
+  }
+}
+
+}  // namespace
+
+void saveModel(const fs::path& dir, ModelInfo& info, LitNetwork& net) {
+  const std::string bytes = moduleBytes(*net);
+  Sha256 h;
+  h.update(bytes);
+  info.weightsSha256 = h.hexDigest();
+  io::writeFileAtomic(dir / kModelWeightsFile, bytes);
+  io::writeFileAtomic(dir / kModelSidecarFile, sidecarJson(info, net->parameterCount()).dump(2) + "\n");
+}
+
+LoadedModel loadModel(const fs::path& dir) {
+  const fs::path sidecarPath = dir / kModelSidecarFile, weightsPath = dir / kModelWeightsFile;
+  if (!fs::is_directory(dir)) throw Error("", fmt::format("{}: not a model folder (expected {} and {})", dir.string(), kModelSidecarFile, kModelWeightsFile));
+  json j;
+  try {
+    j = json::parse(io::readFile(sidecarPath, 1 << 20));
+  } catch (const json::exception& e) {
+    throw Error("", fmt::format("{}: not valid JSON ({})", sidecarPath.string(), e.what()));
+  }
+  if (!j.is_object() || j.value("format", "") != "prolit-lit-model")
+    throw Error("", fmt::format("{}: not a prolit model sidecar (format is not \"prolit-lit-model\")", sidecarPath.string()));
+  if (field<int>(j, "/format_version"_json_pointer, sidecarPath) != 1)
+    throw Error("", fmt::format("{}: format_version {} is not supported (this prolit reads 1)", sidecarPath.string(), j["format_version"].dump()));
+  LoadedModel m;
+  ModelInfo& info = m.info;
+  info.net.arch = field<std::string>(j, "/arch"_json_pointer, sidecarPath);
+  info.net.frontEnd = field<std::string>(j, "/front_end"_json_pointer, sidecarPath);
+  info.net.rigRows = field<int>(j, "/rig/rows"_json_pointer, sidecarPath);
+  info.net.rigCols = field<int>(j, "/rig/cols"_json_pointer, sidecarPath);
+  info.net.check(sidecarPath.string());
+  info.imageWidth = field<int>(j, "/input/width"_json_pointer, sidecarPath);
+  info.imageHeight = field<int>(j, "/input/height"_json_pointer, sidecarPath);
+  if (info.imageWidth < 1 || info.imageHeight < 1 || info.imageWidth > 65536 || info.imageHeight > 65536)
+    throw Error("", fmt::format("{}: input size {}x{} is out of range", sidecarPath.string(), info.imageWidth, info.imageHeight));
+  info.classWeights = field<std::array<float, kSegClasses>>(j, "/class_weights"_json_pointer, sidecarPath);
+  info.weightsSha256 = field<std::string>(j, "/weights/sha256"_json_pointer, sidecarPath);
+  if (j.contains("training")) info.training = j["training"];
+  const std::string bytes = io::readFile(weightsPath, uint64_t(2) << 30);
+  Sha256 h;
+  h.update(bytes);
+  if (h.hexDigest() != info.weightsSha256)
+    throw Error("", fmt::format("{}: SHA-256 {} does not match the sidecar's {} (truncated, corrupted or from another model)",
+                            weightsPath.string(), h.hexDigest(), info.weightsSha256));
+  m.net = LitNetwork(info.net);
+  loadModuleBytes(*m.net, bytes, weightsPath.string());
+  m.net->eval();
+  return m;
+}
+
+torch::Device parseDevice(const std::string& name) {
+  torch::Device d = torch::kCPU;
+  try {
+    d = torch::Device(name);
+  } catch (const c10::Error&) {
+    throw Error("", fmt::format("--device '{}': expected cpu or cuda[:N]", name));
+  }
+  if (d.is_cuda() && !torch::cuda::is_available())
+    throw Error("", fmt::format("--device {}: this libtorch has no CUDA device (Debian's libtorch is CPU-only)", name));
+  if (!d.is_cpu() && !d.is_cuda()) throw Error("", fmt::format("--device '{}': expected cpu or cuda[:N]", name));
+  return d;
+}
+
+Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device) {
+  model.info.checkInput(ex.rows, ex.cols, "segment");
+  torch::NoGradGuard noGrad;
+  model.net->eval();
+  model.net->to(device);
+  const torch::Tensor input = augmentedInput(ex, Augmentation::identity(ex)).unsqueeze(0).to(device);
+  const NetworkOutput out = model.net->forward(input);
+  Segmentation s;
+  s.width = ex.width;
+  s.height = ex.height;
+  const torch::Tensor labels = out.seg[0].argmax(0).to(torch::kUInt8).cpu().contiguous();
+  const torch::Tensor offset = out.offset[0].cpu().contiguous();
+  const torch::Tensor conf = out.conf[0][0].cpu().contiguous();
+  const size_t n = size_t(ex.width) * ex.height;
+  s.labels.assign(labels.data_ptr<uint8_t>(), labels.data_ptr<uint8_t>() + n);
+  s.confidence.assign(conf.data_ptr<float>(), conf.data_ptr<float>() + n);
+  s.centres.resize(2 * n);
+  const float* h = offset.data_ptr<float>();
+  for (int y = 0; y < ex.height; ++y)
+    for (int x = 0; x < ex.width; ++x) {
+      const size_t i = size_t(y) * ex.width + x;
+      s.centres[2 * i] = float(x) + float(model.info.imageWidth) * h[i];
+      s.centres[2 * i + 1] = float(y) + float(model.info.imageHeight) * h[n + i];
+    }
+  return s;
+}
+
+}  // namespace prolit::lit

@@ -1,0 +1,337 @@
+// The stage-1 network (estimator-spec 2-3): the view grouping of the light-field filters, the
+// light-field-consistent augmentation, the losses, the model folder and training reproducibility.
+// Built and run with libtorch only (the Release build; Debian's libtorch has no sanitizer build).
+#include <prolit/core/error.h>
+#include <prolit/estimator/net/lit_network.h>
+#include <prolit/estimator/net/model.h>
+#include <prolit/estimator/net/seg_eval.h>
+#include <prolit/estimator/net/train.h>
+#include <prolit/generator/dataset.h>
+#include <prolit/io/files.h>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+
+namespace prolit::lit {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Slices of a [1, F, D, H, W] bank output that differ from the bank's output for a zero input
+// (the banks have no bias, so a zero input gives zero).
+std::vector<int> activeSlices(const torch::Tensor& t) {
+  std::vector<int> r;
+  for (int d = 0; d < t.size(2); ++d)
+    if (t.select(2, d).abs().max().item<float>() > 0) r.push_back(d);
+  return r;
+}
+
+TEST(FrontEnd, EachViewReachesExactlyItsRowInSepiAndItsColumnInTepi) {
+  torch::manual_seed(3);
+  for (auto [rows, cols] : {std::pair{5, 5}, std::pair{3, 4}}) {
+    NetworkConfig c;
+    c.arch = "lit-xs";
+    c.rigRows = rows;
+    c.rigCols = cols;
+    LightFieldFrontEnd fe(c);
+    torch::NoGradGuard g;
+    for (int k = 0; k < rows * cols; ++k) {
+      torch::Tensor x = torch::zeros({1, 3, rows * cols, 8, 8});
+      x.select(2, k).copy_(torch::rand({1, 3, 8, 8}) + 0.1);
+      const FilterBankOutputs b = fe->filterBanks(x);
+      ASSERT_EQ(b.af.size(2), 1);
+      ASSERT_EQ(b.sepi.size(2), rows);  // one output slice per angular row
+      ASSERT_EQ(b.tepi.size(2), cols);  // one per angular column (dilation = cols)
+      EXPECT_EQ(activeSlices(b.af), std::vector<int>{0});
+      EXPECT_EQ(activeSlices(b.sepi), std::vector<int>{k / cols}) << rows << "x" << cols << " view " << k;
+      EXPECT_EQ(activeSlices(b.tepi), std::vector<int>{k % cols}) << rows << "x" << cols << " view " << k;
+    }
+    // Fused width: AF + sEPI * rows + tEPI * cols (LIT-XS: 8 + 4 rows + 4 cols).
+    EXPECT_EQ(fe->outChannels(), 8 + 4 * rows + 4 * cols);
+  }
+}
+
+TEST(FrontEnd, TwoDUsesOnlyTheCentreView) {
+  NetworkConfig c;
+  c.arch = "lit-xs";
+  c.frontEnd = "2d";
+  LightFieldFrontEnd fe(c);
+  torch::Tensor x = torch::rand({1, 3, 25, 8, 8});
+  EXPECT_TRUE(torch::equal(fe->forward(x), x.select(2, 12)));
+}
+
+TEST(Network, ShapesAndRefusedInputs) {
+  torch::manual_seed(1);
+  for (const char* fe : {"lf", "af", "2d"}) {
+    NetworkConfig c;
+    c.arch = "lit-xs";
+    c.frontEnd = fe;
+    LitNetwork net(c);
+    net->eval();
+    torch::NoGradGuard g;
+    const NetworkOutput o = net->forward(torch::rand({2, 3, 25, 37, 45}));  // odd sizes unpool back exactly
+    EXPECT_EQ(o.seg.sizes().vec(), (std::vector<int64_t>{2, 3, 37, 45})) << fe;
+    EXPECT_EQ(o.offset.sizes().vec(), (std::vector<int64_t>{2, 2, 37, 45}));
+    EXPECT_EQ(o.conf.sizes().vec(), (std::vector<int64_t>{2, 1, 37, 45}));
+    EXPECT_GT(o.conf.min().item<float>(), 0.0f);
+    EXPECT_LT(o.conf.max().item<float>(), 1.0f);
+    EXPECT_THROW(net->forward(torch::rand({1, 3, 24, 32, 32})), Error);  // 24 views for a 5x5 model
+  }
+  NetworkConfig bad;
+  bad.arch = "vgg";
+  EXPECT_THROW(bad.check("test"), Error);
+  bad.arch = "lit-s";
+  bad.frontEnd = "epi";
+  EXPECT_THROW(bad.check("test"), Error);
+  // LIT-S has the spec's ~1.8 M parameters (spec 3.6 table).
+  NetworkConfig s;
+  LitNetwork litS(s);
+  EXPECT_GT(litS->parameterCount(), 1'500'000);
+  EXPECT_LT(litS->parameterCount(), 2'100'000);
+}
+
+// A synthetic Lambertian plane with disparity d px per view step: view (r, c) sees the texture
+// shifted by -d * (c - 2) in x and -d * (r - 2) in y (the rig's sign: +1 col moves a point by -d).
+LightFieldExample texturedPlane(int size, int d) {
+  LightFieldExample ex;
+  ex.rows = ex.cols = 5;
+  ex.width = ex.height = size;
+  ex.rgb.resize(size_t(size) * size * 3 * 25);
+  auto texture = [](int x, int y) { return uint8_t((x * 37 + y * 91 + (x * y) % 13 * 17) % 251); };
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c)
+      for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+          const uint8_t v = texture(x + d * (c - 2) + 40, y + d * (r - 2) + 40);
+          for (int ch = 0; ch < 3; ++ch) ex.rgb[((size_t(r * 5 + c) * size + y) * size + x) * 3 + ch] = uint8_t(v + 50 * ch);
+        }
+  return ex;
+}
+
+// The integer shift s in [-4, 4] for which view b(x) best matches view a(x + s) along `axis`
+// (3 = x, 2 = y) of a [3, V, H, W] tensor.
+int bestShift(const torch::Tensor& t, int a, int b, int axis) {
+  int best = 0;
+  double bestCost = 1e300;
+  const int64_t n = t.size(axis);
+  for (int s = -4; s <= 4; ++s) {
+    const torch::Tensor va = t.select(1, a).narrow(axis - 1, 4 + s, n - 8), vb = t.select(1, b).narrow(axis - 1, 4, n - 8);
+    const double cost = (va - vb).pow(2).mean().item<double>();
+    if (cost < bestCost) {
+      bestCost = cost;
+      best = s;
+    }
+  }
+  return best;
+}
+
+TEST(Augmentation, FlipsAndTransposeRemapTheViewGridSoEpiSlopesKeepTheirSign) {
+  const LightFieldExample ex = texturedPlane(40, 2);
+  const torch::Tensor plain = augmentedInput(ex, Augmentation::identity(ex));
+  // In the original, the next column's view is the centre view shifted by the disparity.
+  const int dx = bestShift(plain, 12, 13, 3), dy = bestShift(plain, 12, 17, 2);
+  ASSERT_EQ(dx, 2);
+  ASSERT_EQ(dy, 2);
+  for (int mode = 1; mode < 8; ++mode) {
+    Augmentation a = Augmentation::identity(ex);
+    a.flipX = mode & 1;
+    a.flipY = mode & 2;
+    a.transpose = mode & 4;
+    const torch::Tensor t = augmentedInput(ex, a);
+    EXPECT_EQ(bestShift(t, 12, 13, 3), dx) << "mode " << mode;
+    EXPECT_EQ(bestShift(t, 12, 17, 2), dy) << "mode " << mode;
+  }
+  // The check can fail: flipping the pixels without remapping the views reverses the slope.
+  const torch::Tensor wrong = plain.flip({3});
+  EXPECT_EQ(bestShift(wrong, 12, 13, 3), -dx);
+}
+
+TEST(Augmentation, CentreTargetsMoveWithThePixels) {
+  LightFieldExample ex = texturedPlane(40, 0);
+  ex.seg.assign(40 * 40, 0);
+  ex.centre.assign(40 * 40 * 2, std::nanf(""));
+  const Vec2d g(17.25, 9.5);  // the object's true centre (source image px)
+  for (int y = 5; y < 15; ++y)
+    for (int x = 12; x < 22; ++x) {
+      ex.seg[size_t(y * 40 + x)] = kLabelTransparent;
+      ex.centre[size_t(y * 40 + x) * 2] = float(g.x());
+      ex.centre[size_t(y * 40 + x) * 2 + 1] = float(g.y());
+    }
+  for (int mode = 0; mode < 8; ++mode) {
+    Augmentation a = Augmentation::identity(ex);
+    a.cropX = 3;
+    a.cropY = 1;
+    a.cropWidth = a.cropHeight = 32;
+    a.flipX = mode & 1;
+    a.flipY = mode & 2;
+    a.transpose = mode & 4;
+    const Targets t = augmentedTargets(ex, a, 40, 40);
+    // Where the true centre lands in the output: crop, transpose, then flips.
+    double ox = g.x() - a.cropX, oy = g.y() - a.cropY;
+    if (a.transpose) std::swap(ox, oy);
+    if (a.flipX) ox = 31 - ox;
+    if (a.flipY) oy = 31 - oy;
+    int masked = 0;
+    for (int y = 0; y < 32; ++y)
+      for (int x = 0; x < 32; ++x) {
+        if (!t.mask[y][x].item<bool>()) continue;
+        ++masked;
+        EXPECT_NEAR(x + 40 * t.offset[0][y][x].item<float>(), ox, 1e-4) << mode;
+        EXPECT_NEAR(y + 40 * t.offset[1][y][x].item<float>(), oy, 1e-4) << mode;
+        EXPECT_EQ(t.seg[y][x].item<int64_t>(), kLabelTransparent);
+      }
+    EXPECT_EQ(masked, 100) << mode;
+  }
+}
+
+TEST(Loss, MatchesTheSpecFormulasOnAHandCase) {
+  // One image of 1x2 pixels: pixel 0 masked with offset error (0.1, -0.2), pixel 1 unmasked.
+  NetworkOutput out;
+  out.seg = torch::tensor({0.0f, 0.0f, 2.0f, 0.0f, 0.0f, 0.0f}).reshape({1, 3, 1, 2});
+  out.offset = torch::tensor({0.1f, 5.0f, -0.2f, 5.0f}).reshape({1, 2, 1, 2});
+  out.conf = torch::tensor({0.5f, 0.9f}).reshape({1, 1, 1, 2});
+  Targets t;
+  t.seg = torch::tensor({int64_t(1), int64_t(0)}).reshape({1, 1, 2});
+  t.offset = torch::zeros({1, 2, 1, 2});
+  t.mask = torch::tensor({true, false}).reshape({1, 1, 2});
+  LossWeights w;
+  const LossTerms l = litLoss(out, t, w);
+  // CE: pixel 0 logits (0, 2, 0) true class 1 -> -log(e^2 / (2 + e^2)); pixel 1 logits (0, 0, 0)
+  // true class 0 -> log 3; equal weights: the mean.
+  const double ce = 0.5 * (-std::log(std::exp(2.0) / (2 + std::exp(2.0))) + std::log(3.0));
+  EXPECT_NEAR(l.seg.item<double>(), ce, 1e-6);
+  EXPECT_NEAR(l.pos.item<double>(), (0.1 + 0.2) / 2, 1e-6);
+  EXPECT_NEAR(l.conf.item<double>(), std::abs(0.5 - std::exp(-std::hypot(0.1, 0.2))), 1e-6);
+  EXPECT_NEAR(l.total.item<double>(), ce + 8 * 0.15 + 2 * std::abs(0.5 - std::exp(-std::hypot(0.1, 0.2))), 1e-5);
+}
+
+TEST(ClassWeights, AuthorsRuleAndNoTransparentPixels) {
+  const auto w = classWeights({9000, 900, 100});
+  // boundary count := background / 50 = 180; w_c = total / n_c, total = 9000 + 900 + 180.
+  EXPECT_NEAR(w[2] / w[0], 50.0, 1e-4);
+  EXPECT_NEAR(w[1] / w[0], 10.0, 1e-4);
+  EXPECT_NEAR((w[0] + w[1] + w[2]) / 3, 1.0, 1e-5);
+  EXPECT_THROW(classWeights({1000, 0, 0}), Error);
+}
+
+class NetworkOnFrames : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / ("prolit_network_test_" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    GenerateOptions o;
+    o.scenarioPath = std::string(PROLIT_SOURCE_DIR) + "/tests/generator/data/small.json";
+    o.out = (root_ / "ds").string();
+    o.frames = 4;
+    o.seed = 21;
+    generateDataset(o);
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static TrainOptions options(const std::string& name) {
+    TrainOptions t;
+    t.datasets = {root_ / "ds"};
+    t.out = root_ / name;
+    t.net.arch = "lit-xs";
+    t.epochs = 2;
+    t.batch = 2;
+    t.crop = 32;
+    t.valFraction = 0.25;
+    t.threads = 1;
+    t.seed = 5;
+    t.quiet = true;
+    return t;
+  }
+  static fs::path root_;
+};
+fs::path NetworkOnFrames::root_;
+
+std::string bytesOf(const fs::path& p) { return io::readFile(p); }
+
+TEST_F(NetworkOnFrames, TrainingIsReproducibleAndResumeContinuesExactly) {
+  trainModel(options("a"));
+  trainModel(options("b"));
+  EXPECT_EQ(bytesOf(root_ / "a" / "model.pt"), bytesOf(root_ / "b" / "model.pt"));
+  TrainOptions c = options("c");
+  c.stopAfterEpochs = 1;
+  EXPECT_EQ(trainModel(c).size(), 1u);
+  c.stopAfterEpochs = 0;
+  c.resume = true;
+  EXPECT_EQ(trainModel(c).size(), 2u);
+  EXPECT_EQ(bytesOf(root_ / "a" / "model.pt"), bytesOf(root_ / "c" / "model.pt"));
+  // Another seed gives other weights; resuming with other options is refused.
+  TrainOptions d = options("d");
+  d.seed = 6;
+  trainModel(d);
+  EXPECT_NE(bytesOf(root_ / "a" / "model.pt"), bytesOf(root_ / "d" / "model.pt"));
+  TrainOptions e = options("c");
+  e.resume = true;
+  e.crop = 16;
+  EXPECT_THROW(trainModel(e), Error);
+  // An existing folder, or one inside the dataset, is refused before anything is written.
+  EXPECT_THROW(trainModel(options("a")), Error);
+  TrainOptions inside = options("ds/model");
+  EXPECT_THROW(trainModel(inside), Error);
+  EXPECT_FALSE(fs::exists(root_ / "ds" / "model"));
+}
+
+TEST_F(NetworkOnFrames, ModelFolderRoundTripAndBadFiles) {
+  trainModel(options("m"));
+  const fs::path m = root_ / "m";
+  LoadedModel a = loadModel(m), b = loadModel(m);
+  const LightFieldExample ex = readExample(io::readFrameRecord(root_ / "ds" / "frames" / "000000"));
+  const Segmentation sa = segment(a, ex), sb = segment(b, ex);
+  EXPECT_EQ(sa.labels, sb.labels);
+  EXPECT_EQ(sa.centres, sb.centres);
+  EXPECT_EQ(a.info.net.arch, "lit-xs");
+  EXPECT_EQ(a.info.imageWidth, 48);
+  // A 3x3 light field into a 5x5 model.
+  EXPECT_THROW(a.info.checkInput(3, 3, "x"), Error);
+  LightFieldExample small = ex;
+  small.rows = small.cols = 3;
+  small.rgb.resize(small.rgb.size() * 9 / 25);
+  EXPECT_THROW(segment(a, small), Error);
+  // Truncated weights: the hash check names the file.
+  const fs::path t = root_ / "truncated";
+  fs::create_directories(t);
+  fs::copy_file(m / "model.json", t / "model.json");
+  const std::string w = bytesOf(m / "model.pt");
+  std::ofstream(t / "model.pt", std::ios::binary) << w.substr(0, w.size() / 2);
+  try {
+    loadModel(t);
+    ADD_FAILURE() << "truncated weights loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("model.pt"), std::string::npos) << e.what();
+  }
+  // A sidecar that claims another architecture for these weights: torch refuses the shapes.
+  const fs::path other = root_ / "other";
+  fs::create_directories(other);
+  fs::copy_file(m / "model.pt", other / "model.pt");
+  auto j = nlohmann::json::parse(bytesOf(m / "model.json"));
+  j["arch"] = "lit-s";
+  std::ofstream(other / "model.json") << j.dump();
+  EXPECT_THROW(loadModel(other), Error);
+  j["arch"] = "lit-xs";
+  j["rig"]["rows"] = 3;
+  std::ofstream(other / "model.json", std::ios::trunc) << j.dump();
+  EXPECT_THROW(loadModel(other), Error);
+  // Not a model folder at all.
+  EXPECT_THROW(loadModel(root_ / "ds"), Error);
+}
+
+TEST_F(NetworkOnFrames, EpochRecordsAndFilesOfTheModelFolder) {
+  TrainOptions o = options("f");
+  const auto h = trainModel(o);
+  ASSERT_EQ(h.size(), 2u);
+  EXPECT_TRUE(std::isfinite(h[1].loss));
+  EXPECT_TRUE(std::isfinite(h[1].valMiou));
+  for (const char* f : {"model.pt", "model.json", "train.csv", "train.png", "train.json", "checkpoint/state.json"})
+    EXPECT_TRUE(fs::is_regular_file(root_ / "f" / f)) << f;
+  const std::string csv = bytesOf(root_ / "f" / "train.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
+}
+
+}  // namespace
+}  // namespace prolit::lit

@@ -1,0 +1,280 @@
+// `prolit train`, `prolit segment` and `prolit eval-seg`: the LIT stage-1 network (docs/estimator.md).
+// Built with libtorch (PROLIT_WITH_TORCH); without it the commands exist and say so.
+#include "commands.h"
+
+#include <prolit/core/error.h>
+
+#ifdef PROLIT_WITH_TORCH
+#include <prolit/estimator/net/model.h>
+#include <prolit/estimator/net/seg_eval.h>
+#include <prolit/estimator/net/train.h>
+#include <prolit/io/files.h>
+#include <prolit/io/frame_record.h>
+#include <prolit/io/image_io.h>
+#include <prolit/io/output_folder.h>
+#include <prolit/version.h>
+
+#include <fmt/format.h>
+
+#include <map>
+#include <regex>
+#endif
+
+#include <memory>
+
+namespace prolit::cli {
+
+#ifdef PROLIT_WITH_TORCH
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+// One light field to segment: a prolit frame, or a folder of sub-aperture images.
+struct SegmentInput {
+  std::string name;  // output sub-folder ("" for a single input)
+  fs::path dir;
+  bool isFrame = true;
+};
+
+// A plain folder of sub-aperture images: view_r{row}_c{col}.png (0-based, prolit's names) or
+// Sub{i}_{j}.png (1-based, i the row, as decoded Lytro light fields); a full grid is required.
+lit::LightFieldExample readSubApertureFolder(const fs::path& dir) {
+  const std::regex prolitName(R"(view_r(\d{1,2})_c(\d{1,2})\.png)"), lytroName(R"(Sub(\d{1,2})_(\d{1,2})\.png)");
+  std::map<std::pair<int, int>, fs::path> views;
+  int rows = 0, cols = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    std::smatch m;
+    int r = -1, c = -1;
+    if (std::regex_match(n, m, prolitName)) {
+      r = std::stoi(m[1]);
+      c = std::stoi(m[2]);
+    } else if (std::regex_match(n, m, lytroName)) {
+      r = std::stoi(m[1]) - 1;
+      c = std::stoi(m[2]) - 1;
+      if (r < 0 || c < 0) fail(e.path().string(), "Sub{{i}}_{{j}} names are 1-based");
+    } else {
+      continue;
+    }
+    if (views.count({r, c})) fail(e.path().string(), "view ({}, {}) appears twice (both naming schemes?)", r, c);
+    views[{r, c}] = e.path();
+    rows = std::max(rows, r + 1);
+    cols = std::max(cols, c + 1);
+  }
+  if (views.empty()) fail(dir.string(), "no sub-aperture images (view_r{{row}}_c{{col}}.png or Sub{{i}}_{{j}}.png)");
+  if (int(views.size()) != rows * cols)
+    fail(dir.string(), "{} sub-aperture images do not fill a {}x{} grid", views.size(), rows, cols);
+  lit::LightFieldExample ex;
+  ex.rows = rows;
+  ex.cols = cols;
+  for (const auto& [rc, path] : views) {
+    const io::Image<uint8_t> img = io::readImage<uint8_t>(path, 3);
+    if (ex.width == 0) {
+      ex.width = img.width;
+      ex.height = img.height;
+      ex.rgb.resize(size_t(ex.width) * ex.height * 3 * size_t(rows * cols));
+    }
+    if (img.width != ex.width || img.height != ex.height)
+      fail(path.string(), "is {}x{}, the other views {}x{}", img.width, img.height, ex.width, ex.height);
+    const size_t k = size_t(rc.first * cols + rc.second);
+    std::copy(img.pixels.begin(), img.pixels.end(), ex.rgb.begin() + ptrdiff_t(k * img.pixels.size()));
+  }
+  return ex;
+}
+
+std::vector<SegmentInput> segmentInputs(const fs::path& in) {
+  if (fs::exists(in / "dataset.json")) {
+    const io::DatasetRecord ds = io::readDatasetRecord(in);
+    std::vector<SegmentInput> r;
+    for (int64_t k : ds.frames) r.push_back({"frames/" + io::frameFolderName(k), ds.frameDir(k), true});
+    return r;
+  }
+  if (fs::exists(in / "frame.json")) return {{"", in, true}};
+  return {{"", in, false}};
+}
+
+// The centre view with transparent pixels tinted green, boundary red, and the strongest 100 votes
+// as yellow dots.
+std::vector<uint8_t> overlay(const lit::LightFieldExample& ex, const lit::Segmentation& s) {
+  const int centre = (ex.rows / 2) * ex.cols + ex.cols / 2;
+  const size_t n = size_t(ex.width) * ex.height;
+  std::vector<uint8_t> px(ex.rgb.begin() + ptrdiff_t(3 * n * size_t(centre)), ex.rgb.begin() + ptrdiff_t(3 * n * size_t(centre + 1)));
+  for (size_t i = 0; i < n; ++i) {
+    if (s.labels[i] == lit::kLabelTransparent) {
+      px[3 * i] = uint8_t(px[3 * i] / 2);
+      px[3 * i + 1] = uint8_t(px[3 * i + 1] / 2 + 127);
+      px[3 * i + 2] = uint8_t(px[3 * i + 2] / 2);
+    } else if (s.labels[i] == lit::kLabelBoundary) {
+      px[3 * i] = 255;
+      px[3 * i + 1] = uint8_t(px[3 * i + 1] / 3);
+      px[3 * i + 2] = uint8_t(px[3 * i + 2] / 3);
+    }
+  }
+  for (const lit::CentreVote& v : lit::strongestVotes(s.votes([](int, int) { return true; }), 100)) {
+    const int x = int(std::lround(v.centre.x())), y = int(std::lround(v.centre.y()));
+    if (x < 0 || y < 0 || x >= ex.width || y >= ex.height) continue;
+    const size_t i = size_t(y) * ex.width + x;
+    px[3 * i] = 255;
+    px[3 * i + 1] = 255;
+    px[3 * i + 2] = 0;
+  }
+  return px;
+}
+
+struct SegmentCommand {
+  std::string input, model, out, device = "cpu";
+  int threads = 0;
+  bool overwrite = false;
+  void run() {
+    if (threads > 0) torch::set_num_threads(threads);
+    lit::LoadedModel m = lit::loadModel(model);
+    const torch::Device dev = lit::parseDevice(device);
+    const auto inputs = segmentInputs(input);
+    io::OutputFolder folder(out, overwrite, {fs::path(input), fs::path(model)}, "segment.json");
+    json frames = json::array();
+    for (const SegmentInput& in : inputs) {
+      lit::LightFieldExample ex;
+      if (in.isFrame) {
+        const io::FrameRecord rec = io::readFrameRecord(in.dir);
+        m.info.checkInput(rec.rig.spec().rows, rec.rig.spec().cols, in.dir.string());
+        ex = lit::readExample(rec, false);
+      } else {
+        ex = readSubApertureFolder(in.dir);
+        m.info.checkInput(ex.rows, ex.cols, in.dir.string());
+      }
+      const lit::Segmentation s = lit::segment(m, ex, dev);
+      const fs::path dir = folder.staging() / in.name;
+      fs::create_directories(dir);
+      io::writeImage(dir / "segmentation.png", s.width, s.height, 1, s.labels.data());
+      std::vector<float> votes(size_t(s.width) * s.height * 3);
+      for (size_t i = 0; i < s.labels.size(); ++i) {
+        votes[3 * i] = s.centres[2 * i];
+        votes[3 * i + 1] = s.centres[2 * i + 1];
+        votes[3 * i + 2] = s.confidence[i];
+      }
+      io::writeImage(dir / "centre_votes.exr", s.width, s.height, 3, votes.data());
+      const std::vector<uint8_t> ov = overlay(ex, s);
+      io::writeImage(dir / "overlay.png", s.width, s.height, 3, ov.data());
+      int64_t transparent = 0;
+      for (uint8_t l : s.labels) transparent += l == lit::kLabelTransparent;
+      frames.push_back({{"input", in.dir.string()}, {"output", in.name.empty() ? "." : in.name}, {"transparent_pixels", transparent}});
+      fmt::print(stderr, "segment: {} ({} transparent pixels)\n", in.dir.string(), transparent);
+    }
+    const json doc = {{"format", "prolit-segmentation"}, {"prolit_version", PROLIT_VERSION}, {"model", model},
+                      {"files", {{"segmentation.png", "uint8 per pixel: 0 background, 1 transparent, 2 boundary (centre view)"},
+                                 {"centre_votes.exr", "float RGB: voted centre x, y (px, OpenCV) and confidence; meaningful where segmentation is 1"},
+                                 {"overlay.png", "centre view, transparent green, boundary red, strongest 100 votes yellow"}}},
+                      {"frames", frames}};
+    io::writeFileAtomic(folder.staging() / "segment.json", doc.dump(2) + "\n");
+    folder.commit();
+    fmt::print("segmentation: {}\n", folder.target().string());
+  }
+};
+
+struct EvalSegCommand {
+  std::string dataset, model, out, device = "cpu";
+  int threads = 0;
+  bool overwrite = false;
+  void run() {
+    if (threads > 0) torch::set_num_threads(threads);
+    lit::LoadedModel m = lit::loadModel(model);
+    const torch::Device dev = lit::parseDevice(device);
+    const io::DatasetRecord ds = io::readDatasetRecord(dataset);
+    fs::path target;
+    if (!out.empty()) {
+      target = out;
+      if (fs::exists(target) && !overwrite) fail(out, "already exists (use --overwrite to replace it)");
+      if (fs::exists(target) && !fs::is_regular_file(target)) fail(out, "is not a regular file");
+    }
+    lit::SegmentationScores scores;
+    for (int64_t k : ds.frames) {
+      const io::FrameRecord rec = io::readFrameRecord(ds.frameDir(k));
+      m.info.checkInput(rec.rig.spec().rows, rec.rig.spec().cols, rec.dir.string());
+      const lit::LightFieldExample ex = lit::readExample(rec, true);
+      scores.add(lit::segment(m, ex, dev), ex);
+    }
+    json report = scores.report();
+    report["format"] = "prolit-segmentation-report";
+    report["prolit_version"] = PROLIT_VERSION;
+    report["dataset"] = dataset;
+    report["model"] = model;
+    fmt::print("{}", scores.table());
+    if (!target.empty()) {
+      io::writeFileAtomic(target, report.dump(2) + "\n");
+      fmt::print("report: {}\n", target.string());
+    }
+  }
+};
+
+}  // namespace
+
+void registerNetwork(CLI::App& app) {
+  auto tr = std::make_shared<lit::TrainOptions>();
+  auto datasets = std::make_shared<std::vector<std::string>>();
+  auto outDir = std::make_shared<std::string>();
+  CLI::App* t = app.add_subcommand("train", "Train the LIT stage-1 network on prolit datasets (docs/estimator.md).");
+  t->add_option("datasets", *datasets, "one or more prolit datasets")->required()->check(CLI::ExistingDirectory);
+  t->add_option("--out", *outDir, "model folder to create (model.pt, model.json, train.csv, train.png, checkpoint/)")->required();
+  t->add_option("--arch", tr->net.arch, "lit-s (CPU variant), lit (SegNet-VGG16 as the paper), lit-xs (half of lit-s)")
+      ->check(CLI::IsMember({"lit-s", "lit", "lit-xs"}))->capture_default_str();
+  t->add_option("--frontend", tr->net.frontEnd, "lf (AF + sEPI + tEPI), af (angular filter only), 2d (centre view only)")
+      ->check(CLI::IsMember({"lf", "af", "2d"}))->capture_default_str();
+  t->add_option("--epochs", tr->epochs, "epochs")->check(CLI::Range(1, 100000))->capture_default_str();
+  t->add_option("--batch", tr->batch, "light fields per step")->check(CLI::Range(1, 4096))->capture_default_str();
+  t->add_option("--crop", tr->crop, "square training crop in px, the same for all views (0 = whole images)")->check(CLI::Range(0, 65536))->capture_default_str();
+  t->add_option("--val-fraction", tr->valFraction, "fraction of frames held out for the per-epoch validation")->check(CLI::Range(0.0, 0.99))->capture_default_str();
+  t->add_option("--max-frames", tr->maxFrames, "use only the first N frames of the datasets (0 = all; learning curves)")->check(CLI::Range(int64_t(0), int64_t(1) << 40))->capture_default_str();
+  t->add_option("--threads", tr->threads, "torch threads (0 = torch's default); bit-identical weights need the same count")->check(CLI::Range(0, 1024))->capture_default_str();
+  t->add_option("--seed", tr->seed, "seed of the initial weights, split, order and augmentation")->capture_default_str();
+  t->add_option("--lr", tr->learningRate, "initial Adam learning rate (cosine decay to --final-lr)")->check(CLI::PositiveNumber)->capture_default_str();
+  t->add_option("--final-lr", tr->finalLearningRate, "learning rate at the last step")->check(CLI::NonNegativeNumber)->capture_default_str();
+  t->add_flag("!--no-augment", tr->augment, "no flips, transpose or photometric jitter (crops stay)");
+  t->add_option("--cache-mb", tr->cacheMegabytes, "decoded light fields kept in memory (MB); the rest are re-read")->check(CLI::Range(int64_t(0), int64_t(1) << 30))->capture_default_str();
+  t->add_option("--device", tr->device, "cpu, or cuda[:N] with a CUDA build of libtorch")->capture_default_str();
+  t->add_option("--stop-after", tr->stopAfterEpochs, "end this run after N epochs (checkpointed; continue with --resume), to fit time slots")
+      ->check(CLI::Range(0, 100000));
+  t->add_flag("--resume", tr->resume, "continue the training in --out from its last checkpoint (same options and data)");
+  t->callback([tr, datasets, outDir] {
+    tr->datasets.assign(datasets->begin(), datasets->end());
+    tr->out = *outDir;
+    const auto history = lit::trainModel(*tr);
+    fmt::print("model: {} ({} epochs)\n", tr->out.string(), history.empty() ? 0 : history.back().epoch);
+  });
+
+  auto sg = std::make_shared<SegmentCommand>();
+  CLI::App* s = app.add_subcommand("segment", "Run a trained stage-1 model: segmentation, centre votes, overlay.");
+  s->add_option("input", sg->input, "a prolit frame folder, a dataset, or a folder of sub-aperture images")->required()->check(CLI::ExistingDirectory);
+  s->add_option("--model", sg->model, "model folder of `prolit train`")->required()->check(CLI::ExistingDirectory);
+  s->add_option("--out", sg->out, "output folder")->required();
+  s->add_flag("--overwrite", sg->overwrite, "replace an existing segmentation folder (one holding segment.json)");
+  s->add_option("--device", sg->device, "cpu or cuda[:N]")->capture_default_str();
+  s->add_option("--threads", sg->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
+  s->callback([sg] { sg->run(); });
+
+  auto es = std::make_shared<EvalSegCommand>();
+  CLI::App* e = app.add_subcommand("eval-seg", "Segmentation metrics of a stage-1 model on a dataset (gAcc, mAcc, mIoU, wIoU, BF, centre error).");
+  e->add_option("dataset", es->dataset, "prolit dataset with labels")->required()->check(CLI::ExistingDirectory);
+  e->add_option("--model", es->model, "model folder of `prolit train`")->required()->check(CLI::ExistingDirectory);
+  e->add_option("--out", es->out, "write the report JSON here");
+  e->add_flag("--overwrite", es->overwrite, "replace an existing report file");
+  e->add_option("--device", es->device, "cpu or cuda[:N]")->capture_default_str();
+  e->add_option("--threads", es->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
+  e->callback([es] { es->run(); });
+}
+
+#else
+
+void registerNetwork(CLI::App& app) {
+  for (const char* name : {"train", "segment", "eval-seg"}) {
+    CLI::App* c = app.add_subcommand(name, "LIT stage-1 network (not in this build: configure with -DPROLIT_WITH_TORCH=ON and libtorch)");
+    c->allow_extras();
+    c->callback([name] {
+      fail(name, "this prolit was built without libtorch (PROLIT_WITH_TORCH=OFF): the stage-1 network is not available");
+    });
+  }
+}
+
+#endif
+
+}  // namespace prolit::cli
