@@ -17,3 +17,8 @@ add_test(NAME cli.hostile_input_is_refused_and_nothing_outside_is_touched
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_abuse.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.estimate_and_eval_baseline_check
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_eval.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
+if(PROLIT_WITH_TORCH)
+  add_test(NAME cli.train_segment_eval_seg
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_network.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.train_segment_eval_seg PROPERTIES LABELS torch)
+endif()

@@ -149,7 +149,12 @@ std::vector<uint8_t> contourOf(const std::vector<uint8_t>& mask, int width, int 
   auto in = [&](int x, int y) { return x < 0 || y < 0 || x >= width || y >= height || mask[size_t(y) * width + x] != 0; };
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x)
-      if (mask[size_t(y) * width + x] && !(in(x - 1, y) && in(x + 1, y) && in(x, y - 1) && in(x, y + 1))) c[size_t(y) * width + x] = 1;
+      if (mask[size_t(y) * width + x]) {
+        bool interior = true;  // survives a 3x3 erosion
+        for (int dy = -1; dy <= 1 && interior; ++dy)
+          for (int dx = -1; dx <= 1 && interior; ++dx) interior = in(x + dx, y + dy);
+        if (!interior) c[size_t(y) * width + x] = 1;
+      }
   return c;
 }
 

@@ -145,6 +145,14 @@ TEST(BfScore, ImageBorderIsNotAContour) {
   for (int y = 0; y < 10; ++y)
     for (int x = 0; x < 10; ++x) EXPECT_EQ(c[size_t(y * 10 + x)], x == 4 ? 1 : 0) << x << "," << y;
   EXPECT_NEAR(bfThreshold(224, 224), 0.0075 * std::sqrt(2.0) * 224, 1e-12);
+  // The contour is mask minus its 3x3 erosion: at the inner corner of an L, the pixel whose only
+  // outside neighbour is diagonal is on it (a 4-neighbour rule would miss it).
+  std::vector<uint8_t> l(100, 0);
+  for (int y = 2; y <= 6; ++y)
+    for (int x = 2; x <= 6; ++x) l[size_t(y * 10 + x)] = !(x >= 5 && y >= 5);
+  const auto lc = contourOf(l, 10, 10);
+  EXPECT_EQ(lc[size_t(4 * 10 + 4)], 1);
+  EXPECT_EQ(lc[size_t(3 * 10 + 3)], 0);
 }
 
 TEST(Votes, MeanShiftFindsTheStrongClusterNotTheMean) {

@@ -1,5 +1,5 @@
-// Overfit check (label slow): on 4 rendered frames LIT-XS learns the labels (mIoU > 0.9) in about a
-// minute on 2 cores. It proves that inputs, targets, losses and labels line up: a transposed view
+// Overfit check (label slow): on 4 rendered frames LIT-XS learns the labels (mIoU > 0.9) in about
+// two minutes on one core. It proves that inputs, targets, losses and labels line up: a transposed view
 // grid, a wrong label map or a broken loss would leave it far below.
 #include <prolit/estimator/net/model.h>
 #include <prolit/estimator/net/seg_eval.h>
@@ -27,13 +27,13 @@ TEST(Overfit, FourFramesReachMiouAboveNinety) {
   t.datasets = {root / "ds"};
   t.out = root / "model";
   t.net.arch = "lit-xs";
-  t.epochs = 70;
+  t.epochs = 150;
   t.batch = 1;
   t.crop = 0;
   t.valFraction = 0;
   t.augment = false;
   t.learningRate = 3e-3;
-  t.threads = 2;
+  t.threads = 1;
   t.quiet = true;
   trainModel(t);
   LoadedModel m = loadModel(t.out);

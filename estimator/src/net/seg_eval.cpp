@@ -31,7 +31,10 @@ void SegmentationScores::add(const Segmentation& p, const LightFieldExample& t) 
   if (p.width != t.width || p.height != t.height || t.seg.size() != p.labels.size())
     throw Error("", "segmentation scores: prediction and labels differ in size");
   const int w = t.width, h = t.height;
-  for (size_t i = 0; i < t.seg.size(); ++i) confusion_.add(t.seg[i], p.labels[i]);
+  for (size_t i = 0; i < t.seg.size(); ++i) {
+    confusion_.add(t.seg[i], p.labels[i]);
+    twoClass_.add(t.seg[i] != kLabelBackground, p.labels[i] != kLabelBackground);
+  }
   double sum = 0;
   int defined = 0;
   const double theta = bfThreshold(w, h);
@@ -89,6 +92,8 @@ nlohmann::json SegmentationScores::report() const {
           {"mean_bf", number(meanBf())},
           {"bf_threshold", "0.75% of the image diagonal"},
           {"classes", classes},
+          {"two_class", {{"gacc", number(twoClass_.globalAccuracy())}, {"macc", number(twoClass_.meanAccuracy())},
+                         {"miou", number(twoClass_.meanIou())}, {"glass_iou", number(twoClass_.iou(1))}}},
           {"centre_error_px", {{"objects", objects_}, {"without_votes", objectsWithoutVotes_}, {"mean", number(meanOf(centreErrors_))},
                                {"median", number(medianOf(centreErrors_))}}}};
 }
@@ -102,6 +107,7 @@ std::string SegmentationScores::table() const {
   }
   s += fmt::format("images {}: gAcc {:.4f}  mAcc {:.4f}  mIoU {:.4f}  wIoU {:.4f}  mean BF {:.4f}\n", images(),
                    confusion_.globalAccuracy(), confusion_.meanAccuracy(), confusion_.meanIou(), confusion_.weightedIou(), meanBf());
+  s += fmt::format("2-class (boundary as glass): mIoU {:.4f}, glass IoU {:.4f}\n", twoClass_.meanIou(), twoClass_.iou(1));
   s += fmt::format("centre error: {} objects, {} without votes, mean {:.2f} px, median {:.2f} px\n", objects_, objectsWithoutVotes_,
                    meanOf(centreErrors_), medianOf(centreErrors_));
   return s;

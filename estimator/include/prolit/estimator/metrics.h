@@ -50,9 +50,10 @@ class Confusion {
   std::vector<uint64_t> n_;
 };
 
-/// Contour pixels of a binary mask [y][x] (non-zero = inside): inside pixels with a 4-neighbour
-/// outside the mask. Pixels beyond the image border count as inside, so the border itself is not
-/// a contour (a mask cut by the image edge has no contour along the edge).
+/// Contour pixels of a binary mask [y][x] (non-zero = inside): mask AND NOT erode3x3(mask), as
+/// estimator-spec 7.3 defines them (inside pixels with any of the 8 neighbours outside). Pixels
+/// beyond the image border count as inside (binary erosion's padding in MATLAB), so the border
+/// itself is not a contour.
 std::vector<uint8_t> contourOf(const std::vector<uint8_t>& mask, int width, int height);
 
 /// BF score of one class in one image (Csurka et al. 2013, as MATLAB's bfscore): precision = the

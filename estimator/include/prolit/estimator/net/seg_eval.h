@@ -2,7 +2,8 @@
 // Scores of the stage-1 network against a frame's labels (estimator-spec 7.3): the confusion
 // metrics (gAcc, mAcc, IoU, mIoU, wIoU), the BF score per class and its mean over images (as
 // MATLAB's evaluateSemanticSegmentation: per image the mean over classes with a defined score,
-// then the mean over images), and the centre-point error: per labelled object the distance (px)
+// then the mean over images), the same confusion metrics with boundary merged into transparent,
+// and the centre-point error: per labelled object the distance (px)
 // between its true 2D centre and the mean-shift mode of the top-100 votes of the pixels the network
 // labels transparent inside the object's true mask.
 // Thread safety: an accumulator is used by one thread.
@@ -20,6 +21,8 @@ class SegmentationScores {
  public:
   void add(const Segmentation& predicted, const LightFieldExample& truth);
   const Confusion& confusion() const { return confusion_; }
+  /// Background vs glass (transparent and boundary merged), the spec's extra 2-class reading.
+  const Confusion& twoClassConfusion() const { return twoClass_; }
   double meanBf() const;                   ///< NaN without images
   double classBf(int c) const;             ///< NaN when no image defines it
   const std::vector<double>& centreErrors() const { return centreErrors_; }
@@ -32,7 +35,7 @@ class SegmentationScores {
   std::string table() const;
 
  private:
-  Confusion confusion_{kSegClasses};
+  Confusion confusion_{kSegClasses}, twoClass_{2};
   std::vector<double> imageBf_;
   std::array<std::vector<double>, kSegClasses> classBf_;
   std::vector<double> centreErrors_;

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# `prolit train`, `prolit segment` and `prolit eval-seg` end to end (libtorch build): a model folder
+# with its files, segmentation of a frame, a dataset and a folder of Sub{i}_{j} sub-aperture images
+# (the same pixels give the same labels), an eval report with the documented keys, and the errors a
+# user can run into: an existing --out, an --out inside the dataset, a truncated model, a light
+# field with 24 views, a CUDA device on a CPU-only libtorch.
+set -u
+source "$(dirname "$0")/check_lib.sh"
+cd "$tmp"
+"$prolit" generate --scenario "$src/tests/generator/data/small.json" --frames 3 --seed 5 --out ds >/dev/null 2>&1
+check "test dataset generated" test -f ds/manifest.json
+"$prolit" train ds --out model --arch lit-xs --epochs 2 --batch 2 --crop 32 --val-fraction 0.34 --threads 1 >log 2>&1
+check "train writes the model folder" bash -c "for f in model.pt model.json train.csv train.png train.json checkpoint/state.json; do test -f model/\$f || exit 1; done"
+check "the sidecar names arch, front end, rig and the weights' hash" python3 -c "
+import json,hashlib,sys
+j=json.load(open('model/model.json'))
+ok=j['arch']=='lit-xs' and j['front_end']=='lf' and j['rig']=={'rows':5,'cols':5} and j['weights']['sha256']==hashlib.sha256(open('model/model.pt','rb').read()).hexdigest()
+sys.exit(0 if ok else 1)"
+check "train.csv has a header and one row per epoch" bash -c "[ \$(wc -l <model/train.csv) -eq 3 ] && head -1 model/train.csv | grep -q '^epoch,learning_rate,loss'"
+check "train refuses an existing --out" bash -c "! '$prolit' train ds --out model --epochs 1 >log 2>&1 && grep -q 'already exists' log"
+check "train refuses an --out inside the dataset" bash -c "! '$prolit' train ds --out ds/m --epochs 1 >log 2>&1 && grep -q 'inside the input dataset' log && test ! -e ds/m"
+"$prolit" segment ds/frames/000000 --model model --out seg1 >/dev/null 2>&1
+check "segment of a frame writes labels, votes and overlay" bash -c "test -f seg1/segmentation.png && test -f seg1/centre_votes.exr && test -f seg1/overlay.png && test -f seg1/segment.json"
+mkdir lytro
+for r in 0 1 2 3 4; do for c in 0 1 2 3 4; do cp "ds/frames/000000/view_r${r}_c${c}.png" "lytro/Sub$((r + 1))_$((c + 1)).png"; done; done
+"$prolit" segment lytro --model model --out seg2 >/dev/null 2>&1
+check "a Sub{i}_{j} folder of the same views gives the same segmentation" cmp seg1/segmentation.png seg2/segmentation.png
+"$prolit" segment ds --model model --out seg3 >/dev/null 2>&1
+check "segment of a dataset writes one folder per frame" bash -c "test -f seg3/frames/000000/segmentation.png && test -f seg3/frames/000002/segmentation.png && cmp seg1/segmentation.png seg3/frames/000000/segmentation.png"
+"$prolit" eval-seg ds --model model --out report.json >log 2>&1
+check "eval-seg writes gAcc, mAcc, mIoU, wIoU, BF and the centre error" python3 -c "
+import json,sys
+j=json.load(open('report.json'))
+sys.exit(0 if all(k in j for k in ('gacc','macc','miou','wiou','mean_bf','centre_error_px','classes')) and j['images']==3 else 1)"
+check "eval-seg prints a table" grep -q 'mIoU' log
+rm lytro/Sub5_5.png
+check "a sub-aperture folder with 24 views is refused" bash -c "! '$prolit' segment lytro --model model --out seg4 >log 2>&1 && grep -q 'do not fill' log && test ! -e seg4"
+mkdir bad && cp model/model.json bad/ && head -c 1000 model/model.pt >bad/model.pt
+check "a truncated model is refused naming model.pt" bash -c "! '$prolit' segment ds --model bad --out seg5 >log 2>&1 && grep -q 'model.pt' log && grep -q 'SHA-256' log && test ! -e seg5"
+check "--device cuda on a CPU-only libtorch is a clear error" bash -c "! '$prolit' segment ds --model model --out seg6 --device cuda >log 2>&1 && grep -q 'CUDA' log"
+check "segment refuses to write into its input" bash -c "! '$prolit' segment ds --model model --out ds >log 2>&1 && test -f ds/manifest.json"
+[ "$fails" -eq 0 ] && echo "all network checks passed" || echo "$fails network checks failed"
+exit "$fails"
