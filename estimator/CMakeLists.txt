@@ -13,7 +13,8 @@ add_library(prolit_estimator
   src/depth_likelihood.cpp
   src/pose_filter.cpp
   src/pipeline.cpp
-  src/votes.cpp)
+  src/votes.cpp
+  src/detection.cpp)
 add_library(prolit::estimator ALIAS prolit_estimator)
 target_include_directories(prolit_estimator PUBLIC include)
 target_link_libraries(prolit_estimator PUBLIC prolit::core prolit::io prolit::scenes TBB::tbb nlohmann_json::nlohmann_json
@@ -29,7 +30,9 @@ if(PROLIT_WITH_TORCH)
     src/net/model.cpp
     src/net/seg_eval.cpp
     src/net/train.cpp
-    src/net/training_plot.cpp)
+    src/net/training_plot.cpp
+    src/net/mask_classifier.cpp
+    src/net/network_stage1.cpp)
   add_library(prolit::estimator_net ALIAS prolit_estimator_net)
   target_include_directories(prolit_estimator_net PUBLIC include)
   target_link_libraries(prolit_estimator_net PUBLIC prolit::estimator prolit::io ${TORCH_LIBRARIES} TBB::tbb fmt::fmt)

@@ -4,6 +4,9 @@
 
 #include <prolit/core/error.h>
 #include <prolit/estimator/pipeline.h>
+#ifdef PROLIT_WITH_TORCH
+#include <prolit/estimator/net/network_stage1.h>
+#endif
 #include <prolit/generator/dataset.h>
 #include <prolit/io/files.h>
 #include <prolit/io/frame_record.h>
@@ -15,7 +18,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <algorithm>
 #include <memory>
+#include <optional>
 
 namespace prolit::cli {
 namespace {
@@ -30,7 +35,9 @@ struct EstimatorCliOptions {
 };
 
 void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::string& seedOption) {
-  sub->add_option("--stage1", o.stage1, "where segmentation and centres come from: 'oracle' (the frame's ground-truth labels)")
+  sub->add_option("--stage1", o.stage1,
+                  "where segmentation and centres come from: 'oracle' (the frame's ground-truth labels) or a model folder of "
+                  "`prolit train` with its `prolit train-classifier` classifier")
       ->capture_default_str();
   sub->add_option("--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")->check(CLI::Range(0, 1024));
   sub->add_option(seedOption, o.est.filter.seed, "particle-filter seed")->capture_default_str();
@@ -42,11 +49,39 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
   sub->add_flag("!--no-size-prior", o.est.sizePrior, "use the depth likelihood alone, without the box-size prior");
 }
 
-// The stage-1 network (a MODEL_DIR) is not built yet: refuse it instead of ignoring it.
-void checkStage1(const EstimatorCliOptions& o) {
-  if (o.stage1 != "oracle")
-    fail("--stage1", "'{}': only 'oracle' is available (the stage-1 network is not built into this prolit yet)", o.stage1);
-}
+// Where detections come from: the oracle (the frame's labels) or a trained stage-1 model folder
+// (network + mask classifier; needs a libtorch build).
+class Stage1 {
+ public:
+  explicit Stage1(const EstimatorCliOptions& o) : source_(o.stage1) {
+    if (source_ == "oracle") return;
+#ifdef PROLIT_WITH_TORCH
+    if (!fs::is_directory(source_)) fail("--stage1", "'{}': expected 'oracle' or a model folder of `prolit train`", source_);
+    net_.emplace(lit::loadNetworkStage1(source_));
+#else
+    fail("--stage1", "'{}': only 'oracle' is available (this prolit was built without libtorch)", source_);
+#endif
+  }
+  std::vector<lit::Detection> detections(const io::FrameRecord& frame, const lit::ModelSet& models, const lit::EstimatorOptions& o) {
+#ifdef PROLIT_WITH_TORCH
+    if (net_) {
+      std::vector<lit::Detection> d = lit::networkDetections(*net_, frame, models);
+      // The same minimum area as the oracle's.
+      const double minPixels = o.minAreaFraction * frame.rig.spec().width * frame.rig.spec().height;
+      d.erase(std::remove_if(d.begin(), d.end(), [&](const lit::Detection& x) { return double(x.mask.count()) < minPixels; }), d.end());
+      return d;
+    }
+#endif
+    return lit::oracleDetections(frame, models, o);
+  }
+  std::vector<fs::path> inputs() const { return source_ == "oracle" ? std::vector<fs::path>{} : std::vector<fs::path>{source_}; }
+
+ private:
+  std::string source_;
+#ifdef PROLIT_WITH_TORCH
+  std::optional<lit::NetworkStage1> net_;
+#endif
+};
 
 // A frame folder (has frame.json) or a dataset (has dataset.json): the frames to run on.
 struct Input {
@@ -91,16 +126,18 @@ struct EstimateCommand {
   EstimatorCliOptions o;
 
   void run() {
-    checkStage1(o);
+    Stage1 stage1(o);
     std::unique_ptr<tbb::global_control> threads;
     if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
     const Input in = openInput(input);
-    io::OutputFolder folder(out, overwrite, {fs::path(input)}, "estimates.json");
+    std::vector<fs::path> inputs = stage1.inputs();
+    inputs.push_back(input);
+    io::OutputFolder folder(out, overwrite, inputs, "estimates.json");
     json frames = json::array();
     std::string csv = "scene_id,im_id,obj_id,score,R,t,time\n";
     for (const auto& [k, dir] : in.frames) {
       const io::FrameRecord frame = io::readFrameRecord(dir);
-      const auto detections = lit::oracleDetections(frame, in.models, o.est);
+      const auto detections = stage1.detections(frame, in.models, o.est);
       const auto estimates = lit::estimateFrame(frame, k, detections, in.models, o.est);
       json objs = json::array();
       double frameSeconds = 0.0;
@@ -133,7 +170,7 @@ struct EvalCommand {
   EstimatorCliOptions o;
 
   void run() {
-    checkStage1(o);
+    Stage1 stage1(o);
     if (method != "lit") fail("--method", "'{}': only 'lit' is available (PMCL is not built yet)", method);
     if (dataset.empty() == scenario.empty()) fail("eval", "give exactly one of --dataset DIR or --scenario FILE");
     std::unique_ptr<tbb::global_control> threads;
@@ -141,6 +178,7 @@ struct EvalCommand {
     std::vector<fs::path> inputs;
     if (!dataset.empty()) inputs.push_back(dataset);
     if (!scenario.empty()) inputs.push_back(scenario);
+    for (const fs::path& p : stage1.inputs()) inputs.push_back(p);
     json baselineReport;
     if (!baseline.empty()) {
       try {
@@ -170,7 +208,7 @@ struct EvalCommand {
     json perInstance = json::array();
     for (const auto& [k, dir] : in.frames) {
       const io::FrameRecord frame = io::readFrameRecord(dir);
-      const auto estimates = lit::estimateFrame(frame, k, lit::oracleDetections(frame, in.models, o.est), in.models, o.est);
+      const auto estimates = lit::estimateFrame(frame, k, stage1.detections(frame, in.models, o.est), in.models, o.est);
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
         perInstance.push_back({{"frame", r.frame}, {"class", r.className}, {"instance_id", r.instanceId},

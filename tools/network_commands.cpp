@@ -5,6 +5,7 @@
 #include <prolit/core/error.h>
 
 #ifdef PROLIT_WITH_TORCH
+#include <prolit/estimator/net/mask_classifier.h>
 #include <prolit/estimator/net/model.h>
 #include <prolit/estimator/net/seg_eval.h>
 #include <prolit/estimator/net/train.h>
@@ -242,6 +243,26 @@ void registerNetwork(CLI::App& app) {
     fmt::print("model: {} ({} epochs)\n", tr->out.string(), history.empty() ? 0 : history.back().epoch);
   });
 
+  auto cl = std::make_shared<lit::ClassifierTrainOptions>();
+  auto clData = std::make_shared<std::vector<std::string>>();
+  auto clModel = std::make_shared<std::string>();
+  CLI::App* c = app.add_subcommand("train-classifier",
+                                   "Train the mask classifier that names detected objects (spec 4.2) into a stage-1 model folder.");
+  c->add_option("datasets", *clData, "prolit datasets with labels")->required()->check(CLI::ExistingDirectory);
+  c->add_option("--model", *clModel, "model folder of `prolit train` (classifier.pt and classifier.json are written into it)")
+      ->required()->check(CLI::ExistingDirectory);
+  c->add_option("--epochs", cl->epochs, "epochs")->check(CLI::Range(1, 10000))->capture_default_str();
+  c->add_option("--batch", cl->batch, "masks per step")->check(CLI::Range(1, 65536))->capture_default_str();
+  c->add_option("--seed", cl->seed, "seed")->capture_default_str();
+  c->add_option("--threads", cl->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
+  c->add_flag("!--no-predictions", cl->usePredictions, "train on ground-truth masks only, not on the model's own detections");
+  c->callback([cl, clData, clModel] {
+    cl->datasets.assign(clData->begin(), clData->end());
+    cl->modelDir = *clModel;
+    const double acc = lit::trainMaskClassifier(*cl);
+    fmt::print("classifier: {} (training accuracy {:.4f})\n", (cl->modelDir / "classifier.json").string(), acc);
+  });
+
   auto sg = std::make_shared<SegmentCommand>();
   CLI::App* s = app.add_subcommand("segment", "Run a trained stage-1 model: segmentation, centre votes, overlay.");
   s->add_option("input", sg->input, "a prolit frame folder, a dataset, or a folder of sub-aperture images")->required()->check(CLI::ExistingDirectory);
@@ -266,7 +287,7 @@ void registerNetwork(CLI::App& app) {
 #else
 
 void registerNetwork(CLI::App& app) {
-  for (const char* name : {"train", "segment", "eval-seg"}) {
+  for (const char* name : {"train", "train-classifier", "segment", "eval-seg"}) {
     CLI::App* c = app.add_subcommand(name, "LIT stage-1 network (not in this build: configure with -DPROLIT_WITH_TORCH=ON and libtorch)");
     c->allow_extras();
     c->callback([name] {

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <tuple>
 
 namespace prolit::lit {
 
@@ -106,8 +107,37 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
 std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,
                                        const ModelSet& models, double minAreaFraction) {
   std::vector<InstanceResult> out;
-  const int c = frame.rig.centreView();
-  const double minPixels = minAreaFraction * frame.rig.spec().width * frame.rig.spec().height;
+  const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
+  const double minPixels = minAreaFraction * w * h;
+  // Estimates without a ground-truth instance (a network's detections) are matched to the truth
+  // greedily by mask IoU (>= 0.1, same class), the largest IoU first; each is used once.
+  std::map<int, size_t> matched;  // instance id -> estimate
+  bool unmatched = false;
+  for (const ObjectEstimate& e : estimates) unmatched = unmatched || e.detection.instanceId == 0;
+  if (unmatched) {
+    const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
+    std::vector<std::tuple<double, int, size_t>> pairs;
+    for (const io::FrameObject& o : frame.objects)
+      for (size_t k = 0; k < estimates.size(); ++k) {
+        const Detection& d = estimates[k].detection;
+        if (d.instanceId != 0 || d.className != o.className || d.mask.width != w || d.mask.height != h) continue;
+        int64_t inter = 0, uni = 0;
+        for (size_t i = 0; i < d.mask.pixels.size(); ++i) {
+          const bool a = instance.pixels[i] == o.instanceId, b = d.mask.pixels[i] != 0;
+          inter += a && b;
+          uni += a || b;
+        }
+        const double iou = uni ? double(inter) / double(uni) : 0.0;
+        if (iou >= 0.1) pairs.emplace_back(-iou, o.instanceId, k);
+      }
+    std::sort(pairs.begin(), pairs.end());
+    std::vector<bool> used(estimates.size(), false);
+    for (const auto& [negIou, id, k] : pairs)
+      if (!used[k] && !matched.count(id)) {
+        matched[id] = k;
+        used[k] = true;
+      }
+  }
   for (const io::FrameObject& o : frame.objects) {
     // The ground truth: every labelled instance visible enough in the centre view, whatever stage 1 found.
     if (double(o.visiblePixelsIn(c)) < minPixels) continue;
@@ -116,13 +146,16 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
     r.className = o.className;
     r.instanceId = o.instanceId;
     const ObjectModel& model = models.get(o.className);
-    for (const ObjectEstimate& e : estimates)
-      if (e.detection.instanceId == o.instanceId) {
+    for (size_t k = 0; k < estimates.size(); ++k) {
+      const ObjectEstimate& e = estimates[k];
+      const auto m = matched.find(o.instanceId);
+      if (e.detection.instanceId == o.instanceId || (m != matched.end() && m->second == k)) {
         r.addS = addSError(model.points, o.cameraFromObject(), e.pose.cameraFromObject);
         r.add = addError(model.points, o.cameraFromObject(), e.pose.cameraFromObject);
         r.seconds = e.seconds;
         r.score = e.pose.score;
       }
+    }
     out.push_back(r);
   }
   return out;

@@ -21,7 +21,7 @@ check "the baseline has a meaningful AUC (> 0.3)" python3 -c "import json,sys;sy
 "$prolit" eval --dataset ds --out r3 --particles 2 --iterations 1 --baseline r1/report.json --tolerance 0.01 >log 2>&1
 rc=$?
 check "a deliberately worse configuration fails the baseline check naming the metric (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'pooled ADD-S AUC fell' log"
-check "--stage1 with a model folder is refused, not ignored" bash -c "! '$prolit' estimate ds --out e2 --stage1 somewhere >log 2>&1 && grep -q \"only 'oracle'\" log && test ! -e e2"
+check "--stage1 with something that is no model folder is refused, not ignored" bash -c "! '$prolit' estimate ds --out e2 --stage1 somewhere >log 2>&1 && grep -Eq \"only 'oracle'|expected 'oracle' or a model folder\" log && test ! -e e2"
 check "--method pmcl is refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e3 --method pmcl >log 2>&1 && grep -q \"only 'lit'\" log"
 check "estimate on a folder that is neither a frame nor a dataset fails naming it" bash -c "mkdir empty && ! '$prolit' estimate empty --out e4 >log 2>&1 && grep -q 'neither a prolit frame' log"
 [ "$fails" -eq 0 ] && echo "all eval checks passed" || echo "$fails eval checks failed"

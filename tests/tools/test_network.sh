@@ -39,5 +39,12 @@ mkdir bad && cp model/model.json bad/ && head -c 1000 model/model.pt >bad/model.
 check "a truncated model is refused naming model.pt" bash -c "! '$prolit' segment ds --model bad --out seg5 >log 2>&1 && grep -q 'model.pt' log && grep -q 'SHA-256' log && test ! -e seg5"
 check "--device cuda on a CPU-only libtorch is a clear error" bash -c "! '$prolit' segment ds --model model --out seg6 --device cuda >log 2>&1 && grep -q 'CUDA' log"
 check "segment refuses to write into its input" bash -c "! '$prolit' segment ds --model model --out ds >log 2>&1 && test -f ds/manifest.json"
+check "--stage1 MODEL_DIR without a classifier fails naming classifier.json" bash -c "! '$prolit' estimate ds --stage1 model --out est0 >log 2>&1 && grep -q 'classifier.json' log && test ! -e est0"
+"$prolit" train-classifier ds --model model --epochs 2 --threads 1 >log 2>&1
+check "train-classifier writes classifier.pt and classifier.json into the model folder" bash -c "test -f model/classifier.pt && python3 -c \"import json,sys;j=json.load(open('model/classifier.json'));sys.exit(0 if j['format']=='prolit-mask-classifier' and len(j['classes'])>=1 else 1)\""
+"$prolit" estimate ds --stage1 model --out est1 --particles 40 --iterations 10 >log 2>&1
+check "estimate --stage1 MODEL_DIR runs stage 2 on the network's detections" bash -c "python3 -c \"import json,sys;j=json.load(open('est1/estimates.json'));sys.exit(0 if j['stage1']=='model' and len(j['frames'])==3 else 1)\""
+"$prolit" eval --dataset ds --stage1 model --out ev1 --particles 40 --iterations 10 >log 2>&1
+check "eval --stage1 MODEL_DIR scores every ground-truth instance" bash -c "python3 -c \"import json,sys;j=json.load(open('ev1/report.json'));sys.exit(0 if j['pose']['all']['instances']>=3 else 1)\""
 [ "$fails" -eq 0 ] && echo "all network checks passed" || echo "$fails network checks failed"
 exit "$fails"

@@ -61,7 +61,8 @@ struct InstanceResult {
   double score = 0.0;
 };
 
-/// Matches estimates to ground-truth instances (by instance id for the oracle) and scores them.
+/// Matches estimates to ground-truth instances (by instance id for the oracle; by mask IoU >= 0.1
+/// with the same class, greedily, for detections without one) and scores them.
 /// The ground truth is every labelled instance with at least `minAreaFraction` of the image visible
 /// in the centre view; one without an estimate scores an infinite error.
 std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,

@@ -9,7 +9,7 @@
 // Thread safety: a LoadedModel is used by one thread at a time.
 #include <prolit/estimator/net/lit_network.h>
 #include <prolit/estimator/net/training_data.h>
-#include <prolit/estimator/votes.h>
+#include <prolit/estimator/segmentation.h>
 
 #include <nlohmann/json.hpp>
 
@@ -52,26 +52,6 @@ LoadedModel loadModel(const fs::path& dir);
 
 /// "cpu" or "cuda" (or "cuda:N"); refuses cuda when this libtorch has none.
 torch::Device parseDevice(const std::string& name);
-
-/// The network's reading of one light field's centre view.
-struct Segmentation {
-  int width = 0, height = 0;
-  std::vector<uint8_t> labels;    ///< [y][x] argmax class (0 background, 1 transparent, 2 boundary)
-  std::vector<float> centres;     ///< [y][x][2] voted centre g = c + S * h (px)
-  std::vector<float> confidence;  ///< [y][x] b in (0, 1)
-  /// Votes of the pixels labelled transparent for which keep(x, y) is true.
-  template <typename Keep>
-  std::vector<CentreVote> votes(Keep keep) const {
-    std::vector<CentreVote> v;
-    for (int y = 0; y < height; ++y)
-      for (int x = 0; x < width; ++x) {
-        const size_t i = size_t(y) * width + x;
-        if (labels[i] == kLabelTransparent && keep(x, y))
-          v.push_back({Vec2d(centres[2 * i], centres[2 * i + 1]), double(confidence[i])});
-      }
-    return v;
-  }
-};
 
 /// Runs the network on the whole light field (no crop, no augmentation).
 Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device = torch::kCPU);

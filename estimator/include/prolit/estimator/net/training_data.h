@@ -10,6 +10,7 @@
 // instance id the pixel carries; pixels of unlisted instances get no centre target.
 // Units: pixels (OpenCV: integer u is the centre of pixel column u). Thread safety: plain data;
 // the functions share no state.
+#include <prolit/estimator/segmentation.h>
 #include <prolit/io/frame_record.h>
 
 #include <torch/torch.h>
@@ -21,8 +22,6 @@
 
 namespace prolit::lit {
 
-inline constexpr int kSegClasses = 3;  ///< background, transparent, boundary (prolit's label values)
-inline constexpr uint8_t kLabelBackground = 0, kLabelTransparent = 1, kLabelBoundary = 2;
 
 /// One light field with its centre-view targets, kept as 8-bit pixels (a 5x5x224x224 example is
 /// 3.8 MB). Views are row-major (k = row * cols + col).

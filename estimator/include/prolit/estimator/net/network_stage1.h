@@ -1,0 +1,25 @@
+#pragma once
+// Stage 1 by the network for stage 2 (`--stage1 MODEL_DIR`): segment the light field, find the
+// detections (detection.h: components split by the centre votes), name each with the mask
+// classifier, and hand them to estimateFrame as Detections (instanceId 0: they are matched to the
+// ground truth by mask IoU in scoreFrame). Thread safety: one thread per NetworkStage1.
+#include <prolit/estimator/detection.h>
+#include <prolit/estimator/net/mask_classifier.h>
+#include <prolit/estimator/pipeline.h>
+
+namespace prolit::lit {
+
+struct NetworkStage1 {
+  LoadedModel model;
+  MaskClassifier classifier;
+  torch::Device device = torch::kCPU;
+  DetectionOptions detection;
+};
+
+/// Loads MODEL_DIR's network and classifier; errors name the missing or bad file.
+NetworkStage1 loadNetworkStage1(const fs::path& modelDir, const torch::Device& device = torch::kCPU);
+
+/// Detections of one frame. Rejected masks are dropped; a class without an object model is an error.
+std::vector<Detection> networkDetections(NetworkStage1& stage1, const io::FrameRecord& frame, const ModelSet& models);
+
+}  // namespace prolit::lit

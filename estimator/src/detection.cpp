@@ -1,0 +1,210 @@
+#include <prolit/estimator/detection.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+namespace prolit::lit {
+
+namespace {
+Mask morph(const Mask& m, bool dilate) {
+  Mask r(m.width, m.height);
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x) {
+      bool v = !dilate;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int qx = x + dx, qy = y + dy;
+          const bool inside = qx >= 0 && qy >= 0 && qx < m.width && qy < m.height;
+          const bool q = inside ? m.at(qx, qy) != 0 : !dilate;
+          v = dilate ? (v || q) : (v && q);
+        }
+      r.at(x, y) = v;
+    }
+  return r;
+}
+}  // namespace
+
+Mask dilate3x3(const Mask& m) { return morph(m, true); }
+Mask erode3x3(const Mask& m) { return morph(m, false); }
+
+Mask fillHoles(const Mask& m) {
+  Mask outside(m.width, m.height);
+  std::deque<std::pair<int, int>> q;
+  auto push = [&](int x, int y) {
+    if (x < 0 || y < 0 || x >= m.width || y >= m.height || m.at(x, y) || outside.at(x, y)) return;
+    outside.at(x, y) = 1;
+    q.emplace_back(x, y);
+  };
+  for (int x = 0; x < m.width; ++x) push(x, 0), push(x, m.height - 1);
+  for (int y = 0; y < m.height; ++y) push(0, y), push(m.width - 1, y);
+  while (!q.empty()) {
+    auto [x, y] = q.front();
+    q.pop_front();
+    push(x + 1, y), push(x - 1, y), push(x, y + 1), push(x, y - 1);
+  }
+  Mask r(m.width, m.height);
+  for (size_t i = 0; i < r.pixels.size(); ++i) r.pixels[i] = !outside.pixels[i];
+  return r;
+}
+
+namespace {
+
+struct Mode {
+  Vec2d at;
+  double mass = 0;
+  int64_t votes = 0;
+};
+
+// Modes of the votes: mean-shift from the strongest votes (up to 64 seeds), merged within one
+// bandwidth; each vote then counts for its nearest mode.
+std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwidth) {
+  std::vector<CentreVote> sample = votes;
+  if (sample.size() > 2000) {  // a deterministic stride keeps the cost bounded
+    std::vector<CentreVote> s;
+    const size_t step = (sample.size() + 1999) / 2000;
+    for (size_t i = 0; i < sample.size(); i += step) s.push_back(sample[i]);
+    sample.swap(s);
+  }
+  std::vector<Mode> modes;
+  for (const CentreVote& seed : strongestVotes(sample, 64)) {
+    Vec2d x = seed.centre;
+    const double inv2s2 = 1.0 / (2 * bandwidth * bandwidth);
+    for (int it = 0; it < 100; ++it) {
+      Vec2d sum = Vec2d::Zero();
+      double w = 0;
+      for (const CentreVote& v : sample) {
+        const double k = v.confidence * std::exp(-(v.centre - x).squaredNorm() * inv2s2);
+        sum += k * v.centre;
+        w += k;
+      }
+      if (!(w > 0)) break;
+      const Vec2d next = sum / w;
+      const bool done = (next - x).norm() < 1e-3;
+      x = next;
+      if (done) break;
+    }
+    bool merged = false;
+    for (const Mode& m : modes) merged = merged || (m.at - x).norm() < bandwidth;
+    if (!merged) modes.push_back({x});
+  }
+  for (const CentreVote& v : votes) {
+    size_t best = 0;
+    for (size_t k = 1; k < modes.size(); ++k)
+      if ((v.centre - modes[k].at).squaredNorm() < (v.centre - modes[best].at).squaredNorm()) best = k;
+    if (!modes.empty()) {
+      modes[best].mass += v.confidence;
+      ++modes[best].votes;
+    }
+  }
+  return modes;
+}
+
+}  // namespace
+
+std::vector<MaskComponent> findDetections(const Segmentation& s, const DetectionOptions& o) {
+  const int w = s.width, h = s.height;
+  Mask fg(w, h);
+  for (size_t i = 0; i < fg.pixels.size(); ++i) fg.pixels[i] = s.labels[i] != kLabelBackground;
+  fg = fillHoles(erode3x3(dilate3x3(dilate3x3(erode3x3(fg)))));  // opening, closing, holes
+  const double minPixels = o.minAreaFraction * w * h;
+  std::vector<int> component(size_t(w) * h, -1);
+  std::vector<MaskComponent> out;
+  int next = 0;
+  for (int y0 = 0; y0 < h; ++y0)
+    for (int x0 = 0; x0 < w; ++x0) {
+      if (!fg.at(x0, y0) || component[size_t(y0) * w + x0] >= 0) continue;
+      std::vector<std::pair<int, int>> pixels;
+      std::deque<std::pair<int, int>> q{{x0, y0}};
+      component[size_t(y0) * w + x0] = next;
+      while (!q.empty()) {
+        auto [x, y] = q.front();
+        q.pop_front();
+        pixels.emplace_back(x, y);
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int qx = x + dx, qy = y + dy;
+            if (qx < 0 || qy < 0 || qx >= w || qy >= h || !fg.at(qx, qy) || component[size_t(qy) * w + qx] >= 0) continue;
+            component[size_t(qy) * w + qx] = next;
+            q.emplace_back(qx, qy);
+          }
+      }
+      ++next;
+      if (double(pixels.size()) < minPixels) continue;
+      // Votes of the component's transparent pixels.
+      std::vector<CentreVote> votes;
+      std::vector<size_t> votePixel;
+      for (auto [x, y] : pixels) {
+        const size_t i = size_t(y) * w + x;
+        if (s.labels[i] != kLabelTransparent) continue;
+        votes.push_back({Vec2d(s.centres[2 * i], s.centres[2 * i + 1]), double(s.confidence[i])});
+        votePixel.push_back(i);
+      }
+      std::vector<Mode> modes = voteModes(votes, voteBandwidth(w));
+      double mass = 0;
+      for (const Mode& m : modes) mass += m.mass;
+      std::vector<Mode> kept;
+      for (const Mode& m : modes)
+        if (m.votes >= o.minModeVotes && m.mass >= o.minModeMass * mass) kept.push_back(m);
+      if (kept.empty()) {  // too few votes to split: one part, centred on the strongest mode or the box
+        Mode m;
+        if (!modes.empty()) m = *std::max_element(modes.begin(), modes.end(), [](const Mode& a, const Mode& b) { return a.mass < b.mass; });
+        kept.push_back(m);
+      }
+      // Part of each pixel: voting pixels by their nearest mode, the others by breadth-first
+      // growth from the voting pixels inside the component.
+      std::vector<int> part(size_t(w) * h, -1);
+      std::deque<std::pair<int, int>> grow;
+      for (size_t k = 0; k < votes.size(); ++k) {
+        size_t best = 0;
+        for (size_t m = 1; m < kept.size(); ++m)
+          if ((votes[k].centre - kept[m].at).squaredNorm() < (votes[k].centre - kept[best].at).squaredNorm()) best = m;
+        part[votePixel[k]] = int(best);
+        grow.emplace_back(int(votePixel[k] % size_t(w)), int(votePixel[k] / size_t(w)));
+      }
+      if (grow.empty()) {
+        part[size_t(pixels[0].second) * w + pixels[0].first] = 0;
+        grow.push_back(pixels[0]);
+      }
+      const int id = next - 1;
+      while (!grow.empty()) {
+        auto [x, y] = grow.front();
+        grow.pop_front();
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int qx = x + dx, qy = y + dy;
+            if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+            const size_t qi = size_t(qy) * w + qx;
+            if (component[qi] != id || part[qi] >= 0) continue;
+            part[qi] = part[size_t(y) * w + x];
+            grow.emplace_back(qx, qy);
+          }
+      }
+      for (size_t m = 0; m < kept.size(); ++m) {
+        MaskComponent c;
+        c.mask = Mask(w, h);
+        c.boundary = Mask(w, h);
+        for (auto [x, y] : pixels) {
+          const size_t i = size_t(y) * w + x;
+          if (part[i] != int(m)) continue;
+          c.mask.at(x, y) = 1;
+          c.boundary.at(x, y) = s.labels[i] == kLabelBoundary;
+        }
+        if (double(c.mask.count()) < minPixels) continue;
+        c.box = c.mask.bounds();
+        std::vector<CentreVote> mine;
+        for (size_t k = 0; k < votes.size(); ++k)
+          if (part[votePixel[k]] == int(m)) mine.push_back(votes[k]);
+        c.votes = int64_t(mine.size());
+        const auto top = strongestVotes(mine, 50);
+        double conf = 0;
+        for (const CentreVote& v : top) conf += v.confidence;
+        c.confidence = top.empty() ? 0.0 : conf / double(top.size());
+        c.centre = mine.empty() ? Vec2d(0.5 * (c.box.x0 + c.box.x1), 0.5 * (c.box.y0 + c.box.y1)) : kept[m].at;
+        out.push_back(std::move(c));
+      }
+    }
+  return out;
+}
+
+}  // namespace prolit::lit
