@@ -56,8 +56,8 @@ struct Mode {
   int64_t votes = 0;
 };
 
-// Modes of the votes: mean-shift from the strongest votes (up to 64 seeds), merged within one
-// bandwidth; each vote then counts for its nearest mode.
+// Modes of the votes: mean-shift from spread-out seeds, merged within one bandwidth; each vote
+// then counts for its nearest mode.
 std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwidth) {
   std::vector<CentreVote> sample = votes;
   if (sample.size() > 2000) {  // a deterministic stride keeps the cost bounded
@@ -66,8 +66,17 @@ std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwid
     for (size_t i = 0; i < sample.size(); i += step) s.push_back(sample[i]);
     sample.swap(s);
   }
+  // Seeds: the strongest votes that lie at least one bandwidth from every earlier seed (up to 64),
+  // so that every cluster of votes gets one whatever the order of the pixels.
+  std::vector<CentreVote> seeds;
+  for (const CentreVote& v : strongestVotes(sample, sample.size())) {
+    if (seeds.size() >= 64) break;
+    bool near = false;
+    for (const CentreVote& q : seeds) near = near || (q.centre - v.centre).norm() < bandwidth;
+    if (!near) seeds.push_back(v);
+  }
   std::vector<Mode> modes;
-  for (const CentreVote& seed : strongestVotes(sample, 64)) {
+  for (const CentreVote& seed : seeds) {
     Vec2d x = seed.centre;
     const double inv2s2 = 1.0 / (2 * bandwidth * bandwidth);
     for (int it = 0; it < 100; ++it) {
