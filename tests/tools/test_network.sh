@@ -37,6 +37,10 @@ rm lytro/Sub5_5.png
 check "a sub-aperture folder with 24 views is refused" bash -c "! '$prolit' segment lytro --model model --out seg4 >log 2>&1 && grep -q 'do not fill' log && test ! -e seg4"
 mkdir bad && cp model/model.json bad/ && head -c 1000 model/model.pt >bad/model.pt
 check "a truncated model is refused naming model.pt" bash -c "! '$prolit' segment ds --model bad --out seg5 >log 2>&1 && grep -q 'model.pt' log && grep -q 'SHA-256' log && test ! -e seg5"
+mkdir zero && ln -s /dev/zero zero/model.json && cp model/model.pt zero/
+check "a model.json that is a link to /dev/zero is refused at once" bash -c "! timeout 20 '$prolit' segment ds --model zero --out seg7 >log 2>&1 && grep -q 'regular file' log && test ! -e seg7"
+check "train --out / is refused" bash -c "! '$prolit' train ds --out / --epochs 1 >log 2>&1"
+check "train with 1e308 epochs or a negative batch is refused" bash -c "! '$prolit' train ds --out m2 --epochs 1e308 >log 2>&1 && ! '$prolit' train ds --out m2 --batch -1 >log 2>&1 && test ! -e m2"
 check "--device cuda on a CPU-only libtorch is a clear error" bash -c "! '$prolit' segment ds --model model --out seg6 --device cuda >log 2>&1 && grep -q 'CUDA' log"
 check "segment refuses to write into its input" bash -c "! '$prolit' segment ds --model model --out ds >log 2>&1 && test -f ds/manifest.json"
 check "--stage1 MODEL_DIR without a classifier fails naming classifier.json" bash -c "! '$prolit' estimate ds --stage1 model --out est0 >log 2>&1 && grep -q 'classifier.json' log && test ! -e est0"
