@@ -46,6 +46,8 @@ struct BenchCommand {
 
   std::string scenario;
   int generateFrames = 0;
+  std::string network;  // --network ARCH: stage-1 inference and training-step timings
+  std::string frontEnd = "lf";
 
   // End-to-end `generate` throughput (sampling, rendering, asynchronous writing with checksums)
   // against rendering the same frames without writing, in the same run; plus the projection to
@@ -128,6 +130,7 @@ struct BenchCommand {
   }
 
   void run() {
+    if (!network.empty()) return benchNetwork(network, frontEnd, render.width.value_or(224), render.height.value_or(224), frames, render.threads);
     if (generateFrames > 0) return runGenerate();
     if (!scenario.empty()) return runScenario();
     if (scene.empty()) scene = demoScenePath();
@@ -191,6 +194,9 @@ void registerBench(CLI::App& app) {
       ->check(CLI::Range(1, 1000000));
   sub->add_option("--scenario", cmd->scenario, "time scene sampling, physics and rendering per sample for each environment of a scenario")
       ->check(CLI::ExistingFile);
+  sub->add_option("--network", cmd->network, "time the stage-1 network instead (lit-s, lit, lit-xs): inference per light field and training samples/s")
+      ->check(CLI::IsMember({"lit-s", "lit", "lit-xs"}));
+  sub->add_option("--frontend", cmd->frontEnd, "front end for --network (lf, af, 2d)")->check(CLI::IsMember({"lf", "af", "2d"}))->capture_default_str();
   sub->callback([cmd] { cmd->run(); });
 }
 

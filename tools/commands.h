@@ -41,11 +41,21 @@ std::string demoScenePath();
 /// The bundled ProLIT scenario (scenes/scenarios/prolit.json in the source tree).
 std::string defaultScenarioPath();
 
+/// Threads when --threads is not given: SLURM_CPUS_PER_TASK, else the cgroup CPU quota, else 0
+/// (= every core).
+int defaultThreads();
+
 void registerRender(CLI::App& app);
 void registerBench(CLI::App& app);
 void registerAssets(CLI::App& app);
 void registerDataset(CLI::App& app);
 void registerEstimator(CLI::App& app);
 void registerNetwork(CLI::App& app);
+/// Sets torch's intra-op threads: `requested`, else defaultThreads(), else every core (torch's own
+/// default in Debian's build is one thread); returns the count. A no-op without libtorch.
+int torchThreads(int requested);
+/// `prolit bench --network ARCH`: inference ms per 5x5 light field of width x height and training
+/// samples/s (batch 8, 112 px crops), `frames` timed repetitions each, peak memory.
+void benchNetwork(const std::string& arch, const std::string& frontEnd, int width, int height, int frames, int threads);
 
 }  // namespace prolit::cli

@@ -14,13 +14,6 @@
 #include <unistd.h>
 
 namespace prolit::cli {
-namespace {
-
-std::string duration(double s) {
-  if (!(s < 1e9)) return "?";
-  const long t = long(s + 0.5);
-  return t >= 3600 ? fmt::format("{}h{:02d}m", t / 3600, (t / 60) % 60) : fmt::format("{}m{:02d}s", t / 60, t % 60);
-}
 
 // Threads when --threads is not given: SLURM_CPUS_PER_TASK, else the cgroup CPU quota (a
 // Kubernetes CPU limit; the pool would otherwise take every core of the node), else 0 = all cores.
@@ -48,6 +41,14 @@ int defaultThreads() {
   const std::vector<double> q = numbers("/sys/fs/cgroup/cpu/cpu.cfs_quota_us"), p = numbers("/sys/fs/cgroup/cpu/cpu.cfs_period_us");
   if (q.size() == 1 && p.size() == 1 && q[0] > 0 && p[0] > 0) return std::max(1, int(std::ceil(q[0] / p[0])));  // cgroup v1
   return 0;
+}
+
+namespace {
+
+std::string duration(double s) {
+  if (!(s < 1e9)) return "?";
+  const long t = long(s + 0.5);
+  return t >= 3600 ? fmt::format("{}h{:02d}m", t / 3600, (t / 60) % 60) : fmt::format("{}m{:02d}s", t / 60, t % 60);
 }
 
 struct GenerateCommand {

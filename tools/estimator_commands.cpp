@@ -57,6 +57,7 @@ class Stage1 {
     if (source_ == "oracle") return;
 #ifdef PROLIT_WITH_TORCH
     if (!fs::is_directory(source_)) fail("--stage1", "'{}': expected 'oracle' or a model folder of `prolit train`", source_);
+    torchThreads(o.threads);
     net_.emplace(lit::loadNetworkStage1(source_));
 #else
     fail("--stage1", "'{}': only 'oracle' is available (this prolit was built without libtorch)", source_);

@@ -17,8 +17,12 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <chrono>
+#include <fstream>
 #include <map>
 #include <regex>
+#include <thread>
 #endif
 
 #include <memory>
@@ -26,10 +30,20 @@
 namespace prolit::cli {
 
 #ifdef PROLIT_WITH_TORCH
+// torch's intra-op threads: --threads, else the scheduler's share (defaultThreads), else every
+// core (torch's own default here is one thread).
+int torchThreads(int requested) {
+  int n = requested > 0 ? requested : defaultThreads();
+  if (n <= 0) n = int(std::max(1u, std::thread::hardware_concurrency()));
+  torch::set_num_threads(n);
+  return n;
+}
+
 namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+
 
 // One light field to segment: a prolit frame, or a folder of sub-aperture images.
 struct SegmentInput {
@@ -128,7 +142,7 @@ struct SegmentCommand {
   int threads = 0;
   bool overwrite = false;
   void run() {
-    if (threads > 0) torch::set_num_threads(threads);
+    torchThreads(threads);
     lit::LoadedModel m = lit::loadModel(model);
     const torch::Device dev = lit::parseDevice(device);
     const auto inputs = segmentInputs(input);
@@ -178,7 +192,7 @@ struct EvalSegCommand {
   int threads = 0;
   bool overwrite = false;
   void run() {
-    if (threads > 0) torch::set_num_threads(threads);
+    torchThreads(threads);
     lit::LoadedModel m = lit::loadModel(model);
     const torch::Device dev = lit::parseDevice(device);
     const io::DatasetRecord ds = io::readDatasetRecord(dataset);
@@ -210,6 +224,54 @@ struct EvalSegCommand {
 
 }  // namespace
 
+void benchNetwork(const std::string& arch, const std::string& frontEnd, int width, int height, int frames, int threads) {
+  torchThreads(threads);
+  lit::NetworkConfig c;
+  c.arch = arch;
+  c.frontEnd = frontEnd;
+  torch::manual_seed(1);
+  lit::LitNetwork net(c);
+  fmt::print("network {} ({} front end), {} parameters, {} torch threads\n", arch, frontEnd, net->parameterCount(), torch::get_num_threads());
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  using Clock = std::chrono::steady_clock;
+  {
+    torch::NoGradGuard g;
+    net->eval();
+    const torch::Tensor x = torch::rand({1, 3, 25, height, width});
+    net->forward(x);  // warm-up
+    std::vector<double> t;
+    for (int i = 0; i < frames; ++i) {
+      const auto t0 = Clock::now();
+      net->forward(x);
+      t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    fmt::print("inference: {:.1f} ms per {}x{} light field (median of {}, min {:.1f})\n", 1e3 * median(t), width, height, frames,
+               1e3 * *std::min_element(t.begin(), t.end()));
+  }
+  net->train();
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-3));
+  const torch::Tensor x = torch::rand({8, 3, 25, 112, 112});
+  lit::Targets t{torch::randint(0, 3, {8, 112, 112}, torch::kInt64), torch::zeros({8, 2, 112, 112}), torch::rand({8, 112, 112}) > 0.7};
+  std::vector<double> steps;
+  for (int i = 0; i <= frames; ++i) {
+    const auto t0 = Clock::now();
+    const lit::LossTerms l = lit::litLoss(net->forward(x), t, lit::LossWeights{});
+    opt.zero_grad();
+    l.total.backward();
+    opt.step();
+    if (i > 0) steps.push_back(std::chrono::duration<double>(Clock::now() - t0).count());  // the first is a warm-up
+  }
+  fmt::print("training: {:.1f} samples/s (batch 8, 112x112 crops, median step {:.0f} ms of {})\n", 8 / median(steps), 1e3 * median(steps), frames);
+  long hwm = 0;
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmHWM:", 0) == 0) hwm = std::stol(line.substr(6));
+  fmt::print("peak memory: {:.0f} MB\n", hwm / 1024.0);
+}
+
 void registerNetwork(CLI::App& app) {
   auto tr = std::make_shared<lit::TrainOptions>();
   auto datasets = std::make_shared<std::vector<std::string>>();
@@ -226,7 +288,7 @@ void registerNetwork(CLI::App& app) {
   t->add_option("--crop", tr->crop, "square training crop in px, the same for all views (0 = whole images)")->check(CLI::Range(0, 65536))->capture_default_str();
   t->add_option("--val-fraction", tr->valFraction, "fraction of frames held out for the per-epoch validation")->check(CLI::Range(0.0, 0.99))->capture_default_str();
   t->add_option("--max-frames", tr->maxFrames, "use only the first N frames of the datasets (0 = all; learning curves)")->check(CLI::Range(int64_t(0), int64_t(1) << 40))->capture_default_str();
-  t->add_option("--threads", tr->threads, "torch threads (0 = torch's default); bit-identical weights need the same count")->check(CLI::Range(0, 1024))->capture_default_str();
+  t->add_option("--threads", tr->threads, "torch threads (0 = every core, or SLURM_CPUS_PER_TASK / the cgroup quota); bit-identical weights need the same count")->check(CLI::Range(0, 1024))->capture_default_str();
   t->add_option("--seed", tr->seed, "seed of the initial weights, split, order and augmentation")->capture_default_str();
   t->add_option("--lr", tr->learningRate, "initial Adam learning rate (cosine decay to --final-lr)")->check(CLI::PositiveNumber)->capture_default_str();
   t->add_option("--final-lr", tr->finalLearningRate, "learning rate at the last step")->check(CLI::NonNegativeNumber)->capture_default_str();
@@ -239,6 +301,7 @@ void registerNetwork(CLI::App& app) {
   t->callback([tr, datasets, outDir] {
     tr->datasets.assign(datasets->begin(), datasets->end());
     tr->out = *outDir;
+    tr->threads = torchThreads(tr->threads);
     const auto history = lit::trainModel(*tr);
     fmt::print("model: {} ({} epochs)\n", tr->out.string(), history.empty() ? 0 : history.back().epoch);
   });
@@ -258,6 +321,7 @@ void registerNetwork(CLI::App& app) {
   c->add_flag("!--no-predictions", cl->usePredictions, "train on ground-truth masks only, not on the model's own detections");
   c->callback([cl, clData, clModel] {
     cl->datasets.assign(clData->begin(), clData->end());
+    cl->threads = torchThreads(cl->threads);
     cl->modelDir = *clModel;
     const double acc = lit::trainMaskClassifier(*cl);
     fmt::print("classifier: {} (training accuracy {:.4f})\n", (cl->modelDir / "classifier.json").string(), acc);
@@ -285,6 +349,12 @@ void registerNetwork(CLI::App& app) {
 }
 
 #else
+
+int torchThreads(int requested) { return requested; }
+
+void benchNetwork(const std::string&, const std::string&, int, int, int, int) {
+  fail("--network", "this prolit was built without libtorch (PROLIT_WITH_TORCH=OFF)");
+}
 
 void registerNetwork(CLI::App& app) {
   for (const char* name : {"train", "train-classifier", "segment", "eval-seg"}) {
