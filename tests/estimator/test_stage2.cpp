@@ -169,3 +169,31 @@ TEST(FrameReader, RejectsTamperedFrames) {
 
 }  // namespace
 }  // namespace prolit::lit
+
+namespace prolit::lit {
+namespace {
+
+// Estimates without an instance id (a network's detections) are matched to the truth by mask IoU
+// and class: the one covering the object scores its pose, one of another class or one far away
+// scores nothing (the instance counts as missed).
+TEST_F(DemoFixture, DetectionsWithoutInstanceIdAreMatchedByMaskIouAndClass) {
+  auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  ObjectEstimate e;
+  e.detection = det[0];
+  e.detection.instanceId = 0;
+  e.pose.cameraFromObject = frame.objects[0].cameraFromObject();
+  auto res = scoreFrame(0, frame, {e}, models);
+  ASSERT_EQ(res.size(), 1u);
+  EXPECT_LT(res[0].addS, 1e-9);
+  ObjectEstimate wrongClass = e;
+  wrongClass.detection.className = e.detection.className == "bottle" ? "glass_jar" : "bottle";
+  EXPECT_FALSE(std::isfinite(scoreFrame(0, frame, {wrongClass}, models)[0].addS));
+  ObjectEstimate elsewhere = e;
+  elsewhere.detection.mask = Mask(e.detection.mask.width, e.detection.mask.height);
+  elsewhere.detection.mask.at(0, 0) = 1;
+  EXPECT_FALSE(std::isfinite(scoreFrame(0, frame, {elsewhere}, models)[0].addS));
+}
+
+}  // namespace
+}  // namespace prolit::lit
