@@ -181,6 +181,37 @@ std::vector<uint8_t> fullMask(const MeshData& mesh, const Mat4d& viewFromObject,
   return mask;
 }
 
+// The silhouette of one object alone on bop_toolkit's enlarged canvas (scripts/calc_gt_info.py:
+// 3W x 3H with the image at offset (W, H)), so that what the image border cuts off still counts.
+struct FullSilhouette {
+  std::vector<uint8_t> inImage;  // W x H, 255 inside
+  int64_t countAll = 0;           // pixels on the whole canvas (bop: px_count_all)
+  int x0 = 1 << 30, y0 = 1 << 30, x1 = -(1 << 30), y1 = -(1 << 30);  // bounds in image pixels (may lie outside it)
+};
+FullSilhouette fullSilhouette(const MeshData& mesh, const Mat4d& viewFromObject, const Mat3d& K, int w, int h) {
+  Mat3d Klarge = K;
+  Klarge(0, 2) += w;
+  Klarge(1, 2) += h;
+  const std::vector<uint8_t> large = fullMask(mesh, viewFromObject, Klarge, 3 * w, 3 * h);
+  FullSilhouette s;
+  s.inImage.assign(size_t(w) * h, 0);
+  for (int y = 0; y < 3 * h; ++y)
+    for (int x = 0; x < 3 * w; ++x) {
+      if (!large[size_t(y) * 3 * w + x]) continue;
+      ++s.countAll;
+      const int ix = x - w, iy = y - h;
+      s.x0 = std::min(s.x0, ix);
+      s.y0 = std::min(s.y0, iy);
+      s.x1 = std::max(s.x1, ix);
+      s.y1 = std::max(s.y1, iy);
+      if (ix >= 0 && iy >= 0 && ix < w && iy < h) s.inImage[size_t(iy) * w + ix] = 255;
+    }
+  return s;
+}
+
+// bop_toolkit's misc.calc_2d_bbox: [x_min, y_min, x_max - x_min, y_max - y_min] (no +1).
+json bopBbox(int x0, int y0, int x1, int y1) { return json{x0, y0, x1 - x0, y1 - y0}; }
+
 struct Box {
   int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1, count = 0;
   void add(int x, int y) {
@@ -190,6 +221,7 @@ struct Box {
     y1 = std::max(y1, y);
     ++count;
   }
+  /// COCO's box (pycocotools' toBbox: the pixel extent, width = x1 - x0 + 1).
   json xywh() const { return count ? json{x0, y0, x1 - x0 + 1, y1 - y0 + 1} : json{-1, -1, -1, -1}; }
 };
 
@@ -266,25 +298,30 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
           gts.push_back({{"obj_id", classIds.at(cls)}, {"cam_R_m2c", flat9(pose.topLeftCorner<3, 3>())},
                          {"cam_t_m2c", {pose(0, 3) * 1000, pose(1, 3) * 1000, pose(2, 3) * 1000}}});
           if (!meshes.count(cls)) meshes[cls] = ds.classMesh(cls);
-          const std::vector<uint8_t> all = fullMask(meshes[cls], pose, K, w, h);
-          std::vector<uint8_t> visib(all.size());
-          Box ball, bvis;
+          // As bop_toolkit's calc_gt_info.py: px_count_all and bbox_obj over the whole silhouette
+          // (enlarged canvas), the visible mask inside the silhouette (its bop19 visibility test
+          // only keeps silhouette pixels), boxes [-1, -1, -1, -1] when nothing is visible.
+          const FullSilhouette all = fullSilhouette(meshes[cls], pose, K, w, h);
+          std::vector<uint8_t> visib(all.inImage.size());
+          Box bvis;
           int valid = 0;
           for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
               const size_t i = size_t(y) * w + x;
-              visib[i] = inst[i] == o["instance_id"].get<int>() ? 255 : 0;
-              if (all[i]) {
-                ball.add(x, y);
-                valid += d16[i] > 0;
-              }
+              visib[i] = inst[i] == o["instance_id"].get<int>() && all.inImage[i] ? 255 : 0;
+              if (all.inImage[i]) valid += d16[i] > 0;
               if (visib[i]) bvis.add(x, y);
             }
           const std::string maskName = fmt::format("{}_{:06d}.png", imName, gtId++);
-          writeGreyPng(sd / "mask" / maskName, w, h, all);
+          writeGreyPng(sd / "mask" / maskName, w, h, all.inImage);
           writeGreyPng(sd / "mask_visib" / maskName, w, h, visib);
-          infos.push_back({{"bbox_obj", ball.xywh()}, {"bbox_visib", bvis.xywh()}, {"px_count_all", ball.count}, {"px_count_valid", valid},
-                           {"px_count_visib", bvis.count}, {"visib_fract", ball.count ? double(bvis.count) / ball.count : 0.0}});
+          const json none = {-1, -1, -1, -1};
+          infos.push_back({{"bbox_obj", bvis.count ? bopBbox(all.x0, all.y0, all.x1, all.y1) : none},
+                           {"bbox_visib", bvis.count ? bopBbox(bvis.x0, bvis.y0, bvis.x1, bvis.y1) : none},
+                           {"px_count_all", all.countAll},
+                           {"px_count_valid", valid},
+                           {"px_count_visib", bvis.count},
+                           {"visib_fract", all.countAll ? double(bvis.count) / double(all.countAll) : 0.0}});
         }
         sceneGt[std::to_string(im)] = gts;
         sceneGtInfo[std::to_string(im)] = infos;
@@ -399,10 +436,13 @@ void exportNdds(const Dataset& ds, const fs::path& out) {
         const Mat3d R = pose.topLeftCorner<3, 3>();
         const Vec3d t = pose.topRightCorner<3, 1>();
         const auto [lo, hi] = bounds[cls];
-        // NDDS corner order with object +x right, +y top, +z front: FrontTopRight, FrontTopLeft,
-        // FrontBottomLeft, FrontBottomRight, then the same at the rear; the centroid last (DOPE).
-        const Vec3d corners[8] = {{hi.x(), hi.y(), hi.z()}, {lo.x(), hi.y(), hi.z()}, {lo.x(), lo.y(), hi.z()}, {hi.x(), lo.y(), hi.z()},
-                                  {hi.x(), hi.y(), lo.z()}, {lo.x(), hi.y(), lo.z()}, {lo.x(), lo.y(), lo.z()}, {hi.x(), lo.y(), lo.z()}};
+        // DOPE's corner order exactly (Deep_Object_Pose, cuboid.py, Cuboid3d.generate_vertexes):
+        // object x right, y DOWN, z front, so "top" is -y; FrontTopRight (+x, -y, +z),
+        // FrontTopLeft, FrontBottomLeft, FrontBottomRight, then the same at the rear (-z); the
+        // centroid last. (prolit's models are y-up: DOPE's "top" face is the glass's base side.)
+        const double right = hi.x(), left = lo.x(), top = lo.y(), bottom = hi.y(), front = hi.z(), rear = lo.z();
+        const Vec3d corners[8] = {{right, top, front}, {left, top, front}, {left, bottom, front}, {right, bottom, front},
+                                  {right, top, rear},  {left, top, rear},  {left, bottom, rear},  {right, bottom, rear}};
         json cuboid = json::array(), projected = json::array();
         for (const Vec3d& c : corners) {
           const Vec3d pc = R * c + t;
@@ -415,16 +455,19 @@ void exportNdds(const Dataset& ds, const fs::path& out) {
         for (int y = 0; y < f.height; ++y)
           for (int x = 0; x < f.width; ++x)
             if (inst[size_t(y) * f.width + x] == o["instance_id"].get<int>()) vis.add(x, y);
-        const std::vector<uint8_t> all = fullMask(meshes[cls], pose, K, f.width, f.height);
-        int allCount = 0;
-        for (uint8_t m : all) allCount += m != 0;
+        // Visibility: visible silhouette pixels over the whole silhouette, including what the
+        // image border cuts off (as BOP's visib_fract).
+        const FullSilhouette sil = fullSilhouette(meshes[cls], pose, K, f.width, f.height);
+        const int64_t allCount = sil.countAll;
+        int64_t visibleInSilhouette = 0;
+        for (size_t i = 0; i < sil.inImage.size(); ++i) visibleInSilhouette += sil.inImage[i] && inst[i] == o["instance_id"].get<int>();
         const Quatd q(R);
         json poseT = json::array();  // NDDS pose_transform: row-vector convention (transposed), cm
         for (int c = 0; c < 4; ++c)
           poseT.push_back({pose(0, c) * (c == 3 ? 100 : 1), pose(1, c) * (c == 3 ? 100 : 1), pose(2, c) * (c == 3 ? 100 : 1), c == 3 ? 1 : 0});
         frameObjects.push_back({{"class", cls},
                                 {"instance_id", o["instance_id"]},
-                                {"visibility", allCount ? double(vis.count) / allCount : 0.0},
+                                {"visibility", allCount ? double(visibleInSilhouette) / double(allCount) : 0.0},
                                 {"location", {t.x() * 100, t.y() * 100, t.z() * 100}},
                                 {"quaternion_xyzw", {q.x(), q.y(), q.z(), q.w()}},
                                 {"pose_transform", poseT},

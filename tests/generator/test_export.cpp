@@ -15,6 +15,8 @@
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include <array>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -83,6 +85,45 @@ class Export : public ::testing::Test {
 fs::path Export::root_;
 std::string Export::setupError_;
 
+// Our own silhouette of a mesh (mm) at (R, t) seen through K on bop_toolkit's enlarged canvas:
+// pixel centres inside any projected triangle (edge functions, either winding). Returns the pixel
+// count and the box [x, y, x_max - x_min, y_max - y_min] in image coordinates.
+struct Silhouette {
+  int64_t count = 0;
+  std::array<int, 4> box{-1, -1, -1, -1};
+};
+Silhouette enlargedSilhouette(const MeshData& m, const Mat3d& R, const Vec3d& t, const Mat3d& K, int w, int h) {
+  const int W = 3 * w, H = 3 * h;
+  std::vector<uint8_t> canvas(size_t(W) * H, 0);
+  std::vector<Vec2d> p(m.positions.size());
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Vec3d q = K * (R * m.positions[i].cast<double>() + t);
+    p[i] = Vec2d(q.x() / q.z() + w, q.y() / q.z() + h);
+  }
+  for (size_t f = 0; f + 2 < m.indices.size(); f += 3) {
+    const Vec2d a = p[m.indices[f]], b = p[m.indices[f + 1]], c = p[m.indices[f + 2]];
+    const int x0 = std::max(0, int(std::floor(std::min({a.x(), b.x(), c.x()})))), x1 = std::min(W - 1, int(std::ceil(std::max({a.x(), b.x(), c.x()}))));
+    const int y0 = std::max(0, int(std::floor(std::min({a.y(), b.y(), c.y()})))), y1 = std::min(H - 1, int(std::ceil(std::max({a.y(), b.y(), c.y()}))));
+    auto edge = [](const Vec2d& u, const Vec2d& v, const Vec2d& q) { return (v.x() - u.x()) * (q.y() - u.y()) - (v.y() - u.y()) * (q.x() - u.x()); };
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const Vec2d q(x, y);
+        const double e0 = edge(a, b, q), e1 = edge(b, c, q), e2 = edge(c, a, q);
+        if ((e0 >= 0 && e1 >= 0 && e2 >= 0) || (e0 <= 0 && e1 <= 0 && e2 <= 0)) canvas[size_t(y) * W + x] = 1;
+      }
+  }
+  Silhouette s;
+  int x0 = 1 << 30, y0 = 1 << 30, x1 = -(1 << 30), y1 = -(1 << 30);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      if (canvas[size_t(y) * W + x]) {
+        ++s.count;
+        x0 = std::min(x0, x - w), y0 = std::min(y0, y - h), x1 = std::max(x1, x - w), y1 = std::max(y1, y - h);
+      }
+  if (s.count) s.box = {x0, y0, x1 - x0, y1 - y0};
+  return s;
+}
+
 TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
   const fs::path bop = root_ / "bop";
   const json imageMap = json::parse(slurp(bop / "image_map.json"));
@@ -140,7 +181,26 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
         allCount += mask[i] != 0;
       }
       EXPECT_EQ(info[im][g]["px_count_visib"], visibCount);
-      EXPECT_EQ(info[im][g]["px_count_all"], allCount);
+      // bop_toolkit's calc_gt_info.py, recomputed here with our own rasteriser of the exported PLY on
+      // its enlarged canvas (3W x 3H, image at offset (W, H)): px_count_all, visib_fract and
+      // bbox_obj cover what the border cuts off; misc.calc_2d_bbox has no +1.
+      const Silhouette large = enlargedSilhouette(model, R, t, K, w, h);
+      const json& gi = info[im][g];
+      EXPECT_GE(gi["px_count_all"].get<int64_t>(), allCount);
+      EXPECT_NEAR(double(gi["px_count_all"].get<int64_t>()), double(large.count), 2.0 + 0.01 * double(large.count)) << "image " << im;
+      EXPECT_NEAR(gi["visib_fract"].get<double>(), large.count ? double(visibCount) / double(large.count) : 0.0, 0.01);
+      EXPECT_LE(gi["visib_fract"].get<double>(), 1.0);
+      if (visibCount == 0) {
+        EXPECT_EQ(gi["bbox_obj"], json({-1, -1, -1, -1}));
+        EXPECT_EQ(gi["bbox_visib"], json({-1, -1, -1, -1}));
+      } else {
+        for (int c = 0; c < 4; ++c) EXPECT_NEAR(gi["bbox_obj"][c].get<double>(), double(large.box[c]), 1.0) << "image " << im << " coord " << c;
+        int x0 = w, y0 = h, x1 = -1, y1 = -1;
+        for (int y = 0; y < h; ++y)
+          for (int x = 0; x < w; ++x)
+            if (visib[size_t(y) * w + x]) x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+        EXPECT_EQ(gi["bbox_visib"], json({x0, y0, x1 - x0, y1 - y0}));
+      }
       // Model size in mm against the catalogue (metres).
       const json fj = frameJson(imageMap["0"][im]["frame"].get<int>());
       const json& frameObj = fj["objects"][g];
@@ -218,6 +278,27 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
         EXPECT_NEAR(o["projected_cuboid_centroid"][0].get<double>(), c2[0].get<double>(), 1e-6);
         EXPECT_NEAR(o["projected_cuboid_centroid"][1].get<double>(), c2[1].get<double>(), 1e-6);
         EXPECT_EQ(o["projected_cuboid"][8], o["projected_cuboid_centroid"]);
+        // DOPE's own cuboid (Deep_Object_Pose cuboid.py, Cuboid3d: centred at the origin, x right,
+        // y down, z front, vertex 0 = FrontTopRight (+x, -y, +z)) posed with quaternion_xyzw at
+        // cuboid_centroid must land on projected_cuboid: that is what CuboidPNPSolver inverts.
+        const json settingsView = json::parse(slurp(root_ / "ndds" / view / "_object_settings.json"));
+        json dims;
+        for (const json& e : settingsView["exported_objects"])
+          if (e["class"] == o["class"]) dims = e["cuboid_dimensions"];
+        ASSERT_FALSE(dims.is_null());
+        const double cw = dims[0], ch = dims[1], cd = dims[2];
+        const double r = cw / 2, l = -cw / 2, top = -ch / 2, bottom = ch / 2, front = cd / 2, rear = -cd / 2;
+        const Vec3d dope[8] = {{r, top, front}, {l, top, front}, {l, bottom, front}, {r, bottom, front},
+                               {r, top, rear},  {l, top, rear},  {l, bottom, rear},  {r, bottom, rear}};
+        const Quatd q(o["quaternion_xyzw"][3].get<double>(), o["quaternion_xyzw"][0].get<double>(), o["quaternion_xyzw"][1].get<double>(),
+                      o["quaternion_xyzw"][2].get<double>());
+        const Vec3d centroid(o["cuboid_centroid"][0].get<double>(), o["cuboid_centroid"][1].get<double>(), o["cuboid_centroid"][2].get<double>());
+        const json& in = nd["camera_data"]["intrinsics"];
+        for (int c = 0; c < 8; ++c) {
+          const Vec3d pc = q.toRotationMatrix() * dope[c] + centroid;
+          EXPECT_NEAR(in["fx"].get<double>() * pc.x() / pc.z() + in["cx"].get<double>(), o["projected_cuboid"][c][0].get<double>(), 1e-4) << c;
+          EXPECT_NEAR(in["fy"].get<double>() * pc.y() / pc.z() + in["cy"].get<double>(), o["projected_cuboid"][c][1].get<double>(), 1e-4) << c;
+        }
         // Centimetres: the location is the pose translation * 100 in the view's frame.
         EXPECT_GT(o["location"][2].get<double>(), 10.0);
         EXPECT_GE(o["visibility"].get<double>(), 0.0);
