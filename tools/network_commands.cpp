@@ -292,6 +292,8 @@ void registerNetwork(CLI::App& app) {
   t->add_option("--seed", tr->seed, "seed of the initial weights, split, order and augmentation")->capture_default_str();
   t->add_option("--lr", tr->learningRate, "initial Adam learning rate (cosine decay to --final-lr)")->check(CLI::PositiveNumber)->capture_default_str();
   t->add_option("--final-lr", tr->finalLearningRate, "learning rate at the last step")->check(CLI::NonNegativeNumber)->capture_default_str();
+  t->add_option("--class-weights", tr->classWeighting, "cross-entropy class weights: authors (1/frequency, boundary 50x background), sqrt (their square roots), none")
+      ->check(CLI::IsMember({"authors", "sqrt", "none"}))->capture_default_str();
   t->add_flag("!--no-augment", tr->augment, "no flips, transpose or photometric jitter (crops stay)");
   t->add_option("--cache-mb", tr->cacheMegabytes, "decoded light fields kept in memory (MB); the rest are re-read")->check(CLI::Range(int64_t(0), int64_t(1) << 30))->capture_default_str();
   t->add_option("--device", tr->device, "cpu, or cuda[:N] with a CUDA build of libtorch")->capture_default_str();

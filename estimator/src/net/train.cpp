@@ -114,6 +114,7 @@ json optionsJson(const TrainOptions& o, const TrainingSet& s) {
   return {{"arch", o.net.arch},         {"front_end", o.net.frontEnd},       {"epochs", o.epochs},
           {"batch", o.batch},           {"crop", o.crop},                    {"val_fraction", o.valFraction},
           {"max_frames", o.maxFrames},  {"seed", o.seed},                    {"augment", o.augment},
+          {"class_weights", o.classWeighting},
           {"learning_rate", o.learningRate}, {"final_learning_rate", o.finalLearningRate}, {"weight_decay", o.weightDecay},
           {"datasets", s.datasets},     {"frames", {{"training", s.training.size()}, {"validation", s.validation.size()}}}};
 }
@@ -200,7 +201,7 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
   for (const LightFieldExample& e : uncached) counted.push_back(&e);
   const auto counts = classCounts(counted);
   LossWeights weights;
-  weights.classes = classWeights(counts);
+  weights.classes = classWeights(counts, o.classWeighting);
 
   if (o.threads > 0) torch::set_num_threads(o.threads);
   torch::manual_seed(o.seed);

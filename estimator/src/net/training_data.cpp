@@ -78,6 +78,17 @@ std::array<float, kSegClasses> classWeights(const std::array<int64_t, kSegClasse
   return r;
 }
 
+std::array<float, kSegClasses> classWeights(const std::array<int64_t, kSegClasses>& counts, const std::string& rule) {
+  std::array<float, kSegClasses> w = classWeights(counts);  // also refuses data without glass
+  if (rule == "authors") return w;
+  if (rule == "none") return {1, 1, 1};
+  if (rule != "sqrt") throw Error("--class-weights", fmt::format("'{}': expected authors, sqrt or none", rule));
+  double mean = 0;
+  for (float& x : w) mean += (x = std::sqrt(x)) / kSegClasses;
+  for (float& x : w) x = float(x / mean);
+  return w;
+}
+
 namespace {
 double uniform(std::mt19937_64& rng, double lo, double hi) { return lo + (hi - lo) * double(rng() >> 11) * 0x1.0p-53; }
 

@@ -18,6 +18,7 @@
 #include <array>
 #include <cstdint>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace prolit::lit {
@@ -44,6 +45,9 @@ std::array<int64_t, kSegClasses> classCounts(const std::vector<const LightFieldE
 /// boundary count replaced by background / 50; scaled to mean 1. Throws prolit::Error when there
 /// are no transparent pixels (nothing to learn).
 std::array<float, kSegClasses> classWeights(const std::array<int64_t, kSegClasses>& counts);
+/// The class weighting of `prolit train --class-weights`: "authors" (classWeights), "sqrt" (their
+/// square roots, rescaled to mean 1: a milder balance) or "none" (all 1). Throws for another name.
+std::array<float, kSegClasses> classWeights(const std::array<int64_t, kSegClasses>& counts, const std::string& rule);
 
 /// One draw of the augmentation. `crop` is the side of the square crop (the whole image when it
 /// is 0 or at least the image size).
