@@ -242,7 +242,7 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
-    writePly((out / "models" / fmt::format("obj_{:06d}.ply", id)).string(), mesh);
+    writePly((out / "models" / fmt::format("obj_{:06d}.ply", id)).string(), mesh, "millimetres");  // BOP models are in mm
     double diameter = 0.0;
     if (c["mesh"] == "built-in" && name != "bottle") {
       diameter = profileDiameter(glassware(name).profile) * 1000.0;

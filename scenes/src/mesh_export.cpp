@@ -51,9 +51,9 @@ void put(std::string& out, const T& v) {
 
 }  // namespace
 
-void writePly(const std::string& path, const MeshData& mesh) {
+void writePly(const std::string& path, const MeshData& mesh, const std::string& units) {
   const bool normals = mesh.normals.size() == mesh.positions.size();
-  std::string out = "ply\nformat binary_little_endian 1.0\ncomment prolit mesh, metres\n";
+  std::string out = "ply\nformat binary_little_endian 1.0\ncomment prolit mesh, " + units + "\n";
   out += "element vertex " + std::to_string(mesh.positions.size()) + "\nproperty float x\nproperty float y\nproperty float z\n";
   if (normals) out += "property float nx\nproperty float ny\nproperty float nz\n";
   out += "element face " + std::to_string(mesh.triangleCount()) + "\nproperty list uchar int vertex_indices\nend_header\n";

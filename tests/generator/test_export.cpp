@@ -142,6 +142,8 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
       const json& o = (*it)[g];
       const int objId = o["obj_id"];
       const MeshData model = loadMeshFile((bop / "models" / fmt::format("obj_{:06d}.ply", objId)).string());  // assimp, mm
+      EXPECT_NE(slurp(bop / "models" / fmt::format("obj_{:06d}.ply", objId)).substr(0, 200).find("comment prolit mesh, millimetres"),
+                std::string::npos);  // the header says the unit its vertices are in
       Mat3d R;
       for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = o["cam_R_m2c"][i];
       const Vec3d t(o["cam_t_m2c"][0], o["cam_t_m2c"][1], o["cam_t_m2c"][2]);

@@ -15,8 +15,9 @@ struct OrientedPoint {
   Vec3f normal;
 };
 
-/// Binary little-endian PLY: vertex (x, y, z[, nx, ny, nz]) float, face list (uchar, int).
-void writePly(const std::string& path, const MeshData& mesh);
+/// Binary little-endian PLY: vertex (x, y, z[, nx, ny, nz]) float, face list (uchar, int); `units`
+/// names the length unit of the coordinates in the header comment ("comment prolit mesh, UNITS").
+void writePly(const std::string& path, const MeshData& mesh, const std::string& units = "metres");
 /// Binary little-endian PLY point cloud with normals (no faces).
 void writePointCloudPly(const std::string& path, const std::vector<OrientedPoint>& points);
 /// Binary glTF 2.0 with one node and one mesh. `material.type` Dielectric writes
