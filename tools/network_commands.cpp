@@ -42,6 +42,9 @@ int torchThreads(int requested) {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The LIT-S model that ships with prolit (assets/models/lit-s/README.md says how it was made).
+std::string bundledModelPath() { return std::string(PROLIT_SOURCE_DIR) + "/assets/models/lit-s"; }
 using json = nlohmann::json;
 
 
@@ -332,22 +335,30 @@ void registerNetwork(CLI::App& app) {
   auto sg = std::make_shared<SegmentCommand>();
   CLI::App* s = app.add_subcommand("segment", "Run a trained stage-1 model: segmentation, centre votes, overlay.");
   s->add_option("input", sg->input, "a prolit frame folder, a dataset, or a folder of sub-aperture images")->required()->check(CLI::ExistingDirectory);
-  s->add_option("--model", sg->model, "model folder of `prolit train`")->required()->check(CLI::ExistingDirectory);
+  s->add_option("--model", sg->model, "model folder of `prolit train` (default: the bundled LIT-S, assets/models/lit-s)")
+      ->check(CLI::ExistingDirectory);
   s->add_option("--out", sg->out, "output folder")->required();
   s->add_flag("--overwrite", sg->overwrite, "replace an existing segmentation folder (one holding segment.json)");
   s->add_option("--device", sg->device, "cpu or cuda[:N]")->capture_default_str();
   s->add_option("--threads", sg->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
-  s->callback([sg] { sg->run(); });
+  s->callback([sg] {
+    if (sg->model.empty()) sg->model = bundledModelPath();
+    sg->run();
+  });
 
   auto es = std::make_shared<EvalSegCommand>();
   CLI::App* e = app.add_subcommand("eval-seg", "Segmentation metrics of a stage-1 model on a dataset (gAcc, mAcc, mIoU, wIoU, BF, centre error).");
   e->add_option("dataset", es->dataset, "prolit dataset with labels")->required()->check(CLI::ExistingDirectory);
-  e->add_option("--model", es->model, "model folder of `prolit train`")->required()->check(CLI::ExistingDirectory);
+  e->add_option("--model", es->model, "model folder of `prolit train` (default: the bundled LIT-S, assets/models/lit-s)")
+      ->check(CLI::ExistingDirectory);
   e->add_option("--out", es->out, "write the report JSON here");
   e->add_flag("--overwrite", es->overwrite, "replace an existing report file");
   e->add_option("--device", es->device, "cpu or cuda[:N]")->capture_default_str();
   e->add_option("--threads", es->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
-  e->callback([es] { es->run(); });
+  e->callback([es] {
+    if (es->model.empty()) es->model = bundledModelPath();
+    es->run();
+  });
 }
 
 #else

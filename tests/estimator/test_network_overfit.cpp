@@ -28,6 +28,7 @@ TEST(Overfit, FourFramesReachMiouAboveNinety) {
   t.out = root / "model";
   t.net.arch = "lit-xs";
   t.epochs = 150;
+  t.classWeighting = "authors";  // the spec's rule; measured 0.958 mIoU with these settings
   t.batch = 1;
   t.crop = 0;
   t.valFraction = 0;

@@ -51,7 +51,7 @@ struct TrainOptions {
   uint64_t seed = 1;
   bool resume = false;
   bool augment = true;
-  std::string classWeighting = "authors";  ///< "authors", "sqrt" or "none" (training_data.h)
+  std::string classWeighting = "sqrt";  ///< "authors", "sqrt" or "none" (training_data.h); see docs/estimator.md
   double learningRate = 1e-3, finalLearningRate = 1e-5, weightDecay = 1e-4;
   std::string device = "cpu";
   int64_t cacheMegabytes = 8192;  ///< decoded light fields kept in memory; the rest are re-read each epoch
