@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One entry point for a fresh Debian 12 machine (run as root, or with sudo available):
-#   bash tools/setup.sh demo   install what is missing, build (Release), render the demo scene and
+#   bash tools/setup.sh demo   install what is missing, build (Release), render the demo scene,
 #                              generate, validate and preview a small dataset of the bundled scenario
+#                              and segment it with the bundled LIT-S network
 #   bash tools/setup.sh test   install what is missing, build Release and ASan+UBSan, run all tests
 # Idempotent: packages already present are not reinstalled; builds are incremental.
 set -euo pipefail
@@ -44,14 +45,20 @@ case "$mode" in
     ./build/tools/prolit generate --scenario scenes/scenarios/prolit.json --frames 8 --seed 1 --out out/dataset
     ./build/tools/prolit validate out/dataset
     ./build/tools/prolit preview out/dataset
+    # The bundled LIT-S network (assets/models/lit-s) on the dataset: segmentation, votes, overlays.
+    rm -rf out/segment
+    ./build/tools/prolit segment out/dataset --out out/segment
     echo "demo light field (25 views, labels, frame.json): $(pwd)/out/demo"
     echo "demo dataset (8 ProLIT frames, manifest, checksums): $(pwd)/out/dataset, preview: $(pwd)/out/dataset/preview/index.html"
+    echo "stage-1 network on it (bundled LIT-S): $(pwd)/out/segment/frames/*/overlay.png"
     ;;
   test)
     mkdir -p build build-asan
     build build
     (cd build && ctest --output-on-failure -j "$jobs")
-    # Sanitizer build of the tests: ASan + UBSan, any report fails the run.
+    # Sanitizer build of the tests: ASan + UBSan, any report fails the run. It leaves libtorch out
+    # (PROLIT_WITH_TORCH defaults to OFF there: Debian's libtorch has no sanitizer build), so the
+    # network's tests (label torch) run in the Release pass above only.
     build build-asan -DPROLIT_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
       ctest --output-on-failure -j "$jobs" -LE "slow|cluster")
