@@ -202,8 +202,16 @@ struct EvalSegCommand {
     fs::path target;
     if (!out.empty()) {
       target = out;
+      if (fs::is_symlink(target) || (fs::exists(target) && !fs::is_regular_file(target))) fail(out, "is not a regular file");
       if (fs::exists(target) && !overwrite) fail(out, "already exists (use --overwrite to replace it)");
-      if (fs::exists(target) && !fs::is_regular_file(target)) fail(out, "is not a regular file");
+      // Never into the dataset or the model folder: an unlisted file would make the dataset fail
+      // `prolit validate`, and a model folder is checked by its sidecar.
+      const fs::path parent = fs::weakly_canonical(fs::absolute(target).parent_path());
+      for (const fs::path& in : {fs::path(dataset), fs::path(model)}) {
+        const fs::path c = fs::weakly_canonical(fs::absolute(in));
+        auto [a, b] = std::mismatch(c.begin(), c.end(), parent.begin(), parent.end());
+        if (a == c.end()) fail(out, "lies inside the input {}; write the report elsewhere", in.string());
+      }
     }
     lit::SegmentationScores scores;
     for (int64_t k : ds.frames) {

@@ -33,6 +33,7 @@ import json,sys
 j=json.load(open('report.json'))
 sys.exit(0 if all(k in j for k in ('gacc','macc','miou','wiou','mean_bf','centre_error_px','classes')) and j['images']==3 else 1)"
 check "eval-seg prints a table" grep -q 'mIoU' log
+check "eval-seg refuses to write its report into the dataset" bash -c "! '$prolit' eval-seg ds --model model --out ds/report.json >log 2>&1 && grep -q 'inside the input' log && test ! -e ds/report.json"
 rm lytro/Sub5_5.png
 check "a sub-aperture folder with 24 views is refused" bash -c "! '$prolit' segment lytro --model model --out seg4 >log 2>&1 && grep -q 'do not fill' log && test ! -e seg4"
 mkdir bad && cp model/model.json bad/ && head -c 1000 model/model.pt >bad/model.pt
