@@ -1,10 +1,11 @@
 #pragma once
 // LIT stage 2 on a frame, and its evaluation (docs/estimator.md):
-//   stage 1 (today: the oracle, i.e. the frame's ground-truth centre-view labels: instance masks,
-//   the boundary class, projected centres) -> detections -> depth likelihood at the centre votes
-//   (with the size prior of estimator-spec 5.6) -> particle-filter pose per detection -> estimates.
-// evaluateFrames scores estimates against the frames' ground-truth poses with ADD-S and VOCap AUC,
-// per class and pooled over all instances. Everything is deterministic for (inputs, options).
+//   detections (oracleDetections here: the frame's ground-truth centre-view labels, i.e. instance
+//   masks, the boundary class, projected centres; or the network's, prolit::estimator_net's
+//   networkDetections) -> depth likelihood at the centre votes (with the size prior of
+//   estimator-spec 5.6) -> particle-filter pose per detection -> estimates.
+// scoreFrame scores estimates against the frames' ground-truth poses with ADD-S, poseSummary gives
+// VOCap AUC per class and pooled over all instances. Everything is deterministic for (inputs, options).
 #include <prolit/estimator/depth_likelihood.h>
 #include <prolit/estimator/metrics.h>
 #include <prolit/estimator/object_model.h>
