@@ -51,7 +51,7 @@ Mask fillHoles(const Mask& m) {
 namespace {
 
 struct Mode {
-  Vec2d at;
+  Vec2d at = Vec2d::Zero();
   double mass = 0;
   int64_t votes = 0;
 };
