@@ -77,22 +77,7 @@ std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwid
   }
   std::vector<Mode> modes;
   for (const CentreVote& seed : seeds) {
-    Vec2d x = seed.centre;
-    const double inv2s2 = 1.0 / (2 * bandwidth * bandwidth);
-    for (int it = 0; it < 100; ++it) {
-      Vec2d sum = Vec2d::Zero();
-      double w = 0;
-      for (const CentreVote& v : sample) {
-        const double k = v.confidence * std::exp(-(v.centre - x).squaredNorm() * inv2s2);
-        sum += k * v.centre;
-        w += k;
-      }
-      if (!(w > 0)) break;
-      const Vec2d next = sum / w;
-      const bool done = (next - x).norm() < 1e-3;
-      x = next;
-      if (done) break;
-    }
+    const Vec2d x = meanShiftFrom(sample, seed.centre, bandwidth);
     bool merged = false;
     for (const Mode& m : modes) merged = merged || (m.at - x).norm() < bandwidth;
     if (!merged) modes.push_back({x});

@@ -11,12 +11,7 @@ std::vector<CentreVote> strongestVotes(std::vector<CentreVote> votes, size_t top
   return votes;
 }
 
-std::optional<Vec2d> meanShiftMode(const std::vector<CentreVote>& votes, double bandwidthPx) {
-  if (votes.empty()) return std::nullopt;
-  const auto strongest = std::max_element(votes.begin(), votes.end(),
-                                          [](const CentreVote& a, const CentreVote& b) { return a.confidence < b.confidence; });
-  if (!(strongest->confidence > 0)) return std::nullopt;
-  Vec2d x = strongest->centre;
+Vec2d meanShiftFrom(const std::vector<CentreVote>& votes, Vec2d x, double bandwidthPx) {
   const double inv2s2 = 1.0 / (2.0 * bandwidthPx * bandwidthPx);
   for (int it = 0; it < 100; ++it) {
     Vec2d sum = Vec2d::Zero();
@@ -33,6 +28,14 @@ std::optional<Vec2d> meanShiftMode(const std::vector<CentreVote>& votes, double 
     if (step < 1e-3) break;
   }
   return x;
+}
+
+std::optional<Vec2d> meanShiftMode(const std::vector<CentreVote>& votes, double bandwidthPx) {
+  if (votes.empty()) return std::nullopt;
+  const auto strongest = std::max_element(votes.begin(), votes.end(),
+                                          [](const CentreVote& a, const CentreVote& b) { return a.confidence < b.confidence; });
+  if (!(strongest->confidence > 0)) return std::nullopt;
+  return meanShiftFrom(votes, strongest->centre, bandwidthPx);
 }
 
 }  // namespace prolit::lit

@@ -18,6 +18,10 @@ struct CentreVote {
 /// Keeps the `topN` votes of highest confidence (ties by input order), in that order.
 std::vector<CentreVote> strongestVotes(std::vector<CentreVote> votes, size_t topN);
 
+/// Confidence-weighted Gaussian mean-shift of the votes started at `start`: the mode it converges to
+/// (1e-3 px or 100 iterations); `start` when the kernel weights vanish.
+Vec2d meanShiftFrom(const std::vector<CentreVote>& votes, Vec2d start, double bandwidthPx);
+
 /// The mean-shift mode of the votes, started at the strongest vote; none for no votes or zero
 /// total confidence. Converges to 1e-3 px or 100 iterations.
 std::optional<Vec2d> meanShiftMode(const std::vector<CentreVote>& votes, double bandwidthPx);
