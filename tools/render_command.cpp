@@ -135,9 +135,8 @@ struct RenderCommand {
     wo.labelledObjectsOnly = true;
     wo.sample = sample.record;
     writeFrame(out, sample.scene, sample.rig, image, sample.settings, wo);
-    fmt::print("sample seed {} frame {} ({}, {}{}): {} views in {:.2f} s\n", render.seed, frame, sample.record["environment"]["name"].get<std::string>(),
-               sample.record["motion"]["mode"].get<std::string>(), sample.inView ? "" : ", NOT all targets in view", sample.rig.viewCount(),
-               image.stats.seconds);
+    fmt::print("sample seed {} frame {} ({}, {}): {} views in {:.2f} s\n", render.seed, frame, sample.record["environment"]["name"].get<std::string>(),
+               sample.record["motion"]["mode"].get<std::string>(), sample.rig.viewCount(), image.stats.seconds);
     fmt::print("output: {}\n", std::filesystem::absolute(out).lexically_normal().string());
   }
 

@@ -376,6 +376,8 @@ GenerateReport generateDataset(const GenerateOptions& o) {
       } catch (const Error& e) {
         fail(fmt::format("frame {}", k), "{}", e.what());
       }
+      report.redrawnSequences += p->sample.redraws > 0;
+      report.rejectedDraws += p->sample.redraws;
       p->sample.settings.threads = o.threads;
       p->sample.settings.labelsAllViews = o.labelsAllViews;
       const auto r0 = std::chrono::steady_clock::now();
@@ -584,6 +586,15 @@ void validateFrame(const fs::path& dir, int64_t frame, const json& identity, std
   if (!readLabel(rec.labelImage(centre, "instance"), w, h, inst, why)) return problem("instance mask " + why);
   if (!readLabel(rec.labelImage(centre, "class"), w, h, cls, why)) return problem("class mask " + why);
   if (!readLabel(rec.labelImage(centre, "segmentation"), w, h, seg, why)) return problem("segmentation " + why);
+  io::Image<float> depth;
+  const bool depthRead = readLabel(rec.labelImage(centre, "depth"), w, h, depth, why);
+  if (!depthRead) problem("depth " + why);
+  if (!rec.instanceNames.empty())
+    for (size_t p = 0; p < inst.pixels.size(); ++p)
+      if (inst.pixels[p] != 0 && !rec.instanceNames.count(inst.pixels[p])) {
+        problem(fmt::format("pixel {}: instance {} is not listed in frame.json's instances", p, inst.pixels[p]));
+        break;
+      }
   std::map<int, int> classOf;  // labelled instance -> class
   for (const io::FrameObject& o : rec.objects) classOf[o.instanceId] = o.classId;
   for (size_t p = 0; p < inst.pixels.size(); ++p) {
@@ -631,8 +642,14 @@ void validateFrame(const fs::path& dir, int64_t frame, const json& identity, std
           const int x = cx + dx, y = cy + dy;
           near = x >= 0 && y >= 0 && x < w && y < h && inst.at(x, y) == o.instanceId;
         }
-      const bool occludedPossible = count < 50;
-      if (!near && !occludedPossible) problem(fmt::format("object {}: projected centre ({}, {}) is not on its mask", o.name, cx, cy));
+      // Off its own mask is right when something nearer covers the centre: another instance whose
+      // first surface there (depth label) lies in front of the object's centre. A few pixels of a
+      // mostly hidden object may also miss it.
+      const Vec3d centreInView = (viewFromObject * o.centreObject.homogeneous()).head<3>();
+      bool hidden = count < 50;
+      if (!near && cx >= 0 && cy >= 0 && cx < w && cy < h && inst.at(cx, cy) != o.instanceId && depthRead)
+        hidden = hidden || depth.at(cx, cy) < centreInView.z();
+      if (!near && !hidden) problem(fmt::format("object {}: projected centre ({}, {}) is not on its mask", o.name, cx, cy));
     }
   }
 }

@@ -4,6 +4,7 @@
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/export.h>
 #include <prolit/io/files.h>
+#include <prolit/io/image_io.h>
 #include <prolit/io/output_folder.h>
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/renderer/frame_writer.h>
@@ -244,9 +245,9 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
     }
     writePly((out / "models" / fmt::format("obj_{:06d}.ply", id)).string(), mesh, "millimetres");  // BOP models are in mm
     double diameter = 0.0;
-    if (c["mesh"] == "built-in" && name != "bottle") {
-      diameter = profileDiameter(glassware(name).profile) * 1000.0;
-    } else {  // user meshes and the bottle with its cap: brute force over the vertices
+    if (c["mesh"] == "built-in") {
+      diameter = profileDiameter(labelledProfiles(name)) * 1000.0;  // exact for the revolved glass (and cap)
+    } else {  // user meshes: brute force over the vertices
       for (size_t a = 0; a < mesh.positions.size(); ++a)
         for (size_t b = a + 1; b < mesh.positions.size(); ++b) diameter = std::max(diameter, double((mesh.positions[a] - mesh.positions[b]).norm()));
     }
@@ -384,7 +385,7 @@ void exportCoco(const Dataset& ds, const fs::path& out) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// NDDS / DOPE: one folder per labelled view; lengths in cm, camera frame OpenCV.
+// NDDS / DOPE: rigNNN/<view>/ capturer folders (one set of intrinsics each); lengths in cm, camera frame OpenCV.
 void exportNdds(const Dataset& ds, const fs::path& out) {
   std::map<std::string, MeshData> meshes;
   std::map<std::string, std::pair<Vec3d, Vec3d>> bounds;  // class -> bbox (m, object frame)
@@ -405,15 +406,27 @@ void exportNdds(const Dataset& ds, const fs::path& out) {
                        {"cuboid_dimensions", {size.x(), size.y(), size.z()}}});
   }
   const json objectSettings = {{"exported_object_classes", classes}, {"exported_objects", objects}};
-  std::map<int, bool> folderMade;
+  // NDDS readers take one _camera_settings.json per capturer folder, so a folder must hold one
+  // set of intrinsics. Off-centre views' principal points follow each sequence's focus distance:
+  // frames are grouped by the intrinsics of the whole rig (in order of first appearance), one
+  // rigNNN/ folder per group with a capturer folder per view; rigs.json says which frames went where.
+  std::map<std::string, int> groupOf;  // all views' K, printed exactly -> group
+  json rigs = json::array();
+  std::map<std::pair<int, int>, bool> folderMade;  // (group, view)
   for (int64_t k = 0; k < ds.frames(); ++k) {
     const Frame f = ds.frame(k);
+    std::string key;
+    for (int v = 0; v < ds.views(); ++v) key += f.j["views"][size_t(v)]["K"].dump() + ";";
+    const auto [it, isNew] = groupOf.emplace(key, int(groupOf.size()));
+    const int group = it->second;
+    if (isNew) rigs.push_back({{"folder", fmt::format("rig{:03d}", group)}, {"focus_distance_m", f.j["rig"]["focus_distance_m"]}, {"frames", json::array()}});
+    rigs[size_t(group)]["frames"].push_back(k);
     for (int v = 0; v < ds.views(); ++v) {
       if (!f.hasLabels(v)) continue;
-      const fs::path vd = out / f.viewName(v);
+      const fs::path vd = out / fmt::format("rig{:03d}", group) / f.viewName(v);
       const Mat3d K = f.K(v);
-      if (!folderMade[v]) {
-        folderMade[v] = true;
+      if (!folderMade[{group, v}]) {
+        folderMade[{group, v}] = true;
         writeText(vd / "_object_settings.json", objectSettings.dump(2) + "\n");
         const double hfov = 2.0 * std::atan(0.5 * f.width / K(0, 0)) * 180.0 / std::numbers::pi;
         writeText(vd / "_camera_settings.json",
@@ -468,7 +481,10 @@ void exportNdds(const Dataset& ds, const fs::path& out) {
         frameObjects.push_back({{"class", cls},
                                 {"instance_id", o["instance_id"]},
                                 {"visibility", allCount ? double(visibleInSilhouette) / double(allCount) : 0.0},
-                                {"location", {t.x() * 100, t.y() * 100, t.z() * 100}},
+                                // DOPE's PnP returns the cuboid centroid's position: "location" is that point
+                                // (with the model's rotation), pose_transform the model origin's (the glass base).
+                                {"location", {centroid.x() * 100, centroid.y() * 100, centroid.z() * 100}},
+                                {"model_origin_location", {t.x() * 100, t.y() * 100, t.z() * 100}},
                                 {"quaternion_xyzw", {q.x(), q.y(), q.z(), q.w()}},
                                 {"pose_transform", poseT},
                                 {"cuboid_centroid", {centroid.x() * 100, centroid.y() * 100, centroid.z() * 100}},
@@ -486,6 +502,7 @@ void exportNdds(const Dataset& ds, const fs::path& out) {
       writeText(vd / fmt::format("{:06d}.json", k), frameJson.dump(1) + "\n");
     }
   }
+  writeText(out / "rigs.json", rigs.dump(1) + "\n");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -507,20 +524,28 @@ void exportHci(const Dataset& ds, const fs::path& out) {
     for (int v = 0; v < rows * cols; ++v) linkOrCopy(f.viewPng(v), fd / fmt::format("input_Cam{:03d}.png", v));
     const int centre = f.j["rig"]["centre_view"];
     const double fx = f.j["rig"]["fx"], baseline = f.j["rig"]["baseline_m"], focus = f.j["rig"]["focus_distance_m"];
-    const auto depth = readImage<float>(f.labelPath(centre, "depth.exr"), f.width, f.height, 1, OIIO::TypeDesc::FLOAT);
-    std::vector<float> disp(depth.size());
-    double dmin = 1e30, dmax = -1e30;
     const double invFocus = focus > 0.0 ? 1.0 / focus : 0.0;
-    for (size_t i = 0; i < depth.size(); ++i) {
-      // HCI: disp = b * f_px * (1/Z - 1/Z_focus), pixels between adjacent views, positive = nearer.
-      disp[i] = float(baseline * fx * ((std::isfinite(depth[i]) ? 1.0 / depth[i] : 0.0) - invFocus));
+    // HCI: disp = b * f_px * (1/Z - 1/Z_focus), pixels between adjacent views, positive = nearer.
+    auto disparity = [&](const std::vector<float>& depth) {
+      std::vector<float> disp(depth.size());
+      for (size_t i = 0; i < depth.size(); ++i) disp[i] = float(baseline * fx * ((std::isfinite(depth[i]) ? 1.0 / depth[i] : 0.0) - invFocus));
+      return disp;
+    };
+    // The benchmark's maps are of the first surface, glass included (what the views show of the
+    // glass's own shape); the _opaque maps see through glass to the first opaque surface.
+    const auto depth = readImage<float>(f.labelPath(centre, "depth.exr"), f.width, f.height, 1, OIIO::TypeDesc::FLOAT);
+    const std::vector<float> disp = disparity(depth);
+    double dmin = 1e30, dmax = -1e30;
+    for (size_t i = 0; i < depth.size(); ++i)
       if (std::isfinite(depth[i])) {
         dmin = std::min(dmin, double(disp[i]));
         dmax = std::max(dmax, double(disp[i]));
       }
-    }
     writePfm(fd / "gt_depth_lowres.pfm", f.width, f.height, depth);
     writePfm(fd / "gt_disp_lowres.pfm", f.width, f.height, disp);
+    const auto opaque = readImage<float>(f.labelPath(centre, "depth_opaque.exr"), f.width, f.height, 1, OIIO::TypeDesc::FLOAT);
+    writePfm(fd / "gt_depth_opaque_lowres.pfm", f.width, f.height, opaque);
+    writePfm(fd / "gt_disp_opaque_lowres.pfm", f.width, f.height, disparity(opaque));
     linkOrCopy(f.labelPath(centre, "instance.png"), fd / "objectids_highres.png");
     const double sensorMm = 35.0, maxRes = std::max(f.width, f.height);
     const Mat4d world = f.worldFromView(centre);
@@ -538,6 +563,7 @@ void exportHci(const Dataset& ds, const fs::path& out) {
         << fmt::format("center_cam_rx_rad = {:.9g}\ncenter_cam_ry_rad = {:.9g}\ncenter_cam_rz_rad = {:.9g}\n", euler[2], euler[1], euler[0])
         << fmt::format("offset = {:.9g}\n\n", baseline * fx * invFocus) << "[meta]\n"
         << fmt::format("scene = {:06d}\n", k) << "category = prolit\ndate = \nversion = v1\nauthors = prolit\ncontact = \n"
+        << fmt::format("cycles_seed = {}\n", f.j.at("seed").get<uint64_t>())  // the frame's render seed (the HCI add-on reads this key)
         << fmt::format("disp_min = {:.9g}\ndisp_max = {:.9g}\nfrustum_disp_min = {:.9g}\nfrustum_disp_max = {:.9g}\n", dmin, dmax, dmin, dmax)
         << "depth_map_scale = 1\n";
     writeText(fd / "parameters.cfg", cfg.str());
@@ -585,6 +611,24 @@ class TarWriter {
   std::ofstream out_;
 };
 
+// A 2D little-endian uint16 array as NumPy's .npy format version 1.0 (numpy/lib/format.py): magic,
+// version, header length, the header dict padded with spaces to a multiple of 64 bytes, the data.
+std::string npyUint16(const std::vector<uint16_t>& px, int w, int h) {
+  std::string header = fmt::format("{{'descr': '<u2', 'fortran_order': False, 'shape': ({}, {}), }}", h, w);
+  const size_t unpadded = 10 + header.size() + 1;
+  header.append((64 - unpadded % 64) % 64, ' ');
+  header += '\n';
+  std::string out("\x93NUMPY\x01\x00", 8);
+  out += char(header.size() & 0xff);
+  out += char(header.size() >> 8);
+  out += header;
+  for (uint16_t v : px) {
+    out += char(v & 0xff);
+    out += char(v >> 8);
+  }
+  return out;
+}
+
 void exportWebDataset(const Dataset& ds, const fs::path& out, const ExportOptions& opt) {
   fs::create_directories(out);
   for (int64_t s0 = 0; s0 < ds.frames(); s0 += opt.framesPerShard) {
@@ -600,6 +644,12 @@ void exportWebDataset(const Dataset& ds, const fs::path& out, const ExportOption
         std::string ext = rel;
         std::replace(ext.begin(), ext.end(), '/', '.');
         tar.add(frameFolderName(k) + "." + ext, io::readFile(fd / rel));
+        // webdataset's image decoders turn 16-bit PNGs into 8 bits: instance ids also go as .npy,
+        // which its decoders load exactly (right after the PNG: a sample's members stay together).
+        if (rel.size() > 13 && rel.ends_with("_instance.png")) {
+          const io::Image<uint16_t> inst = io::readImage<uint16_t>(fd / rel, 1);
+          tar.add(frameFolderName(k) + "." + ext.substr(0, ext.size() - 4) + ".npy", npyUint16(inst.pixels, inst.width, inst.height));
+        }
       }
     }
     tar.close();

@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <optional>
 
@@ -99,6 +100,7 @@ struct Body {
   std::vector<ConvexPiece> pieces;
   int sectors = 16;  // 128-segment glass meshes: 8 segments per sector; chord sag 0.96 mm at r = 5 cm
   Vec3d centre = Vec3d::Zero();  // bounding-box centre, object frame
+  Vec3d boxMin = Vec3d::Zero(), boxMax = Vec3d::Zero();  // bounding box of every labelled part (mesh and attached cap), object frame
   double radius = 0.0;           // bounding sphere about centre
   double mass = 0.25;
   json record;
@@ -116,6 +118,8 @@ void measure(Body& b) {
       hi = hi.cwiseMax(p);
     }
   b.centre = (0.5f * (lo + hi)).cast<double>();
+  b.boxMin = lo.cast<double>();
+  b.boxMax = hi.cast<double>();
   b.radius = 0.0;
   for (const Vec3f& p : b.mesh.positions) b.radius = std::max(b.radius, (p.cast<double>() - b.centre).norm());
   if (b.attachedMesh)
@@ -260,6 +264,269 @@ std::vector<Vec2f> liquidProfile(const std::vector<Vec2f>& vessel, double fill, 
   return out;
 }
 
+namespace {
+
+// True when the rig at `worldFromCamera` keeps clear of geometry: no surface within `clearance` in
+// 26 directions, and the first surface seen in each is a front face (not inside a closed solid).
+bool clearOfGeometry(const CompiledScene& scene, const Vec3d& eye, double clearance) {
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        if (!dx && !dy && !dz) continue;
+        const Vec3f d = Vec3f(float(dx), float(dy), float(dz)).normalized();
+        SurfaceHit hit;
+        if (!scene.intersect(eye.cast<float>(), d, 1e30f, kMaskAll, hit)) continue;
+        if (hit.t < clearance || hit.ng.dot(d) > 0.0f) return false;
+      }
+  return true;
+}
+
+// The rig pose looking from `eye` at `target`, rolled about its axis, then turned so that `target`
+// projects `offsetFraction` of the half image away from the image centre in direction `angle`
+// (centre-view intrinsics of `spec`). Returns the pose and the target's depth in the rig frame.
+std::pair<Mat4d, double> aimRig(const Vec3d& eye, const Vec3d& target, double rollDeg, double offsetFraction, double angle, const RigSpec& spec) {
+  Mat4d pose = lookAtWorldFromCamera(eye, target, Vec3d::UnitY());
+  pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Eigen::AngleAxisd(rad(rollDeg), Vec3d::UnitZ()).toRotationMatrix();
+  const double dist = (target - eye).norm();
+  if (offsetFraction <= 0.0) return {pose, dist};
+  const double ox = offsetFraction * std::cos(angle) * 0.5 * spec.width, oy = offsetFraction * std::sin(angle) * 0.5 * spec.height;
+  const Vec3d d = Vec3d(ox / spec.fx, oy / spec.fy, 1.0).normalized();  // target direction in the turned frame
+  pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Quatd::FromTwoVectors(d, Vec3d::UnitZ()).toRotationMatrix();
+  return {pose, dist * d.z()};
+}
+
+bool lineOfSight(const CompiledScene& scene, const Vec3d& eye, const Vec3d& target, double radius) {
+  const Vec3d d = target - eye;
+  const double len = d.norm() - radius;
+  if (len <= 0.0) return false;
+  return !scene.occluded(eye.cast<float>(), d.normalized().cast<float>(), float(len), kMaskOpaque);
+}
+
+
+// The camera path of a sequence: the rig orbits the targets' centroid from azimuth az0 (plus
+// orbit * time), at a fixed elevation, distance and roll, with a fixed look offset. Degrees,
+// metres, degrees per second; offsetAngle in radians.
+struct SequenceCamera {
+  double az0 = 0, el = 0, dist = 0, roll = 0, orbit = 0;
+  double offsetFraction = 0, offsetAngle = 0;
+};
+
+// Camera draw `draw` of sequence `index`: draw 0 uses the sequence's own streams, later draws
+// streams keyed by the draw, so a redraw never shifts another aspect or another sequence.
+SequenceCamera drawCamera(const Scenario& s, uint64_t seed, int64_t index, int draw) {
+  Stream r(seed, index, kCamera, uint64_t(draw));
+  const CameraSpec& c = s.camera;
+  SequenceCamera cam;
+  cam.az0 = r.in(c.azimuthDeg);
+  cam.el = r.in(c.elevationDeg);
+  cam.dist = r.in(c.distance);
+  cam.roll = r.in(c.rollDeg);
+  cam.orbit = r.in(c.orbitDegPerSecond);
+  Stream o(seed, index, kLookOffset, uint64_t(draw));  // its own stream: scenarios without an offset draw what they drew before
+  cam.offsetFraction = o.in(c.lookOffset);
+  cam.offsetAngle = 2.0 * std::numbers::pi * o.u();
+  return cam;
+}
+
+// The rig of one frame of a sequence: `cam` at `phase`, aimed at the centroid of the targets'
+// bounding-box centres under `poses` (world from object).
+struct RigPlacement {
+  LightFieldRig rig;
+  RigSpec spec;
+  Vec3d eye = Vec3d::Zero();
+  json record;
+};
+RigPlacement placeRig(const Scenario& s, const std::vector<Body>& bodies, const std::vector<Mat4d>& poses, const SequenceCamera& cam, int phase) {
+  Vec3d centroid = Vec3d::Zero();
+  int targets = 0;
+  for (size_t i = 0; i < bodies.size(); ++i)
+    if (bodies[i].target) {
+      centroid += (poses[i] * bodies[i].centre.homogeneous()).head<3>();
+      ++targets;
+    }
+  centroid /= std::max(1, targets);
+  const double az = cam.az0 + cam.orbit * phase * s.frameInterval;
+  const Vec3d dir(std::cos(rad(cam.el)) * std::sin(rad(az)), std::sin(rad(cam.el)), std::cos(rad(cam.el)) * std::cos(rad(az)));
+  RigPlacement p;
+  p.eye = centroid + cam.dist * dir;
+  p.spec = s.rig;
+  const auto [pose, targetDepth] = aimRig(p.eye, centroid, cam.roll, cam.offsetFraction, cam.offsetAngle, p.spec);
+  p.spec.focusDistance = s.camera.focusAtTarget ? targetDepth : 0.0;
+  p.rig = LightFieldRig(p.spec, pose);
+  p.record = {{"azimuth_deg", az}, {"elevation_deg", cam.el}, {"distance_m", cam.dist}, {"roll_deg", cam.roll}, {"target_m", vec3(centroid)},
+              {"focus_distance_m", p.spec.focusDistance}};
+  if (s.camera.lookOffset.max > 0.0) p.record["look_offset"] = {{"fraction", cam.offsetFraction}, {"angle_deg", cam.offsetAngle * 180.0 / kPiD}};
+  return p;
+}
+
+// Why the rig `p` cannot take this frame, or nullptr when it can: the rig must lie inside the
+// environment's bounds, keep clear of geometry, see every target's centre past opaque geometry,
+// and hold every labelled part's bounding box (the bottle's cap included) inside every view with
+// the scenario's margin.
+const char* framingProblem(const Scenario& s, const CompiledScene& env, const EnvironmentInfo& info, const std::vector<Body>& bodies,
+                           const std::vector<Mat4d>& poses, const RigPlacement& p) {
+  const bool inside = (p.eye.array() >= info.boundsMin.array()).all() && (p.eye.array() <= info.boundsMax.array()).all();
+  if (!inside) return "outside the environment";
+  if (!clearOfGeometry(env, p.eye, s.camera.clearance + 0.5 * p.spec.baseline * std::max(p.spec.rows, p.spec.cols))) return "too close to geometry";
+  for (size_t i = 0; i < bodies.size(); ++i)
+    if (bodies[i].target && !lineOfSight(env, p.eye, (poses[i] * bodies[i].centre.homogeneous()).head<3>(), bodies[i].radius))
+      return "a target hidden by the environment";
+  const Mat4d cameraFromWorld = p.rig.worldFromCamera().inverse();
+  const double margin = s.camera.marginPx;
+  for (size_t i = 0; i < bodies.size(); ++i) {
+    const Body& b = bodies[i];
+    if (!b.target) continue;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3d pObj(corner & 1 ? b.boxMax.x() : b.boxMin.x(), corner & 2 ? b.boxMax.y() : b.boxMin.y(), corner & 4 ? b.boxMax.z() : b.boxMin.z());
+      const Vec3d pCam = (cameraFromWorld * poses[i] * pObj.homogeneous()).head<3>();
+      for (int v = 0; v < p.rig.viewCount(); ++v) {
+        if (pCam.z() - p.rig.viewOffset(v).z() < 0.02) return "a target behind the rig";
+        const Vec2d uv = p.rig.project(v, pCam);
+        if (!(uv.x() >= margin - 0.5 && uv.y() >= margin - 0.5 && uv.x() <= p.spec.width - 0.5 - margin && uv.y() <= p.spec.height - 0.5 - margin))
+          { if (getenv("DBG")) fprintf(stderr, "uv %f %f view %d z %f w %d\n", uv.x(), uv.y(), v, pCam.z(), p.spec.width); return "a target outside a view"; }
+      }
+    }
+  }
+  return nullptr;
+}
+
+
+// Motion draw `draw` of a sequence: flying paths or a Bullet drop of `bodies` over `frames`
+// frames, into `poses` ([phase][body], world from object) and `rec`. Returns false (with the
+// reason in `why`) when this draw does not fit: targets that cannot fly apart, a drop that does
+// not settle on the support. Distractors that find no room are left out of `bodies`.
+bool drawMotion(const Scenario& s, uint64_t seed, int64_t index, int draw, const SupportSurface& support, std::vector<Body>& bodies,
+                std::vector<std::vector<Mat4d>>& poses, json& rec, double& physicsSeconds, std::string& why) {
+  const int frames = s.framesPerSequence;
+  Stream r(seed, index, kMotion, uint64_t(draw));
+  const bool flying = r.pick({s.motion.flyingWeight, s.motion.fallingWeight}) == 0;
+  rec = {{"mode", flying ? "flying" : "falling"}};
+  if (flying) {
+    const Vec3d centre = support.topCentre + Vec3d(0, r.in(s.motion.flying.heightAboveSupport), 0);
+    std::vector<Flight> flights;
+    std::vector<Body> kept;
+    json dropped = json::array();
+    for (size_t i = 0; i < bodies.size(); ++i) {
+      // Resample a body's flight until it keeps clear of the bodies placed before it at every frame.
+      bool ok = false;
+      for (int attempt = 0; attempt < 200 && !ok; ++attempt) {
+        Flight f = sampleFlight(s, centre, r);
+        ok = true;
+        for (size_t j = 0; j < kept.size() && ok; ++j)
+          for (int k = 0; k < frames && ok; ++k) {
+            const double t = k * s.frameInterval;
+            ok = (f.at(t) - flights[j].at(t)).norm() > bodies[i].radius + kept[j].radius + 0.005;
+          }
+        if (ok) flights.push_back(f);
+      }
+      if (ok) {
+        kept.push_back(std::move(bodies[i]));
+      } else if (!bodies[i].target) {
+        dropped.push_back(bodies[i].name);  // a distractor that does not fit is left out
+      } else {
+        why = fmt::format("{} flying objects do not keep apart inside the flight volume", bodies.size());
+        return false;
+      }
+    }
+    bodies = std::move(kept);
+    poses.assign(size_t(frames), std::vector<Mat4d>(bodies.size(), Mat4d::Identity()));
+    if (!dropped.empty()) rec["distractors_left_out"] = dropped;
+    for (int k = 0; k < frames; ++k)
+      for (size_t i = 0; i < bodies.size(); ++i) {
+        const double t = k * s.frameInterval;
+        poses[k][i] = rigid(flights[i].rotation(t), flights[i].at(t)) * translation(-bodies[i].centre);
+      }
+    rec["volume_centre_m"] = vec3(centre);
+    return true;
+  }
+  const auto p0 = std::chrono::steady_clock::now();
+  DropResult best;
+  std::string reasons;
+  int attempt = 0;
+  for (; attempt < 8; ++attempt) {
+    std::vector<DropBody> drop;
+    struct Placed {
+      Vec3d centre;
+      double radius;
+    };
+    std::vector<Placed> placed;  // release spheres so far: a body whose footprint overlaps one is released above it
+    for (size_t i = 0; i < bodies.size(); ++i) {
+      const Body& b = bodies[i];
+      const FallingSpec& f = s.motion.falling;
+      const Vec3d axis = Eigen::AngleAxisd(2.0 * kPiD * r.u(), Vec3d::UnitY()) * Vec3d::UnitX();
+      const double tilt = rad(r.in(f.tiltDeg));
+      const double yaw = 2.0 * kPiD * r.u();
+      const Mat3d R = (Eigen::AngleAxisd(tilt, axis) * Eigen::AngleAxisd(yaw, Vec3d::UnitY())).toRotationMatrix();
+      const double reach = std::max(0.0, std::min(f.spread, 0.8 * support.halfExtent.minCoeff() - 0.5 * b.radius));
+      // Release spot: redrawn (up to 16 times) while its footprint overlaps a body placed before,
+      // since glass landing on glass costs Bullet orders of magnitude more contact work.
+      auto overlapsPlaced = [&](const Vec3d& c) {
+        for (const Placed& q : placed)
+          if (Vec2d(c.x() - q.centre.x(), c.z() - q.centre.z()).norm() < b.radius + q.radius) return true;
+        return false;
+      };
+      Mat4d pose;
+      for (int spot = 0; spot < 16; ++spot) {
+        const double ax = (2.0 * r.u() - 1.0) * reach;
+        const double az = (2.0 * r.u() - 1.0) * reach;
+        pose = rigid(R, support.topCentre + Vec3d(ax, 0.0, az) - R * b.centre);
+        if (!overlapsPlaced((pose * b.centre.homogeneous()).head<3>())) break;
+      }
+      // Lowest point at the drop height above the support; a body whose footprint still overlaps
+      // one already placed is released above that one instead.
+      const double drop0 = r.in(f.dropHeight);
+      double releaseY = support.topCentre.y() + drop0 - lowestPoint(b, pose);  // shift that puts the lowest point there
+      const Vec3d c0 = (pose * b.centre.homogeneous()).head<3>();
+      for (const Placed& q : placed)
+        if (Vec2d(c0.x() - q.centre.x(), c0.z() - q.centre.z()).norm() < b.radius + q.radius)
+          releaseY = std::max(releaseY, q.centre.y() + q.radius + b.radius + 0.01 - c0.y());
+      pose(1, 3) += releaseY;
+      placed.push_back({(pose * b.centre.homogeneous()).head<3>(), b.radius});
+      DropBody d;
+      d.profile = b.profile;
+      d.pieces = b.pieces;
+      d.sectors = b.sectors;
+      d.mass = b.mass;
+      d.worldFromObject = pose;
+      d.angularVelocity = r.unitVector() * rad(r.in(f.spinDeg));
+      drop.push_back(std::move(d));
+    }
+    DropSettings ds;
+    ds.supportTopY = support.topCentre.y();
+    ds.maxSteps = int(s.motion.falling.maxSettleSeconds / ds.timeStep);
+    ds.captureEvery = 1;
+    ds.profileTolerance = 5e-4;
+    best = simulateDrop(drop, ds);
+    bool onSupport = best.settled;
+    if (!best.settled) reasons += fmt::format(" try {}: still moving after {:.1f} s;", attempt + 1, s.motion.falling.maxSettleSeconds);
+    for (size_t i = 0; i < bodies.size() && onSupport; ++i) {
+      const Vec3d c = (best.finalPoses[i] * bodies[i].centre.homogeneous()).head<3>();
+      onSupport = std::abs(c.x() - support.topCentre.x()) < support.halfExtent.x() && std::abs(c.z() - support.topCentre.z()) < support.halfExtent.y();
+      if (!onSupport) reasons += fmt::format(" try {}: {} left the support;", attempt + 1, bodies[i].name);
+    }
+    if (onSupport) break;
+  }
+  physicsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
+  if (attempt == 8) {
+    why = fmt::format("falling objects did not come to rest on the support '{}' in 8 drops:{}", support.name, reasons);
+    return false;
+  }
+  poses.assign(size_t(frames), std::vector<Mat4d>(bodies.size(), Mat4d::Identity()));
+  for (int k = 0; k < frames; ++k) {
+    // Frames spread over the fall: the first at release, the last at rest.
+    const int step = frames == 1 ? best.steps : int(std::llround(double(k) / (frames - 1) * best.steps));
+    if (step > 0) poses[k] = best.captured[size_t(step - 1)];
+  }
+  if (frames > 1) {  // frame 0 = release pose: the simulation's first capture is one step in
+    for (size_t i = 0; i < bodies.size(); ++i) poses[0][i] = best.captured.front()[i];
+  }
+  rec["settle_s"] = best.steps * DropSettings().timeStep;
+  rec["attempts"] = attempt + 1;
+  rec["support"] = support.name;
+  return true;
+}
+}  // namespace
+
 struct FrameSampler::Sequence {
   SceneDesc envScene;
   EnvironmentInfo env;
@@ -267,9 +534,8 @@ struct FrameSampler::Sequence {
   std::vector<Body> bodies;
   std::vector<std::vector<Mat4d>> poses;  // [phase][body], worldFromObject
   std::vector<LightDesc> lights;
-  Vec3d focus = Vec3d::Zero();
-  double az0 = 0, el = 0, dist = 0, roll = 0, orbit = 0;
-  double offsetFraction = 0, offsetAngle = 0;  ///< look offset (CameraSpec::lookOffset), radians
+  SequenceCamera camera;  // the one camera path that frames every frame of the sequence
+  int motionDraws = 1, cameraDraws = 1;  // draws tried until one fitted (1 = the first)
   json record;
   double seconds = 0.0, physicsSeconds = 0.0;
 };
@@ -405,117 +671,52 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
     }
   }
 
-  // Motion.
-  const int frames = s.framesPerSequence;
-  seq->poses.assign(size_t(frames), std::vector<Mat4d>(seq->bodies.size(), Mat4d::Identity()));
+  // Motion and camera. A sequence is kept only when one continuous camera path frames every
+  // labelled part in every view of every one of its frames (no frame is written with a target out
+  // of view, and the camera never jumps inside a sequence). Otherwise the camera is redrawn, and
+  // after kCameraDraws cameras the motion; every draw has its own stream, keyed by its number.
   {
-    Stream r(seed, index, kMotion);
-    const bool flying = r.pick({s.motion.flyingWeight, s.motion.fallingWeight}) == 0;
-    rec["motion"] = {{"mode", flying ? "flying" : "falling"}};
-    if (flying) {
-      const Vec3d centre = support.topCentre + Vec3d(0, r.in(s.motion.flying.heightAboveSupport), 0);
-      std::vector<Flight> flights;
-      std::vector<Body> kept;
-      json dropped = json::array();
-      for (size_t i = 0; i < seq->bodies.size(); ++i) {
-        // Resample a body's flight until it keeps clear of the bodies placed before it at every frame.
-        bool ok = false;
-        for (int attempt = 0; attempt < 200 && !ok; ++attempt) {
-          Flight f = sampleFlight(s, centre, r);
-          ok = true;
-          for (size_t j = 0; j < kept.size() && ok; ++j)
-            for (int k = 0; k < frames && ok; ++k) {
-              const double t = k * s.frameInterval;
-              ok = (f.at(t) - flights[j].at(t)).norm() > seq->bodies[i].radius + kept[j].radius + 0.005;
-            }
-          if (ok) flights.push_back(f);
-        }
-        if (ok) {
-          kept.push_back(std::move(seq->bodies[i]));
-        } else if (!seq->bodies[i].target) {
-          dropped.push_back(seq->bodies[i].name);  // a distractor that does not fit is left out
-        } else {
-          fail(s.source, "cannot keep {} flying objects apart inside the flight volume /motion/flying/half_extent_m; enlarge it or fly fewer",
-               seq->bodies.size());
-        }
+    constexpr int kMotionDraws = 8, kCameraDraws = 64;
+    const std::vector<Body> drawnBodies = std::move(seq->bodies);
+    std::map<std::string, int> problems;  // why draws were rejected, counted
+    bool found = false;
+    int motionDraw = 0, cameraDraw = 0;
+    for (; motionDraw < kMotionDraws && !found; ++motionDraw) {
+      seq->bodies = drawnBodies;
+      json motionRec;
+      std::string why;
+      if (!drawMotion(s, seed, index, motionDraw, support, seq->bodies, seq->poses, motionRec, seq->physicsSeconds, why)) {
+        ++problems[why];
+        continue;
       }
-      seq->bodies = std::move(kept);
-      seq->poses.assign(size_t(frames), std::vector<Mat4d>(seq->bodies.size(), Mat4d::Identity()));
-      if (!dropped.empty()) rec["motion"]["distractors_left_out"] = dropped;
-      for (int k = 0; k < frames; ++k)
-        for (size_t i = 0; i < seq->bodies.size(); ++i) {
-          const double t = k * s.frameInterval;
-          seq->poses[k][i] = rigid(flights[i].rotation(t), flights[i].at(t)) * translation(-seq->bodies[i].centre);
+      for (cameraDraw = 0; cameraDraw < kCameraDraws && !found; ++cameraDraw) {
+        const SequenceCamera cam = drawCamera(s, seed, index, motionDraw * kCameraDraws + cameraDraw);
+        const char* problem = nullptr;
+        for (int k = 0; k < s.framesPerSequence && !problem; ++k)
+          problem = framingProblem(s, *seq->envCompiled, seq->env, seq->bodies, seq->poses[size_t(k)], placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
+        if (getenv("DBG")) fprintf(stderr, "seq %ld motion %d cam %d dist %f el %f az %f -> %s\n", (long)index, motionDraw, cameraDraw, cam.dist, cam.el, cam.az0, problem ? problem : "ok");
+        if (problem) {
+          ++problems[problem];
+          continue;
         }
-      rec["motion"]["volume_centre_m"] = vec3(centre);
-    } else {
-      const auto p0 = std::chrono::steady_clock::now();
-      DropResult best;
-      std::string reasons;
-      int attempt = 0;
-      for (; attempt < 8; ++attempt) {
-        std::vector<DropBody> drop;
-        double stackTop = support.topCentre.y();
-        for (size_t i = 0; i < seq->bodies.size(); ++i) {
-          const Body& b = seq->bodies[i];
-          const FallingSpec& f = s.motion.falling;
-          const Vec3d axis = Eigen::AngleAxisd(2.0 * kPiD * r.u(), Vec3d::UnitY()) * Vec3d::UnitX();
-          const double tilt = rad(r.in(f.tiltDeg));
-          const double yaw = 2.0 * kPiD * r.u();
-          const Mat3d R = (Eigen::AngleAxisd(tilt, axis) * Eigen::AngleAxisd(yaw, Vec3d::UnitY())).toRotationMatrix();
-          const double reach = std::max(0.0, 0.8 * support.halfExtent.minCoeff() - 0.5 * b.radius);
-          const double ax = (2.0 * r.u() - 1.0) * reach;
-          const double az = (2.0 * r.u() - 1.0) * reach;
-          Vec3d at = support.topCentre + Vec3d(ax, 0.0, az);
-          Mat4d pose = rigid(R, at - R * b.centre);
-          // Lowest point at the drop height above the support, or above the bodies already placed.
-          const double drop0 = r.in(f.dropHeight);
-          const double lift = std::max(support.topCentre.y() + drop0, i ? stackTop + 0.01 : -1e30) - lowestPoint(b, pose);
-          pose(1, 3) += lift;
-          stackTop = std::max(stackTop, pose(1, 3) + (R * b.centre).y() + b.radius);
-          DropBody d;
-          d.profile = b.profile;
-          d.pieces = b.pieces;
-          d.sectors = b.sectors;
-          d.mass = b.mass;
-          d.worldFromObject = pose;
-          d.angularVelocity = r.unitVector() * rad(r.in(f.spinDeg));
-          drop.push_back(std::move(d));
-        }
-        DropSettings ds;
-        ds.supportTopY = support.topCentre.y();
-        ds.maxSteps = int(s.motion.falling.maxSettleSeconds / ds.timeStep);
-        ds.captureEvery = 1;
-        ds.profileTolerance = 5e-4;
-        best = simulateDrop(drop, ds);
-        bool onSupport = best.settled;
-        if (!best.settled) reasons += fmt::format(" try {}: still moving after {:.1f} s;", attempt + 1, s.motion.falling.maxSettleSeconds);
-        for (size_t i = 0; i < seq->bodies.size() && onSupport; ++i) {
-          const Vec3d c = (best.finalPoses[i] * seq->bodies[i].centre.homogeneous()).head<3>();
-          onSupport = std::abs(c.x() - support.topCentre.x()) < support.halfExtent.x() &&
-                      std::abs(c.z() - support.topCentre.z()) < support.halfExtent.y();
-          if (!onSupport) reasons += fmt::format(" try {}: {} left the support;", attempt + 1, seq->bodies[i].name);
-        }
-        if (onSupport) break;
+        seq->camera = cam;
+        found = true;
       }
-      if (attempt == 8) fail(s.source, "falling objects did not come to rest on the support '{}' in 8 tries:{}", support.name, reasons);
-      for (int k = 0; k < frames; ++k) {
-        // Frames spread over the fall: the first at release, the last at rest.
-        const int step = frames == 1 ? best.steps : int(std::llround(double(k) / (frames - 1) * best.steps));
-        seq->poses[k] = step == 0 ? std::vector<Mat4d>() : best.captured[size_t(step - 1)];
-        if (step == 0)
-          for (size_t i = 0; i < seq->bodies.size(); ++i) seq->poses[k].push_back(Mat4d::Identity());
+      if (found) {
+        rec["motion"] = motionRec;
+        seq->motionDraws = motionDraw + 1;
+        seq->cameraDraws = cameraDraw;  // tried with this motion, the accepted one included
       }
-      if (frames > 1) {  // frame 0 = release pose: the simulation's first capture is one step in
-        for (size_t i = 0; i < seq->bodies.size(); ++i) seq->poses[0][i] = best.captured.front()[i];
-      }
-      seq->physicsSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
-      rec["motion"]["settle_s"] = best.steps * DropSettings().timeStep;
-      rec["motion"]["attempts"] = attempt + 1;
-      rec["motion"]["support"] = support.name;
     }
+    std::string reasons;
+    for (const auto& [what, n] : problems) reasons += fmt::format("{}{} x {}", reasons.empty() ? "" : "; ", n, what);
+    if (!found)
+      fail(s.source, "sequence {}: no draw of motion ({}) and camera ({} each) keeps every labelled object in every view of every frame ({}); "
+           "widen /camera/distance_m, /motion/flying/half_extent_m, or lower /objects/count",
+           index, kMotionDraws, kCameraDraws, reasons);
+    rec["draws"] = {{"motion", seq->motionDraws}, {"camera", seq->cameraDraws}};
+    if (!reasons.empty()) rec["draws"]["rejected"] = reasons;
   }
-
   // Liquid, for vessels that stay upright through the sequence.
   for (Body& b : seq->bodies) {
     if (!b.target || b.profile.empty()) continue;
@@ -593,20 +794,6 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
     rec["lights"] = lights;
   }
 
-  // Camera base parameters for the sequence.
-  {
-    Stream r(seed, index, kCamera);
-    const CameraSpec& c = s.camera;
-    seq->az0 = r.in(c.azimuthDeg);
-    seq->el = r.in(c.elevationDeg);
-    seq->dist = r.in(c.distance);
-    seq->roll = r.in(c.rollDeg);
-    seq->orbit = r.in(c.orbitDegPerSecond);
-    // Its own stream, so scenarios without an offset draw exactly what they drew before.
-    Stream o(seed, index, kLookOffset);
-    seq->offsetFraction = o.in(c.lookOffset);
-    seq->offsetAngle = 2.0 * std::numbers::pi * o.u();
-  }
   json bodies = json::array();
   for (const Body& b : seq->bodies) bodies.push_back(b.record);
   rec["bodies"] = bodies;
@@ -620,45 +807,6 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
   return seq;
 }
 
-namespace {
-
-// True when the rig at `worldFromCamera` keeps clear of geometry: no surface within `clearance` in
-// 26 directions, and the first surface seen in each is a front face (not inside a closed solid).
-bool clearOfGeometry(const CompiledScene& scene, const Vec3d& eye, double clearance) {
-  for (int dx = -1; dx <= 1; ++dx)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dz = -1; dz <= 1; ++dz) {
-        if (!dx && !dy && !dz) continue;
-        const Vec3f d = Vec3f(float(dx), float(dy), float(dz)).normalized();
-        SurfaceHit hit;
-        if (!scene.intersect(eye.cast<float>(), d, 1e30f, kMaskAll, hit)) continue;
-        if (hit.t < clearance || hit.ng.dot(d) > 0.0f) return false;
-      }
-  return true;
-}
-
-// The rig pose looking from `eye` at `target`, rolled about its axis, then turned so that `target`
-// projects `offsetFraction` of the half image away from the image centre in direction `angle`
-// (centre-view intrinsics of `spec`). Returns the pose and the target's depth in the rig frame.
-std::pair<Mat4d, double> aimRig(const Vec3d& eye, const Vec3d& target, double rollDeg, double offsetFraction, double angle, const RigSpec& spec) {
-  Mat4d pose = lookAtWorldFromCamera(eye, target, Vec3d::UnitY());
-  pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Eigen::AngleAxisd(rad(rollDeg), Vec3d::UnitZ()).toRotationMatrix();
-  const double dist = (target - eye).norm();
-  if (offsetFraction <= 0.0) return {pose, dist};
-  const double ox = offsetFraction * std::cos(angle) * 0.5 * spec.width, oy = offsetFraction * std::sin(angle) * 0.5 * spec.height;
-  const Vec3d d = Vec3d(ox / spec.fx, oy / spec.fy, 1.0).normalized();  // target direction in the turned frame
-  pose.topLeftCorner<3, 3>() = pose.topLeftCorner<3, 3>() * Quatd::FromTwoVectors(d, Vec3d::UnitZ()).toRotationMatrix();
-  return {pose, dist * d.z()};
-}
-
-bool lineOfSight(const CompiledScene& scene, const Vec3d& eye, const Vec3d& target, double radius) {
-  const Vec3d d = target - eye;
-  const double len = d.norm() - radius;
-  if (len <= 0.0) return false;
-  return !scene.occluded(eye.cast<float>(), d.normalized().cast<float>(), float(len), kMaskOpaque);
-}
-
-}  // namespace
 
 FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   if (frame < 0) fail(scenario_.source, "frame index {} is negative", frame);
@@ -675,6 +823,7 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   if (!cached) {
     out.sequenceSeconds = seq->seconds;
     out.physicsSeconds = seq->physicsSeconds;
+    out.redraws = seq->motionDraws - 1 + seq->cameraDraws - 1;
   }
   const auto t0 = std::chrono::steady_clock::now();
 
@@ -698,98 +847,22 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
     o.worldFromObject = pose.cast<float>();
     scene.objects.push_back(o);
   };
-  Vec3d centroid = Vec3d::Zero();
-  int targets = 0;
   for (size_t i = 0; i < seq->bodies.size(); ++i) {
     const Body& b = seq->bodies[i];
-    if (b.target) {
-      out.targets.push_back(int(scene.objects.size()));
-      centroid += (poses[i] * b.centre.homogeneous()).head<3>();
-      ++targets;
-    }
+    if (b.target) out.targets.push_back(int(scene.objects.size()));
     const int self = int(scene.objects.size());
     addObject(b.mesh, b.material, poses[i], b.name, b.target ? b.className : "", b.target ? b.classId : 0);
     // The cap and the liquid are parts of the vessel in the labels (its instance and class id).
     if (b.attachedMesh) addObject(*b.attachedMesh, *b.attachedMaterial, poses[i], b.name + "/cap", "", 0, self);
     if (b.liquidMesh) addObject(*b.liquidMesh, b.liquidMaterial, poses[i], b.name + "/liquid", "", 0, self);
   }
-  centroid /= std::max(1, targets);
-
-  // Rig: orbit the targets' centroid; retry other draws (keyed by frame and attempt) until the rig
-  // is clear of geometry, sees every target and frames all of them in every view.
-  const CameraSpec& cam = s.camera;
-  RigSpec spec = s.rig;
-  LightFieldRig rig;
-  json camRec;
-  int attempt = 0;
-  for (; attempt < 64; ++attempt) {
-    double az = seq->az0 + seq->orbit * out.phase * s.frameInterval, el = seq->el, dist = seq->dist, roll = seq->roll;
-    double offset = seq->offsetFraction, angle = seq->offsetAngle;
-    if (attempt > 0) {
-      Stream r(seed, frame, kCamera, uint64_t(attempt));
-      az = r.in(cam.azimuthDeg);
-      el = r.in(cam.elevationDeg);
-      dist = r.in(cam.distance);
-      roll = r.in(cam.rollDeg);
-      Stream o(seed, frame, kLookOffset, uint64_t(attempt));
-      offset = o.in(cam.lookOffset);
-      angle = 2.0 * std::numbers::pi * o.u();
-    }
-    const Vec3d dir(std::cos(rad(el)) * std::sin(rad(az)), std::sin(rad(el)), std::cos(rad(el)) * std::cos(rad(az)));
-    const Vec3d eye = centroid + dist * dir;
-    const auto [pose, targetDepth] = aimRig(eye, centroid, roll, offset, angle, spec);
-    spec.focusDistance = cam.focusAtTarget ? targetDepth : 0.0;
-    rig = LightFieldRig(spec, pose);
-    camRec = {{"azimuth_deg", az}, {"elevation_deg", el}, {"distance_m", dist}, {"roll_deg", roll}, {"target_m", vec3(centroid)},
-              {"focus_distance_m", spec.focusDistance}, {"attempt", attempt}};
-    if (cam.lookOffset.max > 0.0) camRec["look_offset"] = {{"fraction", offset}, {"angle_deg", angle * 180.0 / std::numbers::pi}};
-    const bool inside = (eye.array() >= seq->env.boundsMin.array()).all() && (eye.array() <= seq->env.boundsMax.array()).all();
-    if (!inside || !clearOfGeometry(*seq->envCompiled, eye, cam.clearance + 0.5 * spec.baseline * std::max(spec.rows, spec.cols))) continue;
-    bool visible = true;
-    for (size_t i = 0; i < seq->bodies.size() && visible; ++i)
-      if (seq->bodies[i].target)
-        visible = lineOfSight(*seq->envCompiled, eye, (poses[i] * seq->bodies[i].centre.homogeneous()).head<3>(), seq->bodies[i].radius);
-    if (!visible) continue;
-    // Every target's bounding box corners inside every view.
-    const Mat4d cameraFromWorld = pose.inverse();
-    bool framed = true;
-    for (size_t i = 0; i < seq->bodies.size() && framed; ++i) {
-      const Body& b = seq->bodies[i];
-      if (!b.target) continue;
-      Vec3f lo = Vec3f::Constant(1e30f), hi = -lo;
-      for (const Vec3f& p : b.mesh.positions) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-      for (int corner = 0; corner < 8 && framed; ++corner) {
-        const Vec3d pObj(corner & 1 ? hi.x() : lo.x(), corner & 2 ? hi.y() : lo.y(), corner & 4 ? hi.z() : lo.z());
-        const Vec3d pCam = (cameraFromWorld * poses[i] * pObj.homogeneous()).head<3>();
-        for (int v = 0; v < rig.viewCount() && framed; ++v) {
-          if (pCam.z() - rig.viewOffset(v).z() < 0.02) {
-            framed = false;
-            break;
-          }
-          const Vec2d uv = rig.project(v, pCam);
-          framed = uv.x() >= cam.marginPx - 0.5 && uv.y() >= cam.marginPx - 0.5 && uv.x() <= spec.width - 0.5 - cam.marginPx &&
-                   uv.y() <= spec.height - 0.5 - cam.marginPx;
-        }
-      }
-    }
-    if (framed) {
-      out.inView = true;
-      break;
-    }
-  }
-  if (!out.inView) {  // no draw framed everything: keep the sequence's own pose, flagged
-    attempt = 0;
-    const double az = seq->az0 + seq->orbit * out.phase * s.frameInterval;
-    const Vec3d dir(std::cos(rad(seq->el)) * std::sin(rad(az)), std::sin(rad(seq->el)), std::cos(rad(seq->el)) * std::cos(rad(az)));
-    const auto [pose, targetDepth] = aimRig(centroid + seq->dist * dir, centroid, seq->roll, seq->offsetFraction, seq->offsetAngle, spec);
-    spec.focusDistance = cam.focusAtTarget ? targetDepth : 0.0;
-    rig = LightFieldRig(spec, pose);
-    camRec = {{"azimuth_deg", az}, {"elevation_deg", seq->el}, {"distance_m", seq->dist}, {"roll_deg", seq->roll},
-              {"target_m", vec3(centroid)}, {"focus_distance_m", spec.focusDistance}, {"attempt", -1}};
-  }
+  // The rig: the sequence's camera path at this phase (checked to frame every target when the
+  // sequence was drawn).
+  const RigPlacement placement = placeRig(s, seq->bodies, poses, seq->camera, out.phase);
+  const LightFieldRig& rig = placement.rig;
+  const RigSpec& spec = placement.spec;
+  json camRec = placement.record;
+  camRec["draws"] = seq->cameraDraws;
   out.rig = rig;
   scene.rig = spec;
   scene.rigWorldFromCamera = rig.worldFromCamera();
@@ -805,7 +878,6 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   out.record["sequence"] = out.sequence;
   out.record["phase"] = out.phase;
   out.record["camera"] = camRec;
-  out.record["in_view"] = out.inView;
   out.samplingSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

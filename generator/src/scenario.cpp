@@ -308,11 +308,12 @@ class ScenarioReader {
     if (j.contains("falling")) {
       const json& f = j["falling"];
       const Ctx fc = c.at("falling");
-      checkKeys(f, fc, {"drop_height_m", "tilt_deg", "spin_deg_s", "max_settle_s"});
+      checkKeys(f, fc, {"drop_height_m", "tilt_deg", "spin_deg_s", "max_settle_s", "spread_m"});
       if (f.contains("drop_height_m")) m.falling.dropHeight = range(f["drop_height_m"], fc.at("drop_height_m"), 0.0, 10.0);
       if (f.contains("tilt_deg")) m.falling.tiltDeg = range(f["tilt_deg"], fc.at("tilt_deg"), 0.0, 180.0);
       if (f.contains("spin_deg_s")) m.falling.spinDeg = range(f["spin_deg_s"], fc.at("spin_deg_s"), 0.0, 10000.0);
       if (f.contains("max_settle_s")) m.falling.maxSettleSeconds = range(f["max_settle_s"], fc.at("max_settle_s"), 0.1, 60.0).max;
+      if (f.contains("spread_m")) m.falling.spread = range(f["spread_m"], fc.at("spread_m"), 0.0, 100.0).max;
     }
   }
 
@@ -327,7 +328,11 @@ class ScenarioReader {
     if (j.contains("look_offset")) k.lookOffset = range(j["look_offset"], c.at("look_offset"), 0.0, 0.95);
     if (j.contains("orbit_deg_s")) k.orbitDegPerSecond = range(j["orbit_deg_s"], c.at("orbit_deg_s"), -3600.0, 3600.0);
     if (j.contains("focus_at_target")) k.focusAtTarget = boolean(j["focus_at_target"], c.at("focus_at_target"));
-    if (j.contains("min_in_view_fraction")) k.minInViewFraction = probability(j["min_in_view_fraction"], c.at("min_in_view_fraction"));
+    // Framing is no longer a fraction: every frame holds every labelled object (sequences that do
+    // not are redrawn), so the old key is refused rather than silently ignored.
+    if (j.contains("min_in_view_fraction"))
+      fail(c.at("min_in_view_fraction").where(), "is no longer supported: every frame now keeps every labelled object in every view "
+           "(a sequence that does not is redrawn); delete the key");
     if (j.contains("margin_px")) k.marginPx = range(j["margin_px"], c.at("margin_px"), 0.0, 1000.0).max;
     if (j.contains("clearance_m")) k.clearance = range(j["clearance_m"], c.at("clearance_m"), 0.0, 10.0).max;
   }

@@ -158,6 +158,12 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
   }
   j["objects"] = objects;
   if (options.labelledObjectsOnly) j["background_objects"] = background;
+  // Every instance id the label images can hold (parts labelled as another object carry its id and
+  // are not listed): what a pixel value is, for labelled objects and background geometry alike.
+  json instances = json::array();
+  for (const ObjectDesc& o : scene.objects)
+    if (o.labelParent < 0) instances.push_back({{"instance_id", o.instanceId}, {"name", o.name}, {"labelled", o.classId != 0}});
+  j["instances"] = instances;
   json lights = json::array();
   for (const LightDesc& l : scene.lights)
     lights.push_back({{"name", l.name}, {"type", lightTypeName(l.type)}, {"intensity", rgbJson(l.intensity)},

@@ -177,20 +177,29 @@ double profileDiameter(const std::vector<Vec2f>& prof) {
   return best;
 }
 
+double profileDiameter(const std::vector<std::vector<Vec2f>>& profiles) {
+  std::vector<Vec2f> all;
+  for (const auto& p : profiles) all.insert(all.end(), p.begin(), p.end());
+  return profileDiameter(all);
+}
+
 nlohmann::json glasswareModelsInfo() {
   nlohmann::json info = nlohmann::json::object();
   int classId = 1;
   for (const GlasswareInfo& g : glasswareCatalogue()) {
+    const std::vector<std::vector<Vec2f>> parts = labelledProfiles(g.name);
     float rMax = 0.0f, yMin = 1e9f, yMax = -1e9f;
-    for (const Vec2f& p : g.profile) {
-      rMax = std::max(rMax, p.x());
-      yMin = std::min(yMin, p.y());
-      yMax = std::max(yMax, p.y());
-    }
+    for (const auto& prof : parts)
+      for (const Vec2f& p : prof) {
+        rMax = std::max(rMax, p.x());
+        yMin = std::min(yMin, p.y());
+        yMax = std::max(yMax, p.y());
+      }
     info[g.name] = {{"class_id", classId++},
-                    {"diameter_m", profileDiameter(g.profile)},
+                    {"diameter_m", profileDiameter(parts)},
                     {"min_m", {-rMax, yMin, -rMax}},
                     {"size_m", {2 * rMax, yMax - yMin, 2 * rMax}},
+                    {"parts", parts.size() > 1 ? nlohmann::json{"glass", "cap"} : nlohmann::json{"glass"}},
                     {"volume_m3", profileVolume(g.profile)},
                     {"wall_m", g.wall},
                     {"symmetries_continuous", {{{"axis", {0, 1, 0}}, {"offset_m", {0, 0, 0}}}}}};
@@ -218,11 +227,23 @@ MeshData makeGlassware(const std::string& name, int segments) {
   return mesh;
 }
 
+namespace {
+// Screw cap 3.6 cm wide, from 13.3 cm to 15.8 cm, closed solid (it sits over the bottle's neck,
+// leaving the glass rim inside it).
+const std::vector<Vec2f>& bottleCapProfile() {
+  static const std::vector<Vec2f> p{{0.0f, 0.1330f}, {0.0180f, 0.1330f}, {0.0180f, 0.1565f}, {0.0165f, 0.1580f}, {0.0f, 0.1580f}};
+  return p;
+}
+}  // namespace
+
+std::vector<std::vector<Vec2f>> labelledProfiles(const std::string& name) {
+  std::vector<std::vector<Vec2f>> parts{glassware(name).profile};
+  if (name == "bottle") parts.push_back(bottleCapProfile());
+  return parts;
+}
+
 MeshData makeBottleCap(int segments) {
-  // Screw cap 3.6 cm wide, from 13.3 cm to 15.8 cm, closed solid (it sits over the bottle's neck,
-  // leaving the glass rim inside it).
-  const std::vector<Vec2f> p{{0.0f, 0.1330f}, {0.0180f, 0.1330f}, {0.0180f, 0.1565f}, {0.0165f, 0.1580f}, {0.0f, 0.1580f}};
-  MeshData mesh = makeLathe(p, segments, 40.0f);
+  MeshData mesh = makeLathe(bottleCapProfile(), segments, 40.0f);
   mesh.name = mesh.source = "bottle_cap";
   return mesh;
 }

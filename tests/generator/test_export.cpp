@@ -270,7 +270,15 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
     const json fj = frameJson(k);
     for (int v : {0, 12, 24}) {
       const std::string view = fj["views"][size_t(v)]["name"];
-      const json nd = json::parse(slurp(root_ / "ndds" / view / fmt::format("{:06d}.json", k)));
+      // rigs.json names the capturer group of the frame; a group folder holds one set of intrinsics.
+      const json rigs = json::parse(slurp(root_ / "ndds" / "rigs.json"));
+      std::string group;
+      for (const json& g : rigs)
+        for (const json& f : g["frames"])
+          if (f == k) group = g["folder"];
+      ASSERT_FALSE(group.empty()) << "frame " << k << " is in no rig group";
+      const fs::path capturer = root_ / "ndds" / group / view;
+      const json nd = json::parse(slurp(capturer / fmt::format("{:06d}.json", k)));
       ASSERT_EQ(nd["objects"].size(), fj["objects"].size());
       for (size_t i = 0; i < nd["objects"].size(); ++i) {
         const json& o = nd["objects"][i];
@@ -283,7 +291,7 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
         // DOPE's own cuboid (Deep_Object_Pose cuboid.py, Cuboid3d: centred at the origin, x right,
         // y down, z front, vertex 0 = FrontTopRight (+x, -y, +z)) posed with quaternion_xyzw at
         // cuboid_centroid must land on projected_cuboid: that is what CuboidPNPSolver inverts.
-        const json settingsView = json::parse(slurp(root_ / "ndds" / view / "_object_settings.json"));
+        const json settingsView = json::parse(slurp(capturer / "_object_settings.json"));
         json dims;
         for (const json& e : settingsView["exported_objects"])
           if (e["class"] == o["class"]) dims = e["cuboid_dimensions"];
@@ -295,18 +303,26 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
         const Quatd q(o["quaternion_xyzw"][3].get<double>(), o["quaternion_xyzw"][0].get<double>(), o["quaternion_xyzw"][1].get<double>(),
                       o["quaternion_xyzw"][2].get<double>());
         const Vec3d centroid(o["cuboid_centroid"][0].get<double>(), o["cuboid_centroid"][1].get<double>(), o["cuboid_centroid"][2].get<double>());
-        const json& in = nd["camera_data"]["intrinsics"];
+        // The camera file of the capturer folder is what NDDS readers use: it must be this frame's.
+        const json in = json::parse(slurp(capturer / "_camera_settings.json"))["camera_settings"][0]["intrinsic_settings"];
+        for (const char* key : {"fx", "fy", "cx", "cy"}) EXPECT_EQ(in[key], nd["camera_data"]["intrinsics"][key]) << key;
         for (int c = 0; c < 8; ++c) {
           const Vec3d pc = q.toRotationMatrix() * dope[c] + centroid;
           EXPECT_NEAR(in["fx"].get<double>() * pc.x() / pc.z() + in["cx"].get<double>(), o["projected_cuboid"][c][0].get<double>(), 1e-4) << c;
           EXPECT_NEAR(in["fy"].get<double>() * pc.y() / pc.z() + in["cy"].get<double>(), o["projected_cuboid"][c][1].get<double>(), 1e-4) << c;
         }
-        // Centimetres: the location is the pose translation * 100 in the view's frame.
+        // Centimetres; "location" is the cuboid centroid (what DOPE's PnP returns), the model
+        // origin (the glass base) is model_origin_location = the pose translation.
+        EXPECT_EQ(o["location"], o["cuboid_centroid"]);
         EXPECT_GT(o["location"][2].get<double>(), 10.0);
+        const json& t = fj["objects"][i]["pose_camera_from_object"]["t_m"];
+        if (v == 12) {
+          for (int a = 0; a < 3; ++a) EXPECT_NEAR(o["model_origin_location"][size_t(a)].get<double>(), t[size_t(a)].get<double>() * 100.0, 1e-9);
+        }
         EXPECT_GE(o["visibility"].get<double>(), 0.0);
         EXPECT_LE(o["visibility"].get<double>(), 1.0);
       }
-      const json settings = json::parse(slurp(root_ / "ndds" / view / "_object_settings.json"));
+      const json settings = json::parse(slurp(capturer / "_object_settings.json"));
       for (const json& e : settings["exported_objects"]) {
         const GlasswareInfo& g = glassware(e["class"]);
         double height = g.height;  // the bottle is labelled with its cap on
@@ -348,8 +364,18 @@ TEST_F(Export, HciDisparityFollowsTheBenchmarksDepthRelation) {
       } catch (...) {
       }
     }
-    for (const char* key : {"focal_length_mm", "sensor_size_mm", "baseline_mm", "focus_distance_m", "num_cams_x", "image_resolution_x_px"})
+    // Every numeric key the HCI Blender add-on's loader reads (lightfield_blender_addon,
+    // OBJECT_OT_load_lightfield: float()/int() of each), so its "load config" works on the export.
+    for (const char* key : {"focal_length_mm", "image_resolution_x_px", "image_resolution_y_px", "sensor_size_mm", "fstop", "frustum_disp_min",
+                            "frustum_disp_max", "disp_min", "disp_max", "depth_map_scale", "cycles_seed", "num_cams_x", "num_cams_y", "baseline_mm",
+                            "focus_distance_m", "center_cam_x_m", "center_cam_y_m", "center_cam_z_m", "center_cam_rx_rad", "center_cam_ry_rad",
+                            "center_cam_rz_rad"})
       ASSERT_TRUE(cfg.count(key)) << key;
+    {
+      std::ifstream again(d / "parameters.cfg");
+      std::string text((std::istreambuf_iterator<char>(again)), std::istreambuf_iterator<char>());
+      for (const char* key : {"scene", "category", "date", "version", "authors", "contact"}) EXPECT_NE(text.find(std::string("\n") + key + " ="), std::string::npos) << key;
+    }
     const double maxRes = std::max(cfg["image_resolution_x_px"], cfg["image_resolution_y_px"]);
     int w, h, w2, h2;
     const auto depth = readPfm(d / "gt_depth_lowres.pfm", w, h);
@@ -365,6 +391,22 @@ TEST_F(Export, HciDisparityFollowsTheBenchmarksDepthRelation) {
                               (1.0 / depth[i] - 1.0 / cfg["focus_distance_m"]);
       EXPECT_NEAR(disp[i], expected, 1e-4 * std::max(1.0, std::abs(expected)));
     }
+    // The opaque-background maps: the first opaque surface behind the glass.
+    const auto opaque = readPfm(d / "gt_depth_opaque_lowres.pfm", w, h);
+    const auto opaqueDisp = readPfm(d / "gt_disp_opaque_lowres.pfm", w2, h2);
+    const auto opaqueExr = image<float>(fd / "labels/view_r2_c2_depth_opaque.exr", OIIO::TypeDesc::FLOAT, we, he);
+    ASSERT_EQ(opaque.size(), opaqueExr.size());
+    int behindGlass = 0;
+    for (size_t i = 0; i < opaque.size(); ++i) {
+      ASSERT_EQ(std::isfinite(opaque[i]), std::isfinite(opaqueExr[i]));
+      if (!std::isfinite(opaque[i])) continue;
+      EXPECT_FLOAT_EQ(opaque[i], opaqueExr[i]);
+      behindGlass += std::isfinite(depth[i]) && opaque[i] > depth[i] + 1e-4f;
+      const double expected = cfg["baseline_mm"] * cfg["focal_length_mm"] * maxRes / cfg["sensor_size_mm"] / 1000.0 *
+                              (1.0 / opaque[i] - 1.0 / cfg["focus_distance_m"]);
+      EXPECT_NEAR(opaqueDisp[i], expected, 1e-4 * std::max(1.0, std::abs(expected)));
+    }
+    EXPECT_GT(behindGlass, 0) << "the glass's pixels see a farther opaque surface";
     for (int v = 0; v < int(cfg["num_cams_x"] * cfg["num_cams_y"]); ++v)
       EXPECT_EQ(slurp(d / fmt::format("input_Cam{:03d}.png", v)), slurp(fd / fmt::format("view_r{}_c{}.png", v / 5, v % 5)));
   }
@@ -375,6 +417,7 @@ TEST_F(Export, WebDatasetTarsParseAsUstarWithTheFramesBytes) {
   ASSERT_EQ(tar.size() % 512, 0u);
   size_t pos = 0;
   std::vector<std::string> names;
+  int npyMembers = 0;
   while (pos + 512 <= tar.size()) {
     const char* hdr = tar.data() + pos;
     if (std::all_of(hdr, hdr + 512, [](char c) { return c == 0; })) break;
@@ -388,11 +431,30 @@ TEST_F(Export, WebDatasetTarsParseAsUstarWithTheFramesBytes) {
     const std::string key = name.substr(0, name.find('.'));
     std::string rel = name.substr(name.find('.') + 1);
     if (rel.rfind("labels.", 0) == 0) rel[6] = '/';
-    EXPECT_EQ(tar.substr(pos + 512, size), slurp(frameDir(std::stoll(key)) / rel)) << name;
+    if (rel.ends_with("_instance.npy")) {
+      // NumPy's format (numpy/lib/format.py, version 1.0): magic, version, little-endian header
+      // length, a dict literal padded so the data starts at a multiple of 64, then the array.
+      const std::string npy = tar.substr(pos + 512, size);
+      ASSERT_EQ(npy.substr(0, 8), std::string("\x93NUMPY\x01\x00", 8)) << name;
+      const size_t headerLen = static_cast<unsigned char>(npy[8]) | size_t(static_cast<unsigned char>(npy[9])) << 8;
+      EXPECT_EQ((10 + headerLen) % 64, 0u) << name;
+      const std::string header = npy.substr(10, headerLen);
+      int w = 0, h = 0;
+      const auto png = image<uint16_t>(frameDir(std::stoll(key)) / (rel.substr(0, rel.size() - 4) + ".png"), OIIO::TypeDesc::UINT16, w, h);
+      EXPECT_EQ(header, fmt::format("{{'descr': '<u2', 'fortran_order': False, 'shape': ({}, {}), }}", h, w) +
+                            std::string(headerLen - 1 - fmt::format("{{'descr': '<u2', 'fortran_order': False, 'shape': ({}, {}), }}", h, w).size(), ' ') + "\n");
+      ASSERT_EQ(npy.size(), 10 + headerLen + 2 * png.size()) << name;
+      for (size_t i = 0; i < png.size(); ++i)
+        ASSERT_EQ(uint16_t(static_cast<unsigned char>(npy[10 + headerLen + 2 * i]) | static_cast<unsigned char>(npy[11 + headerLen + 2 * i]) << 8), png[i]) << name << " pixel " << i;
+      ++npyMembers;
+    } else {
+      EXPECT_EQ(tar.substr(pos + 512, size), slurp(frameDir(std::stoll(key)) / rel)) << name;
+    }
     names.push_back(name);
     pos += 512 + (size + 511) / 512 * 512;
   }
   EXPECT_GT(names.size(), 50u);
+  EXPECT_GE(npyMembers, 2 * 25) << "one .npy per instance label (2 frames, all views labelled)";
   // GNU tar lists the same members.
   FILE* p = popen(("tar -tf " + (root_ / "webdataset/prolit-000000.tar").string()).c_str(), "r");
   ASSERT_NE(p, nullptr);

@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include "../scenes/triangle_intersections.h"
 
 #include <cmath>
@@ -167,15 +169,12 @@ TEST(Liquid, NoTwoTrianglesOfAnyLiquidVolumeIntersect) {
   }
 }
 
-// 2D centres of the labelled objects in the centre view, for frames whose targets are in view.
-std::vector<Vec2d> sampledCentres(const Scenario& s, int frames, int* inView) {
+// 2D centres of the labelled objects in the centre view.
+std::vector<Vec2d> sampledCentres(const Scenario& s, int frames) {
   const FrameSampler sampler(s);
   std::vector<Vec2d> out;
-  *inView = 0;
   for (int f = 0; f < frames; ++f) {
     const FrameSample fs = sampler.sample(99, f);
-    *inView += fs.inView;
-    if (!fs.inView) continue;
     const Mat4d cameraFromWorld = fs.rig.worldFromCamera().inverse();
     for (int t : fs.targets) {
       const ObjectDesc& o = fs.scene.objects[size_t(t)];
@@ -196,13 +195,11 @@ TEST(Sampler, LookOffsetSpreadsTwoDCentresOverEveryQuadrantWithTargetsInView) {
   s.motion.fallingWeight = 0.0;
   s.framesPerSequence = 1;
   s.objectCount = {1, 1};
-  int inView = 0;
   const int n = 120;
   // Without an offset every centre lands on the image centre (the rig looks at it): the control.
-  for (const Vec2d& c : sampledCentres(s, 20, &inView)) EXPECT_LT((c - Vec2d(0.5 * (s.rig.width - 1), 0.5 * (s.rig.height - 1))).norm(), 2.0);
+  for (const Vec2d& c : sampledCentres(s, 20)) EXPECT_LT((c - Vec2d(0.5 * (s.rig.width - 1), 0.5 * (s.rig.height - 1))).norm(), 2.0);
   s.camera.lookOffset = {0.0, 0.6};
-  const std::vector<Vec2d> centres = sampledCentres(s, n, &inView);
-  EXPECT_GE(inView, int(0.95 * n)) << "the offset must not push targets out of view";
+  const std::vector<Vec2d> centres = sampledCentres(s, n);
   int quadrant[4] = {0, 0, 0, 0};
   const double cx = 0.5 * (s.rig.width - 1), cy = 0.5 * (s.rig.height - 1);
   double farthest = 0.0;
@@ -219,7 +216,8 @@ TEST(Sampler, SampledValuesStayInsideTheirRangesAndCoverThem) {
   s.motion.fallingWeight = 0.0;  // parameters only; physics is tested below
   s.framesPerSequence = 1;
   s.objectCount = {1, 3};
-  s.motion.flying.halfExtent = Vec3d(0.3, 0.15, 0.3);
+  s.motion.flying.halfExtent = Vec3d(0.2, 0.1, 0.2);
+  s.camera.distance = {0.6, 1.2};  // three objects spread over the flight volume fit a 40-degree view from there
   const FrameSampler sampler(s);
   std::vector<double> iors, lightAz, lightEl, intensities, camEl, camDist;
   std::map<std::string, int> envs, classes, lightTypes;
@@ -293,6 +291,7 @@ TEST(Sampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
   s.framesPerSequence = 2;  // release and rest
   s.objectCount = {3, 3};
   s.distractors.count = {0, 0};
+  s.camera.distance = {0.8, 1.5};  // three glasses apart on the table fit a 48 px view from there
   EnvironmentChoice room;
   room.name = "room";
   s.environments.choices = {room};
@@ -360,6 +359,8 @@ TEST(Sampler, FlyingIsSmoothAndInsideItsVolume) {
   }
 }
 
+bool everyLabelledPartInEveryView(const FrameSample& fs);
+
 TEST(Sampler, TrackingRigFramesTheTargetsAndStaysOutOfGeometry) {
   const Scenario s = smallScenario();
   const FrameSampler sampler(s);
@@ -367,22 +368,7 @@ TEST(Sampler, TrackingRigFramesTheTargetsAndStaysOutOfGeometry) {
   for (int f = 0; f < 24; ++f) {
     const FrameSample fs = sampler.sample(99, f);
     const LightFieldRig& rig = fs.rig;
-    const Mat4d cameraFromWorld = rig.worldFromCamera().inverse();
-    bool all = true;
-    for (int t : fs.targets) {
-      const ObjectDesc& o = fs.scene.objects[size_t(t)];
-      for (const Vec3f& p : fs.scene.meshes[size_t(o.mesh)].positions) {
-        const Vec3d c = (cameraFromWorld * o.worldFromObject.cast<double>() * p.cast<double>().homogeneous()).head<3>();
-        for (int v = 0; v < rig.viewCount() && all; ++v) {
-          if (c.z() <= 0.0) {
-            all = false;
-            break;
-          }
-          const Vec2d uv = rig.project(v, c);
-          all = uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() <= rig.spec().width - 0.5 && uv.y() <= rig.spec().height - 0.5;
-        }
-      }
-    }
+    const bool all = everyLabelledPartInEveryView(fs);
     framed += all;
     ++total;
     // Never inside geometry: the centre view's eye sees open space in front (the ray toward the
@@ -394,7 +380,68 @@ TEST(Sampler, TrackingRigFramesTheTargetsAndStaysOutOfGeometry) {
       EXPECT_NEAR(rig.disparityFromDepth((eye - target).norm()), 0.0, 1e-9);
     }
   }
-  EXPECT_GE(double(framed) / total, s.camera.minInViewFraction);
+  EXPECT_EQ(framed, total) << "every frame holds every labelled object in every view";
+}
+
+// Every labelled part (the targets and what carries their labels, e.g. the bottle's cap) has
+// every vertex inside every view, by projecting the meshes themselves with each view's camera.
+bool everyLabelledPartInEveryView(const FrameSample& fs) {
+  const LightFieldRig& rig = fs.rig;
+  for (size_t i = 0; i < fs.scene.objects.size(); ++i) {
+    const ObjectDesc& o = fs.scene.objects[i];
+    const int owner = o.labelParent >= 0 ? o.labelParent : int(i);
+    if (std::find(fs.targets.begin(), fs.targets.end(), owner) == fs.targets.end()) continue;
+    for (int v = 0; v < rig.viewCount(); ++v) {
+      const Mat4d viewFromWorld = rig.worldFromView(v).inverse();
+      for (const Vec3f& p : fs.scene.meshes[size_t(o.mesh)].positions) {
+        const Vec3d c = (viewFromWorld * o.worldFromObject.cast<double>() * p.cast<double>().homogeneous()).head<3>();
+        if (c.z() <= 0.0) return false;
+        const Vec3d uv = rig.intrinsics(v) * (c / c.z());
+        if (uv.x() < -0.5 || uv.y() < -0.5 || uv.x() > rig.spec().width - 0.5 || uv.y() > rig.spec().height - 0.5) return false;
+      }
+    }
+  }
+  return true;
+}
+
+TEST(Sampler, OneToThreeObjectsInEveryEnvironmentAreFramedInEveryFrameAndSequencesAreContinuous) {
+  Scenario s = smallScenario();
+  s.objectCount = {1, 3};
+  s.distractors.count = {1, 3};
+  s.camera.lookOffset = {0.0, 0.6};
+  s.camera.distance = {0.45, 0.9};
+  s.framesPerSequence = 3;
+  int multi = 0, redrawn = 0, frames = 0;
+  uint64_t seed = 5;
+  for (const std::string env : {"room", "temple", "forest"}) {
+    s.environments.choices = {EnvironmentChoice{}};
+    s.environments.choices.front().name = env;
+    s.environments.choices.front().weight = 1.0;
+    const FrameSampler sampler(s);
+    ++seed;  // other objects in each environment
+    for (int64_t f = 0; f < 4 * s.framesPerSequence; ++f) {
+      const FrameSample fs = sampler.sample(seed, f);
+      ++frames;
+      multi += fs.targets.size() > 1;
+      redrawn += fs.redraws > 0;
+      EXPECT_EQ(fs.record["environment"]["name"], env);
+      EXPECT_TRUE(everyLabelledPartInEveryView(fs)) << env << " frame " << f;
+      if (fs.phase > 0) {
+        // Continuous: the rig follows the targets' centroid at a fixed distance, elevation and
+        // roll, turning only by the orbit (at most 20 deg/s here), never jumping to a new pose.
+        const FrameSample prev = sampler.sample(seed, f - 1);
+        auto at = [](const nlohmann::json& j) { return Vec3d(j[0], j[1], j[2]); };
+        const Vec3d eyeStep = fs.rig.worldFromCamera().topRightCorner<3, 1>() - prev.rig.worldFromCamera().topRightCorner<3, 1>();
+        const Vec3d targetStep = at(fs.record["camera"]["target_m"]) - at(prev.record["camera"]["target_m"]);
+        const double orbitStep = s.camera.distance.max * 20.0 * s.frameInterval * std::numbers::pi / 180.0;
+        EXPECT_LT((eyeStep - targetStep).norm(), orbitStep + 1e-9) << env << " frame " << f;
+        for (const char* key : {"distance_m", "elevation_deg", "roll_deg"})
+          EXPECT_EQ(fs.record["camera"][key], prev.record["camera"][key]) << env << " frame " << f << " " << key;
+      }
+    }
+  }
+  EXPECT_GE(multi, frames / 4) << "many frames hold several labelled objects";
+  RecordProperty("redrawn_sequence_frames", redrawn);
 }
 
 TEST(Sampler, SameSeedAndFrameGiveTheSameSample) {

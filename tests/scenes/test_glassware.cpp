@@ -188,18 +188,29 @@ TEST(GlasswareExport, PointCloudLiesOnTheSurfaceAndIsUniformInArea) {
   EXPECT_LT(chi, 33.7);  // chi-square, 9 dof, p = 1e-4 (band areas carry a small sub-sampling error)
 }
 
-TEST(GlasswareExport, ModelsInfoDiameterMatchesBruteForceOverMeshVertices) {
+TEST(GlasswareExport, ModelsInfoOfTheLabelledModelMatchesBruteForceOverMeshVertices) {
   const nlohmann::json info = glasswareModelsInfo();
   for (const GlasswareInfo& g : glasswareCatalogue()) {
-    const MeshData m = makeGlassware(g.name, 16);  // even segment count: opposite vertices exist
+    // The labelled model (the bottle with its cap); even segment count: opposite vertices exist.
+    const MeshData m = makeLabelledGlassware(g.name, 16);
     double best = 0;
-    for (const Vec3f& a : m.positions)
+    Vec3f lo = Vec3f::Constant(1e30f), hi = -lo;
+    for (const Vec3f& a : m.positions) {
+      lo = lo.cwiseMin(a);
+      hi = hi.cwiseMax(a);
       for (const Vec3f& b : m.positions) best = std::max(best, double((a - b).norm()));
+    }
     EXPECT_NEAR(info[g.name]["diameter_m"].get<double>(), best, 1e-6) << g.name;
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(info[g.name]["min_m"][a].get<double>(), lo[a], 1e-6) << g.name << " axis " << a;
+      EXPECT_NEAR(info[g.name]["size_m"][a].get<double>(), hi[a] - lo[a], 1e-6) << g.name << " axis " << a;
+    }
     EXPECT_EQ(info[g.name]["symmetries_continuous"][0]["axis"], nlohmann::json({0, 1, 0}));
   }
   EXPECT_EQ(info["wine_cup"]["class_id"], 1);
   EXPECT_EQ(info["bottle"]["class_id"], 5);
+  EXPECT_NEAR(info["bottle"]["size_m"][1].get<double>(), 0.158, 1e-6) << "the bottle is labelled with its cap";
+  EXPECT_EQ(info["bottle"]["parts"], nlohmann::json({"glass", "cap"}));
 }
 
 }  // namespace

@@ -178,6 +178,21 @@ FrameRecord readFrameRecord(const fs::path& frameDir) {
     if (o.instanceId == 0) fail(rd.where(fmt::format("/objects/{}/instance_id", i)), "a labelled object needs an instance id >= 1");
     f.objects.push_back(std::move(o));
   }
+  if (f.json.contains("instances")) {
+    const json& instances = f.json["instances"];
+    if (!instances.is_array()) fail(rd.where("/instances"), "expected an array");
+    for (size_t i = 0; i < instances.size(); ++i) {
+      const std::string at = fmt::format("/instances/{}", i);
+      const json& e = instances[i];
+      if (!e.is_object() || !e.contains("instance_id") || !e["instance_id"].is_number_integer() || !e.contains("name") || !e["name"].is_string())
+        fail(rd.where(at), "expected {{\"instance_id\": 1..65535, \"name\": \"...\", \"labelled\": bool}}");
+      const int64_t id = e["instance_id"].get<int64_t>();
+      if (id < 1 || id > 65535) fail(rd.where(at + "/instance_id"), "{} is outside 1..65535", id);
+      if (!f.instanceNames.emplace(int(id), e["name"].get<std::string>()).second) fail(rd.where(at + "/instance_id"), "{} is listed twice", id);
+    }
+    for (const FrameObject& o : f.objects)
+      if (!f.instanceNames.count(o.instanceId)) fail(rd.where("/instances"), "labelled object '{}' (instance {}) is not listed", o.name, o.instanceId);
+  }
   for (int v = 0; v < f.rig.viewCount(); ++v)
     if (fs::exists(f.labelImage(v, "segmentation"))) f.labelledViews.push_back(v);
   if (!f.hasLabels(f.rig.centreView())) fail(f.labelImage(f.rig.centreView(), "segmentation").string(), "missing: the centre view has no labels");

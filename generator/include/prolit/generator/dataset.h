@@ -61,6 +61,9 @@ struct GenerateOptions {
 
 struct GenerateReport {
   int64_t rendered = 0, skipped = 0;  ///< skipped: already complete (--resume)
+  /// Sequences first sampled in this run that needed redraws to frame every labelled object, and
+  /// the draws rejected for them (FrameSample::redraws).
+  int64_t redrawnSequences = 0, rejectedDraws = 0;
   double seconds = 0.0, renderSeconds = 0.0, writeSeconds = 0.0;
   bool manifestWritten = false;  ///< this run assembled DIR/manifest.json (all shards done)
 };

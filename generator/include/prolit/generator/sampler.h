@@ -10,6 +10,12 @@
 // volume with constant-rate rotation; falling objects are simulated with Bullet from release to
 // rest and the sequence's frames are spread over that time (the last frame is at rest).
 //
+// Every frame frames its targets: a sequence is kept only when one continuous camera path (the
+// orbit at a fixed elevation, distance, roll and look offset) holds every labelled part's bounding
+// box inside every view of every frame, clear of geometry, with each target's centre in line of
+// sight. A sequence that does not is redrawn (its camera, then its motion; draws keyed by their
+// number), and one that cannot be framed in all draws throws, naming what failed.
+//
 // Thread safety: sample() may be called from several threads; the per-sequence state (environment,
 // physics) is computed once and cached (a small LRU guarded by a mutex).
 #include <prolit/core/rig.h>
@@ -34,11 +40,11 @@ struct FrameSample {
   std::vector<int> targets;  ///< indices into scene.objects of the labelled (glass) objects
   int64_t sequence = 0;
   int phase = 0;  ///< frame = sequence * framesPerSequence + phase
-  bool inView = false;       ///< every target's bounding box lies inside every view (with margin)
   nlohmann::json record;     ///< every sampled value, for frame.json "sample"
   double samplingSeconds = 0.0;  ///< this frame's scene assembly and rig placement
   double sequenceSeconds = 0.0;  ///< environment build and motion (incl. physics) of the sequence; 0 when cached
   double physicsSeconds = 0.0;   ///< the Bullet part of sequenceSeconds
+  int redraws = 0;  ///< motion and camera draws of the sequence rejected before one fitted; 0 when cached (counted once)
 };
 
 /// The liquid filling a lathe vessel's cavity up to `fill` (0-1) of its height, as a closed

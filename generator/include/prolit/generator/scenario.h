@@ -100,6 +100,9 @@ struct FallingSpec {
   Range tiltDeg{0.0, 90.0};      ///< initial tilt of the axis from vertical
   Range spinDeg{0.0, 90.0};      ///< deg/s initial angular speed
   double maxSettleSeconds = 6.0;
+  /// m: objects are released over a square of this half width around the support's centre (or the
+  /// support's own extent when smaller), so that they land near each other, collide, and fit a view.
+  double spread = 0.2;
 };
 
 struct MotionSpec {
@@ -119,7 +122,6 @@ struct CameraSpec {
   /// cover the image instead of all landing on its middle. Framing still keeps every target in view.
   Range lookOffset{0.0, 0.0};
   bool focusAtTarget = true;
-  double minInViewFraction = 0.95;  ///< of frames with every target inside every view
   double marginPx = 4.0;
   double clearance = 0.05;  ///< m, closest allowed distance from the rig to any geometry
 };

@@ -42,10 +42,17 @@ std::vector<Vec2f> vesselProfile(const std::vector<Vec2f>& outer, size_t cavityS
 /// Diameter (largest distance between two points) of the revolved profile, metres: the BOP
 /// models_info "diameter". Exact for the surface of revolution and for any even segment count.
 double profileDiameter(const std::vector<Vec2f>& profile);
+/// The same for several profiles revolved about the same axis (a glass and its cap).
+double profileDiameter(const std::vector<std::vector<Vec2f>>& profiles);
 
-/// models_info for the catalogue (metres): per class name its class_id (catalogue order from 1),
-/// diameter_m, min_m, size_m, volume_m3 (of the solid of revolution), wall_m and the continuous
-/// symmetry about +y through the origin (BOP symmetries_continuous form).
+/// The profiles an object is labelled as (makeLabelledGlassware): the glass, and for the bottle
+/// its cap. Object frame, metres.
+std::vector<std::vector<Vec2f>> labelledProfiles(const std::string& name);
+
+/// models_info for the catalogue (metres), of the labelled model (the bottle with its cap, as
+/// labels, boxes and exports use it): per class name its class_id (catalogue order from 1),
+/// diameter_m, min_m, size_m, parts, volume_m3 (of the glass's solid of revolution), wall_m and
+/// the continuous symmetry about +y through the origin (BOP symmetries_continuous form).
 nlohmann::json glasswareModelsInfo();
 
 /// Volume of the solid of revolution of a closed profile (Pappus, exact for the polyline).

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,6 +45,9 @@ struct FrameRecord {
   LightFieldRig rig;          ///< rebuilt from frame.json (intrinsics checked against every view's K)
   std::vector<int> labelledViews;  ///< views with label images (the centre view at least)
   std::vector<FrameObject> objects;  ///< labelled objects (class id >= 1); background geometry is skipped
+  /// Every instance id of the scene (labelled or not) with its object's name, from "instances";
+  /// empty for frames written before it existed. Id 0 is nothing (no surface).
+  std::map<int, std::string> instanceNames;
   nlohmann::json json;        ///< the whole document, for fields without a typed reader yet
 
   fs::path viewImage(int view) const;        ///< DIR/view_rR_cC.png
