@@ -257,7 +257,13 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
     modelsInfo[std::to_string(id)] = info;
   }
   writeText(out / "models" / "models_info.json", modelsInfo.dump(2) + "\n");
+  // bop_toolkit's evaluation reads models_eval/ (the same models here: they are already the exact
+  // labelled meshes, in mm).
+  for (const auto& [name, id] : classIds) linkOrCopy(out / "models" / fmt::format("obj_{:06d}.ply", id), out / "models_eval" / fmt::format("obj_{:06d}.ply", id));
+  writeText(out / "models_eval" / "models_info.json", modelsInfo.dump(2) + "\n");
   json imageMap = json::object();
+  json targets = json::array();  // test_targets_bop19.json: per image and object, the instances with visib_fract >= 0.1
+  int sceneCount = 0, imageWidth = 0, imageHeight = 0;
   bool cameraWritten = false;
   std::map<std::string, MeshData> meshes;
   for (int64_t scene0 = 0; scene0 < ds.frames(); scene0 += opt.framesPerScene) {
@@ -326,13 +332,42 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
         }
         sceneGt[std::to_string(im)] = gts;
         sceneGtInfo[std::to_string(im)] = infos;
+        std::map<int, int> instancesOf;
+        for (size_t g = 0; g < gts.size(); ++g)
+          if (infos[g]["visib_fract"].get<double>() >= 0.1) ++instancesOf[gts[g]["obj_id"].get<int>()];
+        for (const auto& [obj, count] : instancesOf) targets.push_back({{"im_id", im}, {"inst_count", count}, {"obj_id", obj}, {"scene_id", sceneId}});
+        imageWidth = w;
+        imageHeight = h;
       }
     }
     writeText(sd / "scene_camera.json", sceneCamera.dump(1) + "\n");
     writeText(sd / "scene_gt.json", sceneGt.dump(1) + "\n");
     writeText(sd / "scene_gt_info.json", sceneGtInfo.dump(1) + "\n");
+    sceneCount = sceneId + 1;
   }
   writeText(out / "image_map.json", imageMap.dump(1) + "\n");
+  writeText(out / "test_targets_bop19.json", targets.dump(1) + "\n");
+  // The lines that register this export in bop_toolkit_lib/dataset_params.py; the toolkit finds a
+  // dataset by its folder name under its datasets path, so 'prolit' stands for OUT's folder name.
+  std::string ids, symmetric;
+  for (const auto& [name, id] : classIds) {
+    ids += fmt::format("{}{}", ids.empty() ? "" : ", ", id);
+    if (modelsInfo[std::to_string(id)].contains("symmetries_continuous")) symmetric += fmt::format("{}{}", symmetric.empty() ? "" : ", ", id);
+  }
+  writeText(out / "dataset_params_prolit.py",
+            fmt::format("# Lines to add to bop_toolkit_lib/dataset_params.py for this export (written by prolit export);\n"
+                        "# 'prolit' stands for the export folder's name under your BOP datasets path.\n"
+                        "# get_model_params: obj_ids and symmetric_obj_ids\n"
+                        "#     'prolit': [{}],\n"
+                        "#     'prolit': [{}],\n"
+                        "# get_split_params, before the final else:\n"
+                        "#   elif dataset_name == 'prolit':\n"
+                        "#     p['scene_ids'] = list(range({}))\n"
+                        "#     p['im_size'] = ({}, {})\n"
+                        "#     rgb_ext = '.png'  # prolit writes PNG also for train_pbr (newer toolkits default pbr to .jpg)\n"
+                        "# and use split 'train', split_type 'pbr' (the folder train_pbr/).\n",
+                        ids, symmetric, sceneCount, imageWidth, imageHeight));
+
 }
 
 // ---------------------------------------------------------------------------------------------

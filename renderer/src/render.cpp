@@ -93,8 +93,10 @@ void renderLabels(const CompiledScene& scene, const LightFieldRig& rig, const Re
         out.instanceId[i] = uint16_t(scene.instanceIdOf(hit.object));
         out.classId[i] = uint16_t(scene.classIdOf(hit.object));
         dielectric[i] = scene.materialOf(hit.object).type == MaterialType::Dielectric;
-        // Normal facing the camera, in the view's OpenCV frame.
-        Vec3f nCam = cameraFromWorld * (hit.ns.dot(dirs[x]) > 0.0f ? Vec3f(-hit.ns) : hit.ns);
+        // The shading normal on the side the ray arrived from, in the view's OpenCV frame. The
+        // geometric normal decides the side: near a silhouette the interpolated normal can lean
+        // away from the camera, and flipping it by its own sign would turn it by up to 180 degrees.
+        Vec3f nCam = cameraFromWorld * (hit.ng.dot(dirs[x]) > 0.0f ? Vec3f(-hit.ns) : hit.ns);
         out.normal[3 * i] = nCam.x();
         out.normal[3 * i + 1] = nCam.y();
         out.normal[3 * i + 2] = nCam.z();

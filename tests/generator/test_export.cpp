@@ -240,6 +240,39 @@ std::vector<uint8_t> decodeRle(const json& seg) {
   return m;
 }
 
+TEST_F(Export, BopExportHasWhatTheToolkitsScriptsRead) {
+  const fs::path bop = root_ / "bop";
+  // bop_toolkit_lib/dataset_params.py: models/ and models_eval/ with obj_{id:06d}.ply and
+  // models_info.json; split folder train_pbr/{scene:06d}/rgb/{im_id:06d}.png (rgb_ext set by the
+  // snippet), and the evaluation's test_targets_bop19.json.
+  const json models = json::parse(slurp(bop / "models/models_info.json"));
+  EXPECT_EQ(json::parse(slurp(bop / "models_eval/models_info.json")), models);
+  for (auto it = models.begin(); it != models.end(); ++it) {
+    const std::string ply = fmt::format("obj_{:06d}.ply", std::stoi(it.key()));
+    EXPECT_EQ(slurp(bop / "models_eval" / ply), slurp(bop / "models" / ply));
+  }
+  const json targets = json::parse(slurp(bop / "test_targets_bop19.json"));
+  const json gt = json::parse(slurp(bop / "train_pbr/000000/scene_gt.json"));
+  const json info = json::parse(slurp(bop / "train_pbr/000000/scene_gt_info.json"));
+  // Recount: instances per (image, object) with visib_fract >= 0.1 (the BOP'19 target rule).
+  std::map<std::pair<int, int>, int> expected;
+  for (auto it = gt.begin(); it != gt.end(); ++it)
+    for (size_t g = 0; g < it.value().size(); ++g)
+      if (info[it.key()][g]["visib_fract"].get<double>() >= 0.1) ++expected[{std::stoi(it.key()), it.value()[g]["obj_id"].get<int>()}];
+  std::map<std::pair<int, int>, int> listed;
+  for (const json& t : targets) {
+    EXPECT_EQ(t["scene_id"], 0);
+    listed[{t["im_id"].get<int>(), t["obj_id"].get<int>()}] = t["inst_count"];
+    EXPECT_TRUE(fs::exists(bop / "train_pbr/000000/rgb" / fmt::format("{:06d}.png", t["im_id"].get<int>())));
+  }
+  EXPECT_EQ(listed, expected);
+  EXPECT_FALSE(listed.empty());
+  const std::string params = slurp(bop / "dataset_params_prolit.py");
+  EXPECT_NE(params.find("p['scene_ids'] = list(range(1))"), std::string::npos) << params;
+  EXPECT_NE(params.find("p['im_size'] = (48, 48)"), std::string::npos) << params;
+  EXPECT_NE(params.find("rgb_ext = '.png'"), std::string::npos) << params;
+}
+
 TEST_F(Export, CocoRleDecodesToTheInstanceMask) {
   const json coco = json::parse(slurp(root_ / "coco/annotations.json"));
   std::map<int, json> images;
@@ -530,6 +563,52 @@ namespace {
 // away from the nearest view: poses are relative to the rig frame) and a user class
 // given in centimetres with scale 0.01: BOP models come out in mm at the scaled size and every
 // pose still reprojects its model onto its mask in every view.
+TEST(ExportEdgeCases, ThreeObjectFramesInEveryEnvironmentValidateAndExport) {
+  // The generator and the validator agree on multi-object frames with distractors in every
+  // environment (occlusions between objects, hidden centres, background instance ids), and every
+  // exporter takes the result.
+  const fs::path dir = fs::temp_directory_path() / ("prolit_export_three_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const std::string env : {"room", "temple", "forest"}) {
+    const fs::path scenario = dir / (env + ".json");
+    std::ofstream(scenario) << R"({"prolit_scenario": 1,
+      "rig": {"rows": 3, "cols": 3, "width": 40, "height": 40, "baseline": 0.001, "hfov_deg": 40},
+      "render": {"spp": 1, "split_depth": 1},
+      "sequence": {"frames": 2},
+      "objects": {"classes": ["wine_cup", "tall_cup", "glass_jar", "champagne_flute", "bottle"], "count": [3, 3]},
+      "distractors": {"count": [1, 3]},
+      "environments": [")" << env << R"("],
+      "camera": {"distance_m": [0.7, 1.4], "margin_px": 1}})";
+    GenerateOptions o;
+    o.scenarioPath = scenario.string();
+    o.out = (dir / ("ds_" + env)).string();
+    o.frames = 4;
+    o.seed = 8;
+    generateDataset(o);
+    const std::vector<ValidationProblem> problems = validateDataset(o.out);
+    for (const ValidationProblem& p : problems) ADD_FAILURE() << env << " frame " << p.frame << ": " << p.what;
+    for (int64_t k = 0; k < o.frames; ++k) {
+      const json fj = json::parse(slurp(fs::path(o.out) / "frames" / frameFolderName(k) / "frame.json"));
+      EXPECT_EQ(fj["objects"].size(), 3u) << env << " frame " << k;
+      EXPECT_GT(fj["instances"].size(), fj["objects"].size()) << "background geometry has listed ids too";
+    }
+    for (const std::string& f : exportFormats()) EXPECT_NO_THROW(exportDataset(o.out, f, (dir / (env + "_" + f)).string())) << env << " " << f;
+  }
+  // An id in the instance image that frame.json does not list is a problem validate names.
+  const fs::path frame0 = dir / "ds_room" / "frames" / frameFolderName(0) / "frame.json";
+  json fj = json::parse(slurp(frame0));
+  json kept = json::array();
+  for (const json& e : fj["instances"])
+    if (e["labelled"].get<bool>()) kept.push_back(e);
+  fj["instances"] = kept;
+  std::ofstream(frame0) << fj.dump(1);
+  bool named = false;
+  for (const ValidationProblem& p : validateDataset((dir / "ds_room").string())) named |= p.what.find("is not listed in frame.json's instances") != std::string::npos;
+  EXPECT_TRUE(named) << "validate names an unlisted instance id";
+  fs::remove_all(dir);
+}
+
 TEST(ExportEdgeCases, EvenRigAndScaledUserMeshReprojectInBop) {
   const fs::path dir = fs::temp_directory_path() / ("prolit_export_even_" + std::to_string(::getpid()));
   fs::remove_all(dir);

@@ -444,6 +444,20 @@ TEST(Sampler, OneToThreeObjectsInEveryEnvironmentAreFramedInEveryFrameAndSequenc
   RecordProperty("redrawn_sequence_frames", redrawn);
 }
 
+TEST(Scenario, BundledScenariosLoadFrameTheirObjectsAndThePaperOneHasTheAuthorsIntrinsics) {
+  const std::string dir = std::string(PROLIT_TEST_DATA_DIR) + "/../../../scenes/scenarios/";
+  const Scenario ours = loadScenario(dir + "prolit.json"), paper = loadScenario(dir + "prolit-paper.json");
+  EXPECT_EQ(ours.objectCount.min, 1);
+  EXPECT_EQ(ours.objectCount.max, 3);
+  EXPECT_NEAR(paper.rig.fx, 112.0, 1e-9) << "estimator spec 1.3: fx = fy = 112 px at 224 x 224";
+  EXPECT_NEAR(paper.rig.fy, 112.0, 1e-9);
+  EXPECT_NEAR(ours.rig.fx, 112.0 / std::tan(20.0 * std::numbers::pi / 180.0), 1e-9);
+  for (const Scenario* s : {&ours, &paper}) {
+    const FrameSampler sampler(*s);
+    for (int64_t f : {0, 8, 16}) EXPECT_TRUE(everyLabelledPartInEveryView(sampler.sample(3, f))) << s->source << " frame " << f;
+  }
+}
+
 TEST(Sampler, SameSeedAndFrameGiveTheSameSample) {
   const Scenario s = smallScenario();
   const FrameSampler a(s), b(s);

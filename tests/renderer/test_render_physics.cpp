@@ -3,6 +3,7 @@
 #include "test_scenes.h"
 
 #include <prolit/scenes/glassware.h>
+#include <prolit/scenes/shapes.h>
 
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/renderer/labels.h>
@@ -11,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -313,6 +315,44 @@ TEST(Labels, OpaqueDepthSeesThroughGlassAndIdsMatchObjects) {
   EXPECT_NEAR(l.normal[3 * centre + 2], -1.0f, 1e-5f);  // facing the camera: -z in OpenCV
   EXPECT_EQ(l.instanceId[0], s.objects[1].instanceId);   // corner sees the plane
   EXPECT_EQ(l.segmentation[0], 0);
+}
+
+TEST(Labels, NormalsStayOnTheSurfaceUpToTheSilhouette) {
+  // A coarse smooth-shaded sphere (radius 0.1 m, 1 m ahead, 12 x 8 facets): every labelled normal
+  // must stay near the analytic normal (p - c) / r at the hit point, silhouette pixels included,
+  // where the interpolated normal leans away from the camera (flipping it there by its own sign
+  // turns it by up to 180 degrees).
+  SceneDesc s;
+  std::vector<Vec2f> profile;
+  for (int k = 0; k <= 8; ++k) {
+    const float a = kPi * k / 8.0f;
+    profile.emplace_back(k == 0 || k == 8 ? 0.0f : 0.1f * std::sin(a), -0.1f * std::cos(a));
+  }
+  addObject(s, makeLathe(profile, 12), addMaterial(s, diffuse(Rgb::Constant(0.5f))), translation(0, 0, -1.0f));
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  const int n = 129;
+  const LightFieldRig rig = rigLookingDownZ(1, 1, n, n, 15, Vec3d(0, 0, 0));
+  RenderSettings st;
+  st.spp = 1;
+  const LightFieldImage img = renderLightField(scene, rig, st);
+  const ViewLabels& l = img.labels[0];
+  const Mat3d Kinv = rig.intrinsics(0).inverse();
+  const Vec3d centreCam = (rig.worldFromView(0).inverse() * Vec4d(0, 0, -1, 1)).head<3>();
+  double worst = 0.0;
+  int hits = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const size_t i = size_t(y) * n + x;
+      if (!std::isfinite(l.depthFirst[i])) continue;
+      ++hits;
+      const Vec3d p = double(l.depthFirst[i]) * (Kinv * Vec3d(x, y, 1.0));
+      const Vec3d analytic = (p - centreCam).normalized();
+      const Vec3d label(l.normal[3 * i], l.normal[3 * i + 1], l.normal[3 * i + 2]);
+      worst = std::max(worst, std::acos(std::clamp(label.normalized().dot(analytic), -1.0, 1.0)) * 180.0 / kPi);
+    }
+  EXPECT_GT(hits, 100);
+  EXPECT_LT(worst, 45.0) << "degrees between a labelled normal and the sphere's";
 }
 
 }  // namespace
