@@ -634,7 +634,9 @@ void validateFrame(const fs::path& dir, int64_t frame, const json& identity, std
       for (int x = 0; x < w; ++x)
         if (inst.at(x, y) == o.instanceId && (x < u0 - 1 || x > u1 + 1 || y < v0 - 1 || y > v1 + 1)) ++outside;
     if (outside > 0) problem(fmt::format("object {}: {} mask pixels outside the projection of its pose", o.name, outside));
-    if (const std::optional<Vec2d>& c2 = o.centrePerView[size_t(centre)]; c2 && std::abs(c2->x()) < 1e9 && std::abs(c2->y()) < 1e9) {
+    // (A centre off the image belongs to a truncated object, e.g. with a negative camera.margin_px.)
+    if (const std::optional<Vec2d>& c2 = o.centrePerView[size_t(centre)];
+        c2 && c2->x() >= -0.5 && c2->y() >= -0.5 && c2->x() < w - 0.5 && c2->y() < h - 0.5) {
       const int cx = int(std::lround(c2->x())), cy = int(std::lround(c2->y()));
       bool near = false;
       for (int dy = -3; dy <= 3 && !near; ++dy)

@@ -409,7 +409,7 @@ void exportCoco(const Dataset& ds, const fs::path& out) {
         json seg = rleColumnMajor(inst, f.width, f.height, o["instance_id"], box);
         if (box.count == 0) continue;
         annotations.push_back({{"id", ++annId}, {"image_id", imageId}, {"category_id", o["class_id"]}, {"segmentation", seg}, {"area", box.count},
-                               {"bbox", box.xywh()}, {"iscrowd", 0}});
+                               {"bbox", box.xywh()}, {"iscrowd", 0}, {"instance_id", o["instance_id"]}});
       }
     }
   }

@@ -333,7 +333,8 @@ class ScenarioReader {
     if (j.contains("min_in_view_fraction"))
       fail(c.at("min_in_view_fraction").where(), "is no longer supported: every frame now keeps every labelled object in every view "
            "(a sequence that does not is redrawn); delete the key");
-    if (j.contains("margin_px")) k.marginPx = range(j["margin_px"], c.at("margin_px"), 0.0, 1000.0).max;
+    // Negative: labelled parts may reach that many pixels past the border (truncated objects).
+    if (j.contains("margin_px")) k.marginPx = range(j["margin_px"], c.at("margin_px"), -1000.0, 1000.0).max;
     if (j.contains("clearance_m")) k.clearance = range(j["clearance_m"], c.at("clearance_m"), 0.0, 10.0).max;
   }
 

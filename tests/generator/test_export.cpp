@@ -67,8 +67,17 @@ class Export : public ::testing::Test {
   }
   void SetUp() override { ASSERT_TRUE(setupError_.empty()) << "dataset/export set-up failed: " << setupError_; }
   static void build() {
+    // small.json with a negative framing margin, so that some objects are cut by the image border
+    // and the exporters' truncation rules (BOP's enlarged canvas, NDDS visibility) are exercised.
+    fs::create_directories(root_);
+    json scenario = json::parse(slurp(std::string(PROLIT_TEST_DATA_DIR) + "/small.json"));
+    scenario["camera"]["margin_px"] = -16;
+    scenario["camera"]["look_offset"] = {0.7, 0.9};
+    scenario["objects"]["count"] = {2, 2};
+    scenario["camera"]["distance_m"] = {0.45, 0.7};
+    std::ofstream(root_ / "truncating.json") << scenario.dump(1);
     GenerateOptions o;
-    o.scenarioPath = std::string(PROLIT_TEST_DATA_DIR) + "/small.json";
+    o.scenarioPath = (root_ / "truncating.json").string();
     o.out = (root_ / "ds").string();
     o.frames = 2;
     o.seed = 21;
@@ -132,7 +141,7 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
   const json info = json::parse(slurp(bop / "train_pbr/000000/scene_gt_info.json"));
   const json models = json::parse(slurp(bop / "models/models_info.json"));
   ASSERT_EQ(gt.size(), 50u);  // 2 frames x 25 views
-  int checked = 0;
+  int checked = 0, truncated = 0;
   for (auto it = gt.begin(); it != gt.end(); ++it) {
     const std::string im = it.key();
     const json& c = cam[im];
@@ -154,6 +163,7 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
       for (const Vec3f& p : model.positions) {
         const Vec3d q = K * (R * p.cast<double>() + t);
         const double u = q.x() / q.z(), v = q.y() / q.z();
+        if (u < 0.5 || v < 0.5 || u > w - 1.5 || v > h - 1.5) continue;  // cut off by the border (truncated objects)
         ++total;
         bool hit = false;  // within one pixel of a mask pixel (silhouette vertices sit on its edge)
         for (int dy = -1; dy <= 1 && !hit; ++dy)
@@ -189,6 +199,7 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
       const Silhouette large = enlargedSilhouette(model, R, t, K, w, h);
       const json& gi = info[im][g];
       EXPECT_GE(gi["px_count_all"].get<int64_t>(), allCount);
+      truncated += gi["px_count_all"].get<int64_t>() > allCount + 2;
       EXPECT_NEAR(double(gi["px_count_all"].get<int64_t>()), double(large.count), 2.0 + 0.01 * double(large.count)) << "image " << im;
       EXPECT_NEAR(gi["visib_fract"].get<double>(), large.count ? double(visibCount) / double(large.count) : 0.0, 0.01);
       EXPECT_LE(gi["visib_fract"].get<double>(), 1.0);
@@ -222,7 +233,8 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
         EXPECT_NEAR(depth16[i] * c["depth_scale"].get<double>(), depthM[i] * 1000.0, 0.05 + 1e-6);
       }
   }
-  EXPECT_EQ(checked, 50);
+  EXPECT_EQ(checked, 100);  // 2 objects in each of the 50 images
+  EXPECT_GT(truncated, 0) << "some object-views are cut by the image border (margin_px < 0)";
 }
 
 // COCO RLE: column-major runs starting with zeros.
@@ -284,9 +296,11 @@ TEST_F(Export, CocoRleDecodesToTheInstanceMask) {
     const std::string view = fj["views"][im["view"].get<size_t>()]["name"];
     int w, h;
     const auto inst = image<uint16_t>(frameDir(im["frame"]) / "labels" / (view + "_instance.png"), OIIO::TypeDesc::UINT16, w, h);
-    int id = -1;
-    for (const json& o : fj["objects"])
-      if (o["class_id"] == a["category_id"]) id = o["instance_id"];
+    // The annotation's extra instance_id names the frame's object; its category is that object's class.
+    const int id = a["instance_id"];
+    bool listed = false;
+    for (const json& o : fj["objects"]) listed |= o["instance_id"] == id && o["class_id"] == a["category_id"];
+    EXPECT_TRUE(listed) << "annotation " << a["id"];
     const std::vector<uint8_t> m = decodeRle(a["segmentation"]);
     int area = 0;
     for (size_t i = 0; i < m.size(); ++i) {
@@ -354,6 +368,10 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
         }
         EXPECT_GE(o["visibility"].get<double>(), 0.0);
         EXPECT_LE(o["visibility"].get<double>(), 1.0);
+        // The same definition as BOP's visib_fract (checked there against an own enlarged-canvas
+        // raster), truncated objects included: image (frame * 25 + view) of BOP scene 0.
+        const json bopInfo = json::parse(slurp(root_ / "bop/train_pbr/000000/scene_gt_info.json"));
+        EXPECT_NEAR(o["visibility"].get<double>(), bopInfo[std::to_string(k * 25 + v)][i]["visib_fract"].get<double>(), 1e-12);
       }
       const json settings = json::parse(slurp(capturer / "_object_settings.json"));
       for (const json& e : settings["exported_objects"]) {

@@ -122,7 +122,7 @@ struct CameraSpec {
   /// cover the image instead of all landing on its middle. Framing still keeps every target in view.
   Range lookOffset{0.0, 0.0};
   bool focusAtTarget = true;
-  double marginPx = 4.0;
+  double marginPx = 4.0;  ///< px every labelled part's box keeps from the border; negative lets it reach past (truncation)
   double clearance = 0.05;  ///< m, closest allowed distance from the rig to any geometry
 };
 
