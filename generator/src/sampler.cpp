@@ -527,10 +527,19 @@ bool drawMotion(const Scenario& s, uint64_t seed, int64_t index, int draw, const
 }
 }  // namespace
 
+// A built environment (geometry, textures, supports) and its Embree scene for the rig's placement
+// queries; shared by every sequence that draws the same style variant. Immutable once built.
+struct FrameSampler::BuiltEnvironment {
+  SceneDesc scene;  // finalized, before the sequence's sky intensity and rotation
+  EnvironmentInfo info;
+  std::unique_ptr<CompiledScene> compiled;
+};
+
 struct FrameSampler::Sequence {
-  SceneDesc envScene;
-  EnvironmentInfo env;
-  std::unique_ptr<CompiledScene> envCompiled;  // rig placement queries
+  std::shared_ptr<const BuiltEnvironment> built;
+  float skyIntensity = 1.0f, skyRotationDeg = 0.0f;  // this sequence's sky (scene.environment)
+  const EnvironmentInfo& env() const { return built->info; }
+  const CompiledScene& envCompiled() const { return *built->compiled; }
   std::vector<Body> bodies;
   std::vector<std::vector<Mat4d>> poses;  // [phase][body], worldFromObject
   std::vector<LightDesc> lights;
@@ -542,6 +551,46 @@ struct FrameSampler::Sequence {
 
 FrameSampler::FrameSampler(Scenario scenario) : scenario_(std::move(scenario)) {}
 FrameSampler::~FrameSampler() = default;
+
+std::shared_ptr<const FrameSampler::BuiltEnvironment> FrameSampler::environment(size_t choiceIndex, uint64_t styleSeed, bool shared) const {
+  const auto key = std::make_pair(choiceIndex, styleSeed);
+  if (shared) {
+    std::lock_guard lock(mutex_);
+    for (auto& [k, v] : environments_)
+      if (k == key) return v;
+  }
+  const Scenario& s = scenario_;
+  const EnvironmentChoice& choice = s.environments.choices[choiceIndex];
+  auto built = std::make_shared<BuiltEnvironment>();
+  SceneDesc& env = built->scene;
+  env.source = s.source;
+  if (choice.gltf.empty()) {
+    built->info = addBuiltinEnvironment(env, choice.name, EnvironmentStyle{styleSeed, float(s.environments.colorJitter)});
+  } else {
+    appendScene(env, loadScene(choice.gltf));
+    env.cameras.clear();
+    built->info.name = choice.name;
+    built->info.supports = {choice.support};
+    built->info.boundsMin = choice.boundsMin;
+    built->info.boundsMax = choice.boundsMax;
+  }
+  if (!choice.map.empty()) {
+    env.textures.push_back(loadTexture(choice.map, /*srgb=*/false));
+    env.environment.texture = int(env.textures.size()) - 1;
+  }
+  for (ObjectDesc& o : env.objects) o.classId = 0;
+  finalizeScene(env);
+  built->compiled = std::make_unique<CompiledScene>(env, 1);
+  if (!shared) return built;
+  std::lock_guard lock(mutex_);
+  for (auto& [k, v] : environments_)
+    if (k == key) return v;  // another thread finished first: keep one copy
+  environments_.emplace_back(key, built);
+  // Bounded: every variant of every environment fits (the scenario bounds their number), older
+  // ones leave first.
+  if (environments_.size() > kMaxSharedEnvironments) environments_.erase(environments_.begin());
+  return built;
+}
 
 std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t seed, int64_t index) const {
   const auto key = std::make_pair(seed, index);
@@ -555,39 +604,26 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
   auto seq = std::make_shared<Sequence>();
   json& rec = seq->record;
 
-  // Environment.
+  // Environment: a style variant of the drawn environment (with environment.style_variants N > 0,
+  // one of N per environment and seed, built once and shared; otherwise a style of its own).
   {
     Stream r(seed, index, kEnvironment);
     std::vector<double> weights;
     for (const EnvironmentChoice& e : s.environments.choices) weights.push_back(e.weight);
-    const EnvironmentChoice& choice = s.environments.choices[r.pick(weights)];
-    SceneDesc& env = seq->envScene;
-    env.source = s.source;
-    const uint64_t styleSeed = hashCombine(seed, hashCombine(uint64_t(index), 0x7374796cULL));
-    if (choice.gltf.empty()) {
-      seq->env = addBuiltinEnvironment(env, choice.name, EnvironmentStyle{styleSeed, float(s.environments.colorJitter)});
-    } else {
-      appendScene(env, loadScene(choice.gltf));
-      env.cameras.clear();
-      seq->env.name = choice.name;
-      seq->env.supports = {choice.support};
-      seq->env.boundsMin = choice.boundsMin;
-      seq->env.boundsMax = choice.boundsMax;
-    }
-    if (!choice.map.empty()) {
-      env.textures.push_back(loadTexture(choice.map, /*srgb=*/false));
-      env.environment.texture = int(env.textures.size()) - 1;
-    }
-    for (ObjectDesc& o : env.objects) o.classId = 0;
+    const size_t choiceIndex = r.pick(weights);
+    const int variants = s.environments.styleVariants;
+    const int variant = variants > 0 ? int(std::min<double>(variants - 1, std::floor(r.u() * variants))) : -1;
+    const uint64_t styleSeed = variant >= 0 ? hashCombine(seed, hashCombine(hashCombine(uint64_t(choiceIndex), uint64_t(variant)), 0x76617269ULL))
+                                            : hashCombine(seed, hashCombine(uint64_t(index), 0x7374796cULL));
+    seq->built = environment(choiceIndex, styleSeed, variant >= 0);
     Stream sky(seed, index, kSky);
-    env.environment.intensity *= float(sky.in(s.environments.mapIntensity));
-    env.environment.rotationDeg = float(sky.in(s.environments.mapRotationDeg));
-    rec["environment"] = {{"name", choice.name}, {"style_seed", styleSeed}, {"map_intensity", env.environment.intensity},
-                          {"map_rotation_deg", env.environment.rotationDeg}};
-    finalizeScene(env);
-    seq->envCompiled = std::make_unique<CompiledScene>(env, 1);
+    seq->skyIntensity = seq->built->scene.environment.intensity * float(sky.in(s.environments.mapIntensity));
+    seq->skyRotationDeg = float(sky.in(s.environments.mapRotationDeg));
+    rec["environment"] = {{"name", s.environments.choices[choiceIndex].name}, {"style_seed", styleSeed}, {"map_intensity", seq->skyIntensity},
+                          {"map_rotation_deg", seq->skyRotationDeg}};
+    if (variant >= 0) rec["environment"]["style_variant"] = variant;
   }
-  const SupportSurface& support = seq->env.supports.front();
+  const SupportSurface& support = seq->env().supports.front();
 
   // Objects and their materials.
   {
@@ -693,7 +729,7 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
         const SequenceCamera cam = drawCamera(s, seed, index, motionDraw * kCameraDraws + cameraDraw);
         const char* problem = nullptr;
         for (int k = 0; k < s.framesPerSequence && !problem; ++k)
-          problem = framingProblem(s, *seq->envCompiled, seq->env, seq->bodies, seq->poses[size_t(k)], placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
+          problem = framingProblem(s, seq->envCompiled(), seq->env(), seq->bodies, seq->poses[size_t(k)], placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
         if (getenv("DBG")) fprintf(stderr, "seq %ld motion %d cam %d dist %f el %f az %f -> %s\n", (long)index, motionDraw, cameraDraw, cam.dist, cam.el, cam.az0, problem ? problem : "ok");
         if (problem) {
           ++problems[problem];
@@ -772,7 +808,7 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
         lr["irradiance_w_m2"] = e;
       } else {
         d.type = type == 0 ? LightType::Point : LightType::Spot;
-        const Vec3d pos = (aim + dist * dir).cwiseMax(seq->env.boundsMin).cwiseMin(seq->env.boundsMax);
+        const Vec3d pos = (aim + dist * dir).cwiseMax(seq->env().boundsMin).cwiseMin(seq->env().boundsMax);
         d.position = pos.cast<float>();
         d.direction = (aim - pos).normalized().cast<float>();
         const double e = r.in(l.pointIntensity);
@@ -829,7 +865,9 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
 
   // Scene: the environment plus this frame's bodies and the sequence's lights.
   SceneDesc& scene = out.scene;
-  scene = seq->envScene;
+  scene = seq->built->scene;
+  scene.environment.intensity = seq->skyIntensity;
+  scene.environment.rotationDeg = seq->skyRotationDeg;
   scene.source = s.source;
   scene.lights.insert(scene.lights.end(), seq->lights.begin(), seq->lights.end());
   const std::vector<Mat4d>& poses = seq->poses[size_t(out.phase)];

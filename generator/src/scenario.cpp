@@ -246,8 +246,13 @@ class ScenarioReader {
   }
 
   void readEnvironmentRanges(const json& j, const Ctx& c) {
-    checkKeys(j, c, {"map_intensity", "map_rotation_deg", "color_jitter"});
+    checkKeys(j, c, {"map_intensity", "map_rotation_deg", "color_jitter", "style_variants"});
     EnvironmentSpec& e = s_.environments;
+    if (j.contains("style_variants")) {
+      e.styleVariants = int(integerIn(j["style_variants"], c.at("style_variants"), 0, 64));
+      if (size_t(e.styleVariants) * e.choices.size() > 64)
+        fail(c.at("style_variants").where(), "{} variants x {} environments is more than the 64 builds kept", e.styleVariants, e.choices.size());
+    }
     if (j.contains("map_intensity")) e.mapIntensity = range(j["map_intensity"], c.at("map_intensity"), 0.0, 1e6);
     if (j.contains("map_rotation_deg")) e.mapRotationDeg = range(j["map_rotation_deg"], c.at("map_rotation_deg"), -360.0, 720.0);
     if (j.contains("color_jitter")) e.colorJitter = range(j["color_jitter"], c.at("color_jitter"), 0.0, 0.9).max;

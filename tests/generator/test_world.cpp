@@ -458,6 +458,26 @@ TEST(Scenario, BundledScenariosLoadFrameTheirObjectsAndThePaperOneHasTheAuthorsI
   }
 }
 
+TEST(Sampler, StyleVariantsAreSharedAcrossSequencesAndDoNotDependOnSamplingOrder) {
+  Scenario s = smallScenario();
+  s.framesPerSequence = 1;
+  s.motion.fallingWeight = 0.0;
+  s.environments.styleVariants = 2;
+  const FrameSampler forward(s), backward(s);
+  std::map<std::string, std::set<uint64_t>> seeds;
+  std::vector<uint64_t> hashes;
+  for (int f = 0; f < 12; ++f) {
+    const FrameSample fs = forward.sample(4, f);
+    seeds[fs.record["environment"]["name"]].insert(fs.record["environment"]["style_seed"].get<uint64_t>());
+    EXPECT_LT(fs.record["environment"]["style_variant"].get<int>(), 2);
+    hashes.push_back(sceneHash(fs.scene));
+  }
+  for (const auto& [env, styles] : seeds) EXPECT_LE(styles.size(), 2u) << env;
+  // A sampler that meets the sequences in the opposite order (other builds cached first) gives
+  // the same scenes.
+  for (int f = 11; f >= 0; --f) EXPECT_EQ(sceneHash(backward.sample(4, f).scene), hashes[size_t(f)]) << "frame " << f;
+}
+
 TEST(Sampler, SameSeedAndFrameGiveTheSameSample) {
   const Scenario s = smallScenario();
   const FrameSampler a(s), b(s);

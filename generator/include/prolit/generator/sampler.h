@@ -59,14 +59,22 @@ class FrameSampler {
   FrameSample sample(uint64_t seed, int64_t frame) const;
   const Scenario& scenario() const { return scenario_; }
 
-  struct Sequence;  // per-sequence state (opaque)
+  struct Sequence;          // per-sequence state (opaque)
+  struct BuiltEnvironment;  // one built environment style (opaque)
+  /// Shared environment builds kept at most (environment.style_variants x environments is capped
+  /// to this by the scenario reader, so with variants every one stays built).
+  static constexpr size_t kMaxSharedEnvironments = 64;
 
  private:
   std::shared_ptr<const Sequence> sequence(uint64_t seed, int64_t index) const;
+  /// The environment `choiceIndex` of the scenario built with `styleSeed`; `shared`: kept for
+  /// other sequences drawing the same variant.
+  std::shared_ptr<const BuiltEnvironment> environment(size_t choiceIndex, uint64_t styleSeed, bool shared) const;
 
   Scenario scenario_;
   mutable std::mutex mutex_;
   mutable std::vector<std::pair<std::pair<uint64_t, int64_t>, std::shared_ptr<const Sequence>>> cache_;
+  mutable std::vector<std::pair<std::pair<size_t, uint64_t>, std::shared_ptr<const BuiltEnvironment>>> environments_;
 };
 
 }  // namespace prolit

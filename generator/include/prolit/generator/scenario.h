@@ -73,6 +73,10 @@ struct EnvironmentSpec {
   Range mapIntensity{0.7, 1.3};
   Range mapRotationDeg{0.0, 360.0};
   double colorJitter = 0.2;
+  /// 0: every sequence builds its environment in a style of its own. N > 0: each environment has N
+  /// style variants per seed, built once and shared by the sequences that draw them (building is
+  /// then paid N times per environment, not once per sequence). N x environments <= 64.
+  int styleVariants = 0;
 };
 
 struct LightsSpec {
