@@ -240,7 +240,7 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
   std::vector<SheetTile> tiles;
   int sheet = 0;
   std::ostringstream table;
-  table << "<table><tr><th>frame</th><th>environment</th><th>motion</th><th>objects</th><th>in view</th><th>EPI (centre row)</th></tr>";
+  table << "<table><tr><th>frame</th><th>environment</th><th>motion</th><th>objects</th><th>draws (motion, camera)</th><th>EPI (centre row)</th></tr>";
   auto flush = [&] {
     if (tiles.empty()) return;
     const std::string name = fmt::format("sheet_{:03d}.png", sheet++);
@@ -303,9 +303,14 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     const std::string epiName = fmt::format("epi/{:06d}.png", k);
     writeContactSheet((dst / epiName).string(), {epi}, 1);
     const json sample = fj.contains("sample") ? fj["sample"] : json::object();
+    // How many draws the sequence needed until every labelled object was framed (1, 1: the first).
+    std::string draws;
+    if (sample.contains("draws") && sample["draws"].is_object() && sample["draws"].value("motion", json()).is_number_integer() &&
+        sample["draws"].value("camera", json()).is_number_integer())
+      draws = fmt::format("{}, {}", sample["draws"]["motion"].get<int>(), sample["draws"]["camera"].get<int>());
     table << "<tr><td>" << k << "</td><td>" << html(sample.contains("environment") ? sample["environment"]["name"].get<std::string>() : "")
           << "</td><td>" << html(sample.contains("motion") ? sample["motion"]["mode"].get<std::string>() : "") << "</td><td>" << html(names)
-          << "</td><td>" << (sample.value("in_view", false) ? "yes" : "no") << "</td><td><img src=\"" << epiName << "\"></td></tr>";
+          << "</td><td>" << html(draws) << "</td><td><img src=\"" << epiName << "\"></td></tr>";
     if (int(tiles.size()) == perSheet) flush();
   }
   flush();

@@ -16,8 +16,9 @@
 // sight. A sequence that does not is redrawn (its camera, then its motion; draws keyed by their
 // number), and one that cannot be framed in all draws throws, naming what failed.
 //
-// Thread safety: sample() may be called from several threads; the per-sequence state (environment,
-// physics) is computed once and cached (a small LRU guarded by a mutex).
+// Thread safety: sample() may be called from several threads; the per-sequence state (motion,
+// physics, camera path) is computed once and cached (a small LRU), shared environment style
+// variants once per scenario and seed (bounded), both guarded by a mutex.
 #include <prolit/core/rig.h>
 #include <prolit/generator/physics.h>
 #include <prolit/generator/scenario.h>
