@@ -383,7 +383,7 @@ const char* framingProblem(const Scenario& s, const CompiledScene& env, const En
         if (pCam.z() - p.rig.viewOffset(v).z() < 0.02) return "a target behind the rig";
         const Vec2d uv = p.rig.project(v, pCam);
         if (!(uv.x() >= margin - 0.5 && uv.y() >= margin - 0.5 && uv.x() <= p.spec.width - 0.5 - margin && uv.y() <= p.spec.height - 0.5 - margin))
-          { if (getenv("DBG")) fprintf(stderr, "uv %f %f view %d z %f w %d\n", uv.x(), uv.y(), v, pCam.z(), p.spec.width); return "a target outside a view"; }
+          return "a target outside a view";
       }
     }
   }
@@ -730,7 +730,6 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
         const char* problem = nullptr;
         for (int k = 0; k < s.framesPerSequence && !problem; ++k)
           problem = framingProblem(s, seq->envCompiled(), seq->env(), seq->bodies, seq->poses[size_t(k)], placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
-        if (getenv("DBG")) fprintf(stderr, "seq %ld motion %d cam %d dist %f el %f az %f -> %s\n", (long)index, motionDraw, cameraDraw, cam.dist, cam.el, cam.az0, problem ? problem : "ok");
         if (problem) {
           ++problems[problem];
           continue;

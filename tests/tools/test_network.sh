@@ -52,8 +52,8 @@ check "estimate --stage1 MODEL_DIR runs stage 2 on the network's detections" bas
 "$prolit" eval --dataset ds --stage1 model --out ev1 --particles 40 --iterations 10 >log 2>&1
 check "eval --stage1 MODEL_DIR scores every ground-truth instance" bash -c "python3 -c \"import json,sys;j=json.load(open('ev1/report.json'));sys.exit(0 if j['pose']['all']['instances']>=3 else 1)\""
 # The bundled LIT-S (assets/models/lit-s, the default model) on frames of the bundled scenario it
-# never saw (seed 77): a regression guard with margin below its measured 0.38 mIoU, 0.86 gAcc and
-# 0.31 2-class glass IoU on these frames.
+# never saw (seed 77; 1-3 objects per frame since 2026-12-17, the model saw one): a regression guard
+# below its measured 0.33 mIoU, 0.75 gAcc and 0.29 2-class glass IoU on these frames.
 "$prolit" generate --scenario "$src/scenes/scenarios/prolit.json" --frames 3 --seed 77 --out bundled >/dev/null 2>&1
 "$prolit" eval-seg bundled --out bundled.json --threads 2 >log 2>&1
 check "the bundled model segments unseen bundled-scenario frames (mIoU > 0.25, gAcc > 0.7, glass IoU > 0.15)" python3 -c "
