@@ -50,15 +50,12 @@ void linkOrCopy(const fs::path& from, const fs::path& to) {
   if (ec) fs::copy_file(from, to, fs::copy_options::overwrite_existing);
 }
 
+// A label image through prolit::io's reader (bounded, checked), which must be w x h x channels.
 template <class T>
-std::vector<T> readImage(const fs::path& p, int w, int h, int channels, OIIO::TypeDesc type) {
-  auto in = OIIO::ImageInput::open(p.string());
-  if (!in) fail(p.string(), "cannot decode image: {}", OIIO::geterror());
-  const OIIO::ImageSpec& s = in->spec();
-  if (s.width != w || s.height != h || s.nchannels != channels) fail(p.string(), "is {}x{}x{}, expected {}x{}x{}", s.width, s.height, s.nchannels, w, h, channels);
-  std::vector<T> px(size_t(w) * h * channels);
-  if (!in->read_image(0, 0, 0, channels, type, px.data())) fail(p.string(), "decode failed: {}", in->geterror());
-  return px;
+std::vector<T> readImage(const fs::path& p, int w, int h, int channels) {
+  io::Image<T> img = io::readImage<T>(p, channels);
+  if (img.width != w || img.height != h) fail(p.string(), "is {}x{}x{}, expected {}x{}x{}", img.width, img.height, img.channels, w, h, channels);
+  return std::move(img.pixels);
 }
 
 // One-channel PNG (8- or 16-bit by T), without a DateTime stamp so exports are byte-reproducible.
@@ -263,7 +260,6 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
   writeText(out / "models_eval" / "models_info.json", modelsInfo.dump(2) + "\n");
   json imageMap = json::object();
   json targets = json::array();  // test_targets_bop19.json: per image and object, the instances with visib_fract >= 0.1
-  int sceneCount = 0, imageWidth = 0, imageHeight = 0;
   bool cameraWritten = false;
   std::map<std::string, MeshData> meshes;
   for (int64_t scene0 = 0; scene0 < ds.frames(); scene0 += opt.framesPerScene) {
@@ -285,7 +281,7 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
           cameraWritten = true;
         }
         linkOrCopy(f.viewPng(v), sd / "rgb" / (imName + ".png"));
-        const auto depth = readImage<float>(f.labelPath(v, "depth.exr"), w, h, 1, OIIO::TypeDesc::FLOAT);
+        const auto depth = readImage<float>(f.labelPath(v, "depth.exr"), w, h, 1);
         std::vector<uint16_t> d16(depth.size());
         for (size_t i = 0; i < depth.size(); ++i) {
           const double units = depth[i] * 1000.0 / depthScale;
@@ -296,7 +292,7 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
         sceneCamera[std::to_string(im)] = {{"cam_K", flat9(K)}, {"cam_R_w2c", flat9(viewFromWorld.topLeftCorner<3, 3>())},
                                            {"cam_t_w2c", {viewFromWorld(0, 3) * 1000, viewFromWorld(1, 3) * 1000, viewFromWorld(2, 3) * 1000}},
                                            {"depth_scale", depthScale}};
-        const auto inst = readImage<uint16_t>(f.labelPath(v, "instance.png"), w, h, 1, OIIO::TypeDesc::UINT16);
+        const auto inst = readImage<uint16_t>(f.labelPath(v, "instance.png"), w, h, 1);
         json gts = json::array(), infos = json::array();
         int gtId = 0;
         for (const json& o : f.j["objects"]) {
@@ -336,14 +332,11 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
         for (size_t g = 0; g < gts.size(); ++g)
           if (infos[g]["visib_fract"].get<double>() >= 0.1) ++instancesOf[gts[g]["obj_id"].get<int>()];
         for (const auto& [obj, count] : instancesOf) targets.push_back({{"im_id", im}, {"inst_count", count}, {"obj_id", obj}, {"scene_id", sceneId}});
-        imageWidth = w;
-        imageHeight = h;
       }
     }
     writeText(sd / "scene_camera.json", sceneCamera.dump(1) + "\n");
     writeText(sd / "scene_gt.json", sceneGt.dump(1) + "\n");
     writeText(sd / "scene_gt_info.json", sceneGtInfo.dump(1) + "\n");
-    sceneCount = sceneId + 1;
   }
   writeText(out / "image_map.json", imageMap.dump(1) + "\n");
   writeText(out / "test_targets_bop19.json", targets.dump(1) + "\n");
@@ -366,7 +359,8 @@ void exportBop(const Dataset& ds, const fs::path& out, const ExportOptions& opt)
                         "#     p['im_size'] = ({}, {})\n"
                         "#     rgb_ext = '.png'  # prolit writes PNG also for train_pbr (newer toolkits default pbr to .jpg)\n"
                         "# and use split 'train', split_type 'pbr' (the folder train_pbr/).\n",
-                        ids, symmetric, sceneCount, imageWidth, imageHeight));
+                        ids, symmetric, (ds.frames() + opt.framesPerScene - 1) / opt.framesPerScene, ds.identity()["rig"]["width"].get<int>(),
+                        ds.identity()["rig"]["height"].get<int>()));
 
 }
 
@@ -403,7 +397,7 @@ void exportCoco(const Dataset& ds, const fs::path& out) {
       const std::string file = fmt::format("images/{:06d}_{}.png", k, f.viewName(v));
       linkOrCopy(f.viewPng(v), out / file);
       images.push_back({{"id", imageId}, {"width", f.width}, {"height", f.height}, {"file_name", file}, {"frame", k}, {"view", v}});
-      const auto inst = readImage<uint16_t>(f.labelPath(v, "instance.png"), f.width, f.height, 1, OIIO::TypeDesc::UINT16);
+      const auto inst = readImage<uint16_t>(f.labelPath(v, "instance.png"), f.width, f.height, 1);
       for (const json& o : f.j["objects"]) {
         Box box;
         json seg = rleColumnMajor(inst, f.width, f.height, o["instance_id"], box);
@@ -473,7 +467,7 @@ void exportNdds(const Dataset& ds, const fs::path& out) {
                           .dump(2) + "\n");
       }
       linkOrCopy(f.viewPng(v), vd / fmt::format("{:06d}.png", k));
-      const auto inst = readImage<uint16_t>(f.labelPath(v, "instance.png"), f.width, f.height, 1, OIIO::TypeDesc::UINT16);
+      const auto inst = readImage<uint16_t>(f.labelPath(v, "instance.png"), f.width, f.height, 1);
       const Mat4d world = f.worldFromView(v);
       const Quatd qc(Mat3d(world.topLeftCorner<3, 3>()));
       json frameObjects = json::array();
@@ -568,7 +562,7 @@ void exportHci(const Dataset& ds, const fs::path& out) {
     };
     // The benchmark's maps are of the first surface, glass included (what the views show of the
     // glass's own shape); the _opaque maps see through glass to the first opaque surface.
-    const auto depth = readImage<float>(f.labelPath(centre, "depth.exr"), f.width, f.height, 1, OIIO::TypeDesc::FLOAT);
+    const auto depth = readImage<float>(f.labelPath(centre, "depth.exr"), f.width, f.height, 1);
     const std::vector<float> disp = disparity(depth);
     double dmin = 1e30, dmax = -1e30;
     for (size_t i = 0; i < depth.size(); ++i)
@@ -578,7 +572,7 @@ void exportHci(const Dataset& ds, const fs::path& out) {
       }
     writePfm(fd / "gt_depth_lowres.pfm", f.width, f.height, depth);
     writePfm(fd / "gt_disp_lowres.pfm", f.width, f.height, disp);
-    const auto opaque = readImage<float>(f.labelPath(centre, "depth_opaque.exr"), f.width, f.height, 1, OIIO::TypeDesc::FLOAT);
+    const auto opaque = readImage<float>(f.labelPath(centre, "depth_opaque.exr"), f.width, f.height, 1);
     writePfm(fd / "gt_depth_opaque_lowres.pfm", f.width, f.height, opaque);
     writePfm(fd / "gt_disp_opaque_lowres.pfm", f.width, f.height, disparity(opaque));
     linkOrCopy(f.labelPath(centre, "instance.png"), fd / "objectids_highres.png");

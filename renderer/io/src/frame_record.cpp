@@ -183,12 +183,9 @@ FrameRecord readFrameRecord(const fs::path& frameDir) {
     if (!instances.is_array()) fail(rd.where("/instances"), "expected an array");
     for (size_t i = 0; i < instances.size(); ++i) {
       const std::string at = fmt::format("/instances/{}", i);
-      const json& e = instances[i];
-      if (!e.is_object() || !e.contains("instance_id") || !e["instance_id"].is_number_integer() || !e.contains("name") || !e["name"].is_string())
-        fail(rd.where(at), "expected {{\"instance_id\": 1..65535, \"name\": \"...\", \"labelled\": bool}}");
-      const int64_t id = e["instance_id"].get<int64_t>();
-      if (id < 1 || id > 65535) fail(rd.where(at + "/instance_id"), "{} is outside 1..65535", id);
-      if (!f.instanceNames.emplace(int(id), e["name"].get<std::string>()).second) fail(rd.where(at + "/instance_id"), "{} is listed twice", id);
+      const int id = int(rd.integer(rd.at(instances[i], "instance_id", at), at + "/instance_id", 1, 65535));
+      const std::string name = rd.string(rd.at(instances[i], "name", at), at + "/name");
+      if (!f.instanceNames.emplace(id, name).second) fail(rd.where(at + "/instance_id"), "{} is listed twice", id);
     }
     for (const FrameObject& o : f.objects)
       if (!f.instanceNames.count(o.instanceId)) fail(rd.where("/instances"), "labelled object '{}' (instance {}) is not listed", o.name, o.instanceId);
