@@ -96,7 +96,13 @@ struct Frame {
   json j;
   int width = 0, height = 0;
   bool hasLabels(int view) const { return fs::exists(labelPath(view, "instance.png")); }
-  std::string viewName(int view) const { return j["views"][size_t(view)]["name"]; }
+  /// "view_r{row}_c{col}" from the rig's column count, never frame.json's name string: paths are
+  /// built from it, and a crafted name ("../x") must not reach them (export --no-validate).
+  std::string viewName(int view) const {
+    const int cols = j.at("rig").at("cols").get<int>();
+    if (cols < 1) fail((dir / "frame.json").string(), "rig.cols must be >= 1");
+    return fmt::format("view_r{}_c{}", view / cols, view % cols);
+  }
   fs::path viewPng(int view) const { return dir / (viewName(view) + ".png"); }
   fs::path labelPath(int view, const std::string& what) const { return dir / "labels" / (viewName(view) + "_" + what); }
   Mat3d K(int view) const { return mat3(j["views"][size_t(view)]["K"]); }

@@ -62,6 +62,8 @@ check "export writes a marked folder" bash -c "'$prolit' export ds --format coco
 check "export --overwrite replaces its own earlier export" bash -c "'$prolit' export ds --format coco --out coco --overwrite >/dev/null 2>&1 && test -f coco/prolit-export.json"
 check "render --out . --overwrite is refused" refused log "working directory" "$prolit" render "$src/scenes/demo/wine_cup.json" --width 8 --height 8 --out . --overwrite
 check "render --overwrite of a non-frame folder is refused" refused log "does not look like prolit output" "$prolit" render "$src/scenes/demo/wine_cup.json" --width 8 --height 8 --out foreign --overwrite
+check "export --no-validate of a frame.json whose view name climbs out writes nothing outside --out" bash -c "rm -rf ds_climb ndds_climb && cp -r ds ds_climb && python3 -c \"
+import json; p='ds_climb/frames/000000/frame.json'; j=json.load(open(p)); j['views'][12]['name']='../../../climbed'; json.dump(j, open(p, 'w'))\" && '$prolit' export ds_climb --format ndds --out ndds_climb --no-validate >/dev/null 2>&1; test ! -e ../climbed && test ! -e ../../climbed && test ! -e climbed && test ! -e climbed.png && test -f ndds_climb/rig000/view_r2_c2/000000.json"
 check "export of a tampered dataset is refused (validates first)" bash -c "cp -r ds ds_bad && rm ds_bad/frames/000001/labels/view_r2_c2_instance.png && ! '$prolit' export ds_bad --format coco --out coco_bad >log 2>&1 && grep -q 'not a valid dataset' log && test ! -e coco_bad"
 
 # 4. extreme rig numbers stop with the option's name, not SIGABRT in Embree
