@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,7 +28,8 @@ long residentKiB() {
 // (4 sequences) hold their largest environments: from frame 500 to 1,000 it grows by less than
 // 8 MiB, from 100 to 1,000 by less than 32 MiB (measured: +11 MiB by frame 700, then flat).
 TEST(GenerateLongRun, MemoryStaysFlatOverAThousandFrames) {
-  const fs::path out = fs::temp_directory_path() / "prolit_long_run";
+  // Per process: two runs of the suite on one machine must not share (and delete) each other's folder.
+  const fs::path out = fs::temp_directory_path() / ("prolit_long_run_" + std::to_string(::getpid()));
   fs::remove_all(out);
   GenerateOptions o;
   o.scenarioPath = std::string(PROLIT_TEST_DATA_DIR) + "/tiny.json";
