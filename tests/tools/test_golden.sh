@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Golden bytes: one demo render, one scenario render and a small generated dataset with all five
+# exports hash to the SHA-256 list committed in tests/golden/outputs.sha256. A refactor that should not
+# change outputs must keep this green; a change that means to alter them regenerates the list with
+#   PROLIT_GOLDEN_UPDATE=1 bash tests/tools/test_golden.sh BUILD/tools/prolit .
+# and says why in its commit. Files that record wall-clock time or the program version are left out
+# (listed in `volatile` below); everything else must match byte for byte.
+# Usage: test_golden.sh PROLIT_BINARY SOURCE_DIR
+set -u
+source "$(dirname "$0")/check_lib.sh"
+golden="$src/tests/golden/outputs.sha256"
+out="$tmp/golden"
+mkdir -p "$out"
+run() { "$prolit" "$@" >>"$tmp/log" 2>&1 || { echo "FAIL - prolit $*"; cat "$tmp/log"; exit 1; }; }
+run render "$src/scenes/demo/wine_cup.json" --out "$out/demo" --width 64 --height 48 --spp 2 --exr --threads 2
+run render --scenario "$src/scenes/scenarios/prolit.json" --seed 1 --frame 2 --width 64 --height 64 --out "$out/scenario" --threads 2
+run generate --scenario "$src/tests/generator/data/small.json" --frames 3 --seed 5 --out "$out/dataset" --threads 2
+for f in bop coco ndds hci webdataset; do
+  run export "$out/dataset" --format $f --out "$out/export_$f" --frames-per-scene 2 --frames-per-shard 2
+done
+# Time and version fields (not outputs of the computation).
+volatile='(^|/)(prolit-export\.json|dataset\.json|generate\.log|timing\.json)$'
+(cd "$out" && find . -type f | LC_ALL=C sort | grep -vE "$volatile" | xargs -d '\n' sha256sum) >"$tmp/actual.sha256"
+if [ "${PROLIT_GOLDEN_UPDATE:-0}" = 1 ]; then
+  cp "$tmp/actual.sha256" "$golden"
+  echo "updated $golden ($(wc -l <"$golden") files)"
+  exit 0
+fi
+check "golden list exists" test -s "$golden"
+if ! diff "$golden" "$tmp/actual.sha256" >"$tmp/diff"; then
+  echo "FAIL - outputs differ from $golden:"
+  head -40 "$tmp/diff"
+  fails=$((fails + 1))
+else
+  echo "ok   - $(wc -l <"$golden") output files byte-identical to the golden list"
+fi
+[ "$fails" -eq 0 ] && echo "all golden checks passed"
+exit $((fails > 0))
