@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Golden bytes: one demo render, one scenario render and a small generated dataset with all five
-# exports hash to the SHA-256 list committed in tests/golden/outputs.sha256. A refactor that should not
+# Golden bytes: a demo render, a scenario render, a contact sheet, a small generated dataset with
+# its preview and all five exports, and `prolit assets` hash to the SHA-256 list committed in
+# tests/golden/outputs.sha256 (list made with the binary of commit eb6abc3). A refactor that should not
 # change outputs must keep this green; a change that means to alter them regenerates the list with
 #   PROLIT_GOLDEN_UPDATE=1 bash tests/tools/test_golden.sh BUILD/tools/prolit .
 # and says why in its commit. Files that record wall-clock time or the program version are left out
@@ -15,6 +16,9 @@ run() { "$prolit" "$@" >>"$tmp/log" 2>&1 || { echo "FAIL - prolit $*"; cat "$tmp
 run render "$src/scenes/demo/wine_cup.json" --out "$out/demo" --width 64 --height 48 --spp 2 --exr --threads 2
 run render --scenario "$src/scenes/scenarios/prolit.json" --seed 1 --frame 2 --width 64 --height 64 --out "$out/scenario" --threads 2
 run generate --scenario "$src/tests/generator/data/small.json" --frames 3 --seed 5 --out "$out/dataset" --threads 2
+run render --scenario "$src/scenes/scenarios/prolit.json" --seed 3 --frame 0 --contact-sheet 3 --width 48 --height 48 --out "$out/sheet.png" --threads 2
+run preview "$out/dataset" --out "$out/preview"
+run assets --out "$out/assets" --segments 32 --points 256
 for f in bop coco ndds hci webdataset; do
   run export "$out/dataset" --format $f --out "$out/export_$f" --frames-per-scene 2 --frames-per-shard 2
 done
