@@ -2,7 +2,7 @@
 
 #include <prolit/core/error.h>
 #include <prolit/generator/dataset.h>
-#include <prolit/generator/sampler.h>
+#include <prolit/generator/frame_pipeline.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/scene_json.h>
 
@@ -60,12 +60,9 @@ struct BenchCommand {
     {
       const FrameSampler sampler(sc);
       const auto t0 = std::chrono::steady_clock::now();
-      for (int k = 0; k < generateFrames; ++k) {
-        FrameSample s = sampler.sample(render.seed, k);
-        s.settings.threads = render.threads;
-        const CompiledScene compiled(s.scene, render.threads);
-        renderLightField(compiled, s.rig, s.settings);
-      }
+      FrameRenderOptions ro;
+      ro.threads = render.threads;
+      for (int k = 0; k < generateFrames; ++k) renderFrame(sampler, render.seed, k, ro);
       renderOnly = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
     const auto dir = std::filesystem::temp_directory_path() / fmt::format("prolit_bench_generate_{}", ::getpid());
@@ -110,12 +107,12 @@ struct BenchCommand {
       const FrameSampler sampler(sc);
       double sampling = 0.0, physics = 0.0, rendering = 0.0, perSequence = 0.0, perFrame = 0.0;
       for (int f = 0; f < frames; ++f) {
-        FrameSample sample = sampler.sample(render.seed, f);
-        sample.settings.threads = render.threads;
-        const auto t0 = std::chrono::steady_clock::now();
-        const CompiledScene compiled(sample.scene, sample.settings.threads);
-        const double compile = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const LightFieldImage image = renderLightField(compiled, sample.rig, sample.settings);
+        FrameRenderOptions ro;
+        ro.threads = render.threads;
+        const RenderedFrame rendered = renderFrame(sampler, render.seed, f, ro);
+        const FrameSample& sample = rendered.sample;
+        const LightFieldImage& image = rendered.image;
+        const double compile = rendered.compileSeconds;
         sampling += sample.samplingSeconds + sample.sequenceSeconds - sample.physicsSeconds;
         physics += sample.physicsSeconds;
         perSequence += sample.sequenceSeconds;

@@ -2,7 +2,7 @@
 
 #include <prolit/core/error.h>
 #include <prolit/generator/contact_sheet.h>
-#include <prolit/generator/sampler.h>
+#include <prolit/generator/frame_pipeline.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/scene_json.h>
 
@@ -123,12 +123,13 @@ struct RenderCommand {
     if (out.empty()) fail("command line", "--out is required");
     if (contactSheet > 0) return runContactSheet();
     const FrameSampler sampler(loadScenario(scenario));
-    FrameSample sample = sampler.sample(render.seed, frame);
-    sample.settings.threads = render.threads;
-    sample.settings.labelsAllViews = allLabels;
-    sample.settings.labels = !noLabels;
-    const CompiledScene compiled(sample.scene, sample.settings.threads);
-    const LightFieldImage image = renderLightField(compiled, sample.rig, sample.settings);
+    FrameRenderOptions ro;
+    ro.threads = render.threads;
+    ro.labels = !noLabels;
+    ro.labelsAllViews = allLabels;
+    const RenderedFrame rendered = renderFrame(sampler, render.seed, frame, ro);
+    const FrameSample& sample = rendered.sample;
+    const LightFieldImage& image = rendered.image;
     FrameWriteOptions wo;
     wo.exr = exr;
     wo.overwrite = overwrite;
@@ -147,14 +148,12 @@ struct RenderCommand {
     if (std::filesystem::exists(out) && !overwrite) fail(out, "exists (use --overwrite)");
     std::vector<SheetTile> tiles;
     for (int i = 0; i < contactSheet; ++i) {
-      FrameSample sample = sampler.sample(render.seed, frame + i);
-      RigSpec one = sample.rig.spec();  // the centre view alone: same intrinsics, no offset
-      one.rows = one.cols = 1;
-      const LightFieldRig rig(one, sample.rig.worldFromCamera());
-      sample.settings.threads = render.threads;
-      const CompiledScene compiled(sample.scene, sample.settings.threads);
-      const LightFieldImage image = renderLightField(compiled, rig, sample.settings);
-      tiles.push_back(annotatedCentreView(image, rig, sample.scene));
+      FrameRenderOptions ro;
+      ro.threads = render.threads;
+      ro.centreViewOnly = true;
+      const RenderedFrame rendered = renderFrame(sampler, render.seed, frame + i, ro);
+      const FrameSample& sample = rendered.sample;
+      tiles.push_back(annotatedCentreView(rendered.image, sample.rig, sample.scene));
       fmt::print("frame {}: {} {}\n", frame + i, sample.record["environment"]["name"].get<std::string>(), sample.record["motion"]["mode"].get<std::string>());
     }
     writeContactSheet(out, tiles, sheetColumns);

@@ -1,7 +1,7 @@
 #include <prolit/core/error.h>
 #include <prolit/core/sha256.h>
 #include <prolit/generator/dataset.h>
-#include <prolit/generator/sampler.h>
+#include <prolit/generator/frame_pipeline.h>
 #include <prolit/io/files.h>
 #include <prolit/io/frame_record.h>
 #include <prolit/io/image_io.h>
@@ -198,8 +198,7 @@ class BoundedQueue {
 
 struct PendingFrame {
   int64_t frame = 0;
-  FrameSample sample;
-  LightFieldImage image;
+  RenderedFrame rendered;
 };
 
 std::optional<int> envInt(const char* name) {
@@ -345,11 +344,12 @@ GenerateReport generateDataset(const GenerateOptions& o) {
         wo.exr = o.exr;
         wo.labelledObjectsOnly = true;
         // Paths are not content: the frame names the dataset's copy of the scenario.
-        p->sample.scene.source = "scenario.json";
-        wo.sample = p->sample.record;
+        FrameSample& sample = p->rendered.sample;
+        sample.scene.source = "scenario.json";
+        wo.sample = sample.record;
         wo.sample["scenario"] = "scenario.json";
         wo.checksums = true;
-        writeFrame((root / "frames" / frameFolderName(p->frame)).string(), p->sample.scene, p->sample.rig, p->image, p->sample.settings, wo);
+        writeFrame((root / "frames" / frameFolderName(p->frame)).string(), sample.scene, sample.rig, p->rendered.image, sample.settings, wo);
       } catch (const std::exception& e) {
         std::lock_guard lock(errorMutex);
         if (writeError.empty()) writeError = fmt::format("frame {}: {}", p->frame, e.what());
@@ -371,21 +371,18 @@ GenerateReport generateDataset(const GenerateOptions& o) {
       }
       auto p = std::make_unique<PendingFrame>();
       p->frame = k;
+      FrameRenderOptions ro;
+      ro.threads = o.threads;
+      ro.labelsAllViews = o.labelsAllViews;
       try {
-        p->sample = sampler.sample(o.seed, k);
+        p->rendered = renderFrame(sampler, o.seed, k, ro);
       } catch (const Error& e) {
         fail(fmt::format("frame {}", k), "{}", e.what());
       }
-      report.redrawnSequences += p->sample.redraws > 0;
-      report.rejectedDraws += p->sample.redraws;
-      p->sample.settings.threads = o.threads;
-      p->sample.settings.labelsAllViews = o.labelsAllViews;
-      const auto r0 = std::chrono::steady_clock::now();
-      {
-        const CompiledScene compiled(p->sample.scene, o.threads);
-        p->image = renderLightField(compiled, p->sample.rig, p->sample.settings);
-      }
-      report.renderSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+      const FrameSample& sample = p->rendered.sample;
+      report.redrawnSequences += sample.redraws > 0;
+      report.rejectedDraws += sample.redraws;
+      report.renderSeconds += p->rendered.compileSeconds + p->rendered.image.stats.seconds;
       queue.push(std::move(p));
       ++report.rendered;
       ++done;

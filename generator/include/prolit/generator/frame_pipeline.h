@@ -1,0 +1,36 @@
+#pragma once
+// The one frame pipeline: (scenario sampler, seed, frame) -> sample -> compiled scene -> rendered
+// light field. `prolit generate`, `prolit render --scenario` (one frame or a contact sheet) and
+// `prolit bench` all render samples through renderFrame, so what a benchmark times is what a dataset
+// holds.
+//
+// Thread safety: renderFrame may be called from several threads on one FrameSampler (its sample()
+// is thread-safe); each call compiles its own scene. The render itself uses `threads` workers.
+#include <prolit/core/rig.h>
+#include <prolit/generator/sampler.h>
+#include <prolit/renderer/render.h>
+
+#include <cstdint>
+
+namespace prolit {
+
+/// What a caller may change about a sample's rendering. None of these change the pixels of the
+/// views that are rendered: threads never do, labels are computed after shading.
+struct FrameRenderOptions {
+  int threads = 0;              ///< worker threads (0 = all cores); output identical for any count
+  bool labels = true;           ///< segmentation/depth/normal/instance labels
+  bool labelsAllViews = false;  ///< labels of every view, not only the centre view
+  bool centreViewOnly = false;  ///< render the centre view alone (same intrinsics, no offset): contact sheets
+};
+
+struct RenderedFrame {
+  FrameSample sample;  ///< settings carry the options above; rig is the centre view alone with centreViewOnly
+  LightFieldImage image;
+  double compileSeconds = 0.0;  ///< BVH and material compilation (the renderer's set-up), wall clock
+};
+
+/// Samples frame `frame` of `seed` and renders it. Throws prolit::Error when the sample cannot be
+/// drawn (the sampler's message).
+RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t frame, const FrameRenderOptions& options);
+
+}  // namespace prolit
