@@ -12,7 +12,8 @@ add_library(prolit_scenes
   src/import_assimp.cpp
   src/mesh_validate.cpp
   src/mesh_file_check.cpp
-  src/texture_io.cpp)
+  src/texture_io.cpp
+  src/silhouette_raster.cpp)
 add_library(prolit::scenes ALIAS prolit_scenes)
 target_include_directories(prolit_scenes PUBLIC include)
 target_link_libraries(prolit_scenes PUBLIC prolit::core prolit::io nlohmann_json::nlohmann_json

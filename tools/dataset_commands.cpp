@@ -157,9 +157,9 @@ void registerDataset(CLI::App& app) {
   m->callback([merge] { merge->run(); });
 
   auto exp = std::make_shared<ExportCommand>();
-  CLI::App* e = app.add_subcommand("export", "Export a dataset to bop, coco, ndds, hci or webdataset (docs/export-formats.md).");
+  CLI::App* e = app.add_subcommand("export", fmt::format("Export a dataset to {} (docs/export-formats.md).", fmt::join(exportFormats(), ", ")));
   e->add_option("dir", exp->dir, "dataset folder")->required()->check(CLI::ExistingDirectory);
-  e->add_option("--format", exp->format, "bop | coco | ndds | hci | webdataset")->required()->check(CLI::IsMember(exportFormats()));
+  e->add_option("--format", exp->format, exportFormatHelp())->required()->check(CLI::IsMember(exportFormats()));
   e->add_option("--out", exp->out, "output folder (created atomically)")->required();
   e->add_flag("--overwrite", exp->options.overwrite, "replace an existing export folder (one prolit wrote: it holds prolit-export.json)");
   e->add_flag("--no-validate", [exp](int64_t) { exp->options.validate = false; }, "skip validating the dataset first (faster; a broken dataset may then export wrongly)");

@@ -1,23 +1,18 @@
 #pragma once
-// Binary masks and the silhouette of a posed model (estimator-spec 6.3-6.4): the model's coarse
-// mesh is projected with the view's intrinsics and its triangles filled by edge functions at pixel
-// centres (OpenCV convention: integer (u, v) is a pixel centre), without a z-buffer, because only
-// the union silhouette matters; this also fills the interior of see-through objects, as the
-// instance labels do. Triangles with a vertex at z <= 1 mm are skipped (behind or at the camera);
-// for a closed mesh only one facing is drawn (it alone covers the whole silhouette).
+// Binary masks and the silhouette of a posed model (estimator-spec 6.3-6.4). The silhouette is the
+// one object raster of prolit::scenes (silhouette_raster.h: edge functions at pixel centres, no
+// z-buffer, one facing for closed meshes) over the model's coarse mesh.
 // Thread safety: functions are pure; a Mask is owned by its caller.
 #include <prolit/core/math.h>
 #include <prolit/estimator/object_model.h>
+#include <prolit/scenes/silhouette_raster.h>
 
 #include <cstdint>
 #include <vector>
 
 namespace prolit::lit {
 
-struct Box {
-  int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  ///< inclusive pixel bounds; empty when x1 < x0
-  bool empty() const { return x1 < x0 || y1 < y0; }
-};
+using Box = PixelBounds;  ///< inclusive pixel bounds; empty when x1 < x0
 
 struct Mask {
   int width = 0, height = 0;

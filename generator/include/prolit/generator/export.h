@@ -1,6 +1,7 @@
 #pragma once
 // Exporters from a native dataset (docs/dataset-format.md) to the formats users already read
-// (docs/export-formats.md): "bop", "coco", "ndds", "hci", "webdataset". Each writes into a hidden
+// (docs/export-formats.md): exportFormats() lists them, one file per format in
+// generator/src/export/. Each writes into a hidden
 // sibling of `out` and renames it into place at the end (io::OutputFolder), so a failed export leaves
 // nothing behind and an old export is lost only once the new one is in place.
 // Unit conversions happen here, at the boundary: BOP in millimetres, NDDS in centimetres.
@@ -19,8 +20,10 @@ struct ExportOptions {
   int framesPerScene = 40;   ///< bop: frames per BOP scene folder (40 x 25 views = 1000 images)
 };
 
-/// The supported format names.
+/// The supported format names (from the one table of formats in generator/src/export/export.cpp).
 const std::vector<std::string>& exportFormats();
+/// "name: what it is; ..." for every format, for --help.
+std::string exportFormatHelp();
 
 /// Exports the dataset in `dir` to `out` in `format`. Throws prolit::Error naming the file or frame.
 void exportDataset(const std::string& dir, const std::string& format, const std::string& out, const ExportOptions& options = {});
