@@ -5,7 +5,8 @@ foreach(lib BulletDynamics BulletCollision LinearMath)
   find_library(BULLET_${lib}_LIBRARY ${lib}-float64 REQUIRED)
   list(APPEND PROLIT_BULLET_LIBRARIES ${BULLET_${lib}_LIBRARY})
 endforeach()
-add_library(prolit_generator src/physics.cpp src/scenario.cpp src/sampler.cpp src/frame_pipeline.cpp src/contact_sheet.cpp src/dataset.cpp
+add_library(prolit_generator src/physics.cpp src/scenario.cpp src/frame_sampler.cpp src/frame_pipeline.cpp
+            src/sampling/bodies.cpp src/sampling/liquid.cpp src/sampling/motion.cpp src/sampling/lights.cpp src/sampling/rig_placement.cpp src/contact_sheet.cpp src/dataset.cpp
             src/export/export.cpp src/export/bop.cpp src/export/coco.cpp src/export/ndds.cpp src/export/hci.cpp src/export/webdataset.cpp)
 add_library(prolit::generator ALIAS prolit_generator)
 target_include_directories(prolit_generator PUBLIC include)

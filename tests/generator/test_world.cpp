@@ -3,7 +3,7 @@
 // computed here, independently of the sampler's own bookkeeping.
 #include <prolit/core/color.h>
 #include <prolit/core/error.h>
-#include <prolit/generator/sampler.h>
+#include <prolit/generator/frame_sampler.h>
 #include <prolit/generator/scenario.h>
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/scenes/environments.h>

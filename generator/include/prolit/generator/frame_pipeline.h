@@ -7,7 +7,7 @@
 // Thread safety: renderFrame may be called from several threads on one FrameSampler (its sample()
 // is thread-safe); each call compiles its own scene. The render itself uses `threads` workers.
 #include <prolit/core/rig.h>
-#include <prolit/generator/sampler.h>
+#include <prolit/generator/frame_sampler.h>
 #include <prolit/renderer/render.h>
 
 #include <cstdint>

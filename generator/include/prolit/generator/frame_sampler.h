@@ -17,7 +17,8 @@
 // number), and one that cannot be framed in all draws throws, naming what failed.
 //
 // Thread safety: sample() may be called from several threads; the per-sequence state (motion,
-// physics, camera path) is computed once and cached (a small LRU), shared environment style
+// physics, camera path) is computed once and cached (the last four sequences, first in first
+// out: frames are asked for in sequence order), shared environment style
 // variants once per scenario and seed (bounded), both guarded by a mutex.
 #include <prolit/core/rig.h>
 #include <prolit/generator/physics.h>
