@@ -50,7 +50,7 @@ struct ViewCamera {
 struct Scratch {
   std::vector<Vec3f> origins, dirs;
   std::vector<SurfaceHit> hits;
-  std::vector<Sampler> samplers;  // each sample's sampler, past its sub-pixel dimension
+  std::vector<SobolSampler> samplers;  // each sample's sampler, past its sub-pixel dimension
 };
 
 struct ScopedFlushDenormals {
@@ -150,7 +150,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
             for (int x = x0; x < x1; ++x) {
               for (int i = 0; i < spp; ++i, ++k) {
                 // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
-                Sampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(i));
+                SobolSampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(i));
                 const Vec2f sub = rng.next2D();
                 s.dirs[k] = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
               }
@@ -205,7 +205,7 @@ Rgb renderSample(const CompiledScene& scene, const LightFieldRig& rig, const Ren
                  int sample) {
   ScopedFlushDenormals ftz;
   const ViewCamera cam(rig, view);
-  Sampler rng(settings.seed, view, x, y, uint32_t(sample));
+  SobolSampler rng(settings.seed, view, x, y, uint32_t(sample));
   const Vec2f sub = rng.next2D();
   detail::PathCounters counters;
   const Vec3f d = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());

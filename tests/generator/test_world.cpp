@@ -190,7 +190,7 @@ std::vector<Vec2d> sampledCentres(const Scenario& s, int frames) {
   return out;
 }
 
-TEST(Sampler, LookOffsetSpreadsTwoDCentresOverEveryQuadrantWithTargetsInView) {
+TEST(FrameSampler, LookOffsetSpreadsTwoDCentresOverEveryQuadrantWithTargetsInView) {
   Scenario s = smallScenario();
   s.motion.fallingWeight = 0.0;
   s.framesPerSequence = 1;
@@ -211,7 +211,7 @@ TEST(Sampler, LookOffsetSpreadsTwoDCentresOverEveryQuadrantWithTargetsInView) {
   EXPECT_GT(farthest, 0.3) << "centres reach well away from the middle";
 }
 
-TEST(Sampler, SampledValuesStayInsideTheirRangesAndCoverThem) {
+TEST(FrameSampler, SampledValuesStayInsideTheirRangesAndCoverThem) {
   Scenario s = smallScenario();
   s.motion.fallingWeight = 0.0;  // parameters only; physics is tested below
   s.framesPerSequence = 1;
@@ -285,7 +285,7 @@ double penetration(const MeshData& a, const Mat4d& worldFromA, const std::vector
   return deepest;
 }
 
-TEST(Sampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
+TEST(FrameSampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
   Scenario s = smallScenario();
   s.motion.flyingWeight = 0.0;
   s.framesPerSequence = 2;  // release and rest
@@ -329,7 +329,7 @@ TEST(Sampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
   }
 }
 
-TEST(Sampler, FlyingIsSmoothAndInsideItsVolume) {
+TEST(FrameSampler, FlyingIsSmoothAndInsideItsVolume) {
   Scenario s = smallScenario();
   s.motion.fallingWeight = 0.0;
   s.framesPerSequence = 12;
@@ -361,7 +361,7 @@ TEST(Sampler, FlyingIsSmoothAndInsideItsVolume) {
 
 bool everyLabelledPartInEveryView(const FrameSample& fs);
 
-TEST(Sampler, TrackingRigFramesTheTargetsAndStaysOutOfGeometry) {
+TEST(FrameSampler, TrackingRigFramesTheTargetsAndStaysOutOfGeometry) {
   const Scenario s = smallScenario();
   const FrameSampler sampler(s);
   int framed = 0, total = 0;
@@ -404,7 +404,7 @@ bool everyLabelledPartInEveryView(const FrameSample& fs) {
   return true;
 }
 
-TEST(Sampler, OneToThreeObjectsInEveryEnvironmentAreFramedInEveryFrameAndSequencesAreContinuous) {
+TEST(FrameSampler, OneToThreeObjectsInEveryEnvironmentAreFramedInEveryFrameAndSequencesAreContinuous) {
   Scenario s = smallScenario();
   s.objectCount = {1, 3};
   s.distractors.count = {1, 3};
@@ -458,7 +458,7 @@ TEST(Scenario, BundledScenariosLoadFrameTheirObjectsAndThePaperOneHasTheAuthorsI
   }
 }
 
-TEST(Sampler, StyleVariantsAreSharedAcrossSequencesAndDoNotDependOnSamplingOrder) {
+TEST(FrameSampler, StyleVariantsAreSharedAcrossSequencesAndDoNotDependOnSamplingOrder) {
   Scenario s = smallScenario();
   s.framesPerSequence = 1;
   s.motion.fallingWeight = 0.0;
@@ -478,7 +478,7 @@ TEST(Sampler, StyleVariantsAreSharedAcrossSequencesAndDoNotDependOnSamplingOrder
   for (int f = 11; f >= 0; --f) EXPECT_EQ(sceneHash(backward.sample(4, f).scene), hashes[size_t(f)]) << "frame " << f;
 }
 
-TEST(Sampler, SameSeedAndFrameGiveTheSameSample) {
+TEST(FrameSampler, SameSeedAndFrameGiveTheSameSample) {
   const Scenario s = smallScenario();
   const FrameSampler a(s), b(s);
   for (int f : {0, 3, 5}) {
@@ -500,7 +500,7 @@ TEST(Sampler, SameSeedAndFrameGiveTheSameSample) {
 namespace prolit {
 namespace {
 
-TEST(Sampler, UserMeshClassesAndUserEnvironmentsWork) {
+TEST(FrameSampler, UserMeshClassesAndUserEnvironmentsWork) {
   // A 6 x 10 x 6 cm box as a user object class (PLY) and a 2 x 0.5 x 2 m block as a user glTF
   // environment whose top (y = 0.25) is the support.
   const auto dir = std::filesystem::temp_directory_path() / "prolit_user_world";

@@ -82,9 +82,9 @@ inline Vec3f sampleUniformSphere(float u1, float u2) {
 }
 
 /// Local shading frame: z = n.
-struct Frame {
+struct ShadingFrame {
   Vec3f t, b, n;
-  explicit Frame(const Vec3f& normal) : n(normal) { orthonormalBasis(n, t, b); }
+  explicit ShadingFrame(const Vec3f& normal) : n(normal) { orthonormalBasis(n, t, b); }
   Vec3f toLocal(const Vec3f& v) const { return Vec3f(v.dot(t), v.dot(b), v.dot(n)); }
   Vec3f toWorld(const Vec3f& v) const { return v.x() * t + v.y() * b + v.z() * n; }
 };

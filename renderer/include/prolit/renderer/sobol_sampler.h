@@ -1,5 +1,5 @@
 #pragma once
-// Sampler: the random numbers of one camera sample, as a pure function of (seed, view, pixel,
+// SobolSampler: the random numbers of one camera sample, as a pure function of (seed, view, pixel,
 // sample index, dimension). Points are Owen-scrambled Sobol (0,2)-sequences (Burley 2020,
 // "Practical Hash-based Owen Scrambling"): each 2D request takes the next dimension pair, whose
 // sample index is shuffled and whose points are scrambled with hashes of the pixel key and the
@@ -34,9 +34,9 @@ inline constexpr SobolTable kSobolTable = makeSobolTable();
 
 }  // namespace detail
 
-class Sampler {
+class SobolSampler {
  public:
-  Sampler(uint64_t seed, int view, int x, int y, uint32_t sampleIndex)
+  SobolSampler(uint64_t seed, int view, int x, int y, uint32_t sampleIndex)
       : key_(hashCombine(hashCombine(hashCombine(mix64(seed), uint64_t(view)), uint64_t(x)), uint64_t(y))), index_(sampleIndex) {}
 
   /// Next 2D point in [0,1)^2.
