@@ -1,13 +1,13 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
+#include <prolit/io/files.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/mesh_export.h>
 
 #include <fmt/format.h>
 
 #include <filesystem>
-#include <fstream>
 
 namespace prolit::cli {
 namespace {
@@ -47,12 +47,7 @@ struct AssetsCommand {
     writeGlb((fs::path(out) / "bottle_cap.glb").string(), capMesh, cap, 0.0f);
     info["bottle"]["files"]["cap_ply"] = "bottle_cap.ply";
     const fs::path infoPath = fs::path(out) / "models_info.json";
-    {
-      std::ofstream f(infoPath.string() + ".partial");
-      f << info.dump(2) << "\n";
-      if (!f) fail(infoPath.string(), "write failed");
-    }
-    fs::rename(infoPath.string() + ".partial", infoPath);
+    io::writeFileAtomic(infoPath, info.dump(2) + "\n");  // checks the write and the close
     fmt::print("models, point clouds and models_info.json (metres): {}\n", fs::absolute(out).lexically_normal().string());
   }
 };

@@ -6,7 +6,7 @@
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/scene_json.h>
 
-#include <OpenImageIO/imageio.h>
+#include <prolit/io/image_io.h>
 #include <fmt/format.h>
 
 #include <chrono>
@@ -20,17 +20,13 @@ namespace {
 
 // PSNR (dB) of an 8-bit sRGB encoding of `linear` against an 8-bit reference image file.
 double psnrAgainst(const std::vector<float>& linear, int w, int h, const std::string& refPath) {
-  auto in = OIIO::ImageInput::open(refPath);
-  if (!in) fail(refPath, "cannot read reference image: {}", OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width != w || spec.height != h || spec.nchannels < 3)
-    fail(refPath, "reference is {}x{}x{}, expected {}x{}x3", spec.width, spec.height, spec.nchannels, w, h);
-  std::vector<uint8_t> ref(size_t(w) * h * spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, ref.data())) fail(refPath, "decode failed: {}", in->geterror());
+  const io::Image<uint8_t> ref = io::readImage<uint8_t>(refPath);
+  if (ref.width != w || ref.height != h || ref.channels < 3)
+    fail(refPath, "reference is {}x{}x{}, expected {}x{}x3", ref.width, ref.height, ref.channels, w, h);
   double se = 0.0;
   for (size_t p = 0; p < size_t(w) * h; ++p)
     for (int c = 0; c < 3; ++c) {
-      const double d = double(encodeSrgb8(linear[3 * p + c])) - double(ref[p * spec.nchannels + c]);
+      const double d = double(encodeSrgb8(linear[3 * p + c])) - double(ref.pixels[p * ref.channels + c]);
       se += d * d;
     }
   const double mse = se / (double(w) * h * 3);

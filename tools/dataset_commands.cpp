@@ -2,6 +2,7 @@
 
 #include <prolit/core/error.h>
 #include <prolit/generator/contact_sheet.h>
+#include <prolit/generator/preview.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/export.h>
 

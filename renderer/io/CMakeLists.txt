@@ -4,5 +4,5 @@
 # only on core, so the estimator reads datasets without linking the renderer or the generator.
 add_library(prolit_io src/files.cpp src/output_folder.cpp src/image_io.cpp src/frame_record.cpp)
 add_library(prolit::io ALIAS prolit_io)
-target_include_directories(prolit_io PUBLIC include)
+target_include_directories(prolit_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(prolit_io PUBLIC prolit::core nlohmann_json::nlohmann_json PRIVATE OpenImageIO::OpenImageIO)

@@ -1,5 +1,6 @@
 #include <prolit/core/error.h>
 #include <prolit/core/sha256.h>
+#include <prolit/io/files.h>
 #include <prolit/io/image_io.h>
 #include <prolit/io/output_folder.h>
 #include <prolit/renderer/frame_writer.h>
@@ -205,21 +206,15 @@ void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFi
       io::writeImage(base.string() + "_normal.exr", w, h, 3, l.normal.data());
       io::writeImage(base.string() + "_segmentation.png", w, h, 1, l.segmentation.data());
     }
-    {
-      std::ofstream f(tmp / "frame.json");
-      f << frameJson(scene, rig, image, settings, options).dump(2) << "\n";
-      f.close();  // the last buffer is written here: check after it
-      if (!f) fail((tmp / "frame.json").string(), "write failed (disk full?)");
-    }
+    io::writeFileAtomic(tmp / "frame.json", frameJson(scene, rig, image, settings, options).dump(2) + "\n");
     if (options.checksums) {
       std::vector<std::string> files;
       for (const auto& e : fs::recursive_directory_iterator(tmp))
         if (e.is_regular_file()) files.push_back(fs::relative(e.path(), tmp).generic_string());
       std::sort(files.begin(), files.end());
-      std::ofstream f(tmp / kChecksumFile);
-      for (const std::string& name : files) f << sha256File((tmp / name).string()) << "  " << name << "\n";
-      f.close();
-      if (!f) fail((tmp / kChecksumFile).string(), "write failed (disk full?)");
+      std::string sums;
+      for (const std::string& name : files) sums += sha256File((tmp / name).string()) + "  " + name + "\n";
+      io::writeFileAtomic(tmp / kChecksumFile, sums);
     }
     folder.commit();
   }

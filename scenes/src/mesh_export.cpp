@@ -1,6 +1,8 @@
 #include <prolit/core/error.h>
 #include <prolit/core/rng.h>
+#include <prolit/io/files.h>
 #include <prolit/scenes/mesh_export.h>
+#include <prolit/scenes/mesh_measure.h>
 
 #include <tiny_gltf.h>
 
@@ -16,7 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Writes `bytes` to `path` through a temporary sibling and a rename.
+// Writes `bytes` to `path` (creating its folder) through prolit::io's atomic writer.
 void writeAtomically(const std::string& path, const std::string& bytes) {
   const fs::path target(path);
   if (target.has_parent_path()) {
@@ -24,22 +26,7 @@ void writeAtomically(const std::string& path, const std::string& bytes) {
     fs::create_directories(target.parent_path(), ec);
     if (ec) fail(path, "cannot create folder: {}", ec.message());
   }
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail(path, "cannot open for writing");
-    out.write(bytes.data(), std::streamsize(bytes.size()));
-    if (!out) {
-      fs::remove(tmp);
-      fail(path, "write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp);
-    fail(path, "cannot rename into place: {}", ec.message());
-  }
+  io::writeFileAtomic(target, bytes);
 }
 
 template <typename T>
@@ -92,11 +79,8 @@ void writeGlb(const std::string& path, const MeshData& mesh, const MaterialDesc&
     while (buffer.data.size() % 4) buffer.data.push_back(0);
     return offset;
   };
-  Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
-  for (const Vec3f& p : mesh.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
+  const Eigen::AlignedBox3f box = pointBounds(mesh.positions);
+  const Vec3f lo = box.min(), hi = box.max();
   auto addView = [&](size_t offset, size_t bytes, int target) {
     tinygltf::BufferView v;
     v.buffer = 0;

@@ -2,7 +2,7 @@
 #include <prolit/core/error.h>
 #include <prolit/scenes/import.h>
 
-#include <OpenImageIO/imageio.h>
+#include <prolit/io/image_io.h>
 
 #include <cmath>
 #include <filesystem>
@@ -12,22 +12,17 @@ namespace prolit {
 
 TextureData loadTexture(const std::string& path, bool srgb) {
   if (!std::filesystem::exists(path)) fail(path, "image file not found");
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) fail(path, "cannot open image: {}", OIIO::geterror());
-  const OIIO::ImageSpec spec = in->spec();
-  const int channels = spec.nchannels;
-  if (spec.width < 1 || spec.height < 1 || channels < 1)
-    fail(path, "image has no pixels ({} x {}, {} channels)", spec.width, spec.height, channels);
-
-  std::vector<float> pixels(size_t(spec.width) * spec.height * channels);
-  // OIIO converts integer formats to [0, 1] floats; row 0 is the top row as stored.
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
-    fail(path, "cannot decode image: {}", in->geterror());
-  in->close();
+  // OIIO (inside prolit::io) converts integer formats to [0, 1] floats; row 0 is the top row as stored.
+  io::Image<float> img = io::readImage<float>(path);
+  const int channels = img.channels;
+  const std::vector<float>& pixels = img.pixels;
+  struct {
+    int width, height;
+  } spec{img.width, img.height};
 
   // Float formats (EXR, HDR) hold linear values by convention; integer formats are display
   // encoded and only decoded when the caller says they are sRGB (colour, not data, textures).
-  const bool decode = srgb && !spec.format.is_floating_point();
+  const bool decode = srgb && !img.storedAsFloat;
   TextureData tex;
   tex.source = path;
   tex.width = spec.width;

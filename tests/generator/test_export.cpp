@@ -5,6 +5,7 @@
 // the frame's bytes (and GNU tar agrees).
 #include <prolit/core/error.h>
 #include <prolit/generator/contact_sheet.h>
+#include <prolit/generator/preview.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/export.h>
 #include <prolit/scenes/glassware.h>

@@ -61,4 +61,9 @@ bool isSafeFileName(const std::string& name) {
   return true;
 }
 
+bool isRegularFileNotLink(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_regular_file(fs::symlink_status(path, ec));
+}
+
 }  // namespace prolit::io

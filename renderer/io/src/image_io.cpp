@@ -3,6 +3,9 @@
 #include <prolit/io/image_io.h>
 
 #include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
+
+#include <random>
 
 namespace prolit::io {
 namespace {
@@ -45,6 +48,7 @@ Image<T> readImage(const fs::path& path, int channels) {
   img.width = spec.width;
   img.height = spec.height;
   img.channels = spec.nchannels;
+  img.storedAsFloat = spec.format.is_floating_point();
   img.pixels.resize(size_t(img.width) * img.height * img.channels);
   if (!in->read_image(0, 0, 0, img.channels, typeOf<T>(), img.pixels.data()))
     fail(path.string(), "cannot decode image: {}", in->geterror());
@@ -59,5 +63,24 @@ template Image<float> readImage<float>(const fs::path&, int);
 void writeImage(const fs::path& path, int w, int h, int c, const uint8_t* p) { write(path, w, h, c, OIIO::TypeDesc::UINT8, p); }
 void writeImage(const fs::path& path, int w, int h, int c, const uint16_t* p) { write(path, w, h, c, OIIO::TypeDesc::UINT16, p); }
 void writeImage(const fs::path& path, int w, int h, int c, const float* p) { write(path, w, h, c, OIIO::TypeDesc::FLOAT, p); }
+
+void writeImageAtomic(const fs::path& path, int w, int h, int c, const uint8_t* p) {
+  std::random_device rd;
+  // Same extension as the target: OIIO picks the format from it.
+  const fs::path tmp = path.parent_path() / fmt::format(".{}.partial-{:08x}{}", path.stem().string(), rd(), path.extension().string());
+  try {
+    write(tmp, w, h, c, OIIO::TypeDesc::UINT8, p);
+  } catch (const Error&) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    fail(path.string(), "cannot rename into place: {}", ec.message());
+  }
+}
 
 }  // namespace prolit::io

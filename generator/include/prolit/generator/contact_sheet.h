@@ -34,12 +34,6 @@ SheetTile overlayLabels(SheetTile tile, const std::vector<uint8_t>& segmentation
 /// `axisLength` in metres.
 SheetTile annotatedCentreView(const LightFieldImage& image, const LightFieldRig& rig, const SceneDesc& scene, double axisLength = 0.05);
 
-/// Writes a dataset's visual index into `out`: contact sheets of the annotated centre views
-/// (sheet_NNN.png, `perSheet` frames each), per frame an epipolar-plane image of the centre row
-/// (the parallax of the 5 views at the image's middle row, each view's row repeated 8 times), and
-/// index.html linking them with the frame's environment, motion and objects. Static files only.
-void writeDatasetPreview(const std::string& datasetDir, const std::string& out, int perSheet = 24, int columns = 6);
-
 /// Writes the tiles in a grid of `columns` (1 px dark gaps) to a PNG; tiles must share one size.
 /// Writes to a temporary name and renames, so a failed write leaves no partial file.
 void writeContactSheet(const std::string& path, const std::vector<SheetTile>& tiles, int columns);

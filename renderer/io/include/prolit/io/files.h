@@ -18,6 +18,10 @@ inline constexpr uint64_t kMaxInputFileBytes = uint64_t(4) << 30;
 /// `maxBytes`. `what` describes the file for the message ("mesh file", "input file").
 void requireRegularFile(const fs::path& path, const char* what = "input file", uint64_t maxBytes = kMaxInputFileBytes);
 
+/// True if `path` itself is a regular file (a symlink is not, whatever it points to): what may be part
+/// of a dataset folder. Never throws.
+bool isRegularFileNotLink(const fs::path& path);
+
 /// The bytes of a regular file (requireRegularFile first).
 std::string readFile(const fs::path& path, uint64_t maxBytes = kMaxInputFileBytes);
 

@@ -13,6 +13,7 @@ namespace fs = std::filesystem;
 template <typename T>
 struct Image {
   int width = 0, height = 0, channels = 0;
+  bool storedAsFloat = false;  ///< the file holds floating-point values (EXR, HDR): linear by convention
   std::vector<T> pixels;  ///< width * height * channels values
   T at(int x, int y, int c = 0) const { return pixels[(size_t(y) * width + x) * channels + c]; }
 };
@@ -21,7 +22,7 @@ struct Image {
 inline constexpr int64_t kMaxImagePixels = int64_t(1) << 28;
 
 /// Reads an image converted to T (uint8_t, uint16_t or float; integer formats are not rescaled when
-/// they already are T). `channels` > 0 requires exactly that many channels.
+/// they already are T; read as float they are scaled to [0, 1]). `channels` > 0 requires exactly that many channels.
 template <typename T>
 Image<T> readImage(const fs::path& path, int channels = 0);
 
@@ -29,5 +30,8 @@ void writeImage(const fs::path& path, int width, int height, int channels, const
 void writeImage(const fs::path& path, int width, int height, int channels, const uint16_t* pixels);
 /// .exr files are written ZIP-compressed; float pixels.
 void writeImage(const fs::path& path, int width, int height, int channels, const float* pixels);
+/// writeImage through a hidden temporary sibling and a rename: readers see the old file or the new
+/// one, never a partial one (a failed write leaves no file behind).
+void writeImageAtomic(const fs::path& path, int width, int height, int channels, const uint8_t* pixels);
 
 }  // namespace prolit::io

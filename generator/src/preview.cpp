@@ -1,0 +1,215 @@
+// prolit preview: a dataset's visual index (contact sheets, EPI slices, label statistics, HTML).
+#include <prolit/core/error.h>
+#include <prolit/generator/contact_sheet.h>
+#include <prolit/generator/preview.h>
+#include <prolit/io/files.h>
+#include <prolit/io/frame_record.h>
+#include <prolit/io/image_io.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+namespace prolit {
+namespace {
+
+// An 8-bit image through prolit::io with exactly `channels` channels; its size in w, h.
+std::vector<uint8_t> readImageFile(const std::filesystem::path& p, int channels, int& w, int& h) {
+  io::Image<uint8_t> img = io::readImage<uint8_t>(p, channels);
+  w = img.width;
+  h = img.height;
+  return std::move(img.pixels);
+}
+
+std::string html(const std::string& s) {
+  std::string o;
+  for (char c : s) o += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
+  return o;
+}
+
+}  // namespace
+
+// What a network trained on the dataset sees, in numbers: where the 2D centres fall (a heat map over
+// the image and the fraction per quadrant), how large the objects are (visible pixels), how far
+// (metres, rig frame) and from which camera elevation (degrees).
+class LabelDistribution {
+  using json = nlohmann::json;
+
+ public:
+  LabelDistribution(int width, int height) : w_(width), h_(height), heat_(kBins * kBins, 0) {}
+  void add(const std::optional<Vec2d>& centre, double pixels, double distance, double elevationDeg) {
+    ++count_;
+    pixels_.push_back(pixels);
+    distance_.push_back(distance);
+    if (std::isfinite(elevationDeg)) elevation_.push_back(elevationDeg);
+    if (!centre) return;
+    const int bx = std::clamp(int((centre->x() + 0.5) / w_ * kBins), 0, kBins - 1), by = std::clamp(int((centre->y() + 0.5) / h_ * kBins), 0, kBins - 1);
+    ++heat_[size_t(by) * kBins + bx];
+    ++quadrant_[(centre->x() > 0.5 * (w_ - 1) ? 1 : 0) + (centre->y() > 0.5 * (h_ - 1) ? 2 : 0)];
+    ++centres_;
+  }
+  int64_t count() const { return count_; }
+  void write(const std::filesystem::path& dst) const {
+    auto histogram = [](const std::vector<double>& v, const char* unit) {
+      json j = {{"unit", unit}, {"count", v.size()}};
+      if (v.empty()) return j;
+      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+      double mean = 0.0;
+      for (double x : v) mean += x / double(v.size());
+      std::vector<int64_t> bins(10, 0);
+      for (double x : v) ++bins[size_t(std::clamp(int(*hi > *lo ? (x - *lo) / (*hi - *lo) * 10 : 0), 0, 9))];
+      j["min"] = *lo;
+      j["max"] = *hi;
+      j["mean"] = mean;
+      j["bins"] = bins;  // 10 equal bins over [min, max]
+      return j;
+    };
+    const double n = double(std::max<int64_t>(1, centres_));
+    const json j = {{"instances", count_},
+                    {"centre_heatmap", {{"bins", kBins}, {"counts_row_major", heat_}}},
+                    {"centre_quadrant_fraction", {{"top_left", quadrant_[0] / n}, {"top_right", quadrant_[1] / n},
+                                                  {"bottom_left", quadrant_[2] / n}, {"bottom_right", quadrant_[3] / n}}},
+                    {"visible_pixels", histogram(pixels_, "px")},
+                    {"distance", histogram(distance_, "m")},
+                    {"camera_elevation", histogram(elevation_, "deg")}};
+    io::writeFileAtomic(dst / "distribution.json", j.dump(2) + "\n");
+    // heat map: 16 x 16 cells of 14 px, white = the most frequent cell
+    SheetTile t;
+    constexpr int cell = 14;
+    t.width = t.height = kBins * cell;
+    t.rgb.assign(size_t(t.width) * t.height * 3, 0);
+    const int64_t peak = std::max<int64_t>(1, *std::max_element(heat_.begin(), heat_.end()));
+    for (int y = 0; y < t.height; ++y)
+      for (int x = 0; x < t.width; ++x) {
+        const uint8_t v = uint8_t(255 * heat_[size_t(y / cell) * kBins + x / cell] / peak);
+        for (int c = 0; c < 3; ++c) t.rgb[(size_t(y) * t.width + x) * 3 + c] = c == 2 ? uint8_t(std::min(255, v + 40)) : v;
+      }
+    writeContactSheet((dst / "distribution.png").string(), {t}, 1);
+  }
+
+ private:
+  static constexpr int kBins = 16;
+  int w_, h_;
+  int64_t count_ = 0, centres_ = 0, quadrant_[4] = {0, 0, 0, 0};
+  std::vector<int64_t> heat_;
+  std::vector<double> pixels_, distance_, elevation_;
+};
+
+void writeDatasetPreview(const std::string& datasetDir, const std::string& out, int perSheet, int columns) {
+  namespace fs = std::filesystem;
+  using json = nlohmann::json;
+  const fs::path root(datasetDir), dst(out);
+  std::ifstream idf(root / "dataset.json");
+  if (!idf) fail((root / "dataset.json").string(), "not a dataset folder");
+  json identity;
+  try {
+    identity = json::parse(idf);
+  } catch (const json::exception& e) {
+    fail((root / "dataset.json").string(), "malformed: {}", e.what());
+  }
+  const int64_t frames = identity["frames"];
+  const int rows = identity["rig"]["rows"], cols = identity["rig"]["cols"];
+  std::error_code ec;
+  fs::create_directories(dst / "epi", ec);
+  if (ec) fail(out, "cannot create folder: {}", ec.message());
+  std::ostringstream page;
+  page << "<!doctype html><meta charset=utf-8><title>prolit dataset preview</title>"
+       << "<style>body{font-family:sans-serif;background:#222;color:#ddd}td{padding:2px 8px}img{image-rendering:pixelated}</style>"
+       << "<h1>" << html(root.filename().string()) << "</h1><p>" << frames << " frames, " << rows << "x" << cols << " views of "
+       << identity["rig"]["width"] << "x" << identity["rig"]["height"] << ". Overlays: transparent pixels cyan, boundary red, pose axes x red, y green, z blue.</p>";
+  std::vector<SheetTile> tiles;
+  int sheet = 0;
+  std::ostringstream table;
+  table << "<table><tr><th>frame</th><th>environment</th><th>motion</th><th>objects</th><th>draws (motion, camera)</th><th>EPI (centre row)</th></tr>";
+  auto flush = [&] {
+    if (tiles.empty()) return;
+    const std::string name = fmt::format("sheet_{:03d}.png", sheet++);
+    writeContactSheet((dst / name).string(), tiles, columns);
+    page << "<p><img src=\"" << name << "\"></p>";
+    tiles.clear();
+  };
+  LabelDistribution stats(identity["rig"]["width"].get<int>(), identity["rig"]["height"].get<int>());
+  for (int64_t k = 0; k < frames; ++k) {
+    const fs::path fd = root / "frames" / fmt::format("{:06d}", k);
+    if (!fs::exists(fd / "frame.json")) {
+      table << "<tr><td>" << k << "</td><td colspan=5>missing</td></tr>";
+      continue;
+    }
+    // Through the typed reader first: it bounds every index (a tampered centre_view) and refuses
+    // links to /dev/zero; the fields it does not type yet are read from its checked document.
+    const io::FrameRecord record = io::readFrameRecord(fd);
+    const json& fj = record.json;
+    const int centre = record.rig.centreView();
+    const std::string centreName = record.rig.viewName(centre);
+    int w, h;
+    SheetTile t;
+    t.rgb = readImageFile(fd / (centreName + ".png"), 3, w, h);
+    t.width = w;
+    t.height = h;
+    int sw, sh;
+    const auto seg = readImageFile(fd / "labels" / (centreName + "_segmentation.png"), 1, sw, sh);
+    if (sw != w || sh != h) fail((fd / "labels" / (centreName + "_segmentation.png")).string(), "is {}x{}, the view is {}x{}", sw, sh, w, h);
+    const Mat3d K = record.rig.intrinsics(centre);
+    // Poses are relative to the rig frame (the centre view's for odd row/column counts).
+    const Mat4d viewFromRig = record.rig.worldFromView(centre).inverse() * record.rig.worldFromCamera();
+    std::vector<PoseAxes> axes;
+    std::string names;
+    const json& sampleCam = record.json.contains("sample") && record.json["sample"].contains("camera") ? record.json["sample"]["camera"] : json();
+    for (const io::FrameObject& o : record.objects) {
+      const std::optional<Vec2d>& c2 = o.centrePerView[size_t(centre)];
+      const double elevation = sampleCam.is_object() && sampleCam.contains("elevation_deg") && sampleCam["elevation_deg"].is_number()
+                                   ? sampleCam["elevation_deg"].get<double>() : std::nan("");
+      stats.add(c2, double(o.visiblePixelsIn(centre)), (viewFromRig * o.cameraFromObject()).topRightCorner<3, 1>().norm(), elevation);
+      PoseAxes a;
+      a.cameraFromObject = viewFromRig * o.cameraFromObject();
+      a.centre = o.centreObject;
+      axes.push_back(a);
+      names += (names.empty() ? "" : ", ") + o.name;
+    }
+    tiles.push_back(overlayLabels(std::move(t), seg, K, axes));
+    // EPI of the centre row of views at the middle image row; 8 px per view so the slope shows.
+    const int midRow = rows / 2, y = h / 2, repeat = 8;
+    SheetTile epi;
+    epi.width = w;
+    epi.height = cols * repeat;
+    epi.rgb.resize(size_t(epi.width) * epi.height * 3);
+    for (int c = 0; c < cols; ++c) {
+      int vw, vh;
+      const std::filesystem::path viewPath = record.viewImage(midRow * cols + c);
+      const auto view = readImageFile(viewPath, 3, vw, vh);
+      if (vw != w || vh != h) fail(viewPath.string(), "is {}x{}, the centre view is {}x{}", vw, vh, w, h);
+      for (int r = 0; r < repeat; ++r) std::copy_n(&view[size_t(y) * w * 3], size_t(w) * 3, &epi.rgb[size_t(c * repeat + r) * w * 3]);
+    }
+    const std::string epiName = fmt::format("epi/{:06d}.png", k);
+    writeContactSheet((dst / epiName).string(), {epi}, 1);
+    const json sample = fj.contains("sample") ? fj["sample"] : json::object();
+    // How many draws the sequence needed until every labelled object was framed (1, 1: the first).
+    std::string draws;
+    if (sample.contains("draws") && sample["draws"].is_object() && sample["draws"].value("motion", json()).is_number_integer() &&
+        sample["draws"].value("camera", json()).is_number_integer())
+      draws = fmt::format("{}, {}", sample["draws"]["motion"].get<int>(), sample["draws"]["camera"].get<int>());
+    table << "<tr><td>" << k << "</td><td>" << html(sample.contains("environment") ? sample["environment"]["name"].get<std::string>() : "")
+          << "</td><td>" << html(sample.contains("motion") ? sample["motion"]["mode"].get<std::string>() : "") << "</td><td>" << html(names)
+          << "</td><td>" << html(draws) << "</td><td><img src=\"" << epiName << "\"></td></tr>";
+    if (int(tiles.size()) == perSheet) flush();
+  }
+  flush();
+  stats.write(dst);
+  page << "<h2>Label distribution</h2><p>2D centres of the labelled objects in the centre view (" << stats.count()
+       << " instances; numbers in distribution.json: quadrant fractions, histograms of pixel size, distance and camera elevation)</p>"
+       << "<p><img src=\"distribution.png\" width=448></p>";
+  table << "</table>";
+  page << table.str() << "\n";
+  std::ofstream index(dst / "index.html");
+  index << page.str();
+  index.close();
+  if (!index) fail((dst / "index.html").string(), "write failed");
+}
+
+}  // namespace prolit
