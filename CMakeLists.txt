@@ -26,11 +26,16 @@ option(PROLIT_DEBUG_CHECKS "Check hot-loop invariants (rays) also in optimised b
 
 # Bit-identical results across runs need identical floating-point code: no FMA contraction
 # differences between call sites, no fast-math.
-add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter -ffp-contract=off)
+# These flags live on an interface target that prolit's own targets link (cmake/build_flags.cmake
+# attaches it to every target defined in this tree), never as global options: third-party code
+# built in the same project, and projects that link an installed prolit, are not compiled with them.
+add_library(prolit_build_flags INTERFACE)
+target_compile_options(prolit_build_flags INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter -ffp-contract=off)
 if(PROLIT_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  target_compile_options(prolit_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(prolit_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
+include(GNUInstallDirs)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(embree 3.13 REQUIRED)
@@ -70,3 +75,6 @@ if(PROLIT_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+include(cmake/build_flags.cmake)
+include(cmake/install.cmake)

@@ -16,7 +16,7 @@ add_library(prolit_estimator
   src/votes.cpp
   src/detection.cpp)
 add_library(prolit::estimator ALIAS prolit_estimator)
-target_include_directories(prolit_estimator PUBLIC include)
+target_include_directories(prolit_estimator PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(prolit_estimator PUBLIC prolit::core prolit::io prolit::scenes TBB::tbb nlohmann_json::nlohmann_json
   PRIVATE nanoflann::nanoflann)
 
@@ -34,7 +34,7 @@ if(PROLIT_WITH_TORCH)
     src/net/mask_classifier.cpp
     src/net/network_stage1.cpp)
   add_library(prolit::estimator_net ALIAS prolit_estimator_net)
-  target_include_directories(prolit_estimator_net PUBLIC include)
+  target_include_directories(prolit_estimator_net PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(prolit_estimator_net PUBLIC prolit::estimator prolit::io ${TORCH_LIBRARIES} TBB::tbb fmt::fmt)
   target_compile_definitions(prolit_estimator_net PUBLIC PROLIT_WITH_TORCH=1)
 endif()

@@ -25,3 +25,8 @@ endif()
 # Byte-identical outputs against tests/golden/outputs.sha256 (renders, a dataset, all five exports).
 add_test(NAME cli.outputs_match_golden_bytes
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_golden.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
+# cmake --install + find_package(prolit) from a separate project. Label "install": the sanitizer
+# pass skips it (a consumer of sanitized static libraries would need the sanitizer runtime flags).
+add_test(NAME cli.install_and_find_package_consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_install.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.install_and_find_package_consumer PROPERTIES LABELS install TIMEOUT 900)

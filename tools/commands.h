@@ -36,10 +36,17 @@ void addRenderOptions(CLI::App& app, RenderOptions& o);
 /// Applies rig overrides and picks the rig pose; throws prolit::Error when no pose is defined.
 LightFieldRig makeRig(SceneDesc& scene, const RenderOptions& o);
 RenderSettings makeSettings(const RenderOptions& o);
-/// The bundled demo scene (scenes/demo/wine_cup.json in the source tree).
+/// A file or folder of the bundled data, by its path relative to the data folder (the source tree's
+/// layout: scenes/..., assets/...). Looked up in $PROLIT_DATA_DIR when set, else next to the
+/// executable (PREFIX/share/prolit after `cmake --install`), else in the source tree of a build
+/// tree. Throws prolit::Error naming where it looked (tools/data_paths.cpp).
+std::string dataPath(const std::string& relative);
+/// The bundled demo scene (scenes/demo/wine_cup.json).
 std::string demoScenePath();
-/// The bundled ProLIT scenario (scenes/scenarios/prolit.json in the source tree).
+/// The bundled ProLIT scenario (scenes/scenarios/prolit.json).
 std::string defaultScenarioPath();
+/// The bundled LIT-S model folder (assets/models/lit-s).
+std::string bundledModelPath();
 
 /// Threads when --threads is not given: SLURM_CPUS_PER_TASK, else the cgroup CPU quota, else 0
 /// (= every core).

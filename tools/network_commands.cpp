@@ -44,7 +44,6 @@ namespace {
 namespace fs = std::filesystem;
 
 // The LIT-S model that ships with prolit (assets/models/lit-s/README.md says how it was made).
-std::string bundledModelPath() { return std::string(PROLIT_SOURCE_DIR) + "/assets/models/lit-s"; }
 using json = nlohmann::json;
 
 

@@ -14,8 +14,6 @@
 
 namespace prolit::cli {
 
-std::string demoScenePath() { return std::string(PROLIT_SOURCE_DIR) + "/scenes/demo/wine_cup.json"; }
-std::string defaultScenarioPath() { return std::string(PROLIT_SOURCE_DIR) + "/scenes/scenarios/prolit.json"; }
 
 void addRenderOptions(CLI::App& app, RenderOptions& o) {
   app.add_option("--integrator", o.integrator, "specular (dataset default: deterministic R/T splitting, direct light) or path (unbiased path tracer)")
@@ -77,7 +75,7 @@ LightFieldRig makeRig(SceneDesc& scene, const RenderOptions& o) {
     pose = lookAtWorldFromCamera(Vec3d(o.lookAt[0], o.lookAt[1], o.lookAt[2]), Vec3d(o.lookAt[3], o.lookAt[4], o.lookAt[5]), Vec3d(0, 1, 0));
   if (o.azimuthDeg || o.elevationDeg || o.distance) {
     if (!o.distance) fail("command line", "--azimuth/--elevation need --distance");
-    const double az = o.azimuthDeg.value_or(0.0) * std::numbers::pi / 180.0, el = o.elevationDeg.value_or(0.0) * std::numbers::pi / 180.0;
+    const double az = radiansFromDegrees(o.azimuthDeg.value_or(0.0)), el = radiansFromDegrees(o.elevationDeg.value_or(0.0));
     const Vec3d target = o.target.empty() ? Vec3d::Zero() : Vec3d(o.target[0], o.target[1], o.target[2]);
     const Vec3d eye = target + *o.distance * Vec3d(std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az));
     pose = lookAtWorldFromCamera(eye, target, Vec3d(0, 1, 0));

@@ -61,7 +61,7 @@ case "$mode" in
     # network's tests (label torch) run in the Release pass above only.
     build build-asan -DPROLIT_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
     (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-      ctest --output-on-failure -j "$jobs" -LE "slow|cluster")
+      ctest --output-on-failure -j "$jobs" -LE "slow|cluster|install")
     echo "setup: all tests passed (Release and ASan+UBSan)"
     ;;
   *)
