@@ -1,5 +1,6 @@
 #include <prolit/core/error.h>
 #include <prolit/estimator/object_model.h>
+#include <prolit/scenes/mesh_measure.h>
 #include <prolit/io/files.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
@@ -27,13 +28,8 @@ ObjectModel fromMeshes(const std::string& name, int classId, const MeshData& ful
     m.bboxMax = m.bboxMax.cwiseMax(p.cast<double>());
   }
   if (m.points.empty()) fail(name, "model has no vertices");
-  // Diameter over a subsample of at most 2,000 points: a lower bound (exact when every vertex is
-  // used). Built-in models replace it by the exact profileDiameter below.
-  const size_t step = std::max<size_t>(1, m.points.size() / 2000);
-  double best = 0.0;
-  for (size_t i = 0; i < m.points.size(); i += step)
-    for (size_t j = i + step; j < m.points.size(); j += step) best = std::max(best, (m.points[i] - m.points[j]).squaredNorm());
-  m.diameter = std::sqrt(best);
+  // The exact largest vertex distance; built-in models replace it by the exact profileDiameter below.
+  m.diameter = pointSetDiameter(full.positions);
   m.symmetricAboutY = symmetric;
   return m;
 }

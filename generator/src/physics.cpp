@@ -205,7 +205,10 @@ DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings&
       for (const Vec3d& p : piece.points) hull->addPoint(btVector3(p.x(), p.y(), p.z()), false);
       hull->recalcLocalAabb();
       hull->setMargin(margin);
-      // Piece volume by Pappus from its profile triangle (first points at angle a0).
+      // The piece's share of the body's mass is by its axis-aligned bounding-box volume, a proxy
+      // for its true volume: a lathe's pieces are wall segments of similar shape, so the proxy
+      // keeps the mass distribution (the centre of mass and inertia Bullet derives below) close
+      // to the glass's while costing no hull volume integration.
       Vec3d lo = piece.points.front(), hi = lo;
       for (const Vec3d& p : piece.points) {
         lo = lo.cwiseMin(p);

@@ -11,7 +11,12 @@
 namespace prolit {
 namespace {
 
-void embreeError(void*, RTCError code, const char* str) {
+// Embree's error callback. While a scene is built the first message is kept and the constructor
+// throws it (naming the scene); errors later, in the ray queries, would be prolit bugs (rays are
+// checked, see setupRay) and are printed.
+void embreeError(void* user, RTCError code, const char* str) {
+  auto* first = static_cast<std::string*>(user);
+  if (first && first->empty()) *first = fmt::format("error {}: {}", int(code), str ? str : "");
   std::fprintf(stderr, "prolit: embree error %d: %s\n", int(code), str ? str : "");
 }
 
@@ -55,7 +60,22 @@ CompiledScene::CompiledScene(const SceneDesc& desc, int threads) {
   const std::string config = threads > 0 ? fmt::format("threads={}", threads) : std::string();
   device_ = rtcNewDevice(config.empty() ? nullptr : config.c_str());
   if (!device_) fail(desc.source, "cannot create the Embree device (error {})", int(rtcGetDeviceError(nullptr)));
-  rtcSetDeviceErrorFunction(device_, embreeError, nullptr);
+  rtcSetDeviceErrorFunction(device_, embreeError, &embreeError_);
+  try {
+    build(desc);
+  } catch (...) {
+    releaseEmbree();  // the destructor does not run for a constructor that throws
+    throw;
+  }
+  if (!embreeError_.empty()) {
+    const std::string what = embreeError_;
+    releaseEmbree();
+    fail(desc.source, "Embree could not build the scene ({})", what);
+  }
+  rtcSetDeviceErrorFunction(device_, embreeError, nullptr);  // later errors: printed (see embreeError)
+}
+
+void CompiledScene::build(const SceneDesc& desc) {
   // Refraction must see back faces from inside the glass; the Debian build never culls, but a
   // custom Embree with culling would silently break every glass object.
   if (rtcGetDeviceProperty(device_, RTC_DEVICE_PROPERTY_BACKFACE_CULLING_ENABLED))
@@ -119,11 +139,16 @@ CompiledScene::CompiledScene(const SceneDesc& desc, int threads) {
   commit();
 }
 
-CompiledScene::~CompiledScene() {
+CompiledScene::~CompiledScene() { releaseEmbree(); }
+
+void CompiledScene::releaseEmbree() {
   if (top_) rtcReleaseScene(top_);
+  top_ = nullptr;
   for (Mesh& m : meshes_)
     if (m.scene) rtcReleaseScene(m.scene);
+  meshes_.clear();
   if (device_) rtcReleaseDevice(device_);
+  device_ = nullptr;
 }
 
 void CompiledScene::setObjectTransform(int object, const Mat4f& worldFromObject) {

@@ -101,10 +101,12 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
           const Vec3f h = fr.toWorld(ggxSampleH(u.x(), u.y(), m.alpha));
           wi = reflect(d, h).normalized();
         }
+        PROLIT_DEBUG_CHECK(std::abs(wi.squaredNorm() - 1.0f) < 1e-3f, "sampled direction of length {}", wi.norm());
         float pdf;
         const Rgb f = bsdf.evalCos(wo, wi, pdf);
         if (!(pdf > 0.0f) || (f <= 0.0f).all()) return L;
         beta *= f / pdf;
+        PROLIT_DEBUG_CHECK(beta.allFinite(), "path throughput ({}, {}, {}) after a pdf of {}", beta.x(), beta.y(), beta.z(), pdf);
         prevPdf = pdf;
         specular = false;
         d = wi;

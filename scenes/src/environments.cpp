@@ -10,7 +10,6 @@
 namespace prolit {
 namespace {
 
-constexpr float kPi = std::numbers::pi_v<float>;
 
 // Appends environment pieces to a scene; all random choices come from the style seed.
 class Builder {

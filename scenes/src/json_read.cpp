@@ -129,7 +129,7 @@ Mat4d transform(const json& j, const Ctx& c) {
   if (j.contains("rotation_axis_angle_deg")) {
     const Vec4d a = vec<4>(j["rotation_axis_angle_deg"], c.at("rotation_axis_angle_deg"));
     if (a.head<3>().norm() < 1e-12) fail(c.at("rotation_axis_angle_deg").where(), "rotation axis is zero");
-    t.rotate(Eigen::AngleAxisd(a[3] * std::numbers::pi / 180.0, a.head<3>().normalized()));
+    t.rotate(Eigen::AngleAxisd(radiansFromDegrees(a[3]), a.head<3>().normalized()));
   }
   if (j.contains("rotation_quat_xyzw")) {
     const Vec4d q = vec<4>(j["rotation_quat_xyzw"], c.at("rotation_quat_xyzw"));

@@ -6,6 +6,7 @@
 #include <prolit/scenes/shapes.h>
 
 #include <prolit/renderer/compiled_scene.h>
+#include <prolit/renderer/detail/medium_stack.h>
 #include <prolit/renderer/labels.h>
 #include <prolit/renderer/render.h>
 #include <prolit/renderer/shading.h>
@@ -353,6 +354,61 @@ TEST(Labels, NormalsStayOnTheSurfaceUpToTheSilhouette) {
     }
   EXPECT_GT(hits, 100);
   EXPECT_LT(worst, 45.0) << "degrees between a labelled normal and the sphere's";
+}
+
+}  // namespace
+}  // namespace prolit
+
+namespace prolit {
+namespace {
+
+// Nested dielectrics (Schmidt and Budge 2002) through the integrators' own medium stack
+// (renderer/detail/medium_stack.h): where a liquid (priority 1) sits inside a glass (priority 2),
+// the glass is the medium, and the liquid's surface met from inside the glass is a false interface.
+TEST(MediumStack, HigherPriorityMediumWinsAndItsInnerSurfacesAreFalseInterfaces) {
+  SceneDesc s;
+  MaterialDesc g = glass(1.5f), liquid = glass(1.33f);
+  g.mediumPriority = 2;
+  liquid.mediumPriority = 1;
+  const int glassObject = addObject(s, makeSphere(0.1f, 24), addMaterial(s, g), translation(0, 0, 0));
+  const int liquidObject = addObject(s, makeSphere(0.05f, 24), addMaterial(s, liquid), translation(0, 0, 0));
+  finalizeScene(s);
+  const CompiledScene scene(s, 1);
+  detail::MediumStack media;
+  EXPECT_EQ(media.current(scene), -1);
+  EXPECT_FLOAT_EQ(media.ior(scene), 1.0f);
+  media.push(glassObject);
+  media.push(liquidObject);
+  EXPECT_EQ(media.current(scene), glassObject) << "the higher priority is the medium where volumes overlap";
+  EXPECT_FLOAT_EQ(media.ior(scene), 1.5f);
+  // A ray inside the glass meeting the liquid sphere's surface from outside it (entering).
+  SurfaceHit hit;
+  ASSERT_TRUE(scene.intersect(Vec3f(0, 0, 0.08f), Vec3f(0, 0, -1), 1e30f, kMaskAll, hit));
+  ASSERT_EQ(hit.object, liquidObject);
+  detail::MediumStack inGlass;
+  inGlass.push(glassObject);
+  EXPECT_TRUE(detail::dielectricInterface(scene, inGlass, hit, Vec3f(0, 0, -1)).passThrough);
+  // The same surface met from air (no glass around it) refracts.
+  EXPECT_FALSE(detail::dielectricInterface(scene, detail::MediumStack{}, hit, Vec3f(0, 0, -1)).passThrough);
+  media.remove(glassObject);
+  EXPECT_EQ(media.current(scene), liquidObject);
+  EXPECT_FLOAT_EQ(media.ior(scene), 1.33f);
+}
+
+// A scene Embree must not see (an index out of range) is refused with the scene named, and the
+// device made before the check is released (the sanitizer build's leak checker watches this).
+TEST(CompiledSceneErrors, BadMeshIsRefusedWithoutLeakingTheDevice) {
+  SceneDesc s;
+  s.source = "crafted.json";
+  MeshData bad = makeBox(Vec3f(0.1f, 0.1f, 0.1f));
+  bad.indices[4] = 100000;
+  addObject(s, bad, addMaterial(s, diffuse(Rgb(0.5f, 0.5f, 0.5f))), translation(0, 0, 0));
+  try {
+    const CompiledScene scene(s, 1);
+    FAIL() << "expected prolit::Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("index"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

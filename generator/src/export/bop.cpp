@@ -2,6 +2,7 @@
 
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/mesh_export.h>
+#include <prolit/scenes/mesh_measure.h>
 
 #include <fmt/format.h>
 
@@ -29,19 +30,15 @@ void writeBop(const ExportDataset& ds, const fs::path& out, const ExportOptions&
     MeshData mesh = ds.classMesh(name);
     meshes[name] = mesh;
     closedMesh[name] = c["mesh"] == "built-in";  // the built-in models are closed shells (their label test checks it)
-    Vec3f lo = Vec3f::Constant(1e30f), hi = -lo;
-    for (Vec3f& p : mesh.positions) {
-      p *= 1000.0f;  // mm
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
+    for (Vec3f& p : mesh.positions) p *= 1000.0f;  // mm
+    const Eigen::AlignedBox3f box = pointBounds(mesh.positions);
+    const Vec3f lo = box.min(), hi = box.max();
     writePly((out / "models" / fmt::format("obj_{:06d}.ply", id)).string(), mesh, "millimetres");  // BOP models are in mm
     double diameter = 0.0;
     if (c["mesh"] == "built-in") {
       diameter = profileDiameter(labelledProfiles(name)) * 1000.0;  // exact for the revolved glass (and cap)
-    } else {  // user meshes: brute force over the vertices
-      for (size_t a = 0; a < mesh.positions.size(); ++a)
-        for (size_t b = a + 1; b < mesh.positions.size(); ++b) diameter = std::max(diameter, double((mesh.positions[a] - mesh.positions[b]).norm()));
+    } else {  // user meshes: the exact largest vertex distance
+      diameter = pointSetDiameter(mesh.positions);
     }
     json info = {{"diameter", diameter}, {"min_x", lo.x()}, {"min_y", lo.y()}, {"min_z", lo.z()},
                  {"size_x", hi.x() - lo.x()}, {"size_y", hi.y() - lo.y()}, {"size_z", hi.z() - lo.z()}};

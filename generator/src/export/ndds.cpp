@@ -1,5 +1,7 @@
 #include "export_dataset.h"
 
+#include <prolit/scenes/mesh_measure.h>
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -18,11 +20,8 @@ void writeNdds(const ExportDataset& ds, const fs::path& out, const ExportOptions
     const std::string name = c["name"];
     meshes[name] = ds.classMesh(name);
     closedMesh[name] = c["mesh"] == "built-in";
-    Vec3d lo = Vec3d::Constant(1e30), hi = -lo;
-    for (const Vec3f& p : meshes[name].positions) {
-      lo = lo.cwiseMin(p.cast<double>());
-      hi = hi.cwiseMax(p.cast<double>());
-    }
+    const Eigen::AlignedBox3f box = pointBounds(meshes[name].positions);
+    const Vec3d lo = box.min().cast<double>(), hi = box.max().cast<double>();
     bounds[name] = {lo, hi};
     classes.push_back(name);
     const Vec3d size = (hi - lo) * 100.0;
@@ -54,7 +53,7 @@ void writeNdds(const ExportDataset& ds, const fs::path& out, const ExportOptions
       if (!folderMade[{group, v}]) {
         folderMade[{group, v}] = true;
         writeText(vd / "_object_settings.json", objectSettings.dump(2) + "\n");
-        const double hfov = 2.0 * std::atan(0.5 * width / K(0, 0)) * 180.0 / std::numbers::pi;
+        const double hfov = degreesFromRadians(2.0 * std::atan(0.5 * width / K(0, 0)));
         writeText(vd / "_camera_settings.json",
                   json({{"camera_settings",
                          {{{"name", f.rig.viewName(v)},

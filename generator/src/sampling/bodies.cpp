@@ -2,6 +2,7 @@
 
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
+#include <prolit/scenes/mesh_measure.h>
 #include <prolit/scenes/shapes.h>
 
 #include <fmt/format.h>
@@ -33,16 +34,9 @@ MaterialDesc glassMaterial(const Scenario& s, Stream& r, const std::string& name
 }  // namespace
 
 void measure(Body& b) {
-  Vec3f lo = Vec3f::Constant(1e30f), hi = -lo;
-  for (const Vec3f& p : b.mesh.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  if (b.attachedMesh)
-    for (const Vec3f& p : b.attachedMesh->positions) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
+  Eigen::AlignedBox3f box = pointBounds(b.mesh.positions);
+  if (b.attachedMesh) box.extend(pointBounds(b.attachedMesh->positions));
+  const Vec3f lo = box.min(), hi = box.max();
   b.centre = (0.5f * (lo + hi)).cast<double>();
   b.boxMin = lo.cast<double>();
   b.boxMax = hi.cast<double>();

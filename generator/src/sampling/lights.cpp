@@ -54,12 +54,12 @@ std::vector<LightDesc> drawLights(const Scenario& s, uint64_t seed, int64_t inde
         if (type == 1) {
           d.outerConeRad = float(rad(r.in(l.spotConeDeg)));
           d.innerConeRad = 0.6f * d.outerConeRad;
-          lr["outer_cone_deg"] = d.outerConeRad * 180.0 / kPiD;
+          lr["outer_cone_deg"] = degreesFromRadians(d.outerConeRad);
         }
       }
       lr["type"] = type == 0 ? "point" : type == 1 ? "spot" : "directional";
-      lr["azimuth_deg"] = az * 180.0 / kPiD;
-      lr["elevation_deg"] = el * 180.0 / kPiD;
+      lr["azimuth_deg"] = degreesFromRadians(az);
+      lr["elevation_deg"] = degreesFromRadians(el);
       lights.push_back(lr);
       out.push_back(d);
     }

@@ -65,7 +65,7 @@ double lowestPoint(const Body& b, const Mat4d& pose) {
 
 double tiltDeg(const Mat4d& worldFromObject) {
   const Vec3d up = worldFromObject.topLeftCorner<3, 3>() * Vec3d::UnitY();
-  return std::acos(std::clamp(up.normalized().y(), -1.0, 1.0)) * 180.0 / kPiD;
+  return degreesFromRadians(std::acos(std::clamp(up.normalized().y(), -1.0, 1.0)));
 }
 
 // Motion draw `draw` of a sequence: flying paths or a Bullet drop of `bodies` over `frames`

@@ -86,7 +86,7 @@ RigPlacement placeRig(const Scenario& s, const std::vector<Body>& bodies, const 
   p.rig = LightFieldRig(p.spec, pose);
   p.record = {{"azimuth_deg", az}, {"elevation_deg", cam.el}, {"distance_m", cam.dist}, {"roll_deg", cam.roll}, {"target_m", vec3(centroid)},
               {"focus_distance_m", p.spec.focusDistance}};
-  if (s.camera.lookOffset.max > 0.0) p.record["look_offset"] = {{"fraction", cam.offsetFraction}, {"angle_deg", cam.offsetAngle * 180.0 / kPiD}};
+  if (s.camera.lookOffset.max > 0.0) p.record["look_offset"] = {{"fraction", cam.offsetFraction}, {"angle_deg", degreesFromRadians(cam.offsetAngle)}};
   return p;
 }
 

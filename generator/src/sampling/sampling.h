@@ -33,7 +33,7 @@ namespace prolit::sampling {
 using json = nlohmann::json;
 
 constexpr double kPiD = std::numbers::pi;
-inline double rad(double deg) { return deg * kPiD / 180.0; }
+inline double rad(double deg) { return radiansFromDegrees(deg); }
 
 // Independent random streams per aspect of a sample (so one range change does not shift others).
 enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset };

@@ -25,7 +25,7 @@ void RigSpec::resolve(const std::string& where) {
     fail(where, "rig focus_distance must be 0 (parallel) or in [0.001, 1e6] metres (got {})", focusDistance);
   if (fx <= 0.0) {
     if (!(hfovDeg > 0.0 && hfovDeg < 179.0)) fail(where, "rig hfov_deg must be in (0, 179) (got {})", hfovDeg);
-    fx = 0.5 * width / std::tan(0.5 * hfovDeg * std::numbers::pi / 180.0);
+    fx = 0.5 * width / std::tan(radiansFromDegrees(0.5 * hfovDeg));
   }
   if (fy <= 0.0) fy = fx;
   if (!std::isfinite(fx) || !std::isfinite(fy) || fx < 1e-2 || fy < 1e-2 || fx > 1e7 || fy > 1e7)
@@ -78,6 +78,8 @@ double LightFieldRig::disparityFromDepth(double z) const {
 }
 
 double LightFieldRig::depthFromDisparity(double d) const {
+  // A one-view rig may have no baseline (spec.resolve allows 0 only then): no depth from disparity.
+  if (!(spec_.baseline > 0.0)) fail("rig", "depth from disparity needs a baseline > 0 (this rig has {} m)", spec_.baseline);
   const double invFocus = spec_.focusDistance > 0.0 ? 1.0 / spec_.focusDistance : 0.0;
   return 1.0 / (d / (spec_.fx * spec_.baseline) + invFocus);
 }

@@ -103,8 +103,11 @@ class CompiledScene {
     Mat3f normalFromObject;  // inverse transpose of the linear part
   };
   void fillHit(const RTCRayHit& rh, SurfaceHit& hit) const;
+  void build(const SceneDesc& desc);  // the constructor's work; it releases everything if this throws
+  void releaseEmbree();
 
   RTCDevice device_ = nullptr;
+  std::string embreeError_;  // the first error Embree reported while building (its error callback)
   RTCScene top_ = nullptr;
   std::vector<Mesh> meshes_;
   std::vector<Object> objects_;

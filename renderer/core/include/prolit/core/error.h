@@ -35,3 +35,14 @@ template <typename... Args>
   do {                                                                                          \
     if (!(expr)) ::prolit::checkFailed(__FILE__, __LINE__, #expr, ::fmt::format("" __VA_ARGS__)); \
   } while (0)
+
+// Hot-loop invariants (normalised directions, medium stack bounds): checked in Debug builds and
+// where PROLIT_DEBUG_CHECKS is defined (the renderer in the sanitizer build CI runs), compiled out
+// of optimised builds, where they would cost in every ray.
+#if !defined(NDEBUG) || defined(PROLIT_DEBUG_CHECKS)
+#define PROLIT_DEBUG_CHECK(expr, ...) PROLIT_CHECK(expr, __VA_ARGS__)
+#else
+#define PROLIT_DEBUG_CHECK(expr, ...) \
+  do {                                \
+  } while (0)
+#endif

@@ -28,6 +28,9 @@ inline constexpr float kInvPi = 1.0f / kPi;
 
 inline float degToRad(float deg) { return deg * (kPi / 180.0f); }
 inline float radToDeg(float rad) { return rad * (180.0f / kPi); }
+/// Double-precision conversions (sampling, rig set-up, records): the one definition of each.
+inline double radiansFromDegrees(double deg) { return deg * std::numbers::pi / 180.0; }
+inline double degreesFromRadians(double rad) { return rad * 180.0 / std::numbers::pi; }
 
 /// Orthonormal basis around unit vector n (Duff et al. 2017, branchless).
 inline void orthonormalBasis(const Vec3f& n, Vec3f& t, Vec3f& b) {

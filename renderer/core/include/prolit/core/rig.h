@@ -70,7 +70,7 @@ class LightFieldRig {
   Vec2d project(int view, const Vec3d& pCentreCamera) const;
   /// Disparity in pixels between adjacent views for depth z (metres), HCI sign.
   double disparityFromDepth(double z) const;
-  double depthFromDisparity(double d) const;
+  double depthFromDisparity(double d) const;  ///< throws prolit::Error for a rig without baseline
 
  private:
   RigSpec spec_;

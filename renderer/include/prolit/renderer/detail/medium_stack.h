@@ -3,6 +3,7 @@
 // the stack of nested dielectric media a path is inside, and what a ray meets at a dielectric
 // surface (Fresnel, refraction, false interfaces between overlapping media).
 // Thread safety: plain functions of their arguments; values live on the caller's stack.
+#include <prolit/core/error.h>
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/renderer/shading.h>
 
@@ -39,7 +40,9 @@ struct MediumStack {
       if (objects[i] == object) return true;
     return false;
   }
+  /// Beyond kMax nested media the innermost are not tracked (the path then sees the outer medium).
   void push(int object) {
+    PROLIT_DEBUG_CHECK(count >= 0 && count <= kMax, "medium stack holds {}", count);
     if (count < kMax) objects[count++] = object;
   }
   void remove(int object) {
@@ -127,6 +130,7 @@ inline void transmit(const CompiledScene& scene, const SurfaceHit& hit, const In
               Rgb& beta) {
   if (!f.passThrough && !scene.materialOf(hit.object).thinWalled) {
     d = refract(d, f.n, f.eta, f.cosT);
+    PROLIT_DEBUG_CHECK(std::abs(d.squaredNorm() - 1.0f) < 1e-3f, "refracted direction of length {}", d.norm());
     beta /= (f.eta * f.eta);
   }
   if (!scene.materialOf(hit.object).thinWalled) {
