@@ -13,8 +13,11 @@ golden="$src/tests/golden/outputs.sha256"
 out="$tmp/golden"
 mkdir -p "$out"
 run() { "$prolit" "$@" >>"$tmp/log" 2>&1 || { echo "FAIL - prolit $*"; cat "$tmp/log"; exit 1; }; }
-run render "$src/scenes/demo/wine_cup.json" --out "$out/demo" --width 64 --height 48 --spp 2 --exr --threads 2
-run render --scenario "$src/scenes/scenarios/prolit.json" --seed 1 --frame 2 --width 64 --height 64 --out "$out/scenario" --threads 2
+# frame.json records the scene path as given: relative paths from the source tree keep it the same
+# in every clone.
+cd "$src"
+run render scenes/demo/wine_cup.json --out "$out/demo" --width 64 --height 48 --spp 2 --exr --threads 2
+run render --scenario scenes/scenarios/prolit.json --seed 1 --frame 2 --width 64 --height 64 --out "$out/scenario" --threads 2
 run generate --scenario "$src/tests/generator/data/small.json" --frames 3 --seed 5 --out "$out/dataset" --threads 2
 run render --scenario "$src/scenes/scenarios/prolit.json" --seed 3 --frame 0 --contact-sheet 3 --width 48 --height 48 --out "$out/sheet.png" --threads 2
 run preview "$out/dataset" --out "$out/preview"
