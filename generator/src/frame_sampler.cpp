@@ -5,12 +5,16 @@
 
 #include <prolit/core/error.h>
 #include <prolit/generator/frame_sampler.h>
+#include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
+#include <prolit/scenes/mesh_measure.h>
 #include <prolit/scenes/scene_json.h>
 
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
+#include <numbers>
 #include <map>
 
 namespace prolit {
@@ -39,7 +43,54 @@ struct FrameSampler::Sequence {
   double seconds = 0.0, physicsSeconds = 0.0;
 };
 
-FrameSampler::FrameSampler(Scenario scenario) : scenario_(std::move(scenario)) {}
+namespace {
+
+// Refuses, before anything is sampled or rendered, a scenario whose sequences could never be drawn
+// whatever the seed (a sample that merely does not fit is redrawn): the smallest labelled object,
+// at the farthest camera distance and the narrowest focal length, must fit inside a view with the
+// margin; and when objects only fly, the fewest of them must fit pairwise apart (by their bounding
+// spheres) inside the flight volume, by the packing bound n (pi/6) d^3 <= prod(2 h + d).
+void refuseScenarioThatNeverFits(const Scenario& s) {
+  double smallestExtent = 1e30, smallestRadius = 1e30, radiusOfSmallest = 0.0;
+  for (const ObjectClassSpec& cls : s.classes) {
+    Vec3d size;
+    if (cls.meshFile.empty()) {
+      const GlasswareInfo& g = glassware(cls.name);
+      size = Vec3d(g.width, g.height, g.width);
+    } else {
+      MeshData m = loadMeshFile(cls.meshFile);
+      const Eigen::AlignedBox3f box = pointBounds(m.positions);
+      size = (box.max() - box.min()).cast<double>() * cls.scale;
+    }
+    const double radius = 0.5 * size.norm();
+    if (size.minCoeff() < smallestExtent) {
+      smallestExtent = size.minCoeff();
+      radiusOfSmallest = radius;
+    }
+    smallestRadius = std::min(smallestRadius, radius);
+  }
+  if (s.classes.empty()) return;
+  const double fMin = 0.5 * s.rig.width / std::tan(radiansFromDegrees(0.5 * s.rigHfovDeg.max));
+  const double smallestProjection = fMin * smallestExtent / (s.camera.distance.max + radiusOfSmallest);
+  const double room = std::min(s.rig.width, s.rig.height) - 2.0 * s.camera.marginPx;
+  if (smallestProjection > room)
+    fail(s.source, "can never frame its objects: the smallest spans at least {:.0f} px at the farthest camera distance ({} m) "
+         "and the widest field of view ({} deg), more than the {:.0f} px a view leaves inside the margin; widen /camera/distance_m "
+         "or /rig/hfov_deg, or lower /camera/margin_px", smallestProjection, s.camera.distance.max, s.rigHfovDeg.max, room);
+  if (s.motion.fallingWeight <= 0.0 && s.objectCount.min > 1) {
+    const double d = 2.0 * smallestRadius + 0.005;  // the flight's clearance test (motion.cpp)
+    const Vec3d h = s.motion.flying.halfExtent;
+    const double room3 = (2.0 * h.x() + d) * (2.0 * h.y() + d) * (2.0 * h.z() + d);
+    if (s.objectCount.min * std::numbers::pi / 6.0 * d * d * d > room3)
+      fail(s.source, "can never fly {} objects apart: their bounding spheres ({:.3f} m across at the least) do not fit in the flight "
+           "volume /motion/flying/half_extent_m [{}, {}, {}]; widen it, allow falling, or lower /objects/count",
+           s.objectCount.min, d, h.x(), h.y(), h.z());
+  }
+}
+
+}  // namespace
+
+FrameSampler::FrameSampler(Scenario scenario) : scenario_(std::move(scenario)) { refuseScenarioThatNeverFits(scenario_); }
 FrameSampler::~FrameSampler() = default;
 
 std::shared_ptr<const FrameSampler::BuiltEnvironment> FrameSampler::environment(size_t choiceIndex, uint64_t styleSeed, bool shared) const {

@@ -89,7 +89,12 @@ class ScenarioReader {
     if (j.contains("baseline")) r.baseline = number(j["baseline"], c.at("baseline"));
     if (j.contains("width")) r.width = integer(j["width"], c.at("width"));
     if (j.contains("height")) r.height = integer(j["height"], c.at("height"));
-    if (j.contains("hfov_deg")) r.hfovDeg = number(j["hfov_deg"], c.at("hfov_deg"));
+    if (j.contains("hfov_deg")) {
+      s_.rigHfovDeg = range(j["hfov_deg"], c.at("hfov_deg"), 1.0, 170.0);
+      r.hfovDeg = s_.rigHfovDeg.min;
+    } else {
+      s_.rigHfovDeg = Range{r.hfovDeg, r.hfovDeg};
+    }
   }
 
   void readRender(const json& j, const Ctx& c) {

@@ -537,3 +537,63 @@ TEST(FrameSampler, UserMeshClassesAndUserEnvironmentsWork) {
 
 }  // namespace
 }  // namespace prolit
+
+namespace prolit {
+namespace {
+
+std::string samplerErrorOf(const std::string& text) {
+  try {
+    const FrameSampler sampler(loadScenario(writeTemp("never_fits", text)));
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(FrameSampler, ScenarioThatCanNeverFitIsRefusedBeforeAnythingIsSampled) {
+  // A wine cup (about 8 x 15 cm) seen at 0.35 m through a 10-degree lens spans far more than 48 px.
+  const std::string narrow = samplerErrorOf(
+      R"({"prolit_scenario": 1, "rig": {"width": 48, "height": 48, "hfov_deg": 10}, "objects": {"classes": ["wine_cup"]},
+          "environments": ["room"], "camera": {"distance_m": [0.3, 0.35]}})");
+  EXPECT_NE(narrow.find("can never frame its objects"), std::string::npos) << narrow;
+  EXPECT_NE(narrow.find("/camera/distance_m"), std::string::npos) << narrow;
+  // A range of fields of view that reaches wide enough is accepted: some sequences fit.
+  EXPECT_EQ(samplerErrorOf(
+                R"({"prolit_scenario": 1, "rig": {"width": 48, "height": 48, "hfov_deg": [10, 60]}, "objects": {"classes": ["wine_cup"]},
+                    "environments": ["room"], "camera": {"distance_m": [0.3, 0.35]}})"),
+            "");
+  // Three cups cannot fly apart inside a 2 cm cube; with falling allowed the scenario is fine.
+  const std::string crowded = samplerErrorOf(
+      R"({"prolit_scenario": 1, "objects": {"classes": ["wine_cup"], "count": [3, 3]}, "environments": ["room"],
+          "motion": {"modes": {"flying": 1, "falling": 0}, "flying": {"half_extent_m": [0.01, 0.01, 0.01]}}})");
+  EXPECT_NE(crowded.find("can never fly 3 objects apart"), std::string::npos) << crowded;
+  EXPECT_EQ(samplerErrorOf(R"({"prolit_scenario": 1, "objects": {"classes": ["wine_cup"], "count": [3, 3]}, "environments": ["room"],
+                               "motion": {"modes": {"flying": 1, "falling": 1}, "flying": {"half_extent_m": [0.01, 0.01, 0.01]}}})"),
+            "");
+}
+
+TEST(FrameSampler, FieldOfViewRangeIsDrawnPerSequenceAndKeptWithinIt) {
+  const FrameSampler sampler(loadScenario(writeTemp(
+      "fov_range", R"({"prolit_scenario": 1, "rig": {"width": 64, "height": 48, "hfov_deg": [30, 70]}, "render": {"spp": 1},
+                      "sequence": {"frames": 2}, "objects": {"classes": ["tall_cup"]}, "environments": ["room"],
+                      "motion": {"modes": {"flying": 1, "falling": 0}}})")));
+  std::set<double> seen;
+  for (int64_t frame = 0; frame < 12; ++frame) {
+    const FrameSample s = sampler.sample(4, frame);
+    const double hfov = s.record["camera"]["hfov_deg"].get<double>();
+    EXPECT_GE(hfov, 30.0);
+    EXPECT_LE(hfov, 70.0);
+    // The rig's focal length is the drawn field of view's, for every view.
+    EXPECT_NEAR(s.rig.spec().fx, 0.5 * 64 / std::tan(0.5 * hfov * std::numbers::pi / 180.0), 1e-9);
+    EXPECT_EQ(s.rig.spec().fx, s.rig.spec().fy);
+    if (s.phase == 1) {
+      const FrameSample first = sampler.sample(4, frame - 1);
+      EXPECT_EQ(first.rig.spec().fx, s.rig.spec().fx) << "one field of view per sequence";
+    }
+    seen.insert(hfov);
+  }
+  EXPECT_GE(seen.size(), 5u) << "six sequences draw different fields of view";
+}
+
+}  // namespace
+}  // namespace prolit

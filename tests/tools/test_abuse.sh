@@ -45,6 +45,9 @@ ln -s /dev/zero zero.ply
 user_scenario '"cup"' "$tmp/work/zero.ply"
 check "a mesh linked to /dev/zero is refused at once" refused log "not a regular file" timeout 20 "$prolit" generate --scenario user.json --frames 1 --seed 1 --out ds_zero
 check "a scenario that is a FIFO is refused at once" refused log "not a regular file" timeout 20 "$prolit" generate --scenario fifo.ply --frames 1 --seed 1 --out ds_fifo2
+printf '{"prolit_scenario": 1, "rig": {"width": 48, "height": 48, "hfov_deg": 10}, "objects": {"classes": ["wine_cup"]}, "environments": ["room"], "camera": {"distance_m": [0.3, 0.35]}}' >never.json
+check "a scenario no seed could frame is refused before anything is written" refused log "can never frame its objects" timeout 60 "$prolit" generate --scenario never.json --frames 2 --seed 1 --out ds_never
+check "...and leaves no output folder" test ! -e ds_never
 
 # 3. --overwrite never removes what prolit did not write
 "$prolit" generate --scenario base.json --frames 2 --seed 1 --out ds >/dev/null 2>&1

@@ -261,6 +261,8 @@ GenerateReport generateDataset(const GenerateOptions& o) {
   // ("mesh": "/etc/shadow") stops here and never lands in DIR/models.
   for (const ObjectClassSpec& c : scenario.classes)
     if (!c.meshFile.empty()) checkMeshStructure(loadMeshFile(c.meshFile));
+  // The sampler refuses a scenario no seed could sample; that too happens before anything exists.
+  const FrameSampler sampler(scenario);
   const fs::path root(o.out);
   std::error_code ec;
   fs::create_directories(root / "frames", ec);
@@ -324,7 +326,6 @@ GenerateReport generateDataset(const GenerateOptions& o) {
     if (!o.resume) fail(e.path().string(), "leftover of an interrupted run; use --resume (it removes these)");
     fs::remove_all(e.path(), ec);
   }
-  const FrameSampler sampler(scenario);
   BoundedQueue<std::unique_ptr<PendingFrame>> queue(2);
   std::string writeError;
   std::mutex errorMutex;

@@ -63,6 +63,10 @@ SequenceCamera drawCamera(const Scenario& s, uint64_t seed, int64_t index, int d
   Stream o(seed, index, kLookOffset, uint64_t(draw));  // its own stream: scenarios without an offset draw what they drew before
   cam.offsetFraction = o.in(c.lookOffset);
   cam.offsetAngle = 2.0 * std::numbers::pi * o.u();
+  if (s.rigHfovDeg.max > s.rigHfovDeg.min) {  // its own stream again: a single value draws nothing
+    Stream f(seed, index, kFieldOfView, uint64_t(draw));
+    cam.hfovDeg = f.in(s.rigHfovDeg);
+  }
   return cam;
 }
 
@@ -81,11 +85,17 @@ RigPlacement placeRig(const Scenario& s, const std::vector<Body>& bodies, const 
   RigPlacement p;
   p.eye = centroid + cam.dist * dir;
   p.spec = s.rig;
+  if (cam.hfovDeg > 0.0) {  // the sequence's own field of view: focal lengths from it, principal point as resolved
+    p.spec.hfovDeg = cam.hfovDeg;
+    p.spec.fx = p.spec.fy = 0.0;
+    p.spec.resolve(s.source + " /rig/hfov_deg");
+  }
   const auto [pose, targetDepth] = aimRig(p.eye, centroid, cam.roll, cam.offsetFraction, cam.offsetAngle, p.spec);
   p.spec.focusDistance = s.camera.focusAtTarget ? targetDepth : 0.0;
   p.rig = LightFieldRig(p.spec, pose);
   p.record = {{"azimuth_deg", az}, {"elevation_deg", cam.el}, {"distance_m", cam.dist}, {"roll_deg", cam.roll}, {"target_m", vec3(centroid)},
               {"focus_distance_m", p.spec.focusDistance}};
+  if (cam.hfovDeg > 0.0) p.record["hfov_deg"] = cam.hfovDeg;
   if (s.camera.lookOffset.max > 0.0) p.record["look_offset"] = {{"fraction", cam.offsetFraction}, {"angle_deg", degreesFromRadians(cam.offsetAngle)}};
   return p;
 }

@@ -36,7 +36,7 @@ constexpr double kPiD = std::numbers::pi;
 inline double rad(double deg) { return radiansFromDegrees(deg); }
 
 // Independent random streams per aspect of a sample (so one range change does not shift others).
-enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset };
+enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset, kFieldOfView };
 
 class Stream {
  public:
@@ -150,6 +150,7 @@ std::vector<LightDesc> drawLights(const Scenario& s, uint64_t seed, int64_t inde
 struct SequenceCamera {
   double az0 = 0, el = 0, dist = 0, roll = 0, orbit = 0;
   double offsetFraction = 0, offsetAngle = 0;
+  double hfovDeg = 0;  ///< drawn field of view; 0 = the scenario's single value (its rig as resolved)
 };
 
 /// Camera draw `draw` of sequence `index`: draw 0 uses the sequence's own streams, later draws

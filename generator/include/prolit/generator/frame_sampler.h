@@ -56,6 +56,9 @@ std::vector<Vec2f> liquidProfile(const std::vector<Vec2f>& vesselProfile, double
 
 class FrameSampler {
  public:
+  /// Throws prolit::Error for a scenario no seed could ever sample: its smallest object cannot fit
+  /// in a view at the farthest camera distance, or (flying only) its fewest objects cannot fly
+  /// apart in the flight volume. Samples that merely do not fit are redrawn, never refused.
   explicit FrameSampler(Scenario scenario);
   ~FrameSampler();
   FrameSample sample(uint64_t seed, int64_t frame) const;

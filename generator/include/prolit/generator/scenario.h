@@ -134,7 +134,10 @@ struct Scenario {
   std::string source;  ///< file it was read from
   uint64_t hash = 0;   ///< of the file's canonical JSON (key order independent)
   std::string description;
-  RigSpec rig;
+  RigSpec rig;  ///< resolved with the smallest field of view of rigHfovDeg
+  /// Horizontal field of view (degrees): one value, or a range drawn per sequence (its own stream,
+  /// so a scenario with one value draws exactly what it drew before ranges existed).
+  Range rigHfovDeg{40.0, 40.0};
   RenderSettings render;
   int framesPerSequence = 8;
   double frameInterval = 1.0 / 15.0;  ///< s between frames of a sequence (flying)
