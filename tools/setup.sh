@@ -27,6 +27,15 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo_cmd apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+# Optional data: the CC0 HDR maps of scenes/scenarios/prolit-hdri.json (Debian's blender-data). Its
+# absence only makes that scenario refuse to load, naming the package; nothing else needs it.
+if ! dpkg-query -W -f='${Status}' blender-data 2>/dev/null | grep -q "install ok installed"; then
+  sudo_cmd=""
+  [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
+  echo "setup: installing blender-data (HDR maps for scenes/scenarios/prolit-hdri.json)"
+  { $sudo_cmd apt-get update -qq && DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends blender-data; } ||
+    echo "setup: blender-data could not be installed; scenes/scenarios/prolit-hdri.json will be refused until it is"
+fi
 
 build() {  # build <dir> <extra cmake args...>
   local dir=$1

@@ -102,6 +102,10 @@ std::string resolvePath(const std::string& p, const Ctx& c) {
   try {
     io::requireRegularFile(full, "input file");
   } catch (const Error& e) {
+    // The CC0 maps the bundled HDRI scenario uses come with a Debian package: say which.
+    if (full.lexically_normal().string().starts_with("/usr/share/blender/"))
+      fail(c.where(), "{} (part of Debian's blender-data package: apt-get install blender-data, or bash tools/setup.sh, which installs it)",
+           e.what());
     fail(c.where(), "{}", e.what());
   }
   return full.lexically_normal().string();

@@ -597,3 +597,39 @@ TEST(FrameSampler, FieldOfViewRangeIsDrawnPerSequenceAndKeptWithinIt) {
 
 }  // namespace
 }  // namespace prolit
+
+namespace prolit {
+namespace {
+
+// The bundled HDRI scenario: every environment choice lights its scene with the blender-data map
+// it names (loaded as the environment texture, linear float), and its frames are framed as the
+// procedural ones are. Without the package the scenario is refused naming it.
+TEST(Scenario, HdriScenarioLightsEachEnvironmentWithItsBlenderDataMap) {
+  const std::string path = std::string(PROLIT_TEST_DATA_DIR) + "/../../../scenes/scenarios/prolit-hdri.json";
+  if (!std::filesystem::exists("/usr/share/blender/datafiles/studiolights/world/forest.exr")) {
+    try {
+      loadScenario(path);
+      FAIL() << "the scenario loaded without blender-data";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("blender-data"), std::string::npos) << e.what();
+    }
+    GTEST_SKIP() << "Debian's blender-data is not installed (tools/setup.sh installs it)";
+  }
+  const Scenario s = loadScenario(path);
+  ASSERT_EQ(s.environments.choices.size(), 5u);
+  for (const EnvironmentChoice& c : s.environments.choices) EXPECT_TRUE(c.map.starts_with("/usr/share/blender/datafiles/studiolights/world/")) << c.map;
+  const FrameSampler sampler(s);
+  std::set<std::string> maps;
+  for (int64_t f = 0; f < 20 * 8 && maps.size() < 5; f += 8) {
+    const FrameSample fs = sampler.sample(9, f);
+    ASSERT_GE(fs.scene.environment.texture, 0) << "frame " << f;
+    const TextureData& map = fs.scene.textures[size_t(fs.scene.environment.texture)];
+    EXPECT_GT(map.width, 0);
+    maps.insert(map.source);
+    EXPECT_TRUE(everyLabelledPartInEveryView(fs)) << "frame " << f;
+  }
+  EXPECT_EQ(maps.size(), 5u) << "twenty sequences meet all five maps";
+}
+
+}  // namespace
+}  // namespace prolit
