@@ -34,6 +34,7 @@ double psnrAgainst(const std::vector<float>& linear, int w, int h, const std::st
 }
 
 struct BenchCommand {
+  const CLI::App* app = nullptr;
   std::string scene;
   RenderOptions render;
   int frames = 3;
@@ -49,6 +50,7 @@ struct BenchCommand {
   // against rendering the same frames without writing, in the same run; plus the projection to
   // the paper's 75,000 frames.
   void runGenerate() {
+    refuseGiven(*app, renderSettingOptionNames(), "does not apply to --generate, which times `prolit generate` as it runs (edit the scenario's render block)");
     const std::string path = scenario.empty() ? defaultScenarioPath() : scenario;
     const Scenario sc = loadScenario(path);
     const unsigned threads = render.threads > 0 ? unsigned(render.threads) : std::thread::hardware_concurrency();
@@ -89,11 +91,15 @@ struct BenchCommand {
   // rig placement), in physics (falling sequences) and rendering (BVH build + the 25 views with
   // labels). Every frame starts a new sequence, so nothing is amortised over a sequence: the worst
   // case; in a dataset the environment and the physics are computed once per sequence.
+  // Render settings given on the command line apply over the scenario's (the header line shows them).
   void runScenario() {
     const Scenario base = loadScenario(scenario);
+    const RenderSettingsOverride overrides = renderOverridesGiven(*app, render);
+    RenderSettings shown = base.render;
+    overrides.applyTo(shown);
     const unsigned threads = render.threads > 0 ? unsigned(render.threads) : std::thread::hardware_concurrency();
     fmt::print("scenario {}: {} samples per environment, {} threads, {}x{} views of {}x{}, {} spp\n", scenario, frames, threads, base.rig.rows,
-               base.rig.cols, base.rig.width, base.rig.height, base.render.spp);
+               base.rig.cols, base.rig.width, base.rig.height, shown.spp);
     fmt::print("{:<10} {:>12} {:>12} {:>12} {:>17} {:>17}\n", "env", "sampling s", "physics s", "render s", "(samp+phys)/rend",
                fmt::format("amortised/{}", base.framesPerSequence));
     for (const EnvironmentChoice& env : base.environments.choices) {
@@ -105,6 +111,7 @@ struct BenchCommand {
       for (int f = 0; f < frames; ++f) {
         FrameRenderOptions ro;
         ro.threads = render.threads;
+        ro.settings = overrides;
         const RenderedFrame rendered = renderFrame(sampler, render.seed, f, ro);
         const FrameSample& sample = rendered.sample;
         const LightFieldImage& image = rendered.image;
@@ -124,6 +131,8 @@ struct BenchCommand {
 
   void run() {
     if (!network.empty()) return benchNetwork(network, frontEnd, render.width.value_or(224), render.height.value_or(224), frames, render.threads);
+    if (generateFrames > 0 || !scenario.empty())
+      refuseGiven(*app, rigOptionNames(), "does not apply to a scenario benchmark: the scenario samples the rig (edit its rig block)");
     if (generateFrames > 0) return runGenerate();
     if (!scenario.empty()) return runScenario();
     if (scene.empty()) scene = demoScenePath();
@@ -177,6 +186,7 @@ struct BenchCommand {
 void registerBench(CLI::App& app) {
   auto cmd = std::make_shared<BenchCommand>();
   CLI::App* sub = app.add_subcommand("bench", "Measure light-field rendering throughput (LF frames/s, Mrays/s) or time to a PSNR.");
+  cmd->app = sub;
   sub->add_option("scene", cmd->scene, "scene file (default: the bundled demo scene)")->check(CLI::ExistingFile);
   addRenderOptions(*sub, cmd->render);
   sub->add_option("--frames", cmd->frames, "timed frames per configuration")->check(CLI::Range(1, 10000))->capture_default_str();

@@ -2,6 +2,7 @@
 // Subcommands of the `prolit` executable. Each registers its options on the app and runs from a
 // callback; errors are prolit::Error exceptions caught in main().
 #include <prolit/core/rig.h>
+#include <prolit/generator/frame_pipeline.h>
 #include <prolit/renderer/render.h>
 #include <prolit/scenes/scene_desc.h>
 
@@ -36,6 +37,14 @@ void addRenderOptions(CLI::App& app, RenderOptions& o);
 /// Applies rig overrides and picks the rig pose; throws prolit::Error when no pose is defined.
 LightFieldRig makeRig(SceneDesc& scene, const RenderOptions& o);
 RenderSettings makeSettings(const RenderOptions& o);
+/// The render settings given explicitly on `app`'s command line, to apply over a scenario's.
+RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOptions& o);
+/// Throws prolit::Error ("command line: NAME WHY") for the first of `options` given on `app`:
+/// an option that cannot apply is refused, never ignored.
+void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, const std::string& why);
+/// addRenderOptions' rig options (--width ... --target) and render-setting options (--integrator ...).
+const std::vector<std::string>& rigOptionNames();
+const std::vector<std::string>& renderSettingOptionNames();
 /// A file or folder of the bundled data, by its path relative to the data folder (the source tree's
 /// layout: scenes/..., assets/...). Looked up in $PROLIT_DATA_DIR when set, else next to the
 /// executable (PREFIX/share/prolit after `cmake --install`), else in the source tree of a build

@@ -88,6 +88,35 @@ LightFieldRig makeRig(SceneDesc& scene, const RenderOptions& o) {
   return LightFieldRig(r, *pose);
 }
 
+RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOptions& o) {
+  RenderSettingsOverride r;
+  if (app.count("--integrator")) r.integrator = o.integrator == "path" ? IntegratorType::Path : IntegratorType::Specular;
+  if (app.count("--spp")) r.spp = o.spp;
+  if (app.count("--max-depth")) r.maxDepth = o.maxDepth;
+  if (app.count("--max-diffuse-bounces")) r.maxDiffuseBounces = o.maxDiffuseBounces;
+  if (app.count("--split-depth")) r.splitDepth = o.splitDepth;
+  if (app.count("--boundary-width")) r.boundaryWidth = o.boundaryWidth;
+  if (app.count("--transparent-shadows")) r.transparentShadows = o.transparentShadows;
+  return r;
+}
+
+void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, const std::string& why) {
+  for (const std::string& name : options)
+    if (app.count(name)) fail("command line", "{} {}", name, why);
+}
+
+const std::vector<std::string>& rigOptionNames() {
+  static const std::vector<std::string> names{"--camera", "--width",  "--height",    "--baseline", "--focus-distance", "--hfov",
+                                              "--look-at", "--azimuth", "--elevation", "--distance", "--target"};
+  return names;
+}
+
+const std::vector<std::string>& renderSettingOptionNames() {
+  static const std::vector<std::string> names{"--integrator",  "--spp",           "--max-depth",          "--max-diffuse-bounces",
+                                              "--split-depth", "--boundary-width", "--transparent-shadows"};
+  return names;
+}
+
 RenderSettings makeSettings(const RenderOptions& o) {
   RenderSettings s;
   s.integrator = o.integrator == "path" ? IntegratorType::Path : IntegratorType::Specular;
@@ -99,12 +128,14 @@ RenderSettings makeSettings(const RenderOptions& o) {
   s.threads = o.threads;
   s.seed = o.seed;
   s.boundaryWidth = o.boundaryWidth;
+  validateRenderSettings(s, "command line");
   return s;
 }
 
 namespace {
 
 struct RenderCommand {
+  const CLI::App* app = nullptr;
   std::string scene;
   std::string out;
   RenderOptions render;
@@ -114,15 +145,21 @@ struct RenderCommand {
   int64_t frame = 0;
   int contactSheet = 0, sheetColumns = 4;
 
-  // One ProLIT sample (scenario, seed, frame) with its labels; the scenario's render block
-  // decides the image (only --threads, which never changes the output, applies).
+  // One ProLIT sample (scenario, seed, frame) with its labels. The scenario's render block decides
+  // the image, except for the render settings given on the command line (--spp, --integrator, ...),
+  // which apply and are recorded in frame.json (sample.render_overrides). The rig is the sampled
+  // one: the rig options are refused, never ignored.
   void runScenario() {
     if (!scene.empty()) fail("command line", "give a scene file or --scenario, not both");
     if (out.empty()) fail("command line", "--out is required");
+    refuseGiven(*app, rigOptionNames(), "does not apply to --scenario: the scenario samples the rig (edit its rig block)");
+    refuseGiven(*app, {"--debug-pixel"}, "does not apply to --scenario (render the sample, then use its scene)");
     if (contactSheet > 0) return runContactSheet();
+    refuseGiven(*app, {"--sheet-columns"}, "needs --contact-sheet");
     const FrameSampler sampler(loadScenario(scenario));
     FrameRenderOptions ro;
     ro.threads = render.threads;
+    ro.settings = renderOverridesGiven(*app, render);
     ro.labels = !noLabels;
     ro.labelsAllViews = allLabels;
     const RenderedFrame rendered = renderFrame(sampler, render.seed, frame, ro);
@@ -141,6 +178,7 @@ struct RenderCommand {
 
   // Centre views of frames frame .. frame + contactSheet - 1 with labels drawn over them.
   void runContactSheet() {
+    refuseGiven(*app, {"--exr", "--labels-all-views", "--no-labels"}, "does not apply to a contact sheet (one PNG of centre views)");
     Scenario sc = loadScenario(scenario);
     const FrameSampler sampler(sc);
     if (std::filesystem::exists(out) && !overwrite) fail(out, "exists (use --overwrite)");
@@ -149,6 +187,7 @@ struct RenderCommand {
       FrameRenderOptions ro;
       ro.threads = render.threads;
       ro.centreViewOnly = true;
+      ro.settings = renderOverridesGiven(*app, render);
       const RenderedFrame rendered = renderFrame(sampler, render.seed, frame + i, ro);
       const FrameSample& sample = rendered.sample;
       tiles.push_back(annotatedCentreView(rendered.image, sample.rig, sample.scene));
@@ -161,6 +200,7 @@ struct RenderCommand {
   void run() {
     if (!scenario.empty()) return runScenario();
     if (scene.empty()) fail("command line", "give a scene file or --scenario FILE");
+    refuseGiven(*app, {"--frame", "--contact-sheet", "--sheet-columns"}, "needs --scenario");
     SceneDesc desc = loadScene(scene);
     const LightFieldRig rig = makeRig(desc, render);
     RenderSettings settings = makeSettings(render);
@@ -187,6 +227,10 @@ struct RenderCommand {
                rig.spec().height, settings.spp, st.seconds, st.rays / st.seconds * 1e-6);
     if (st.truncatedPaths) fmt::print("note: {} paths reached --max-depth {} and were truncated\n", st.truncatedPaths, settings.maxDepth);
     if (st.invalidSamples) fmt::print("warning: {} NaN/Inf samples were dropped\n", st.invalidSamples);
+    if (st.mediumOverflows)
+      fmt::print("warning: {} paths entered more than 16 nested media and were ended (black); check the scene for open or stacked "
+                 "glass meshes\n",
+                 st.mediumOverflows);
     fmt::print("output: {}\n", std::filesystem::absolute(out).lexically_normal().string());
   }
 };
@@ -196,6 +240,7 @@ struct RenderCommand {
 void registerRender(CLI::App& app) {
   auto cmd = std::make_shared<RenderCommand>();
   CLI::App* sub = app.add_subcommand("render", "Render a scene into a light field (views + labels + frame.json).");
+  cmd->app = sub;
   sub->add_option("scene", cmd->scene, "scene file: prolit JSON scene (.json) or glTF 2.0 (.gltf/.glb)")->check(CLI::ExistingFile);
   sub->add_option("--scenario", cmd->scenario, "render one ProLIT sample of a scenario file (with --seed and --frame) instead of a scene")
       ->check(CLI::ExistingFile);

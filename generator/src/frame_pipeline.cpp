@@ -5,12 +5,39 @@
 
 namespace prolit {
 
+std::vector<std::string> RenderSettingsOverride::keys() const {
+  std::vector<std::string> k;
+  if (integrator) k.push_back("integrator");
+  if (spp) k.push_back("spp");
+  if (maxDepth) k.push_back("max_depth");
+  if (maxDiffuseBounces) k.push_back("max_diffuse_bounces");
+  if (splitDepth) k.push_back("split_depth");
+  if (boundaryWidth) k.push_back("boundary_width");
+  if (transparentShadows) k.push_back("transparent_shadows");
+  return k;
+}
+
+void RenderSettingsOverride::applyTo(RenderSettings& s) const {
+  if (integrator) s.integrator = *integrator;
+  if (spp) s.spp = *spp;
+  if (maxDepth) s.maxDepth = *maxDepth;
+  if (maxDiffuseBounces) s.maxDiffuseBounces = *maxDiffuseBounces;
+  if (splitDepth) s.splitDepth = *splitDepth;
+  if (boundaryWidth) s.boundaryWidth = *boundaryWidth;
+  if (transparentShadows) s.transparentShadows = *transparentShadows;
+}
+
 RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t frame, const FrameRenderOptions& options) {
   RenderedFrame r;
   r.sample = sampler.sample(seed, frame);
   r.sample.settings.threads = options.threads;
   r.sample.settings.labels = options.labels;
   r.sample.settings.labelsAllViews = options.labelsAllViews;
+  if (const std::vector<std::string> keys = options.settings.keys(); !keys.empty()) {
+    options.settings.applyTo(r.sample.settings);
+    validateRenderSettings(r.sample.settings, "command line");
+    r.sample.record["render_overrides"] = keys;
+  }
   if (options.centreViewOnly) {
     RigSpec one = r.sample.rig.spec();
     one.rows = one.cols = 1;

@@ -115,6 +115,7 @@ class ScenarioReader {
     count("split_depth", r.splitDepth, 0, 8);
     count("boundary_width", r.boundaryWidth, 0, 64);
     if (j.contains("transparent_shadows")) r.transparentShadows = boolean(j["transparent_shadows"], c.at("transparent_shadows"));
+    validateRenderSettings(r, c.where());
   }
 
   void readSequence(const json& j, const Ctx& c) {

@@ -75,11 +75,13 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
   j["render"] = {{"integrator", settings.integrator == IntegratorType::Path ? "path" : "specular"},
                  {"spp", settings.spp},
                  {"max_depth", settings.maxDepth},
+                 {"max_diffuse_bounces", settings.maxDiffuseBounces},
                  {"split_depth", settings.splitDepth},
                  {"transparent_shadows", settings.transparentShadows},
                  {"boundary_width_px", settings.boundaryWidth},
                  {"stats", {{"camera_samples", image.stats.cameraSamples}, {"rays", image.stats.rays},
-                            {"truncated_paths", image.stats.truncatedPaths}, {"invalid_samples", image.stats.invalidSamples}}}};
+                            {"truncated_paths", image.stats.truncatedPaths}, {"invalid_samples", image.stats.invalidSamples},
+                            {"medium_overflow_paths", image.stats.mediumOverflows}}}};
   json views = json::array();
   for (int v = 0; v < rig.viewCount(); ++v)
     views.push_back({{"index", v}, {"name", rig.viewName(v)}, {"row", rig.rowOf(v)}, {"col", rig.colOf(v)},

@@ -30,6 +30,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
   float prevPdf = 0.0f;
   float etaScale = 1.0f;  // product of (n_t/n_i)^2 over refractions, for Russian roulette
   int nonSpecularBounces = 0;
+  int falseHits = 0;  // false interfaces crossed; they do not count as depth, so they are bounded apart
   for (int depth = 0;; ++depth) {
     SurfaceHit hit;
     const bool found = depth == 0 ? intersectFirst(scene, o, d, firstHit, hit, counters)
@@ -59,9 +60,15 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
       case MaterialType::Dielectric: {
         const Interface f = dielectricInterface(scene, media, hit, d);
         if (f.passThrough) {
-          transmit(scene, hit, f, o, d, media, beta);
+          if (!transmit(scene, hit, f, o, d, media, beta)) {
+            ++counters.mediumOverflows;
+            return L;
+          }
           --depth;  // a false interface is not a scattering event
-          if (depth < -settings.maxDepth) return L;
+          if (++falseHits > settings.maxDepth) {
+            ++counters.truncated;
+            return L;
+          }
           continue;
         }
         Vec3f scattered;
@@ -73,7 +80,10 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
           o = offsetRayOrigin(hit.p, hit.ng, d);
           beta *= m.reflectionTint;
         } else {
-          transmit(scene, hit, f, o, d, media, beta);
+          if (!transmit(scene, hit, f, o, d, media, beta)) {
+            ++counters.mediumOverflows;
+            return L;
+          }
           if (!m.thinWalled) etaScale *= f.eta * f.eta;
         }
         specular = true;
@@ -89,7 +99,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
           specular = true;
           break;
         }
-        L += beta * directLighting(scene, settings, hit, bsdf, wo, rng, /*mis=*/true, counters);
+        L += beta * directLighting(scene, settings, media, hit, bsdf, wo, rng, /*mis=*/true, counters);
         if (++nonSpecularBounces > settings.maxDiffuseBounces) return L;
         const ShadingFrame fr(bsdf.n);
         Vec3f wi;
@@ -194,9 +204,15 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
       if (m.type == MaterialType::Dielectric) {
         const Interface f = dielectricInterface(scene, media, hit, d);
         if (f.passThrough) {
-          transmit(scene, hit, f, o, d, media, beta);
-          --depth;
-          if (++falseHits > settings.maxDepth) break;
+          if (!transmit(scene, hit, f, o, d, media, beta)) {
+            ++counters.mediumOverflows;
+            break;
+          }
+          --depth;  // a false interface is not a scattering event
+          if (++falseHits > settings.maxDepth) {
+            ++counters.truncated;
+            break;
+          }
           continue;
         }
         // Split only where both branches carry visible energy: a 4% reflection of a 4% branch is
@@ -209,12 +225,16 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
           reflectAt(scene, hit, f, refl.o, refl.d);
           stack[top++] = refl;
           beta *= (1.0f - f.fresnel);
-          transmit(scene, hit, f, o, d, media, beta);
+          if (!transmit(scene, hit, f, o, d, media, beta)) {
+            ++counters.mediumOverflows;
+            break;
+          }
         } else if (rng.next1D() < f.fresnel) {
           reflectAt(scene, hit, f, o, d);
           beta *= m.reflectionTint;
-        } else {
-          transmit(scene, hit, f, o, d, media, beta);
+        } else if (!transmit(scene, hit, f, o, d, media, beta)) {
+          ++counters.mediumOverflows;
+          break;
         }
         continue;
       }
@@ -225,7 +245,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
         o = offsetRayOrigin(hit.p, hit.ng, d);
         continue;
       }
-      L += beta * directLighting(scene, settings, hit, bsdf, wo, rng, /*mis=*/false, counters);
+      L += beta * directLighting(scene, settings, media, hit, bsdf, wo, rng, /*mis=*/false, counters);
       break;
     }
   }

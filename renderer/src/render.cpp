@@ -1,5 +1,6 @@
 #include "integrators.h"
 
+#include <prolit/core/error.h>
 #include <prolit/renderer/labels.h>
 #include <prolit/renderer/render.h>
 #include <prolit/renderer/shading.h>
@@ -110,7 +111,19 @@ void renderLabels(const CompiledScene& scene, const LightFieldRig& rig, const Re
 
 }  // namespace
 
+void validateRenderSettings(const RenderSettings& settings, const std::string& where) {
+  if (settings.transparentShadows && settings.integrator == IntegratorType::Path)
+    fail(where,
+         "transparent shadows do not combine with the path integrator: its refracted paths already carry the light that "
+         "passes through glass, and straight-through shadow rays would count it twice (use the specular integrator, or drop "
+         "transparent shadows)");
+  if (settings.spp < 1) fail(where, "spp must be at least 1 (got {})", settings.spp);
+  if (settings.maxDepth < 1) fail(where, "max_depth must be at least 1 (got {})", settings.maxDepth);
+  if (settings.splitDepth < 0 || settings.splitDepth > 8) fail(where, "split_depth must be in 0..8 (got {})", settings.splitDepth);
+}
+
 LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings) {
+  validateRenderSettings(settings, "render settings");
   const auto t0 = std::chrono::steady_clock::now();
   std::optional<tbb::global_control> threadCap;
   if (settings.threads > 0) threadCap.emplace(tbb::global_control::max_allowed_parallelism, size_t(settings.threads));
@@ -125,7 +138,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
   std::vector<ViewCamera> cams;
   for (int v = 0; v < views; ++v) cams.emplace_back(rig, v);
 
-  std::atomic<uint64_t> rays{0}, truncated{0}, invalid{0};
+  std::atomic<uint64_t> rays{0}, truncated{0}, invalid{0}, mediumOverflows{0};
   tbb::enumerable_thread_specific<Scratch> scratch;
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
   // Work item: one 8x8 tile of one view; primaries of a tile are traced as one coherent stream.
@@ -178,6 +191,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
         }
     rays += counters.rays;
     truncated += counters.truncated;
+    mediumOverflows += counters.mediumOverflows;
     invalid += invalidLocal;
   });
 
@@ -197,6 +211,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
   out.stats.rays = rays;
   out.stats.truncatedPaths = truncated;
   out.stats.invalidSamples = invalid;
+  out.stats.mediumOverflows = mediumOverflows;
   out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

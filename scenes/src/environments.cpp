@@ -21,11 +21,15 @@ class Builder {
 
   // Random draws are made one per statement or inside braced lists (left to right): argument
   // evaluation order is unspecified in C++ and must not change the environment.
-  Rgb jitter(const Rgb& c) {
+  // Colour jitter: each channel scaled by a factor in [1 - colorJitter, 1 + colorJitter].
+  // A reflectance stays in [0, 1] (energy conservation); a radiance is only kept non-negative,
+  // so a light meant to shine at 4 still does after the jitter.
+  Rgb jitterRadiance(const Rgb& c) {
     Rgb out;
     for (int i = 0; i < 3; ++i) out[i] = c[i] * uniform(1.0f - style_.colorJitter, 1.0f + style_.colorJitter);
-    return out.cwiseMin(1.0f).cwiseMax(0.0f);
+    return out.cwiseMax(0.0f);
   }
+  Rgb jitter(const Rgb& reflectance) { return jitterRadiance(reflectance).cwiseMin(1.0f); }
 
   int texture(TextureKind kind, const Rgb& tint, int size = 256) {
     scene_.textures.push_back(makeProceduralTexture(kind, jitter(tint), hashCombine(style_.seed, scene_.textures.size()), size));
@@ -162,7 +166,7 @@ EnvironmentInfo buildRoom(SceneDesc& scene, const EnvironmentStyle& style) {
   panel.position = Vec3f(-1.0f, H - 0.01f, -1.0f);
   panel.edgeU = Vec3f(2.0f, 0.0f, 0.0f);
   panel.edgeV = Vec3f(0.0f, 0.0f, 2.0f);  // edgeU x edgeV = -y: emits downwards
-  panel.intensity = b.jitter(Rgb(4.0f, 3.8f, 3.5f));
+  panel.intensity = b.jitterRadiance(Rgb(4.0f, 3.8f, 3.5f));
   scene.lights.push_back(panel);
   EnvironmentInfo info;
   info.name = "room";

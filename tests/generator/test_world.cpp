@@ -156,6 +156,28 @@ TEST(Environments, DeclaredSupportsAreTheGeometryObjectsLandOn) {
 
 Scenario smallScenario() { return loadScenario(kData + "/small.json"); }
 
+// Colour jitter scales a light's radiance without the [0, 1] clamp of a reflectance: the room's
+// ceiling panel (nominal radiance (4, 3.8, 3.5)) stays within +-jitter of it, and no albedo
+// exceeds 1.
+TEST(Environments, ColourJitterKeepsLightRadianceAndClampsOnlyReflectance) {
+  for (uint64_t style : {1u, 2u, 3u, 42u}) {
+    SceneDesc scene;
+    scene.source = "room";
+    addBuiltinEnvironment(scene, "room", EnvironmentStyle{style, 0.2f});
+    const LightDesc* panel = nullptr;
+    for (const LightDesc& l : scene.lights)
+      if (l.name == "room/ceiling_panel") panel = &l;
+    ASSERT_NE(panel, nullptr);
+    const Rgb nominal(4.0f, 3.8f, 3.5f);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_GE(panel->intensity[c], 0.8f * nominal[c] - 1e-5f) << "style " << style;
+      EXPECT_LE(panel->intensity[c], 1.2f * nominal[c] + 1e-5f) << "style " << style;
+    }
+    EXPECT_GT(panel->intensity.minCoeff(), 2.0f) << "the panel shines well above a white surface";
+    for (const MaterialDesc& m : scene.materials) EXPECT_LE(m.baseColor.maxCoeff(), 1.0f) << m.name;
+  }
+}
+
 TEST(Liquid, NoTwoTrianglesOfAnyLiquidVolumeIntersect) {
   for (const GlasswareInfo& g : glasswareCatalogue()) {
     std::vector<Vec2f> probe;

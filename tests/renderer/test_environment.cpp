@@ -123,5 +123,38 @@ TEST(EnvironmentMap, DiffusePlaneReceivesTheAnalyticIrradiance) {
   }
 }
 
+// The rotation convention of environment.h and docs/scene-format.md: a map bright only in the
+// column band around u = 1/4 (azimuth 90 degrees: +x) shows it towards +x unrotated, and towards +z
+// (azimuth 180 degrees) with rotation_deg = 90, never towards -x; sample() agrees with eval().
+TEST(EnvironmentMap, RotationTurnsTheSkyFromMinusZTowardsPlusX) {
+  TextureData t;
+  t.width = 64;
+  t.height = 32;
+  t.rgb.assign(size_t(t.width) * t.height * 3, 0.0f);
+  for (int y = 0; y < t.height; ++y)
+    for (int x = 14; x < 18; ++x)
+      for (int c = 0; c < 3; ++c) t.rgb[(size_t(y) * t.width + x) * 3 + c] = 1.0f;
+  const Vec3f px(1, 0, 0), pz(0, 0, 1), mx(-1, 0, 0), mz(0, 0, -1);
+  EnvironmentDesc d;
+  const EnvironmentLight still(d, &t);
+  EXPECT_GT(still.eval(px).x(), 0.5f);
+  EXPECT_EQ(still.eval(pz).x(), 0.0f);
+  EXPECT_EQ(still.eval(mz).x(), 0.0f);
+  d.rotationDeg = 90.0f;
+  const EnvironmentLight turned(d, &t);
+  EXPECT_GT(turned.eval(pz).x(), 0.5f) << "+90 degrees moves the +x feature to +z";
+  EXPECT_EQ(turned.eval(px).x(), 0.0f);
+  EXPECT_EQ(turned.eval(mx).x(), 0.0f);
+  // Sampled directions land in the bright band, which now lies around +z.
+  for (int i = 0; i < 64; ++i) {
+    Vec3f wi;
+    float pdf;
+    turned.sample((i + 0.5f) / 64.0f, 0.37f, wi, pdf);
+    ASSERT_GT(pdf, 0.0f);
+    EXPECT_GT(wi.z(), 0.0f) << i;
+    EXPECT_LT(std::abs(std::atan2(wi.x(), wi.z())), 0.25f) << i;
+  }
+}
+
 }  // namespace
 }  // namespace prolit

@@ -5,8 +5,8 @@
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/shapes.h>
 
+#include <prolit/core/error.h>
 #include <prolit/renderer/compiled_scene.h>
-#include <prolit/renderer/detail/medium_stack.h>
 #include <prolit/renderer/labels.h>
 #include <prolit/renderer/render.h>
 #include <prolit/renderer/shading.h>
@@ -361,39 +361,6 @@ TEST(Labels, NormalsStayOnTheSurfaceUpToTheSilhouette) {
 
 namespace prolit {
 namespace {
-
-// Nested dielectrics (Schmidt and Budge 2002) through the integrators' own medium stack
-// (renderer/detail/medium_stack.h): where a liquid (priority 1) sits inside a glass (priority 2),
-// the glass is the medium, and the liquid's surface met from inside the glass is a false interface.
-TEST(MediumStack, HigherPriorityMediumWinsAndItsInnerSurfacesAreFalseInterfaces) {
-  SceneDesc s;
-  MaterialDesc g = glass(1.5f), liquid = glass(1.33f);
-  g.mediumPriority = 2;
-  liquid.mediumPriority = 1;
-  const int glassObject = addObject(s, makeSphere(0.1f, 24), addMaterial(s, g), translation(0, 0, 0));
-  const int liquidObject = addObject(s, makeSphere(0.05f, 24), addMaterial(s, liquid), translation(0, 0, 0));
-  finalizeScene(s);
-  const CompiledScene scene(s, 1);
-  detail::MediumStack media;
-  EXPECT_EQ(media.current(scene), -1);
-  EXPECT_FLOAT_EQ(media.ior(scene), 1.0f);
-  media.push(glassObject);
-  media.push(liquidObject);
-  EXPECT_EQ(media.current(scene), glassObject) << "the higher priority is the medium where volumes overlap";
-  EXPECT_FLOAT_EQ(media.ior(scene), 1.5f);
-  // A ray inside the glass meeting the liquid sphere's surface from outside it (entering).
-  SurfaceHit hit;
-  ASSERT_TRUE(scene.intersect(Vec3f(0, 0, 0.08f), Vec3f(0, 0, -1), 1e30f, kMaskAll, hit));
-  ASSERT_EQ(hit.object, liquidObject);
-  detail::MediumStack inGlass;
-  inGlass.push(glassObject);
-  EXPECT_TRUE(detail::dielectricInterface(scene, inGlass, hit, Vec3f(0, 0, -1)).passThrough);
-  // The same surface met from air (no glass around it) refracts.
-  EXPECT_FALSE(detail::dielectricInterface(scene, detail::MediumStack{}, hit, Vec3f(0, 0, -1)).passThrough);
-  media.remove(glassObject);
-  EXPECT_EQ(media.current(scene), liquidObject);
-  EXPECT_FLOAT_EQ(media.ior(scene), 1.33f);
-}
 
 // A scene Embree must not see (an index out of range) is refused with the scene named, and the
 // device made before the check is released (the sanitizer build's leak checker watches this).

@@ -79,6 +79,22 @@ while read -r f; do cmp -s "$tmp/s1/$f" "$tmp/s2/$f" || { echo "differs: $f"; sa
 check "scenario renders are byte-identical on 1 and 2 threads" test "$same" = 1
 "$prolit" render --scenario "$scn" --seed 3 --contact-sheet 4 --sheet-columns 2 --out "$tmp/sheet.png" >/dev/null
 check "contact sheet is a PNG" oiiotool --info "$tmp/sheet.png"
+# --- options given with --scenario apply (and are recorded) or are refused; never ignored ---
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --spp 3 --max-depth 9 --out "$tmp/s3" >/dev/null
+check "--spp and --max-depth apply to a scenario sample and are recorded" python3 -c "
+import json, sys
+j = json.load(open('$tmp/s3/frame.json'))
+sys.exit(not (j['render']['spp'] == 3 and j['render']['max_depth'] == 9 and j['sample']['render_overrides'] == ['spp', 'max_depth']))"
+check "an override changes the pixels" bash -c "! cmp -s '$tmp/s1/view_r0_c0.png' '$tmp/s3/view_r0_c0.png'"
+check "no override, no render_overrides record" bash -c "! grep -q render_overrides '$tmp/s1/frame.json'"
+expect_error "--width with --scenario" "--width does not apply to --scenario" render --scenario "$scn" --width 64
+expect_error "--look-at with --scenario" "--look-at does not apply to --scenario" render --scenario "$scn" --look-at 0 0 1 0 0 0
+expect_error "--frame without --scenario" "--frame needs --scenario" render "$src/scenes/demo/wine_cup.json" --frame 2
+expect_error "--exr with a contact sheet" "--exr does not apply to a contact sheet" render --scenario "$scn" --contact-sheet 2 --exr
+expect_error "transparent shadows with the path integrator" "count it twice" render "$src/scenes/demo/wine_cup.json" --integrator path --transparent-shadows
+expect_error "transparent shadows with the path integrator (scenario override)" "count it twice" render --scenario "$scn" --integrator path --transparent-shadows
+if "$prolit" bench --generate 1 --spp 4 >"$tmp/log" 2>&1; then rc=0; else rc=$?; fi
+check "bench --generate refuses --spp (it times generate as it runs)" bash -c "test $rc -ne 0 && grep -q -- '--spp does not apply to --generate' '$tmp/log'"
 printf '{"prolit_scenario": 1, "objects": {"classes": ["wine_cup"]}, "environments": ["room"], "camera": {"distance_m": [0.6, 0.3]}}' > "$tmp/bad_scenario.json"
 if "$prolit" render --scenario "$tmp/bad_scenario.json" --out "$tmp/bad_out" 2>"$tmp/scn_err"; then rc=0; else rc=$?; fi
 check "invalid scenario exits 1" test "$rc" = 1

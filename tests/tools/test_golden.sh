@@ -17,9 +17,9 @@ run() { "$prolit" "$@" >>"$tmp/log" 2>&1 || { echo "FAIL - prolit $*"; cat "$tmp
 # in every clone.
 cd "$src"
 run render scenes/demo/wine_cup.json --out "$out/demo" --width 64 --height 48 --spp 2 --exr --threads 2
-run render --scenario scenes/scenarios/prolit.json --seed 1 --frame 2 --width 64 --height 64 --out "$out/scenario" --threads 2
+run render --scenario scenes/scenarios/prolit.json --seed 1 --frame 2 --out "$out/scenario" --threads 2
 run generate --scenario "$src/tests/generator/data/small.json" --frames 3 --seed 5 --out "$out/dataset" --threads 2
-run render --scenario "$src/scenes/scenarios/prolit.json" --seed 3 --frame 0 --contact-sheet 3 --width 48 --height 48 --out "$out/sheet.png" --threads 2
+run render --scenario "$src/scenes/scenarios/prolit.json" --seed 3 --frame 0 --contact-sheet 3 --out "$out/sheet.png" --threads 2
 run preview "$out/dataset" --out "$out/preview"
 run assets --out "$out/assets" --segments 32 --points 256
 for f in bop coco ndds hci webdataset; do
@@ -36,7 +36,7 @@ fi
 check "golden list exists" test -s "$golden"
 if ! diff "$golden" "$tmp/actual.sha256" >"$tmp/diff"; then
   echo "FAIL - outputs differ from $golden:"
-  head -40 "$tmp/diff"
+  cat "$tmp/diff" | head -400
   fails=$((fails + 1))
 else
   echo "ok   - $(wc -l <"$golden") output files byte-identical to the golden list"

@@ -11,16 +11,33 @@
 #include <prolit/renderer/render.h>
 
 #include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
 
 namespace prolit {
 
-/// What a caller may change about a sample's rendering. None of these change the pixels of the
-/// views that are rendered: threads never do, labels are computed after shading.
+/// Render settings a user gave on the command line over the scenario's render block (unset =
+/// the scenario's value). Applied ones are named in the frame's sample record
+/// ("render_overrides"), so a frame rendered at other settings says so.
+struct RenderSettingsOverride {
+  std::optional<IntegratorType> integrator;
+  std::optional<int> spp, maxDepth, maxDiffuseBounces, splitDepth, boundaryWidth;
+  std::optional<bool> transparentShadows;
+
+  /// Scenario keys (render block names) of the set fields, in a fixed order.
+  std::vector<std::string> keys() const;
+  void applyTo(RenderSettings& settings) const;
+};
+
+/// What a caller may change about a sample's rendering. threads never change the pixels, labels
+/// are computed after shading; `settings` does change them, and is recorded.
 struct FrameRenderOptions {
   int threads = 0;              ///< worker threads (0 = all cores); output identical for any count
   bool labels = true;           ///< segmentation/depth/normal/instance labels
   bool labelsAllViews = false;  ///< labels of every view, not only the centre view
   bool centreViewOnly = false;  ///< render the centre view alone (same intrinsics, no offset): contact sheets
+  RenderSettingsOverride settings;
 };
 
 struct RenderedFrame {
@@ -30,7 +47,8 @@ struct RenderedFrame {
 };
 
 /// Samples frame `frame` of `seed` and renders it. Throws prolit::Error when the sample cannot be
-/// drawn (the sampler's message).
+/// drawn (the sampler's message) or the overridden settings cannot be rendered
+/// (validateRenderSettings, naming "command line").
 RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t frame, const FrameRenderOptions& options);
 
 }  // namespace prolit

@@ -1,8 +1,11 @@
 #pragma once
 // EnvironmentLight: radiance arriving from infinity, either a uniform colour or an
 // equirectangular map importance-sampled by luminance * sin(theta) (piecewise-constant 2D).
-// Direction convention (world frame, +y up): theta = acos(d.y), phi = atan2(d.x, -d.z) + rotation;
-// map column u = phi / 2pi (wrapped), row v = theta / pi (row 0 = straight up).
+// Direction convention (world frame, +y up): theta = acos(d.y), phi = atan2(d.x, -d.z) (0 towards
+// -z, pi/2 towards +x); world direction d shows map column u = (phi - rotation) / 2pi (wrapped) and
+// row v = theta / pi (row 0 = straight up). So a feature at column u appears at azimuth
+// 2pi u + rotation: a positive rotation turns the sky from -z towards +x, which is a right-handed
+// rotation by -rotation about +y (clockwise seen from above).
 // Thread safety: immutable after construction.
 #include <prolit/core/math.h>
 #include <prolit/scenes/scene_desc.h>

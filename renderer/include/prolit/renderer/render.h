@@ -24,7 +24,8 @@ enum class IntegratorType {
   /// (up to `splitDepth` splits per path, stochastic after), direct lighting only at opaque
   /// surfaces (no indirect diffuse, no caustics). Shadow rays are blocked by glass unless
   /// `transparentShadows`, which lets them pass straight through attenuated by Fresnel
-  /// transmittance and absorption (no refraction of the shadow ray).
+  /// transmittance and absorption (no refraction of the shadow ray): a cheap stand-in for the
+  /// caustic light this integrator leaves out. Not allowed with Path (validateRenderSettings).
   Specular,
 };
 
@@ -58,6 +59,7 @@ struct RenderStats {
   uint64_t rays = 0;             ///< all rays traced (camera, secondary, shadow, label)
   uint64_t truncatedPaths = 0;   ///< paths that hit maxDepth while still carrying energy
   uint64_t invalidSamples = 0;   ///< NaN/Inf samples dropped (never reach the image)
+  uint64_t mediumOverflows = 0;  ///< paths ended inside more than MediumStack::kMax (16) nested media
   double seconds = 0.0;
 };
 
@@ -68,7 +70,12 @@ struct LightFieldImage {
   RenderStats stats;
 };
 
-/// Renders the light field. `scene` must be committed. Thread-safe with respect to other renders
+/// Throws prolit::Error naming `where` (a file, "command line") for settings that cannot be
+/// rendered as asked: transparent shadows with the path integrator (light through glass would be
+/// counted twice), spp or max depth below 1, split depth outside 0..8.
+void validateRenderSettings(const RenderSettings& settings, const std::string& where);
+
+/// Renders the light field (validateRenderSettings first). `scene` must be committed. Thread-safe with respect to other renders
 /// of the same scene.
 LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings);
 

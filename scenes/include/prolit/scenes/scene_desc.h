@@ -87,7 +87,7 @@ struct EnvironmentDesc {
   Rgb color = Rgb(0.0f, 0.0f, 0.0f);  ///< uniform radiance when no map is given
   int texture = -1;                    ///< equirectangular map (linear), index into textures
   float intensity = 1.0f;
-  float rotationDeg = 0.0f;  ///< rotation of the map about the world up axis (+y)
+  float rotationDeg = 0.0f;  ///< degrees; turns the map from -z towards +x about the up axis (renderer/environment.h)
 };
 
 struct NamedCamera {

@@ -19,36 +19,48 @@ namespace prolit::detail {
 struct PathCounters {
   uint64_t rays = 0;
   uint64_t truncated = 0;
+  uint64_t mediumOverflows = 0;  ///< paths ended because they entered more nested media than MediumStack holds
 };
 
-// Shadow-ray transmittance from p towards direction w over distance dist. Opaque geometry
-// blocks; with transparentShadows, dielectrics attenuate by Fresnel transmittance and
-// Beer-Lambert absorption along the straight segment.
-inline float shadowVisibility(const CompiledScene& scene, const RenderSettings& settings, Vec3f p, const Vec3f& w, float dist,
-                       PathCounters& counters, Rgb& transmittance) {
+// Shadow-ray transmittance from p towards direction w over distance dist; `media` is the stack of
+// dielectric media p lies in (the path's own, so a surface inside a liquid starts inside it).
+// Opaque geometry blocks. With transparentShadows (specular integrator only, see
+// validateRenderSettings), dielectrics let the ray pass straight through: each real interface
+// (medium priorities decide, as for camera paths: a false interface costs nothing) multiplies by
+// its Fresnel transmittance, and every segment is absorbed by the medium in charge there, so
+// leaving a liquid inside a glass continues with the glass's absorption.
+inline float shadowVisibility(const CompiledScene& scene, const RenderSettings& settings, const MediumStack& media, Vec3f p, const Vec3f& w,
+                              float dist, PathCounters& counters, Rgb& transmittance) {
   transmittance = Rgb::Ones();
   if (!settings.transparentShadows) {
     ++counters.rays;
     return scene.occluded(p, w, dist, kMaskAll) ? 0.0f : 1.0f;
   }
+  constexpr int kMaxCrossings = 64;
+  MediumStack stack = media;
   float remaining = dist;
-  int inside = 0;
-  Rgb sigma = Rgb::Zero();
-  for (int step = 0; step < 32; ++step) {
+  for (int step = 0; step < kMaxCrossings; ++step) {
     SurfaceHit h;
     ++counters.rays;
-    if (!scene.intersect(p, w, remaining, kMaskAll, h)) return 1.0f;
+    if (!scene.intersect(p, w, remaining, kMaskAll, h)) {
+      if (std::isfinite(remaining)) {
+        stack.attenuate(scene, remaining, transmittance);
+      } else if ((stack.sigma(scene) > 0.0f).any()) {
+        return 0.0f;  // escaping to infinity inside an absorbing medium (an open mesh)
+      }
+      return (transmittance > 0.0f).any() ? 1.0f : 0.0f;
+    }
     const RenderMaterial& m = scene.materialOf(h.object);
     if (m.type != MaterialType::Dielectric) return 0.0f;
-    if (inside > 0) transmittance *= (-sigma * h.t).exp();
-    const float cosI = std::abs(w.dot(h.ns));
-    const bool entering = w.dot(h.ng) < 0.0f;
-    const float eta = m.thinWalled ? m.ior : (entering ? m.ior : 1.0f / m.ior);
-    const float r = fresnelDielectric(cosI, eta);
-    transmittance *= m.thinWalled ? (1.0f - 2.0f * r / (1.0f + r)) : (1.0f - r);
+    stack.attenuate(scene, h.t, transmittance);
+    const Interface f = dielectricInterface(scene, stack, h, w);
+    if (!f.passThrough) transmittance *= 1.0f - f.fresnel;  // thin sheets: f.fresnel is 2R / (1 + R)
     if (!m.thinWalled) {
-      inside += entering ? 1 : -1;
-      sigma = entering ? m.sigmaA : Rgb::Zero();
+      if (f.entering) {
+        if (!stack.push(h.object)) return 0.0f;  // deeper nesting than the stack holds: treated as blocked
+      } else {
+        stack.remove(h.object);
+      }
     }
     if ((transmittance <= 1e-6f).all()) return 0.0f;
     remaining -= h.t;
@@ -60,8 +72,8 @@ inline float shadowVisibility(const CompiledScene& scene, const RenderSettings& 
 // Next-event estimation at an opaque surface: one sample per light and one for the
 // environment. `mis` weights rect and environment samples against BSDF sampling (path
 // integrator); without it the estimate is light sampling only (specular integrator).
-inline Rgb directLighting(const CompiledScene& scene, const RenderSettings& settings, const SurfaceHit& hit, const OpaqueBsdf& bsdf,
-                   const Vec3f& wo, SobolSampler& rng, bool mis, PathCounters& counters) {
+inline Rgb directLighting(const CompiledScene& scene, const RenderSettings& settings, const MediumStack& media, const SurfaceHit& hit,
+                          const OpaqueBsdf& bsdf, const Vec3f& wo, SobolSampler& rng, bool mis, PathCounters& counters) {
   Rgb L = Rgb::Zero();
   for (const RenderLight& light : scene.lights()) {
     Vec3f wi = Vec3f::UnitY();
@@ -110,7 +122,7 @@ inline Rgb directLighting(const CompiledScene& scene, const RenderSettings& sett
     if ((f <= 0.0f).all()) continue;
     Rgb tr;
     const Vec3f origin = offsetRayOrigin(hit.p, hit.ng, wi);
-    if (shadowVisibility(scene, settings, origin, wi, dist, counters, tr) <= 0.0f) continue;
+    if (shadowVisibility(scene, settings, media, origin, wi, dist, counters, tr) <= 0.0f) continue;
     const float w = (mis && lightPdf > 0.0f) ? powerHeuristic(lightPdf, bsdfPdf) : 1.0f;
     L += f * Li * tr * w;
   }
@@ -138,7 +150,7 @@ inline Rgb directLighting(const CompiledScene& scene, const RenderSettings& sett
     if ((f > 0.0f).any()) {
       Rgb tr;
       const Vec3f origin = offsetRayOrigin(hit.p, hit.ng, wi);
-      if (shadowVisibility(scene, settings, origin, wi, kInf, counters, tr) > 0.0f) {
+      if (shadowVisibility(scene, settings, media, origin, wi, kInf, counters, tr) > 0.0f) {
         const float w = mis ? powerHeuristic(envPdf, bsdfPdf) : 1.0f;
         L += f * Le * tr * (w / envPdf);
       }

@@ -20,7 +20,7 @@ inline constexpr float kInf = std::numeric_limits<float>::infinity();
 // priority is the medium; crossing the surface of a lower-priority object inside it is a "false"
 // interface that the ray passes straight through.
 struct MediumStack {
-  static constexpr int kMax = 8;
+  static constexpr int kMax = 16;
   int count = 0;
   int objects[kMax];
 
@@ -40,10 +40,14 @@ struct MediumStack {
       if (objects[i] == object) return true;
     return false;
   }
-  /// Beyond kMax nested media the innermost are not tracked (the path then sees the outer medium).
-  void push(int object) {
+  /// Enters `object`'s medium. Returns false, and changes nothing, when kMax media are already
+  /// entered: the caller must end the path (and count it, RenderStats::mediumOverflows) rather
+  /// than go on in the wrong medium.
+  [[nodiscard]] bool push(int object) {
     PROLIT_DEBUG_CHECK(count >= 0 && count <= kMax, "medium stack holds {}", count);
-    if (count < kMax) objects[count++] = object;
+    if (count >= kMax) return false;
+    objects[count++] = object;
+    return true;
   }
   void remove(int object) {
     for (int i = count - 1; i >= 0; --i)
@@ -125,8 +129,9 @@ inline Interface dielectricInterface(const CompiledScene& scene, const MediumSta
 }
 
 // Moves the ray through a dielectric interface: updates direction, origin, medium stack and the
-// radiance scaling (n1/n2)^2 of transmission (solid-angle compression).
-inline void transmit(const CompiledScene& scene, const SurfaceHit& hit, const Interface& f, Vec3f& o, Vec3f& d, MediumStack& media,
+// radiance scaling (n1/n2)^2 of transmission (solid-angle compression). Returns false when the
+// medium stack is full (see MediumStack::push): the path must end.
+[[nodiscard]] inline bool transmit(const CompiledScene& scene, const SurfaceHit& hit, const Interface& f, Vec3f& o, Vec3f& d, MediumStack& media,
               Rgb& beta) {
   if (!f.passThrough && !scene.materialOf(hit.object).thinWalled) {
     d = refract(d, f.n, f.eta, f.cosT);
@@ -134,12 +139,14 @@ inline void transmit(const CompiledScene& scene, const SurfaceHit& hit, const In
     beta /= (f.eta * f.eta);
   }
   if (!scene.materialOf(hit.object).thinWalled) {
-    if (f.entering)
-      media.push(hit.object);
-    else
+    if (f.entering) {
+      if (!media.push(hit.object)) return false;
+    } else {
       media.remove(hit.object);
+    }
   }
   o = offsetRayOrigin(hit.p, hit.ng, d);
+  return true;
 }
 
 inline void reflectAt(const CompiledScene& scene, const SurfaceHit& hit, const Interface& f, Vec3f& o, Vec3f& d) {
