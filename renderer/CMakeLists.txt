@@ -3,6 +3,7 @@ add_library(prolit_renderer
   src/compiled_scene.cpp
   src/environment.cpp
   src/integrators.cpp
+  src/irradiance_cache.cpp
   src/render.cpp
   src/labels.cpp
   src/frame_writer.cpp)

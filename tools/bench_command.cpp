@@ -136,6 +136,7 @@ struct BenchCommand {
     if (generateFrames > 0) return runGenerate();
     if (!scenario.empty()) return runScenario();
     if (scene.empty()) scene = demoScenePath();
+    refuseCacheOptionsWithoutCache(*app, render);
     SceneDesc desc = loadScene(scene);
     const LightFieldRig rig = makeRig(desc, render);
     RenderSettings settings = makeSettings(render);

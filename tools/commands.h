@@ -22,6 +22,8 @@ struct RenderOptions {
   int splitDepth = 2;
   int maxDiffuseBounces = 1 << 20;
   bool transparentShadows = false;
+  std::string indirect = "none";
+  int cacheSpacing = 4, cacheSamples = 128;
   int threads = 0;
   uint64_t seed = 0;
   int boundaryWidth = 2;
@@ -42,6 +44,8 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
 /// Throws prolit::Error ("command line: NAME WHY") for the first of `options` given on `app`:
 /// an option that cannot apply is refused, never ignored.
 void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, const std::string& why);
+/// Scene renders: --cache-spacing/--cache-samples without --indirect cache are refused.
+void refuseCacheOptionsWithoutCache(const CLI::App& app, const RenderOptions& o);
 /// addRenderOptions' rig options (--width ... --target) and render-setting options (--integrator ...).
 const std::vector<std::string>& rigOptionNames();
 const std::vector<std::string>& renderSettingOptionNames();

@@ -27,6 +27,17 @@ void addRenderOptions(CLI::App& app, RenderOptions& o) {
   app.add_option("--split-depth", o.splitDepth, "specular integrator: deterministic reflection/refraction splits per sample (0-8)")
       ->check(CLI::Range(0, 8))
       ->capture_default_str();
+  app.add_option("--indirect", o.indirect,
+                 "specular integrator: none (direct light only) or cache (per-light-field irradiance cache: sky, area lights and "
+                 "interreflections, computed once and shared by all views)")
+      ->check(CLI::IsMember({"none", "cache"}))
+      ->capture_default_str();
+  app.add_option("--cache-spacing", o.cacheSpacing, "--indirect cache: centre-view pixels between irradiance records")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--cache-samples", o.cacheSamples, "--indirect cache: path-traced samples per irradiance record")
+      ->check(CLI::Range(1, 65536))
+      ->capture_default_str();
   app.add_flag("--transparent-shadows", o.transparentShadows,
                "specular/path: shadow rays pass straight through glass, attenuated by Fresnel transmittance and absorption");
   app.add_option("--threads", o.threads, "worker threads (0 = all cores); output is identical for any count")->check(CLI::Range(0, 1024))->capture_default_str();
@@ -97,12 +108,23 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
   if (app.count("--split-depth")) r.splitDepth = o.splitDepth;
   if (app.count("--boundary-width")) r.boundaryWidth = o.boundaryWidth;
   if (app.count("--transparent-shadows")) r.transparentShadows = o.transparentShadows;
+  if (app.count("--indirect")) {
+    r.indirect = o.indirect == "cache" ? IndirectLight::Cache : IndirectLight::None;
+  } else if (r.integrator == IntegratorType::Path) {
+    r.indirect = IndirectLight::None;  // over a scenario's cache: the path tracer computes indirect light itself
+  }
+  if (app.count("--cache-spacing")) r.cacheSpacing = o.cacheSpacing;
+  if (app.count("--cache-samples")) r.cacheSamples = o.cacheSamples;
   return r;
 }
 
 void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, const std::string& why) {
   for (const std::string& name : options)
     if (app.count(name)) fail("command line", "{} {}", name, why);
+}
+
+void refuseCacheOptionsWithoutCache(const CLI::App& app, const RenderOptions& o) {
+  if (o.indirect != "cache") refuseGiven(app, {"--cache-spacing", "--cache-samples"}, "needs --indirect cache");
 }
 
 const std::vector<std::string>& rigOptionNames() {
@@ -113,7 +135,8 @@ const std::vector<std::string>& rigOptionNames() {
 
 const std::vector<std::string>& renderSettingOptionNames() {
   static const std::vector<std::string> names{"--integrator",  "--spp",           "--max-depth",          "--max-diffuse-bounces",
-                                              "--split-depth", "--boundary-width", "--transparent-shadows"};
+                                              "--split-depth", "--boundary-width", "--transparent-shadows",
+                                              "--indirect",    "--cache-spacing", "--cache-samples"};
   return names;
 }
 
@@ -125,6 +148,9 @@ RenderSettings makeSettings(const RenderOptions& o) {
   s.splitDepth = o.splitDepth;
   s.maxDiffuseBounces = o.maxDiffuseBounces;
   s.transparentShadows = o.transparentShadows;
+  s.indirect = o.indirect == "cache" ? IndirectLight::Cache : IndirectLight::None;
+  s.cacheSpacing = o.cacheSpacing;
+  s.cacheSamples = o.cacheSamples;
   s.threads = o.threads;
   s.seed = o.seed;
   s.boundaryWidth = o.boundaryWidth;
@@ -139,7 +165,7 @@ struct RenderCommand {
   std::string scene;
   std::string out;
   RenderOptions render;
-  bool exr = false, allLabels = false, noLabels = false, overwrite = false;
+  bool exr = false, allLabels = false, noLabels = false, overwrite = false, centreViewOnly = false;
   std::vector<int> debugPixel;
   std::string scenario;
   int64_t frame = 0;
@@ -160,6 +186,7 @@ struct RenderCommand {
     FrameRenderOptions ro;
     ro.threads = render.threads;
     ro.settings = renderOverridesGiven(*app, render);
+    ro.centreViewOnly = centreViewOnly;
     ro.labels = !noLabels;
     ro.labelsAllViews = allLabels;
     const RenderedFrame rendered = renderFrame(sampler, render.seed, frame, ro);
@@ -178,7 +205,7 @@ struct RenderCommand {
 
   // Centre views of frames frame .. frame + contactSheet - 1 with labels drawn over them.
   void runContactSheet() {
-    refuseGiven(*app, {"--exr", "--labels-all-views", "--no-labels"}, "does not apply to a contact sheet (one PNG of centre views)");
+    refuseGiven(*app, {"--exr", "--labels-all-views", "--no-labels", "--centre-view-only"}, "does not apply to a contact sheet (one PNG of centre views)");
     Scenario sc = loadScenario(scenario);
     const FrameSampler sampler(sc);
     if (std::filesystem::exists(out) && !overwrite) fail(out, "exists (use --overwrite)");
@@ -200,7 +227,8 @@ struct RenderCommand {
   void run() {
     if (!scenario.empty()) return runScenario();
     if (scene.empty()) fail("command line", "give a scene file or --scenario FILE");
-    refuseGiven(*app, {"--frame", "--contact-sheet", "--sheet-columns"}, "needs --scenario");
+    refuseGiven(*app, {"--frame", "--contact-sheet", "--sheet-columns", "--centre-view-only"}, "needs --scenario");
+    refuseCacheOptionsWithoutCache(*app, render);
     SceneDesc desc = loadScene(scene);
     const LightFieldRig rig = makeRig(desc, render);
     RenderSettings settings = makeSettings(render);
@@ -252,6 +280,8 @@ void registerRender(CLI::App& app) {
   sub->add_option("--out", cmd->out, "output folder (created atomically; must not exist unless --overwrite)");
   addRenderOptions(*sub, cmd->render);
   sub->add_flag("--exr", cmd->exr, "also write linear float EXR views");
+  sub->add_flag("--centre-view-only", cmd->centreViewOnly,
+                "with --scenario: render the sample's centre view alone (a 1x1 rig with the same camera), e.g. for a high-spp reference");
   sub->add_flag("--labels-all-views", cmd->allLabels, "write labels for every view (default: centre view only)");
   sub->add_flag("--no-labels", cmd->noLabels, "skip the label pass");
   sub->add_flag("--overwrite", cmd->overwrite, "replace an existing output folder");

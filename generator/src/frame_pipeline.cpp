@@ -1,4 +1,5 @@
 #include <prolit/generator/frame_pipeline.h>
+#include <prolit/core/error.h>
 #include <prolit/renderer/compiled_scene.h>
 
 #include <chrono>
@@ -14,6 +15,9 @@ std::vector<std::string> RenderSettingsOverride::keys() const {
   if (splitDepth) k.push_back("split_depth");
   if (boundaryWidth) k.push_back("boundary_width");
   if (transparentShadows) k.push_back("transparent_shadows");
+  if (indirect) k.push_back("indirect");
+  if (cacheSpacing) k.push_back("cache_spacing");
+  if (cacheSamples) k.push_back("cache_samples");
   return k;
 }
 
@@ -25,6 +29,9 @@ void RenderSettingsOverride::applyTo(RenderSettings& s) const {
   if (splitDepth) s.splitDepth = *splitDepth;
   if (boundaryWidth) s.boundaryWidth = *boundaryWidth;
   if (transparentShadows) s.transparentShadows = *transparentShadows;
+  if (indirect) s.indirect = *indirect;
+  if (cacheSpacing) s.cacheSpacing = *cacheSpacing;
+  if (cacheSamples) s.cacheSamples = *cacheSamples;
 }
 
 RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t frame, const FrameRenderOptions& options) {
@@ -36,6 +43,8 @@ RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t fr
   if (const std::vector<std::string> keys = options.settings.keys(); !keys.empty()) {
     options.settings.applyTo(r.sample.settings);
     validateRenderSettings(r.sample.settings, "command line");
+    if ((options.settings.cacheSpacing || options.settings.cacheSamples) && r.sample.settings.indirect != IndirectLight::Cache)
+      fail("command line", "--cache-spacing/--cache-samples need the irradiance cache (--indirect cache, or a scenario with it)");
     r.sample.record["render_overrides"] = keys;
   }
   if (options.centreViewOnly) {

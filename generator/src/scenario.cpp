@@ -98,7 +98,8 @@ class ScenarioReader {
   }
 
   void readRender(const json& j, const Ctx& c) {
-    checkKeys(j, c, {"integrator", "spp", "max_depth", "split_depth", "boundary_width", "transparent_shadows"});
+    checkKeys(j, c, {"integrator", "spp", "max_depth", "split_depth", "boundary_width", "transparent_shadows", "indirect", "cache_spacing",
+                     "cache_samples"});
     RenderSettings& r = s_.render;
     if (j.contains("integrator")) {
       const std::string i = string(j["integrator"], c.at("integrator"));
@@ -114,6 +115,13 @@ class ScenarioReader {
     count("max_depth", r.maxDepth, 1, 1024);
     count("split_depth", r.splitDepth, 0, 8);
     count("boundary_width", r.boundaryWidth, 0, 64);
+    count("cache_spacing", r.cacheSpacing, 1, 64);
+    count("cache_samples", r.cacheSamples, 1, 65536);
+    if (j.contains("indirect")) {
+      const std::string i = string(j["indirect"], c.at("indirect"));
+      if (i != "none" && i != "cache") fail(c.at("indirect").where(), "must be none or cache");
+      r.indirect = i == "cache" ? IndirectLight::Cache : IndirectLight::None;
+    }
     if (j.contains("transparent_shadows")) r.transparentShadows = boolean(j["transparent_shadows"], c.at("transparent_shadows"));
     validateRenderSettings(r, c.where());
   }

@@ -78,10 +78,13 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
                  {"max_diffuse_bounces", settings.maxDiffuseBounces},
                  {"split_depth", settings.splitDepth},
                  {"transparent_shadows", settings.transparentShadows},
+                 {"indirect", settings.indirect == IndirectLight::Cache ? "cache" : "none"},
+                 {"cache_spacing_px", settings.cacheSpacing},
+                 {"cache_samples", settings.cacheSamples},
                  {"boundary_width_px", settings.boundaryWidth},
                  {"stats", {{"camera_samples", image.stats.cameraSamples}, {"rays", image.stats.rays},
                             {"truncated_paths", image.stats.truncatedPaths}, {"invalid_samples", image.stats.invalidSamples},
-                            {"medium_overflow_paths", image.stats.mediumOverflows}}}};
+                            {"medium_overflow_paths", image.stats.mediumOverflows}, {"cache_records", image.stats.cacheRecords}}}};
   json views = json::array();
   for (int v = 0; v < rig.viewCount(); ++v)
     views.push_back({{"index", v}, {"name", rig.viewName(v)}, {"row", rig.rowOf(v)}, {"col", rig.colOf(v)},

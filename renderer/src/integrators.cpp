@@ -1,5 +1,7 @@
 #include "integrators.h"
 
+#include "irradiance_cache.h"
+
 #include <prolit/renderer/detail/bsdf.h>
 #include <prolit/renderer/detail/light_sampling.h>
 #include <prolit/renderer/detail/medium_stack.h>
@@ -148,8 +150,8 @@ struct SpecularTask {
   int depth;
 };
 
-Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, const Vec3f& o0, const Vec3f& d0,
-                  const SurfaceHit* firstHit, SobolSampler& rng, PathCounters& counters) {
+Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, const IrradianceCache* cache, const Vec3f& o0,
+                  const Vec3f& d0, const SurfaceHit* firstHit, SobolSampler& rng, PathCounters& counters) {
   // Depth-first over the split tree with a fixed-size stack: at most splitDepth pending branches.
   constexpr int kMaxSplits = 8;
   SpecularTask stack[kMaxSplits + 1];
@@ -245,7 +247,28 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
         o = offsetRayOrigin(hit.p, hit.ng, d);
         continue;
       }
-      L += beta * directLighting(scene, settings, media, hit, bsdf, wo, rng, /*mis=*/false, counters);
+      if (m.type == MaterialType::Conductor) {
+        // Glossy metal: delta lights by next-event estimation, everything else (sky, rect lights,
+        // the scene it reflects) by one GGX-sampled continuation, so it is counted once.
+        L += beta * directLighting(scene, settings, media, hit, bsdf, wo, rng, /*mis=*/false, counters, /*deltaLightsOnly=*/true);
+        const Vec2f u = rng.next2D();
+        const Vec3f wi = reflect(d, ShadingFrame(bsdf.n).toWorld(ggxSampleH(u.x(), u.y(), m.alpha))).normalized();
+        float pdf;
+        const Rgb f = bsdf.evalCos(wo, wi, pdf);
+        if (!(pdf > 0.0f) || (f <= 0.0f).all()) break;
+        beta *= f / pdf;
+        d = wi;
+        o = offsetRayOrigin(hit.p, hit.ng, d);
+        continue;
+      }
+      Rgb E;
+      if (cache && m.type == MaterialType::Diffuse && cache->lookup(hit.p, bsdf.n, E)) {
+        // The cache holds everything but delta lights, which keep their sharp shadows per point.
+        L += beta * (bsdf.color * kInvPi * E + directLighting(scene, settings, media, hit, bsdf, wo, rng, /*mis=*/false, counters,
+                                                               /*deltaLightsOnly=*/true));
+      } else {
+        L += beta * directLighting(scene, settings, media, hit, bsdf, wo, rng, /*mis=*/false, counters);
+      }
       break;
     }
   }
@@ -254,13 +277,13 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
 
 }  // namespace
 
-Rgb traceRadiance(const CompiledScene& scene, const RenderSettings& settings, const Vec3f& o, const Vec3f& d,
+Rgb traceRadiance(const CompiledScene& scene, const RenderSettings& settings, const IrradianceCache* cache, const Vec3f& o, const Vec3f& d,
                   const SurfaceHit* firstHit, SobolSampler& rng, PathCounters& counters) {
   switch (settings.integrator) {
     case IntegratorType::Path:
       return tracePath(scene, settings, o, d, firstHit, rng, counters);
     case IntegratorType::Specular:
-      return traceSpecular(scene, settings, o, d, firstHit, rng, counters);
+      return traceSpecular(scene, settings, cache, o, d, firstHit, rng, counters);
   }
   return Rgb::Zero();
 }

@@ -7,11 +7,12 @@
 
 namespace prolit::detail {
 
-
+class IrradianceCache;
 
 /// Radiance along a camera ray o + t d. `firstHit` is the already traced primary hit (object -1
-/// for a miss) or null to trace it here.
-Rgb traceRadiance(const CompiledScene& scene, const RenderSettings& settings, const Vec3f& o, const Vec3f& d,
+/// for a miss) or null to trace it here. `cache` (specular integrator with indirect = Cache; null
+/// otherwise) gives the irradiance at diffuse surfaces, with delta lights added per point.
+Rgb traceRadiance(const CompiledScene& scene, const RenderSettings& settings, const IrradianceCache* cache, const Vec3f& o, const Vec3f& d,
                   const SurfaceHit* firstHit, SobolSampler& rng, PathCounters& counters);
 
 }  // namespace prolit::detail

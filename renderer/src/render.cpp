@@ -1,4 +1,5 @@
 #include "integrators.h"
+#include "irradiance_cache.h"
 
 #include <prolit/core/error.h>
 #include <prolit/renderer/labels.h>
@@ -117,6 +118,11 @@ void validateRenderSettings(const RenderSettings& settings, const std::string& w
          "transparent shadows do not combine with the path integrator: its refracted paths already carry the light that "
          "passes through glass, and straight-through shadow rays would count it twice (use the specular integrator, or drop "
          "transparent shadows)");
+  if (settings.indirect == IndirectLight::Cache && settings.integrator == IntegratorType::Path)
+    fail(where, "the irradiance cache is for the specular integrator; the path integrator computes indirect light itself");
+  if (settings.cacheSpacing < 1 || settings.cacheSpacing > 64) fail(where, "cache spacing must be in 1..64 px (got {})", settings.cacheSpacing);
+  if (settings.cacheSamples < 1 || settings.cacheSamples > 65536)
+    fail(where, "cache samples must be in 1..65536 (got {})", settings.cacheSamples);
   if (settings.spp < 1) fail(where, "spp must be at least 1 (got {})", settings.spp);
   if (settings.maxDepth < 1) fail(where, "max_depth must be at least 1 (got {})", settings.maxDepth);
   if (settings.splitDepth < 0 || settings.splitDepth > 8) fail(where, "split_depth must be in 0..8 (got {})", settings.splitDepth);
@@ -139,6 +145,16 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
   for (int v = 0; v < views; ++v) cams.emplace_back(rig, v);
 
   std::atomic<uint64_t> rays{0}, truncated{0}, invalid{0}, mediumOverflows{0};
+  detail::IrradianceCache cache;
+  if (settings.indirect == IndirectLight::Cache) {
+    const auto tc = std::chrono::steady_clock::now();
+    uint64_t cacheRays = 0;
+    cache = detail::IrradianceCache::build(scene, rig, settings, cacheRays);
+    rays += cacheRays;
+    out.stats.cacheRecords = cache.records().size();
+    out.stats.cacheSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
+  }
+  const detail::IrradianceCache* cachePtr = settings.indirect == IndirectLight::Cache ? &cache : nullptr;
   tbb::enumerable_thread_specific<Scratch> scratch;
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
   // Work item: one 8x8 tile of one view; primaries of a tile are traced as one coherent stream.
@@ -176,7 +192,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
             for (int x = x0; x < x1; ++x) {
               Rgb sum = Rgb::Zero();
               for (int i = 0; i < spp; ++i, ++k) {
-                const Rgb L = detail::traceRadiance(scene, settings, cam.origin, s.dirs[k], &s.hits[k], s.samplers[k], counters);
+                const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &s.hits[k], s.samplers[k], counters);
                 if (allFinite(L) && (L >= 0.0f).all())
                   sum += L;
                 else
@@ -218,13 +234,20 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
 
 Rgb renderSample(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings, int view, int x, int y,
                  int sample) {
+  validateRenderSettings(settings, "render settings");
   ScopedFlushDenormals ftz;
+  detail::IrradianceCache cache;
+  if (settings.indirect == IndirectLight::Cache) {
+    uint64_t cacheRays = 0;
+    cache = detail::IrradianceCache::build(scene, rig, settings, cacheRays);
+  }
   const ViewCamera cam(rig, view);
   SobolSampler rng(settings.seed, view, x, y, uint32_t(sample));
   const Vec2f sub = rng.next2D();
   detail::PathCounters counters;
   const Vec3f d = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
-  return detail::traceRadiance(scene, settings, cam.origin, d, nullptr, rng, counters);
+  return detail::traceRadiance(scene, settings, settings.indirect == IndirectLight::Cache ? &cache : nullptr, cam.origin, d, nullptr, rng,
+                               counters);
 }
 
 }  // namespace prolit

@@ -199,6 +199,7 @@ double measureShift(const std::vector<float>& a, const std::vector<float>& b, in
 
 struct DisparityCase {
   double depth, focus;
+  IndirectLight indirect = IndirectLight::None;
 };
 
 class PlaneDisparity : public ::testing::TestWithParam<DisparityCase> {};
@@ -218,6 +219,7 @@ TEST_P(PlaneDisparity, AdjacentViewsShiftByFocalTimesBaselineOverDepth) {
   st.spp = 16;
   st.labels = true;
   st.labelsAllViews = true;
+  st.indirect = c.indirect;  // the shared irradiance cache must not smear the parallax
   const LightFieldImage img = renderLightField(scene, rig, st);
   // View 1 is one baseline to the right: a point at depth Z appears d px further left.
   const double expected = rig.spec().fx * rig.spec().baseline * (1 / c.depth - (c.focus > 0 ? 1 / c.focus : 0.0));
@@ -229,7 +231,8 @@ TEST_P(PlaneDisparity, AdjacentViewsShiftByFocalTimesBaselineOverDepth) {
 
 INSTANTIATE_TEST_SUITE_P(Depths, PlaneDisparity,
                          ::testing::Values(DisparityCase{0.25, 0.0}, DisparityCase{0.5, 0.0}, DisparityCase{0.3, 0.5},
-                                           DisparityCase{0.6, 0.4}));
+                                           DisparityCase{0.6, 0.4}, DisparityCase{0.25, 0.0, IndirectLight::Cache},
+                                           DisparityCase{0.6, 0.4, IndirectLight::Cache}));
 
 TEST(Segmentation, BoundaryIsTheBandOfWidthWInsideTheSilhouette) {
   // A 20x20 square of glass: the boundary band of width w holds 20^2 - (20 - 2w)^2 pixels.
@@ -274,9 +277,14 @@ TEST(Determinism, OneAndTwoThreadsGiveIdenticalBytes) {
   spec.width = spec.height = 40;
   spec.resolve("test");
   const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0, 0.25, 0.4), Vec3d(0, 0.08, 0), Vec3d(0, 1, 0)));
-  for (IntegratorType integrator : {IntegratorType::Specular, IntegratorType::Path}) {
+  for (const auto& [integrator, indirect] : {std::pair{IntegratorType::Specular, IndirectLight::None},
+                                             std::pair{IntegratorType::Specular, IndirectLight::Cache},
+                                             std::pair{IntegratorType::Path, IndirectLight::None}}) {
     RenderSettings st;
     st.integrator = integrator;
+    st.indirect = indirect;
+    st.cacheSpacing = 3;
+    st.cacheSamples = 16;
     st.spp = 3;  // not a square: exercises the R2 stratification too
     st.threads = 1;
     const LightFieldImage a = renderLightField(scene, rig, st);

@@ -93,6 +93,14 @@ expect_error "--frame without --scenario" "--frame needs --scenario" render "$sr
 expect_error "--exr with a contact sheet" "--exr does not apply to a contact sheet" render --scenario "$scn" --contact-sheet 2 --exr
 expect_error "transparent shadows with the path integrator" "count it twice" render "$src/scenes/demo/wine_cup.json" --integrator path --transparent-shadows
 expect_error "transparent shadows with the path integrator (scenario override)" "count it twice" render --scenario "$scn" --integrator path --transparent-shadows
+expect_error "cache options without the cache" "--cache-spacing needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --cache-spacing 8
+expect_error "the irradiance cache with the path integrator" "irradiance cache is for the specular integrator" render "$src/scenes/demo/wine_cup.json" --integrator path --indirect cache
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --indirect cache --cache-samples 16 --centre-view-only --out "$tmp/s4" >/dev/null
+check "--indirect cache renders the centre view alone and records the cache" python3 -c "
+import json, sys
+j = json.load(open('$tmp/s4/frame.json'))
+r = j['render']
+sys.exit(not (j['rig']['rows'] == 1 and r['indirect'] == 'cache' and r['cache_samples'] == 16 and r['stats']['cache_records'] > 0))"
 if "$prolit" bench --generate 1 --spp 4 >"$tmp/log" 2>&1; then rc=0; else rc=$?; fi
 check "bench --generate refuses --spp (it times generate as it runs)" bash -c "test $rc -ne 0 && grep -q -- '--spp does not apply to --generate' '$tmp/log'"
 printf '{"prolit_scenario": 1, "objects": {"classes": ["wine_cup"]}, "environments": ["room"], "camera": {"distance_m": [0.6, 0.3]}}' > "$tmp/bad_scenario.json"

@@ -24,6 +24,8 @@ struct RenderSettingsOverride {
   std::optional<IntegratorType> integrator;
   std::optional<int> spp, maxDepth, maxDiffuseBounces, splitDepth, boundaryWidth;
   std::optional<bool> transparentShadows;
+  std::optional<IndirectLight> indirect;
+  std::optional<int> cacheSpacing, cacheSamples;
 
   /// Scenario keys (render block names) of the set fields, in a fixed order.
   std::vector<std::string> keys() const;

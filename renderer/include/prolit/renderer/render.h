@@ -29,8 +29,22 @@ enum class IntegratorType {
   Specular,
 };
 
+/// What the specular integrator does about light that is not direct from a light or the sky.
+enum class IndirectLight {
+  /// Direct lighting only at opaque surfaces, sampled per camera sample (the integrator as above).
+  None,
+  /// A per-light-field irradiance cache (renderer/src/irradiance_cache.h): records on every
+  /// `cacheSpacing`-th pixel of the centre view, each the path-traced irradiance of `cacheSamples`
+  /// samples (sky, rect lights and all interreflections), interpolated by every view; delta lights
+  /// stay per camera sample. Specular integrator only.
+  Cache,
+};
+
 struct RenderSettings {
   IntegratorType integrator = IntegratorType::Specular;
+  IndirectLight indirect = IndirectLight::None;
+  int cacheSpacing = 4;    ///< px of the centre view between irradiance records (indirect = Cache)
+  int cacheSamples = 128;  ///< path-traced samples per irradiance record
   int spp = 2;
   int maxDepth = 16;     ///< maximum scattering events per path (>= 16 recommended for glass)
   int maxDiffuseBounces = 1 << 20;  ///< path: continuations after diffuse/glossy hits (Cycles' diffuse bounces)
@@ -60,6 +74,8 @@ struct RenderStats {
   uint64_t truncatedPaths = 0;   ///< paths that hit maxDepth while still carrying energy
   uint64_t invalidSamples = 0;   ///< NaN/Inf samples dropped (never reach the image)
   uint64_t mediumOverflows = 0;  ///< paths ended inside more than MediumStack::kMax (16) nested media
+  uint64_t cacheRecords = 0;     ///< irradiance records of the light field (indirect = Cache)
+  double cacheSeconds = 0.0;     ///< time spent placing and computing them (part of `seconds`)
   double seconds = 0.0;
 };
 
@@ -72,7 +88,9 @@ struct LightFieldImage {
 
 /// Throws prolit::Error naming `where` (a file, "command line") for settings that cannot be
 /// rendered as asked: transparent shadows with the path integrator (light through glass would be
-/// counted twice), spp or max depth below 1, split depth outside 0..8.
+/// counted twice), the irradiance cache with the path integrator (which is complete without it),
+/// spp or max depth below 1, split depth outside 0..8, cache spacing outside 1..64 or cache samples
+/// outside 1..65536.
 void validateRenderSettings(const RenderSettings& settings, const std::string& where);
 
 /// Renders the light field (validateRenderSettings first). `scene` must be committed. Thread-safe with respect to other renders

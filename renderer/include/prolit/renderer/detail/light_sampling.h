@@ -72,10 +72,13 @@ inline float shadowVisibility(const CompiledScene& scene, const RenderSettings& 
 // Next-event estimation at an opaque surface: one sample per light and one for the
 // environment. `mis` weights rect and environment samples against BSDF sampling (path
 // integrator); without it the estimate is light sampling only (specular integrator).
+// `deltaLightsOnly` leaves out rect lights and the environment (the irradiance cache holds them).
 inline Rgb directLighting(const CompiledScene& scene, const RenderSettings& settings, const MediumStack& media, const SurfaceHit& hit,
-                          const OpaqueBsdf& bsdf, const Vec3f& wo, SobolSampler& rng, bool mis, PathCounters& counters) {
+                          const OpaqueBsdf& bsdf, const Vec3f& wo, SobolSampler& rng, bool mis, PathCounters& counters,
+                          bool deltaLightsOnly = false) {
   Rgb L = Rgb::Zero();
   for (const RenderLight& light : scene.lights()) {
+    if (deltaLightsOnly && light.type == LightType::Rect) continue;
     Vec3f wi = Vec3f::UnitY();
     float dist = kInf;
     Rgb Li = Rgb::Zero();
@@ -129,7 +132,7 @@ inline Rgb directLighting(const CompiledScene& scene, const RenderSettings& sett
   const EnvironmentLight& env = scene.environment();
   // A uniform sky is best left to BSDF sampling in the path integrator (cosine sampling is exact
   // for an unoccluded diffuse surface); MIS against a uniform light sample only adds variance.
-  if (!env.isBlack() && !(mis && env.isUniform())) {
+  if (!deltaLightsOnly && !env.isBlack() && !(mis && env.isUniform())) {
     Vec3f wi;
     float envPdf;
     Rgb Le;
