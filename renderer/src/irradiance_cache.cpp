@@ -229,7 +229,8 @@ IrradianceCache IrradianceCache::build(const CompiledScene& scene, const LightFi
 }
 
 bool IrradianceCache::lookup(const Vec3f& p, const Vec3f& n, Rgb& E) const {
-  if (!index_) return false;
+  // Far beyond any record (and beyond what a cell index can hold as an integer): nothing applies.
+  if (!index_ || !(p.cwiseAbs().maxCoeff() < 1e6f)) return false;
   // First the records whose sphere holds p; where none does (surfaces the centre view sees only
   // sparsely, e.g. in a curved glass's reflection), records up to kReach radii away.
   for (const float reach : {1.0f, kReach}) {

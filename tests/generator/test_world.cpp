@@ -67,6 +67,11 @@ TEST(Scenario, InvalidScenariosNameTheKeyAndTheFile) {
   EXPECT_NE(errorOf(minimal(R"(, "lights": {"count": [3, 1]})")).find("/lights/count"), std::string::npos);
   EXPECT_NE(errorOf(minimal(R"(, "motion": {"modes": {"flying": 0}})")).find("/motion/modes"), std::string::npos);
   EXPECT_NE(errorOf(R"({"prolit_scenario": 1, "objects": {"classes": ["wine_cup"]}})").find("missing 'environments'"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"indirect": "photon"})")).find("/render/indirect: must be none or cache"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"cache_samples": 0})")).find("/render/cache_samples"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"integrator": "path", "transparent_shadows": true})")).find("count it twice"),
+            std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"integrator": "path", "indirect": "cache"})")).find("irradiance cache"), std::string::npos);
   const std::string syntax = errorOf("{\n  \"prolit_scenario\": 1,\n  oops\n}");
   EXPECT_NE(syntax.find("line 3"), std::string::npos) << syntax;
   EXPECT_NE(errorOf(minimal("")).find(""), std::string::npos);

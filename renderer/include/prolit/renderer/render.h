@@ -21,8 +21,9 @@ enum class IntegratorType {
   /// caustics from point/spot/directional lights, which no unidirectional tracer can sample.
   Path,
   /// Dataset integrator: splits reflection and refraction deterministically at dielectric hits
-  /// (up to `splitDepth` splits per path, stochastic after), direct lighting only at opaque
-  /// surfaces (no indirect diffuse, no caustics). Shadow rays are blocked by glass unless
+  /// (up to `splitDepth` splits per path, stochastic after), direct lighting only at diffuse
+  /// surfaces unless `indirect` is Cache (then the light field's irradiance cache, see
+  /// IndirectLight), one GGX-sampled continuation at glossy metal. Shadow rays are blocked by glass unless
   /// `transparentShadows`, which lets them pass straight through attenuated by Fresnel
   /// transmittance and absorption (no refraction of the shadow ray): a cheap stand-in for the
   /// caustic light this integrator leaves out. Not allowed with Path (validateRenderSettings).
