@@ -206,9 +206,15 @@ struct RenderCommand {
   // Centre views of frames frame .. frame + contactSheet - 1 with labels drawn over them.
   void runContactSheet() {
     refuseGiven(*app, {"--exr", "--labels-all-views", "--no-labels", "--centre-view-only"}, "does not apply to a contact sheet (one PNG of centre views)");
+    // The target is checked before anything is rendered: one PNG file, in a folder that exists.
+    const std::filesystem::path target(out);
+    if (std::filesystem::is_directory(target)) fail(out, "is a folder; a contact sheet's --out is a .png file");
+    if (target.extension() != ".png") fail(out, "a contact sheet is written as PNG: give --out a name ending in .png");
+    if (const auto parent = target.parent_path(); !parent.empty() && !std::filesystem::is_directory(parent))
+      fail(out, "its folder {} does not exist", parent.string());
+    if (std::filesystem::exists(std::filesystem::symlink_status(target)) && !overwrite) fail(out, "exists (use --overwrite)");
     Scenario sc = loadScenario(scenario);
     const FrameSampler sampler(sc);
-    if (std::filesystem::exists(out) && !overwrite) fail(out, "exists (use --overwrite)");
     std::vector<SheetTile> tiles;
     for (int i = 0; i < contactSheet; ++i) {
       FrameRenderOptions ro;

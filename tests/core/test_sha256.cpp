@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -33,7 +34,7 @@ TEST(Sha256, IncrementalUpdatesEqualOneShot) {
 }
 
 TEST(Sha256, FileDigestEqualsSha256sum) {
-  const auto path = std::filesystem::temp_directory_path() / "prolit_sha_test.bin";
+  const auto path = std::filesystem::temp_directory_path() / ("prolit_sha_test_" + std::to_string(::getpid()) + ".bin");
   {
     std::ofstream out(path, std::ios::binary);
     for (int i = 0; i < 200000; ++i) out.put(char(i * 31 % 251));

@@ -22,6 +22,8 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <string>
+#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -530,7 +532,7 @@ namespace {
 TEST(FrameSampler, UserMeshClassesAndUserEnvironmentsWork) {
   // A 6 x 10 x 6 cm box as a user object class (PLY) and a 2 x 0.5 x 2 m block as a user glTF
   // environment whose top (y = 0.25) is the support.
-  const auto dir = std::filesystem::temp_directory_path() / "prolit_user_world";
+  const auto dir = std::filesystem::temp_directory_path() / ("prolit_user_world_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   MeshData box = makeBox(Vec3f(0.06f, 0.10f, 0.06f));
   for (Vec3f& p : box.positions) p.y() += 0.05f;  // base at y = 0

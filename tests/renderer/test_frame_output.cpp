@@ -13,6 +13,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -58,7 +60,7 @@ TEST(FrameOutput, PosesAndIntrinsicsProjectTheMeshOntoItsInstanceMask) {
   RenderSettings st;
   st.spp = 1;
   const LightFieldImage img = renderLightField(scene, rig, st);
-  const fs::path dir = fs::temp_directory_path() / "prolit_frame_output_test";
+  const fs::path dir = fs::temp_directory_path() / ("prolit_frame_output_test_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   writeFrame(dir.string(), s, rig, img, st, FrameWriteOptions{});
 

@@ -13,6 +13,8 @@
 #include <cmath>
 #include <filesystem>
 #include <numeric>
+#include <string>
+#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -120,7 +122,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(GlasswareExport, PlyAndGlbReadBackByAssimpAndTinygltfAreTheSameClosedMesh) {
-  const fs::path dir = fs::temp_directory_path() / "prolit_glassware_export";
+  const fs::path dir = fs::temp_directory_path() / ("prolit_glassware_export_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const MeshData mesh = makeGlassware("glass_jar", 64);
   MaterialDesc glass;

@@ -10,14 +10,29 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <unistd.h>
 
 namespace prolit {
 namespace {
 
 namespace fs = std::filesystem;
 
+// This process's own scratch folder (tests run as parallel processes), removed at exit.
+const fs::path& tempDir() {
+  struct Dir {
+    fs::path path = fs::temp_directory_path() / ("prolit_scene_json_test_" + std::to_string(::getpid()));
+    ~Dir() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  };
+  static const Dir dir;
+  return dir.path;
+}
+
 std::string writeTemp(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / "prolit_scene_json_test";
+  const fs::path& dir = tempDir();
   fs::create_directories(dir);
   const fs::path p = dir / name;
   std::ofstream(p) << text;

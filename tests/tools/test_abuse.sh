@@ -186,5 +186,22 @@ check "scene intensity 1e308 is refused" scene_refused "s['lights'][0]['intensit
 check "a zero box size is refused" scene_refused "s['objects'][1]['shape']['size'] = [0, 0.03, 0.8]" "size"
 check "instance_id 0 is refused" scene_refused "s['objects'][0]['instance_id'] = 0" "instance_id"
 
+# 9. a contact sheet's --out: one PNG file, checked before anything is rendered; a symlink is
+#    replaced, its target never written
+sheet() { "$prolit" render --scenario "$src/tests/generator/data/tiny.json" --contact-sheet 1 "$@"; }
+echo keep >sheet_existing.png
+check "contact sheet onto an existing file without --overwrite is refused" refused log "exists (use --overwrite)" sheet --out sheet_existing.png
+check "and the file is kept" grep -qx keep sheet_existing.png
+mkdir -p sheet_dir
+check "contact sheet --out a folder is refused" refused log "is a folder" sheet --out sheet_dir --overwrite
+check "contact sheet --out . is refused" refused log "is a folder" sheet --out . --overwrite
+check "contact sheet --out without .png is refused" refused log "ending in .png" sheet --out sheet.txt
+check "contact sheet --out in a missing folder is refused" refused log "does not exist" sheet --out nowhere/sheet.png
+echo secret >sheet_target.txt
+ln -sf "$PWD/sheet_target.txt" sheet_link.png
+check "contact sheet --out a symlink with --overwrite replaces the link" bash -c "sheet() { \"$prolit\" render --scenario \"$src/tests/generator/data/tiny.json\" --contact-sheet 1 \"\$@\"; }; sheet --out sheet_link.png --overwrite >/dev/null 2>&1 && test ! -L sheet_link.png"
+check "and never writes through it" grep -qx secret sheet_target.txt
+check "nothing partial is left" bash -c "! ls -a | grep -q partial"
+
 [ "$fails" -eq 0 ] && echo "all abuse checks passed" || echo "$fails abuse checks failed"
 exit "$fails"
