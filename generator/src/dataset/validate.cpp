@@ -6,25 +6,11 @@
 #include <prolit/io/frame_record.h>
 #include <prolit/io/image_io.h>
 #include <prolit/renderer/frame_writer.h>
-#include <prolit/scenes/glassware.h>
-#include <prolit/scenes/import.h>
-#include <prolit/scenes/json_read.h>
-#include <prolit/version.h>
 
 #include <fmt/format.h>
 
-#include <cerrno>
-#include <chrono>
-#include <cstdio>
-#include <cstring>
-#include <fcntl.h>
-#include <unistd.h>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <mutex>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -34,7 +20,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 using io::readFile;
-using io::writeFileAtomic;
 
 namespace {
 
