@@ -147,12 +147,10 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
   std::atomic<uint64_t> rays{0}, truncated{0}, invalid{0}, mediumOverflows{0};
   detail::IrradianceCache cache;
   if (settings.indirect == IndirectLight::Cache) {
-    const auto tc = std::chrono::steady_clock::now();
     uint64_t cacheRays = 0;
     cache = detail::IrradianceCache::build(scene, rig, settings, cacheRays);
     rays += cacheRays;
     out.stats.cacheRecords = cache.records().size();
-    out.stats.cacheSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
   }
   const detail::IrradianceCache* cachePtr = settings.indirect == IndirectLight::Cache ? &cache : nullptr;
   tbb::enumerable_thread_specific<Scratch> scratch;

@@ -86,16 +86,7 @@ struct LiquidInGlassSlab {
   SceneDesc s;
   int glassObject = -1, liquidObject = -1;
   LiquidInGlassSlab() {
-    MeshData shell = makeBox(Vec3f(2.0f, 2.0f, 0.4f));
-    const MeshData cavity = makeBox(Vec3f(1.6f, 1.6f, 0.2f));
-    const uint32_t base = uint32_t(shell.positions.size());
-    for (size_t i = 0; i < cavity.positions.size(); ++i) {
-      shell.positions.push_back(cavity.positions[i]);
-      shell.normals.push_back(-cavity.normals[i]);  // the cavity's surface faces inwards
-      shell.uvs.push_back(cavity.uvs[i]);
-    }
-    for (size_t t = 0; t < cavity.indices.size(); t += 3)
-      shell.indices.insert(shell.indices.end(), {base + cavity.indices[t], base + cavity.indices[t + 2], base + cavity.indices[t + 1]});
+    const MeshData shell = withCavity(makeBox(Vec3f(2.0f, 2.0f, 0.4f)), makeBox(Vec3f(1.6f, 1.6f, 0.2f)));
     MaterialDesc g = glass(1.5f);
     g.mediumPriority = 2;
     g.attenuationColor = Rgb(0.5f, 0.6f, 0.7f);

@@ -94,16 +94,7 @@ TEST_P(Furnace, GlassSphereInUniformEnvironmentRendersTheEnvironment) {
 // of indices, so a wrong nested-media decision shows up as a non-furnace image.
 TEST_P(Furnace, LiquidInGlassShellConservesRadiance) {
   SceneDesc s;
-  MeshData shell = makeSphere(0.1f, 48);
-  const MeshData inner = makeSphere(0.09f, 48);
-  const uint32_t base = uint32_t(shell.positions.size());
-  for (size_t i = 0; i < inner.positions.size(); ++i) {
-    shell.positions.push_back(inner.positions[i]);
-    shell.normals.push_back(-inner.normals[i]);  // the cavity's surface faces inwards
-    shell.uvs.push_back(inner.uvs[i]);
-  }
-  for (size_t t = 0; t < inner.indices.size(); t += 3)
-    shell.indices.insert(shell.indices.end(), {base + inner.indices[t], base + inner.indices[t + 2], base + inner.indices[t + 1]});
+  const MeshData shell = withCavity(makeSphere(0.1f, 48), makeSphere(0.09f, 48));
   MaterialDesc g = glass(1.5f);
   g.mediumPriority = 2;
   MaterialDesc water = glass(1.33f);

@@ -24,6 +24,20 @@ inline int addObject(SceneDesc& s, MeshData mesh, int material, const Mat4f& wor
   return int(s.objects.size()) - 1;
 }
 
+/// `outer` with `cavity` added facing inwards (reversed winding and normals): a closed shell whose
+/// material lies between the two surfaces, e.g. a glass wall around a liquid.
+inline MeshData withCavity(MeshData outer, const MeshData& cavity) {
+  const uint32_t base = uint32_t(outer.positions.size());
+  for (size_t i = 0; i < cavity.positions.size(); ++i) {
+    outer.positions.push_back(cavity.positions[i]);
+    outer.normals.push_back(-cavity.normals[i]);
+    outer.uvs.push_back(cavity.uvs[i]);
+  }
+  for (size_t t = 0; t < cavity.indices.size(); t += 3)
+    outer.indices.insert(outer.indices.end(), {base + cavity.indices[t], base + cavity.indices[t + 2], base + cavity.indices[t + 1]});
+  return outer;
+}
+
 inline Mat4f translation(float x, float y, float z) {
   Mat4f m = Mat4f::Identity();
   m.topRightCorner<3, 1>() = Vec3f(x, y, z);

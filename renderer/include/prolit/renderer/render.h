@@ -76,7 +76,6 @@ struct RenderStats {
   uint64_t invalidSamples = 0;   ///< NaN/Inf samples dropped (never reach the image)
   uint64_t mediumOverflows = 0;  ///< paths ended inside more than MediumStack::kMax (16) nested media
   uint64_t cacheRecords = 0;     ///< irradiance records of the light field (indirect = Cache)
-  double cacheSeconds = 0.0;     ///< time spent placing and computing them (part of `seconds`)
   double seconds = 0.0;
 };
 
