@@ -1,0 +1,162 @@
+"""One calibration case for prolit's path integrator against Blender Cycles (Blender 3.4, CPU).
+
+Runs inside Blender *after* the peer's scene builder has built the comparison scene without
+rendering or exporting it:
+
+  blender -b --factory-startup -noaudio --python-exit-code 1 \
+      --python ../shared/bench/blender/lf_scene.py --python tools/calibration/cycles_case.py \
+      -- --views 0 --no-export --out OUT
+
+(the arguments after "--" are lf_scene.py's; this script is configured by environment variables,
+because both scripts see the same argv). The case strips that scene down to isolate one thing, exports
+what is left as glTF (the same exporter options as lf_scene.py, so the point light's glTF intensity is
+its radiant intensity in W/sr), and renders the centre view with Cycles into a multilayer EXR
+(Combined, Depth, IndexOB). tools/calibration/compare_regions.py then compares prolit's render of the
+exported glTF with it, region by region (floor 1, wall 2, cup 3 in IndexOB).
+
+Environment:
+  CAL_CASE   point_plane | world_plane | texture_plane | one_bounce | full_scene
+  CAL_OUT    output folder (created): CASE.glb, CASE_cycles.exr (or CASE_byte.exr and
+             CASE_float.exr for the textured cases), CASE.json (what the case keeps, its camera and
+             light, the Cycles settings)
+  CAL_SPP    Cycles samples per pixel (default 1024)
+
+Cases (everything else as lf_scene.py: camera, light position and power, world colour, box filter):
+  point_plane    floor only, constant albedo 0.5, point light, black world, 0 diffuse bounces:
+                 point-light units and the cosine law
+  world_plane    floor only, constant albedo 0.5, uniform world, no light, 0 diffuse bounces
+  texture_plane  floor only with its texture, point light and world, 0 diffuse bounces
+  one_bounce     floor and wall with constant albedo 0.5, light and world, 1 diffuse bounce
+  full_scene     the whole scene (cup included), 4 diffuse bounces (lf_scene.py's default)
+
+Textured cases render twice: "byte" keeps the 8-bit sRGB PNG (Cycles then interpolates the encoded
+bytes and decodes afterwards), "float" gives Cycles the same texels decoded to linear floats first
+(interpolation of linear values, as prolit, pbrt-v4, Mitsuba 3 and GPU sRGB textures do).
+"""
+import json
+import math
+import os
+
+import bpy
+import numpy as np
+
+CASES = {
+    # case: (objects kept, constant albedo or None for the textures, light on, world on, diffuse bounces)
+    "point_plane": (("floor",), 0.5, True, False, 0),
+    "world_plane": (("floor",), 0.5, False, True, 0),
+    "texture_plane": (("floor",), None, True, True, 0),
+    "one_bounce": (("floor", "wall"), 0.5, True, True, 1),
+    "full_scene": (("floor", "wall", "cup"), None, True, True, 4),
+}
+
+
+def srgb_to_linear(s):
+    return np.where(s <= 0.04045, s / 12.92, ((s + 0.055) / 1.055) ** 2.4)
+
+
+def constant_albedo(material, albedo):
+    """Replaces the material's texture by a constant colour in both its glTF and its Cycles BSDF."""
+    nt = material.node_tree
+    for name in ("Principled", "Diffuse"):
+        node = nt.nodes[name]
+        for link in list(node.inputs["Base Color" if name == "Principled" else "Color"].links):
+            nt.links.remove(link)
+    nt.nodes["Principled"].inputs["Base Color"].default_value = (albedo, albedo, albedo, 1.0)
+    nt.nodes["Diffuse"].inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
+
+
+def linear_float_copy(image):
+    """A float image holding `image`'s sRGB-encoded texels decoded to linear (alpha kept)."""
+    w, h = image.size
+    px = np.empty(w * h * 4, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    px = px.reshape(-1, 4)
+    px[:, :3] = srgb_to_linear(px[:, :3].astype(np.float64)).astype(np.float32)
+    out = bpy.data.images.new(image.name + "_linear", w, h, alpha=True, float_buffer=True)
+    out.colorspace_settings.name = "Linear"
+    out.pixels.foreach_set(px.ravel())
+    out.pack()
+    return out
+
+
+def link_output(material, node_name):
+    """lf_scene.py exports the Principled BSDF (glTF PBR) and renders the Diffuse BSDF (pure Lambert)."""
+    nt = material.node_tree
+    out = [n for n in nt.nodes if n.type == "OUTPUT_MATERIAL"][0]
+    nt.links.new(nt.nodes[node_name].outputs["BSDF"], out.inputs["Surface"])
+
+
+def save_multilayer_exr(path):
+    scene = bpy.context.scene
+    ims = scene.render.image_settings
+    ims.file_format, ims.color_mode, ims.color_depth, ims.exr_codec = "OPEN_EXR_MULTILAYER", "RGBA", "32", "ZIP"
+    bpy.ops.render.render(write_still=False)
+    bpy.data.images["Render Result"].save_render(path, scene=scene)
+
+
+def main():
+    case = os.environ.get("CAL_CASE", "")
+    if case not in CASES:
+        raise SystemExit("cycles_case.py: CAL_CASE must be one of %s, not %r" % (sorted(CASES), case))
+    out = os.environ["CAL_OUT"]
+    spp = int(os.environ.get("CAL_SPP", "1024"))
+    os.makedirs(out, exist_ok=True)
+    keep, albedo, light_on, world_on, bounces = CASES[case]
+    scene = bpy.context.scene
+
+    for ob in list(scene.objects):
+        if ob.type == "MESH" and ob.name not in keep:
+            bpy.data.objects.remove(ob, do_unlink=True)
+        elif ob.type == "LIGHT" and not light_on:
+            bpy.data.objects.remove(ob, do_unlink=True)
+    if not world_on:
+        scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    textured = [ob.active_material for ob in scene.objects if ob.type == "MESH" and ob.name in ("floor", "wall")]
+    if albedo is not None:
+        for m in textured:
+            constant_albedo(m, albedo)
+    scene.cycles.diffuse_bounces = bounces
+    scene.cycles.samples = spp
+    scene.camera = bpy.data.objects["view_r2_c2"]
+
+    for m in textured:
+        link_output(m, "Principled")
+    glb = os.path.join(out, case + ".glb")
+    bpy.ops.export_scene.gltf(
+        filepath=glb, export_format="GLB", use_selection=False, export_cameras=True, export_lights=True,
+        export_yup=True, export_apply=False, export_texcoords=True, export_normals=True,
+        export_materials="EXPORT", export_image_format="AUTO", convert_lighting_mode="COMPAT",
+        export_extras=False)
+
+    for m in textured:
+        link_output(m, "Diffuse")
+    renders = {}
+    first = "byte" if albedo is None else "cycles"
+    save_multilayer_exr(os.path.join(out, "%s_%s.exr" % (case, first)))
+    renders[first] = "%s_%s.exr" % (case, first)
+    if albedo is None:
+        for m in textured:
+            node = [n for n in m.node_tree.nodes if n.type == "TEX_IMAGE"][0]
+            node.image = linear_float_copy(node.image)
+        save_multilayer_exr(os.path.join(out, case + "_float.exr"))
+        renders["float"] = case + "_float.exr"
+
+    world = scene.world.node_tree.nodes["Background"]
+    info = {
+        "case": case, "objects": list(keep), "constant_albedo": albedo, "light": light_on,
+        "world_rgb": list(world.inputs["Color"].default_value)[:3] if world_on else [0.0, 0.0, 0.0],
+        "diffuse_bounces": bounces, "spp": spp, "gltf": os.path.basename(glb), "cycles": renders,
+        "camera": "view_r2_c2", "width": scene.render.resolution_x, "height": scene.render.resolution_y,
+        # For the analytic values of the plain cases (Blender's Z-up frame; the camera looks down -Z).
+        "world_from_camera_blender": [list(r) for r in scene.camera.matrix_world],
+        "hfov_deg": math.degrees(scene.camera.data.angle_x),
+        "light_position_blender": list(bpy.data.objects["light"].location) if light_on else None,
+        "light_intensity_w_per_sr": bpy.data.objects["light"].data.energy / (4 * math.pi) if light_on else 0.0,
+        "blender_version": bpy.app.version_string,
+    }
+    with open(os.path.join(out, case + ".json"), "w") as f:
+        json.dump(info, f, indent=1)
+    print("CALCASE " + json.dumps(info))
+
+
+main()
