@@ -4,6 +4,7 @@ add_library(prolit_renderer
   src/environment.cpp
   src/integrators.cpp
   src/irradiance_cache.cpp
+  src/mip_texture.cpp
   src/render.cpp
   src/labels.cpp
   src/frame_writer.cpp)

@@ -136,14 +136,14 @@ struct BenchCommand {
     if (generateFrames > 0) return runGenerate();
     if (!scenario.empty()) return runScenario();
     if (scene.empty()) scene = demoScenePath();
-    refuseCacheOptionsWithoutCache(*app, render);
     SceneDesc desc = loadScene(scene);
     const LightFieldRig rig = makeRig(desc, render);
-    RenderSettings settings = makeSettings(render);
+    RenderSettings settings = makeSettings(*app, render);
     CompiledScene compiled(desc, settings.threads);
     const unsigned threads = settings.threads > 0 ? unsigned(settings.threads) : std::thread::hardware_concurrency();
     fmt::print("scene {}\nrig {}x{} views of {}x{}, integrator {}, {} spp, {} threads\n", scene, rig.spec().rows, rig.spec().cols,
-               rig.spec().width, rig.spec().height, render.integrator, settings.spp, threads);
+               rig.spec().width, rig.spec().height,
+               settings.integrator == IntegratorType::Path ? "path" : "specular", settings.spp, threads);
     if (!psnrRef.empty()) return runPsnr(desc, compiled, rig, settings);
 
     settings.labels = true;

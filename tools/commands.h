@@ -16,6 +16,7 @@ namespace prolit::cli {
 
 /// Options shared by `render` and `bench` that pick the integrator and place and shape the rig.
 struct RenderOptions {
+  std::string quality;  // a preset (qualityPreset) or empty
   std::string integrator = "specular";
   int spp = 2;
   int maxDepth = 16;
@@ -24,6 +25,7 @@ struct RenderOptions {
   bool transparentShadows = false;
   std::string indirect = "none";
   int cacheSpacing = 4, cacheSamples = 128;
+  std::string textureFilter = "cone";
   int threads = 0;
   uint64_t seed = 0;
   int boundaryWidth = 2;
@@ -38,14 +40,14 @@ struct RenderOptions {
 void addRenderOptions(CLI::App& app, RenderOptions& o);
 /// Applies rig overrides and picks the rig pose; throws prolit::Error when no pose is defined.
 LightFieldRig makeRig(SceneDesc& scene, const RenderOptions& o);
-RenderSettings makeSettings(const RenderOptions& o);
+/// The settings of a scene render: the options, over the --quality preset when one is given; refuses
+/// cache options without the cache (prolit::Error naming "command line").
+RenderSettings makeSettings(const CLI::App& app, const RenderOptions& o);
 /// The render settings given explicitly on `app`'s command line, to apply over a scenario's.
 RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOptions& o);
 /// Throws prolit::Error ("command line: NAME WHY") for the first of `options` given on `app`:
 /// an option that cannot apply is refused, never ignored.
 void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, const std::string& why);
-/// Scene renders: --cache-spacing/--cache-samples without --indirect cache are refused.
-void refuseCacheOptionsWithoutCache(const CLI::App& app, const RenderOptions& o);
 /// addRenderOptions' rig options (--width ... --target) and render-setting options (--integrator ...).
 const std::vector<std::string>& rigOptionNames();
 const std::vector<std::string>& renderSettingOptionNames();

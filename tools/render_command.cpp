@@ -16,6 +16,10 @@ namespace prolit::cli {
 
 
 void addRenderOptions(CLI::App& app, RenderOptions& o) {
+  app.add_option("--quality", o.quality,
+                 "render preset: draft (direct light, 1 spp), default (irradiance cache, 2 spp: the bundled scenarios) or high "
+                 "(cache, 8 spp); options given with it override its values (docs/rendering.md)")
+      ->check(CLI::IsMember(qualityPresetNames()));
   app.add_option("--integrator", o.integrator, "specular (dataset default: deterministic R/T splitting, direct light) or path (unbiased path tracer)")
       ->check(CLI::IsMember({"specular", "path"}))
       ->capture_default_str();
@@ -37,6 +41,11 @@ void addRenderOptions(CLI::App& app, RenderOptions& o) {
       ->capture_default_str();
   app.add_option("--cache-samples", o.cacheSamples, "--indirect cache: path-traced samples per irradiance record")
       ->check(CLI::Range(1, 65536))
+      ->capture_default_str();
+  app.add_option("--texture-filter", o.textureFilter,
+                 "cone (mip-mapped lookups over each sample's ray-cone footprint, 1/sqrt(spp) pixel wide: no texture aliasing "
+                 "at low spp) or point (full-resolution lookups at the hit, as Cycles)")
+      ->check(CLI::IsMember({"cone", "point"}))
       ->capture_default_str();
   app.add_flag("--transparent-shadows", o.transparentShadows,
                "specular/path: shadow rays pass straight through glass, attenuated by Fresnel transmittance and absorption");
@@ -111,11 +120,12 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
   if (app.count("--indirect")) {
     r.indirect = o.indirect == "cache" ? IndirectLight::Cache : IndirectLight::None;
   } else if (r.integrator == IntegratorType::Path) {
-    r.indirect = IndirectLight::None;  // over a scenario's cache: the path tracer computes indirect light itself
+    r.indirect = IndirectLight::None;  // over a scenario's cache or a preset: the path tracer computes indirect light itself
   }
   if (app.count("--cache-spacing")) r.cacheSpacing = o.cacheSpacing;
   if (app.count("--cache-samples")) r.cacheSamples = o.cacheSamples;
-  return r;
+  if (app.count("--texture-filter")) r.textureFilter = o.textureFilter == "point" ? TextureFilter::Point : TextureFilter::Cone;
+  return o.quality.empty() ? r : r.over(qualityPreset(o.quality, "--quality"));
 }
 
 void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, const std::string& why) {
@@ -123,9 +133,6 @@ void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, c
     if (app.count(name)) fail("command line", "{} {}", name, why);
 }
 
-void refuseCacheOptionsWithoutCache(const CLI::App& app, const RenderOptions& o) {
-  if (o.indirect != "cache") refuseGiven(app, {"--cache-spacing", "--cache-samples"}, "needs --indirect cache");
-}
 
 const std::vector<std::string>& rigOptionNames() {
   static const std::vector<std::string> names{"--camera", "--width",  "--height",    "--baseline", "--focus-distance", "--hfov",
@@ -136,11 +143,12 @@ const std::vector<std::string>& rigOptionNames() {
 const std::vector<std::string>& renderSettingOptionNames() {
   static const std::vector<std::string> names{"--integrator",  "--spp",           "--max-depth",          "--max-diffuse-bounces",
                                               "--split-depth", "--boundary-width", "--transparent-shadows",
-                                              "--indirect",    "--cache-spacing", "--cache-samples"};
+                                              "--indirect",    "--cache-spacing", "--cache-samples",        "--texture-filter",
+                                              "--quality"};
   return names;
 }
 
-RenderSettings makeSettings(const RenderOptions& o) {
+RenderSettings makeSettings(const CLI::App& app, const RenderOptions& o) {
   RenderSettings s;
   s.integrator = o.integrator == "path" ? IntegratorType::Path : IntegratorType::Specular;
   s.spp = o.spp;
@@ -151,9 +159,13 @@ RenderSettings makeSettings(const RenderOptions& o) {
   s.indirect = o.indirect == "cache" ? IndirectLight::Cache : IndirectLight::None;
   s.cacheSpacing = o.cacheSpacing;
   s.cacheSamples = o.cacheSamples;
+  s.textureFilter = o.textureFilter == "point" ? TextureFilter::Point : TextureFilter::Cone;
   s.threads = o.threads;
   s.seed = o.seed;
   s.boundaryWidth = o.boundaryWidth;
+  if (!o.quality.empty()) renderOverridesGiven(app, o).applyTo(s);  // the preset, then the options given with it
+  if (s.indirect != IndirectLight::Cache)
+    refuseGiven(app, {"--cache-spacing", "--cache-samples"}, "needs --indirect cache (or --quality default or high)");
   validateRenderSettings(s, "command line");
   return s;
 }
@@ -234,10 +246,9 @@ struct RenderCommand {
     if (!scenario.empty()) return runScenario();
     if (scene.empty()) fail("command line", "give a scene file or --scenario FILE");
     refuseGiven(*app, {"--frame", "--contact-sheet", "--sheet-columns", "--centre-view-only"}, "needs --scenario");
-    refuseCacheOptionsWithoutCache(*app, render);
     SceneDesc desc = loadScene(scene);
     const LightFieldRig rig = makeRig(desc, render);
-    RenderSettings settings = makeSettings(render);
+    RenderSettings settings = makeSettings(*app, render);
     if (render.seed == 0) settings.seed = desc.seed;
     settings.labels = !noLabels;
     settings.labelsAllViews = allLabels;

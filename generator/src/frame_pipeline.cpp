@@ -8,6 +8,7 @@ namespace prolit {
 
 std::vector<std::string> RenderSettingsOverride::keys() const {
   std::vector<std::string> k;
+  if (quality) k.push_back("quality");
   if (integrator) k.push_back("integrator");
   if (spp) k.push_back("spp");
   if (maxDepth) k.push_back("max_depth");
@@ -18,6 +19,7 @@ std::vector<std::string> RenderSettingsOverride::keys() const {
   if (indirect) k.push_back("indirect");
   if (cacheSpacing) k.push_back("cache_spacing");
   if (cacheSamples) k.push_back("cache_samples");
+  if (textureFilter) k.push_back("texture_filter");
   return k;
 }
 
@@ -32,6 +34,60 @@ void RenderSettingsOverride::applyTo(RenderSettings& s) const {
   if (indirect) s.indirect = *indirect;
   if (cacheSpacing) s.cacheSpacing = *cacheSpacing;
   if (cacheSamples) s.cacheSamples = *cacheSamples;
+  if (textureFilter) s.textureFilter = *textureFilter;
+}
+
+RenderSettingsOverride RenderSettingsOverride::over(const RenderSettingsOverride& base) const {
+  RenderSettingsOverride r = base;
+  auto take = [](auto& into, const auto& from) {
+    if (from) into = from;
+  };
+  take(r.quality, quality);
+  take(r.integrator, integrator);
+  take(r.spp, spp);
+  take(r.maxDepth, maxDepth);
+  take(r.maxDiffuseBounces, maxDiffuseBounces);
+  take(r.splitDepth, splitDepth);
+  take(r.boundaryWidth, boundaryWidth);
+  take(r.transparentShadows, transparentShadows);
+  take(r.indirect, indirect);
+  take(r.cacheSpacing, cacheSpacing);
+  take(r.cacheSamples, cacheSamples);
+  take(r.textureFilter, textureFilter);
+  return r;
+}
+
+const std::vector<std::string>& qualityPresetNames() {
+  static const std::vector<std::string> names{"draft", "default", "high"};
+  return names;
+}
+
+RenderSettingsOverride qualityPreset(const std::string& name, const std::string& where) {
+  RenderSettingsOverride p;
+  p.quality = name;
+  p.integrator = IntegratorType::Specular;
+  p.textureFilter = TextureFilter::Cone;
+  p.transparentShadows = false;
+  if (name == "draft") {
+    p.indirect = IndirectLight::None;
+    p.spp = 1;
+    p.splitDepth = 1;
+  } else if (name == "default") {
+    p.indirect = IndirectLight::Cache;
+    p.cacheSpacing = 4;
+    p.cacheSamples = 128;
+    p.spp = 2;
+    p.splitDepth = 2;
+  } else if (name == "high") {
+    p.indirect = IndirectLight::Cache;
+    p.cacheSpacing = 3;
+    p.cacheSamples = 256;
+    p.spp = 8;
+    p.splitDepth = 2;
+  } else {
+    fail(where, "unknown quality '{}' (draft, default or high)", name);
+  }
+  return p;
 }
 
 RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t frame, const FrameRenderOptions& options) {

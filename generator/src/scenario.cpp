@@ -1,5 +1,6 @@
 #include <prolit/core/error.h>
 #include <prolit/core/rng.h>
+#include <prolit/generator/frame_pipeline.h>
 #include <prolit/generator/scenario.h>
 #include <prolit/io/files.h>
 #include <prolit/scenes/glassware.h>
@@ -99,8 +100,10 @@ class ScenarioReader {
 
   void readRender(const json& j, const Ctx& c) {
     checkKeys(j, c, {"integrator", "spp", "max_depth", "split_depth", "boundary_width", "transparent_shadows", "indirect", "cache_spacing",
-                     "cache_samples"});
+                     "cache_samples", "texture_filter", "quality"});
     RenderSettings& r = s_.render;
+    // A preset first; the block's own keys then change it.
+    if (j.contains("quality")) qualityPreset(string(j["quality"], c.at("quality")), c.at("quality").where()).applyTo(r);
     if (j.contains("integrator")) {
       const std::string i = string(j["integrator"], c.at("integrator"));
       if (i != "specular" && i != "path") fail(c.at("integrator").where(), "must be specular or path");
@@ -121,6 +124,11 @@ class ScenarioReader {
       const std::string i = string(j["indirect"], c.at("indirect"));
       if (i != "none" && i != "cache") fail(c.at("indirect").where(), "must be none or cache");
       r.indirect = i == "cache" ? IndirectLight::Cache : IndirectLight::None;
+    }
+    if (j.contains("texture_filter")) {
+      const std::string f = string(j["texture_filter"], c.at("texture_filter"));
+      if (f != "cone" && f != "point") fail(c.at("texture_filter").where(), "must be cone or point");
+      r.textureFilter = f == "point" ? TextureFilter::Point : TextureFilter::Cone;
     }
     if (j.contains("transparent_shadows")) r.transparentShadows = boolean(j["transparent_shadows"], c.at("transparent_shadows"));
     validateRenderSettings(r, c.where());

@@ -57,7 +57,11 @@ RenderLight compileLight(const LightDesc& l) {
 }  // namespace
 
 CompiledScene::CompiledScene(const SceneDesc& desc, int threads) {
-  const std::string config = threads > 0 ? fmt::format("threads={}", threads) : std::string();
+  // max_isa=avx2: Embree's AVX-512 kernels round some hit distances and barycentrics differently
+  // from its AVX2 ones, so without the cap a machine with AVX-512 writes other bytes than one
+  // without (measured: 131 of the golden outputs differ). With it every machine with AVX2 renders
+  // the same bytes; machines without AVX2 use their best ISA below it.
+  const std::string config = threads > 0 ? fmt::format("threads={},max_isa=avx2", threads) : std::string("max_isa=avx2");
   device_ = rtcNewDevice(config.empty() ? nullptr : config.c_str());
   if (!device_) fail(desc.source, "cannot create the Embree device (error {})", int(rtcGetDeviceError(nullptr)));
   rtcSetDeviceErrorFunction(device_, embreeError, &embreeError_);
@@ -81,10 +85,13 @@ void CompiledScene::build(const SceneDesc& desc) {
   if (rtcGetDeviceProperty(device_, RTC_DEVICE_PROPERTY_BACKFACE_CULLING_ENABLED))
     fail("embree", "this Embree build culls back faces; prolit needs a build without EMBREE_BACKFACE_CULLING");
 
-  textures_ = desc.textures;
+  std::vector<bool> materialTexture(desc.textures.size(), false);
+  for (const MaterialDesc& m : desc.materials)
+    if (m.baseColorTexture >= 0 && size_t(m.baseColorTexture) < desc.textures.size()) materialTexture[size_t(m.baseColorTexture)] = true;
+  for (size_t i = 0; i < desc.textures.size(); ++i) textures_.emplace_back(desc.textures[i], materialTexture[i]);
   for (const MaterialDesc& m : desc.materials) materials_.push_back(compileMaterial(m));
   for (const LightDesc& l : desc.lights) lights_.push_back(compileLight(l));
-  const TextureData* envMap = desc.environment.texture >= 0 ? &textures_[desc.environment.texture] : nullptr;
+  const TextureData* envMap = desc.environment.texture >= 0 ? &textures_[desc.environment.texture].level(0) : nullptr;
   environment_ = std::make_unique<EnvironmentLight>(desc.environment, envMap);
 
   for (const MeshData& md : desc.meshes) {
@@ -115,6 +122,16 @@ void CompiledScene::build(const SceneDesc& desc) {
     mesh.normals = md.normals;
     mesh.uvs = md.uvs;
     mesh.indices = md.indices;
+    if (!md.uvs.empty()) {
+      mesh.uvPerMetre.resize(md.triangleCount());
+      for (size_t t = 0; t < md.triangleCount(); ++t) {
+        const uint32_t* tri = &md.indices[3 * t];
+        const Vec3f e1 = md.positions[tri[1]] - md.positions[tri[0]], e2 = md.positions[tri[2]] - md.positions[tri[0]];
+        const Vec2f f1 = md.uvs[tri[1]] - md.uvs[tri[0]], f2 = md.uvs[tri[2]] - md.uvs[tri[0]];
+        const float area = e1.cross(e2).norm(), uvArea = std::abs(f1.x() * f2.y() - f1.y() * f2.x());
+        mesh.uvPerMetre[t] = area > 0.0f && std::isfinite(uvArea / area) ? std::sqrt(uvArea / area) : 0.0f;
+      }
+    }
     meshes_.push_back(std::move(mesh));
   }
 
@@ -128,7 +145,7 @@ void CompiledScene::build(const SceneDesc& desc) {
     const bool glass = desc.materials[od.material].type == MaterialType::Dielectric;
     rtcSetGeometryMask(inst, glass ? kMaskDielectric : kMaskOpaque);
     const ObjectDesc& labelled = od.labelParent >= 0 ? desc.objects[od.labelParent] : od;  // parts label as their object
-    Object o{od.mesh, od.material, labelled.instanceId, labelled.classId, 0u, od.worldFromObject, Mat3f::Identity()};
+    Object o{od.mesh, od.material, labelled.instanceId, labelled.classId, 0u, od.worldFromObject, Mat3f::Identity(), 1.0f};
     o.geomId = rtcAttachGeometry(top_, inst);
     rtcReleaseGeometry(inst);
     if (objectOfGeomId_.size() <= o.geomId) objectOfGeomId_.resize(o.geomId + 1, -1);
@@ -155,6 +172,7 @@ void CompiledScene::setObjectTransform(int object, const Mat4f& worldFromObject)
   Object& o = objects_[object];
   o.worldFromObject = worldFromObject;
   o.normalFromObject = worldFromObject.topLeftCorner<3, 3>().inverse().transpose();
+  o.linearScale = std::cbrt(std::abs(worldFromObject.topLeftCorner<3, 3>().determinant()));
   RTCGeometry inst = rtcGetGeometry(top_, o.geomId);
   rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, worldFromObject.data());
   rtcCommitGeometry(inst);
@@ -192,6 +210,7 @@ void CompiledScene::fillHit(const RTCRayHit& rh, SurfaceHit& hit) const {
   const Object& o = objects_[object];
   const Mesh& m = meshes_[o.mesh];
   hit.object = object;
+  hit.prim = rh.hit.primID;
   hit.t = rh.ray.tfar;
   hit.p = Vec3f(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z) + rh.ray.tfar * Vec3f(rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z);
   const Vec3f ngObj(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
@@ -249,25 +268,18 @@ void CompiledScene::intersectCoherent(const Vec3f* origins, const Vec3f* dirs, i
   }
 }
 
-Rgb CompiledScene::sampleTexture(int texture, const Vec2f& uv) const {
-  const TextureData& t = textures_[texture];
-  // Texel centres at (i + 0.5) / size; repeat wrapping; row 0 = top (v = 0), as glTF.
-  const float x = (uv.x() - std::floor(uv.x())) * float(t.width) - 0.5f;
-  const float y = (uv.y() - std::floor(uv.y())) * float(t.height) - 0.5f;
-  const float fx = std::floor(x), fy = std::floor(y);
-  const float ax = x - fx, ay = y - fy;
-  // x, y lie in [-0.5, size - 0.5): the neighbours wrap by at most one period.
-  int x0 = int(fx), y0 = int(fy);
-  int x1 = x0 + 1, y1 = y0 + 1;
-  if (x0 < 0) x0 += t.width;
-  if (y0 < 0) y0 += t.height;
-  if (x1 >= t.width) x1 -= t.width;
-  if (y1 >= t.height) y1 -= t.height;
-  const float* row0 = &t.rgb[size_t(y0) * t.width * 3];
-  const float* row1 = &t.rgb[size_t(y1) * t.width * 3];
-  const Rgb c00 = Eigen::Map<const Rgb>(row0 + 3 * x0), c10 = Eigen::Map<const Rgb>(row0 + 3 * x1);
-  const Rgb c01 = Eigen::Map<const Rgb>(row1 + 3 * x0), c11 = Eigen::Map<const Rgb>(row1 + 3 * x1);
-  return (1 - ay) * ((1 - ax) * c00 + ax * c10) + ay * ((1 - ax) * c01 + ax * c11);
+float CompiledScene::textureLod(const MipTexture& t, const SurfaceHit& hit, const Vec3f& wo, float coneWidth) const {
+  const Object& o = objects_[size_t(hit.object)];
+  const Mesh& m = meshes_[size_t(o.mesh)];
+  if (m.uvPerMetre.empty() || !(o.linearScale > 0.0f)) return 0.0f;
+  const float cosTheta = std::max(std::abs(wo.dot(hit.ng)), 1e-3f);
+  const float texels = coneWidth / std::sqrt(cosTheta) * (m.uvPerMetre[hit.prim] / o.linearScale) * t.texelsPerUv();
+  // One level finer than the footprint's width: a bilinear lookup of level k blurs with a standard
+  // deviation of about 0.5 * 2^k texels, a box of width W with 0.29 W, so the two match at
+  // k = log2(W) - 0.8. Measured on the Cycles comparison scene at 2 spp, -1 gives the best PSNR
+  // (0 over-blurs: +0.6 dB over point lookups instead of +1.3 dB).
+  constexpr float kLodBias = -1.0f;
+  return texels > 0.0f ? std::log2(texels) + kLodBias : 0.0f;
 }
 
 }  // namespace prolit

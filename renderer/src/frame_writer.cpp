@@ -81,6 +81,7 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
                  {"indirect", settings.indirect == IndirectLight::Cache ? "cache" : "none"},
                  {"cache_spacing_px", settings.cacheSpacing},
                  {"cache_samples", settings.cacheSamples},
+                 {"texture_filter", settings.textureFilter == TextureFilter::Cone ? "cone" : "point"},
                  {"boundary_width_px", settings.boundaryWidth},
                  {"stats", {{"camera_samples", image.stats.cameraSamples}, {"rays", image.stats.rays},
                             {"truncated_paths", image.stats.truncatedPaths}, {"invalid_samples", image.stats.invalidSamples},

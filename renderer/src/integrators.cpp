@@ -25,13 +25,15 @@ bool intersectFirst(const CompiledScene& scene, const Vec3f& o, const Vec3f& d, 
 }
 
 Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f o, Vec3f d, const SurfaceHit* firstHit,
-              SobolSampler& rng, PathCounters& counters) {
+              float coneSpread, SobolSampler& rng, PathCounters& counters) {
   Rgb L = Rgb::Zero(), beta = Rgb::Ones();
+  float travelled = 0.0f;  // path length from the camera, while the path is still a cone (see traceRadiance)
   MediumStack media;
   bool specular = true;
   float prevPdf = 0.0f;
   float etaScale = 1.0f;  // product of (n_t/n_i)^2 over refractions, for Russian roulette
   int nonSpecularBounces = 0;
+  bool lightOnly = false;  // past maxDiffuseBounces: the path only collects emission it reaches
   int falseHits = 0;  // false interfaces crossed; they do not count as depth, so they are bounded apart
   for (int depth = 0;; ++depth) {
     SurfaceHit hit;
@@ -49,6 +51,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
       break;
     }
     media.attenuate(scene, hit.t, beta);
+    travelled += hit.t;
     if (depth >= settings.maxDepth) {
       if ((beta > 0.0f).any()) ++counters.truncated;
       break;
@@ -93,7 +96,7 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
       }
       case MaterialType::Diffuse:
       case MaterialType::Conductor: {
-        const OpaqueBsdf bsdf = opaqueBsdfAt(scene, hit, wo);
+        const OpaqueBsdf bsdf = opaqueBsdfAt(scene, hit, wo, coneSpread * travelled);
         if (m.type == MaterialType::Conductor && m.alpha <= 1e-4f) {
           d = reflect(d, bsdf.n).normalized();
           beta *= fresnelSchlick(bsdf.color, wo.dot(bsdf.n));
@@ -101,8 +104,13 @@ Rgb tracePath(const CompiledScene& scene, const RenderSettings& settings, Vec3f 
           specular = true;
           break;
         }
+        coneSpread = 0.0f;  // past a diffuse or glossy bounce textures are point-sampled
+        if (lightOnly) return L;
         L += beta * directLighting(scene, settings, media, hit, bsdf, wo, rng, /*mis=*/true, counters);
-        if (++nonSpecularBounces > settings.maxDiffuseBounces) return L;
+        // Past the last allowed bounce the continuation is still traced, but only for the light it
+        // hits (sky, rect lights, emitters): that is the BSDF-sampled half of this vertex's direct
+        // light under MIS (all of it for a uniform sky), which Cycles' diffuse-bounce limit keeps too.
+        if (++nonSpecularBounces > settings.maxDiffuseBounces) lightOnly = true;
         const ShadingFrame fr(bsdf.n);
         Vec3f wi;
         if (m.type == MaterialType::Diffuse) {
@@ -148,17 +156,18 @@ struct SpecularTask {
   Rgb beta;
   MediumStack media;
   int depth;
+  float travelled, coneSpread;  // path length from the camera; the cone's spread (0 past a glossy bounce)
 };
 
 Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, const IrradianceCache* cache, const Vec3f& o0,
-                  const Vec3f& d0, const SurfaceHit* firstHit, SobolSampler& rng, PathCounters& counters) {
+                  const Vec3f& d0, const SurfaceHit* firstHit, float coneSpread0, SobolSampler& rng, PathCounters& counters) {
   // Depth-first over the split tree with a fixed-size stack: at most splitDepth pending branches.
   constexpr int kMaxSplits = 8;
   SpecularTask stack[kMaxSplits + 1];
   int top = 0;
   const int splitBudget = std::clamp(settings.splitDepth, 0, kMaxSplits);
   int splitsUsed = 0;
-  stack[top++] = SpecularTask{o0, d0, Rgb::Ones(), MediumStack{}, 0};
+  stack[top++] = SpecularTask{o0, d0, Rgb::Ones(), MediumStack{}, 0, 0.0f, coneSpread0};
   Rgb L = Rgb::Zero();
   bool first = true;
   while (top > 0) {
@@ -166,6 +175,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
     Vec3f o = task.o, d = task.d;
     Rgb beta = task.beta;
     MediumStack media = task.media;
+    float travelled = task.travelled, coneSpread = task.coneSpread;
     for (int depth = task.depth, falseHits = 0;; ++depth) {
       SurfaceHit hit;
       bool found;
@@ -187,6 +197,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
         break;
       }
       media.attenuate(scene, hit.t, beta);
+      travelled += hit.t;
       if (depth >= settings.maxDepth) {
         if ((beta > 0.0f).any()) ++counters.truncated;
         break;
@@ -223,7 +234,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
         const bool canSplit = splitsUsed < splitBudget && weaker > kSplitThreshold;
         if (canSplit) {
           ++splitsUsed;
-          SpecularTask refl{o, d, beta * f.fresnel * m.reflectionTint, media, depth + 1};
+          SpecularTask refl{o, d, beta * f.fresnel * m.reflectionTint, media, depth + 1, travelled, coneSpread};
           reflectAt(scene, hit, f, refl.o, refl.d);
           stack[top++] = refl;
           beta *= (1.0f - f.fresnel);
@@ -240,7 +251,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
         }
         continue;
       }
-      const OpaqueBsdf bsdf = opaqueBsdfAt(scene, hit, wo);
+      const OpaqueBsdf bsdf = opaqueBsdfAt(scene, hit, wo, coneSpread * travelled);
       if (m.type == MaterialType::Conductor && m.alpha <= 1e-4f) {
         d = reflect(d, bsdf.n).normalized();
         beta *= fresnelSchlick(bsdf.color, wo.dot(bsdf.n));
@@ -259,6 +270,7 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
         beta *= f / pdf;
         d = wi;
         o = offsetRayOrigin(hit.p, hit.ng, d);
+        coneSpread = 0.0f;  // past a glossy bounce textures are point-sampled, as in tracePath
         continue;
       }
       Rgb E;
@@ -278,12 +290,12 @@ Rgb traceSpecular(const CompiledScene& scene, const RenderSettings& settings, co
 }  // namespace
 
 Rgb traceRadiance(const CompiledScene& scene, const RenderSettings& settings, const IrradianceCache* cache, const Vec3f& o, const Vec3f& d,
-                  const SurfaceHit* firstHit, SobolSampler& rng, PathCounters& counters) {
+                  const SurfaceHit* firstHit, float coneSpread, SobolSampler& rng, PathCounters& counters) {
   switch (settings.integrator) {
     case IntegratorType::Path:
-      return tracePath(scene, settings, o, d, firstHit, rng, counters);
+      return tracePath(scene, settings, o, d, firstHit, coneSpread, rng, counters);
     case IntegratorType::Specular:
-      return traceSpecular(scene, settings, cache, o, d, firstHit, rng, counters);
+      return traceSpecular(scene, settings, cache, o, d, firstHit, coneSpread, rng, counters);
   }
   return Rgb::Zero();
 }

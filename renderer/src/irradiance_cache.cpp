@@ -76,13 +76,13 @@ void placeRecords(const CompiledScene& scene, const RenderSettings& settings, Ve
         break;
       }
       case MaterialType::Conductor: {
-        const OpaqueBsdf bsdf = opaqueBsdfAt(scene, hit, -d);
+        const OpaqueBsdf bsdf = opaqueBsdfAt(scene, hit, -d, 0.0f);
         d = reflect(d, bsdf.n).normalized();  // the mirror direction, also for glossy metal
         o = offsetRayOrigin(hit.p, hit.ng, d);
         break;
       }
       case MaterialType::Diffuse: {
-        const OpaqueBsdf bsdf = opaqueBsdfAt(scene, hit, -d);
+        const OpaqueBsdf bsdf = opaqueBsdfAt(scene, hit, -d, 0.0f);
         const float cosView = std::max(0.3f, std::abs(d.dot(bsdf.n)));
         PlacedRecord r;
         r.record.p = hit.p;
@@ -209,7 +209,7 @@ IrradianceCache IrradianceCache::build(const CompiledScene& scene, const LightFi
       SobolSampler rng(settings.seed, kCacheSamplerView, int(i & 0xFFFF), int(i >> 16), uint32_t(s));
       const Vec2f u = rng.next2D();
       const Vec3f wi = frame.toWorld(sampleCosineHemisphere(u.x(), u.y()));
-      const Rgb L = traceRadiance(scene, pathSettings, nullptr, offsetRayOrigin(r.record.p, r.ng, wi), wi, nullptr, rng, counters);
+      const Rgb L = traceRadiance(scene, pathSettings, nullptr, offsetRayOrigin(r.record.p, r.ng, wi), wi, nullptr, /*coneSpread=*/0.0f, rng, counters);
       if (allFinite(L) && (L >= 0.0f).all()) sum += L.cwiseMin(kSampleClamp);
     }
     r.record.E = sum * (kPi / float(samples));

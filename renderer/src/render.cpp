@@ -43,6 +43,10 @@ struct ViewCamera {
     cx = float(k(0, 2));
     cy = float(k(1, 2));
   }
+  /// Spread of one camera sample's ray cone (TextureFilter::Cone), in radians: the pixel's angle (1/f)
+  /// shared among its spp samples, 1/(f sqrt(spp)) wide each, so that their footprints tile the pixel
+  /// instead of each covering all of it (at 1,024 spp a footprint is 1/32 pixel).
+  float coneSpread(int spp) const { return 1.0f / (std::sqrt(fx * fy) * std::sqrt(float(spp))); }
   /// Direction through OpenCV pixel coordinate (u, v).
   Vec3f direction(float u, float v) const {
     return (worldFromCameraRot * Vec3f((u - cx) / fx, (v - cy) / fy, 1.0f)).normalized();
@@ -165,6 +169,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
       for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty)
         for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
           const ViewCamera& cam = cams[v];
+          const float spread = settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(spp) : 0.0f;
           const int x0 = tx * kTile, y0 = ty * kTile;
           const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
           const size_t count = size_t(x1 - x0) * (y1 - y0) * spp;
@@ -190,7 +195,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
             for (int x = x0; x < x1; ++x) {
               Rgb sum = Rgb::Zero();
               for (int i = 0; i < spp; ++i, ++k) {
-                const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &s.hits[k], s.samplers[k], counters);
+                const Rgb L =
+                    detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &s.hits[k], spread, s.samplers[k], counters);
                 if (allFinite(L) && (L >= 0.0f).all())
                   sum += L;
                 else
@@ -244,7 +250,8 @@ Rgb renderSample(const CompiledScene& scene, const LightFieldRig& rig, const Ren
   const Vec2f sub = rng.next2D();
   detail::PathCounters counters;
   const Vec3f d = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
-  return detail::traceRadiance(scene, settings, settings.indirect == IndirectLight::Cache ? &cache : nullptr, cam.origin, d, nullptr, rng,
+  return detail::traceRadiance(scene, settings, settings.indirect == IndirectLight::Cache ? &cache : nullptr, cam.origin, d, nullptr,
+                               settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(std::max(1, settings.spp)) : 0.0f, rng,
                                counters);
 }
 

@@ -3,6 +3,7 @@
 // computed here, independently of the sampler's own bookkeeping.
 #include <prolit/core/color.h>
 #include <prolit/core/error.h>
+#include <prolit/generator/frame_pipeline.h>
 #include <prolit/generator/frame_sampler.h>
 #include <prolit/generator/scenario.h>
 #include <prolit/renderer/compiled_scene.h>
@@ -78,6 +79,30 @@ TEST(Scenario, InvalidScenariosNameTheKeyAndTheFile) {
   EXPECT_NE(syntax.find("line 3"), std::string::npos) << syntax;
   EXPECT_NE(errorOf(minimal("")).find(""), std::string::npos);
   EXPECT_EQ(errorOf(minimal("")), "");  // the minimal scenario itself is valid
+}
+
+TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
+  const Scenario high = loadScenario(writeTemp("quality_high", minimal(R"(, "render": {"quality": "high", "max_depth": 12})")));
+  EXPECT_EQ(high.render.spp, 8);
+  EXPECT_EQ(high.render.indirect, IndirectLight::Cache);
+  EXPECT_EQ(high.render.cacheSpacing, 3);
+  EXPECT_EQ(high.render.cacheSamples, 256);
+  EXPECT_EQ(high.render.maxDepth, 12);  // not a preset field: the block's value
+  // Keys beside the preset win over it, wherever they stand in the block.
+  const Scenario draft = loadScenario(writeTemp("quality_draft", minimal(R"(, "render": {"spp": 3, "quality": "draft"})")));
+  EXPECT_EQ(draft.render.spp, 3);
+  EXPECT_EQ(draft.render.indirect, IndirectLight::None);
+  EXPECT_EQ(draft.render.splitDepth, 1);
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"quality": "ultra"})")).find("/render/quality: unknown quality 'ultra'"), std::string::npos);
+  // The preset "default" is what the bundled scenario spells out key by key.
+  const Scenario bundled = loadScenario(std::string(PROLIT_TEST_DATA_DIR) + "/../../../scenes/scenarios/prolit.json");
+  RenderSettings preset = bundled.render;
+  qualityPreset("default", "test").applyTo(preset);
+  EXPECT_EQ(preset.spp, bundled.render.spp);
+  EXPECT_EQ(preset.indirect, bundled.render.indirect);
+  EXPECT_EQ(preset.cacheSpacing, bundled.render.cacheSpacing);
+  EXPECT_EQ(preset.cacheSamples, bundled.render.cacheSamples);
+  EXPECT_EQ(preset.splitDepth, bundled.render.splitDepth);
 }
 
 TEST(Color, BlackbodyChromaticityFollowsThePlanckianLocus) {

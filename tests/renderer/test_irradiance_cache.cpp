@@ -3,7 +3,8 @@
 // centre, every point of the wall receives the direct irradiance E_d = I / R^2, and (the form
 // factor from any point of a sphere's inside to a patch dA is dA / (4 pi R^2)) the same indirect
 // irradiance everywhere, E = E_d + a E, so the wall's radiance is L = a E_d / (pi (1 - a)). Direct
-// lighting alone gives (1 - a) of that. The path integrator must agree too.
+// lighting alone gives (1 - a) of that. The path integrator must agree too, and with a limit of N
+// diffuse bounces it must give the partial sum (a E_d / pi)(1 - a^(N+1)) / (1 - a).
 #include "test_scenes.h"
 
 #include <prolit/core/error.h>
@@ -86,6 +87,37 @@ TEST(IrradianceCache, ClosedDiffuseSphereMatchesTheInterreflectionClosedForm) {
   st.spp = 256;
   const ImageStats p = relativeError(renderLightField(scene, LightFieldRig(one, rig.worldFromCamera()), st), expected);
   EXPECT_LT(std::abs(p.mean), 0.01);
+}
+
+TEST(PathIntegrator, DiffuseBounceLimitKeepsAllDirectLightAndCutsTheSeries) {
+  const SphereCavity cavity;
+  const CompiledScene scene(cavity.s, 0);
+  RigSpec one = rigInside().spec();
+  one.rows = one.cols = 1;
+  const LightFieldRig rig(one, rigInside().worldFromCamera());
+  RenderSettings st;
+  st.integrator = IntegratorType::Path;
+  st.spp = 256;
+  st.labels = false;
+  const double a = SphereCavity::kAlbedo, direct = a * SphereCavity::kIntensity / kPi;
+  for (int n : {0, 1, 2}) {
+    st.maxDiffuseBounces = n;
+    const double expected = direct * (1.0 - std::pow(a, n + 1)) / (1.0 - a);
+    EXPECT_LT(std::abs(relativeError(renderLightField(scene, rig, st), expected).mean), 0.01) << n << " bounces";
+  }
+  // A uniform sky reaches a surface only through its BSDF-sampled continuation: with 0 bounces a
+  // plane open to a white sky must still show its albedo (as Cycles does), not black.
+  SceneDesc open;
+  addObject(open, makeQuad(Vec2f(4.0f, 4.0f)), addMaterial(open, diffuse(Rgb::Constant(0.4f))), translation(0, -0.5f, 0));
+  open.environment.color = Rgb(1.0f, 0.5f, 0.25f);
+  finalizeScene(open);
+  const CompiledScene openScene(open, 0);
+  RigSpec down = one;
+  down.hfovDeg = 30;
+  down.resolve("test");
+  const LightFieldRig rigDown(down, lookAtWorldFromCamera(Vec3d(0, 0, 0), Vec3d(0, -1, -0.2), Vec3d(0, 0, -1)));
+  st.maxDiffuseBounces = 0;
+  EXPECT_LT(maxDeviation(renderLightField(openScene, rigDown, st).views[0], Rgb(0.4f, 0.2f, 0.1f)), 1e-3);
 }
 
 TEST(IrradianceCache, IsRefusedWithThePathIntegratorAndOutOfRangeSettings) {

@@ -94,6 +94,14 @@ expect_error "--exr with a contact sheet" "--exr does not apply to a contact she
 expect_error "transparent shadows with the path integrator" "count it twice" render "$src/scenes/demo/wine_cup.json" --integrator path --transparent-shadows
 expect_error "transparent shadows with the path integrator (scenario override)" "count it twice" render --scenario "$scn" --integrator path --transparent-shadows
 expect_error "cache options without the cache" "--cache-spacing needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --cache-spacing 8
+expect_error "an unknown quality preset" "--quality" render "$src/scenes/demo/wine_cup.json" --quality ultra
+expect_error "cache options with the draft preset (no cache)" "--cache-samples needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --quality draft --cache-samples 8
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --quality draft --spp 2 --centre-view-only --out "$tmp/s5" >/dev/null
+check "--quality applies over a scenario, options given with it win, and both are recorded" python3 -c "
+import json, sys
+j = json.load(open('$tmp/s5/frame.json'))
+r = j['render']
+sys.exit(not (r['spp'] == 2 and r['indirect'] == 'none' and r['split_depth'] == 1 and 'quality' in j['sample']['render_overrides']))"
 expect_error "the irradiance cache with the path integrator" "irradiance cache is for the specular integrator" render "$src/scenes/demo/wine_cup.json" --integrator path --indirect cache
 "$prolit" render --scenario "$scn" --seed 3 --frame 1 --indirect cache --cache-samples 16 --centre-view-only --out "$tmp/s4" >/dev/null
 check "--indirect cache renders the centre view alone and records the cache" python3 -c "

@@ -10,6 +10,7 @@
 // setObjectTransform/commit must not run concurrently with rendering.
 #include <prolit/core/math.h>
 #include <prolit/renderer/environment.h>
+#include <prolit/renderer/mip_texture.h>
 #include <prolit/scenes/scene_desc.h>
 
 #include <embree3/rtcore.h>
@@ -54,7 +55,8 @@ struct SurfaceHit {
   Vec3f ng;  ///< unit geometric normal, outward for closed outward-oriented meshes
   Vec3f ns;  ///< unit shading normal (interpolated), on the same side as ng
   Vec2f uv;
-  int object;  ///< index into the scene's objects
+  int object;     ///< index into the scene's objects
+  uint32_t prim;  ///< triangle index in the object's mesh
 };
 
 class CompiledScene {
@@ -81,12 +83,19 @@ class CompiledScene {
   int classIdOf(int object) const { return objects_[object].classId; }
   const std::vector<RenderLight>& lights() const { return lights_; }
   const EnvironmentLight& environment() const { return *environment_; }
-  /// Texture lookup (bilinear, repeat), linear RGB.
-  Rgb sampleTexture(int texture, const Vec2f& uv) const;
-  /// Diffuse/conductor colour at a hit: baseColor times the texture.
-  Rgb baseColorAt(const RenderMaterial& m, const Vec2f& uv) const {
-    return m.texture >= 0 ? Rgb(m.baseColor * sampleTexture(m.texture, uv)) : m.baseColor;
+  /// Diffuse/conductor colour at a hit seen along -wo: baseColor times the texture, prefiltered over
+  /// the footprint of a ray cone `coneWidth` metres wide at the hit (0 = a point lookup), see
+  /// textureLod.
+  Rgb baseColorAt(const RenderMaterial& m, const SurfaceHit& hit, const Vec3f& wo, float coneWidth) const {
+    if (m.texture < 0) return m.baseColor;
+    const MipTexture& t = textures_[size_t(m.texture)];
+    return m.baseColor * t.eval(hit.uv, coneWidth > 0.0f ? textureLod(t, hit, wo, coneWidth) : 0.0f);
   }
+  /// Level of detail of a ray cone's footprint (ray cones, Akenine-Moeller et al. 2019): log2 of the
+  /// width in texels of the square with the footprint's area (the cone's width stretched by
+  /// 1/sqrt(|cos|) on the tilted surface, times the triangle's texel density), minus one (see the
+  /// definition). 0 for meshes without uvs.
+  float textureLod(const MipTexture& t, const SurfaceHit& hit, const Vec3f& wo, float coneWidth) const;
   int objectCount() const { return static_cast<int>(objects_.size()); }
 
  private:
@@ -95,12 +104,14 @@ class CompiledScene {
     std::vector<Vec3f> normals;
     std::vector<Vec2f> uvs;
     std::vector<uint32_t> indices;
+    std::vector<float> uvPerMetre;  // per triangle: sqrt(uv area / object-space area); empty without uvs
   };
   struct Object {
     int mesh, material, instanceId, classId;
     unsigned geomId;
     Mat4f worldFromObject;
     Mat3f normalFromObject;  // inverse transpose of the linear part
+    float linearScale;       // cbrt|det| of the linear part: the world length of an object-space metre
   };
   void fillHit(const RTCRayHit& rh, SurfaceHit& hit) const;
   void build(const SceneDesc& desc);  // the constructor's work; it releases everything if this throws
@@ -113,7 +124,7 @@ class CompiledScene {
   std::vector<Object> objects_;
   std::vector<int> objectOfGeomId_;
   std::vector<RenderMaterial> materials_;
-  std::vector<TextureData> textures_;
+  std::vector<MipTexture> textures_;  // mip pyramids for material textures, level 0 only otherwise
   std::vector<RenderLight> lights_;
   std::unique_ptr<EnvironmentLight> environment_;
 };

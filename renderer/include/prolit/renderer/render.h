@@ -41,14 +41,29 @@ enum class IndirectLight {
   Cache,
 };
 
+/// How camera paths look up textures (baseColor textures of diffuse and metal surfaces).
+enum class TextureFilter {
+  /// Bilinear lookup of the full-resolution texture at the sample's hit point (Cycles' way).
+  Point,
+  /// Trilinear mip-map lookup over the sample's ray-cone footprint (see MipTexture): each of a
+  /// pixel's spp samples stands for 1/spp of its area, so the footprint is 1/sqrt(spp) pixel wide
+  /// and the prefiltering vanishes as spp grows. Removes the aliasing of textures finer than a
+  /// pixel at low spp. Camera paths through mirrors and glass keep their cone (curvature ignored);
+  /// past a diffuse or glossy bounce lookups are point lookups.
+  Cone,
+};
+
 struct RenderSettings {
   IntegratorType integrator = IntegratorType::Specular;
+  TextureFilter textureFilter = TextureFilter::Cone;
   IndirectLight indirect = IndirectLight::None;
   int cacheSpacing = 4;    ///< px of the centre view between irradiance records (indirect = Cache)
   int cacheSamples = 128;  ///< path-traced samples per irradiance record
   int spp = 2;
   int maxDepth = 16;     ///< maximum scattering events per path (>= 16 recommended for glass)
-  int maxDiffuseBounces = 1 << 20;  ///< path: continuations after diffuse/glossy hits (Cycles' diffuse bounces)
+  /// path: diffuse/glossy scatterings whose continuation gathers indirect light (Cycles' "diffuse
+  /// bounces"); direct light is complete at every one of them, 0 = direct light only.
+  int maxDiffuseBounces = 1 << 20;
   int splitDepth = 2;    ///< specular integrator: deterministic R/T splits per camera sample
   bool transparentShadows = false;
   int threads = 0;  ///< 0 = all cores

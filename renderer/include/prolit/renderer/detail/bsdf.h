@@ -36,11 +36,12 @@ struct OpaqueBsdf {
   }
 };
 
-inline OpaqueBsdf opaqueBsdfAt(const CompiledScene& scene, const SurfaceHit& hit, const Vec3f& wo) {
+// `coneWidth`: the camera ray cone's width at the hit in metres, for texture prefiltering (0 = none).
+inline OpaqueBsdf opaqueBsdfAt(const CompiledScene& scene, const SurfaceHit& hit, const Vec3f& wo, float coneWidth) {
   const RenderMaterial& m = scene.materialOf(hit.object);
   // Two-sided opaque surfaces: shade on the side the viewer is on.
   const Vec3f n = wo.dot(hit.ng) >= 0.0f ? hit.ns : Vec3f(-hit.ns);
-  return OpaqueBsdf{m.type, scene.baseColorAt(m, hit.uv), m.alpha, n};
+  return OpaqueBsdf{m.type, scene.baseColorAt(m, hit, wo, coneWidth), m.alpha, n};
 }
 
 inline bool emitsTowards(const RenderMaterial& m, const SurfaceHit& hit, const Vec3f& d) { return m.twoSidedEmission || d.dot(hit.ng) < 0.0f; }
