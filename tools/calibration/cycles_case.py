@@ -20,6 +20,8 @@ Environment:
              CASE_float.exr for the textured cases), CASE.json (what the case keeps, its camera and
              light, the Cycles settings)
   CAL_SPP    Cycles samples per pixel (default 1024)
+  CAL_VIEW   the camera to render (default view_r2_c2, the centre view); the EXR names carry it when
+             it is another view (CASE_byte_view_r0_c0.exr)
 
 Cases (everything else as lf_scene.py: camera, light position and power, world colour, box filter):
   point_plane    floor only, constant albedo 0.5, point light, black world, 0 diffuse bounces:
@@ -117,7 +119,11 @@ def main():
             constant_albedo(m, albedo)
     scene.cycles.diffuse_bounces = bounces
     scene.cycles.samples = spp
-    scene.camera = bpy.data.objects["view_r2_c2"]
+    view = os.environ.get("CAL_VIEW", "view_r2_c2")
+    if view not in bpy.data.objects or bpy.data.objects[view].type != "CAMERA":
+        raise SystemExit("cycles_case.py: CAL_VIEW %r is not a camera of the scene" % view)
+    scene.camera = bpy.data.objects[view]
+    tag = "" if view == "view_r2_c2" else "_" + view
 
     for m in textured:
         link_output(m, "Principled")
@@ -132,21 +138,21 @@ def main():
         link_output(m, "Diffuse")
     renders = {}
     first = "byte" if albedo is None else "cycles"
-    save_multilayer_exr(os.path.join(out, "%s_%s.exr" % (case, first)))
-    renders[first] = "%s_%s.exr" % (case, first)
+    renders[first] = "%s_%s%s.exr" % (case, first, tag)
+    save_multilayer_exr(os.path.join(out, renders[first]))
     if albedo is None:
         for m in textured:
             node = [n for n in m.node_tree.nodes if n.type == "TEX_IMAGE"][0]
             node.image = linear_float_copy(node.image)
-        save_multilayer_exr(os.path.join(out, case + "_float.exr"))
-        renders["float"] = case + "_float.exr"
+        renders["float"] = "%s_float%s.exr" % (case, tag)
+        save_multilayer_exr(os.path.join(out, renders["float"]))
 
     world = scene.world.node_tree.nodes["Background"]
     info = {
         "case": case, "objects": list(keep), "constant_albedo": albedo, "light": light_on,
         "world_rgb": list(world.inputs["Color"].default_value)[:3] if world_on else [0.0, 0.0, 0.0],
         "diffuse_bounces": bounces, "spp": spp, "gltf": os.path.basename(glb), "cycles": renders,
-        "camera": "view_r2_c2", "width": scene.render.resolution_x, "height": scene.render.resolution_y,
+        "camera": view, "width": scene.render.resolution_x, "height": scene.render.resolution_y,
         # For the analytic values of the plain cases (Blender's Z-up frame; the camera looks down -Z).
         "world_from_camera_blender": [list(r) for r in scene.camera.matrix_world],
         "hfov_deg": math.degrees(scene.camera.data.angle_x),
@@ -154,7 +160,7 @@ def main():
         "light_intensity_w_per_sr": bpy.data.objects["light"].data.energy / (4 * math.pi) if light_on else 0.0,
         "blender_version": bpy.app.version_string,
     }
-    with open(os.path.join(out, case + ".json"), "w") as f:
+    with open(os.path.join(out, case + tag + ".json"), "w") as f:
         json.dump(info, f, indent=1)
     print("CALCASE " + json.dumps(info))
 
