@@ -31,8 +31,11 @@ namespace {
 
 const std::string kData = std::string(PROLIT_TEST_DATA_DIR);
 
+// One file per test process: ctest runs the tests of this file in parallel processes, so a shared
+// name would let one test load another's scenario.
 std::string writeTemp(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() / ("prolit_test_" + name + ".json");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("prolit_test_" + name + "_" + std::to_string(::getpid()) + ".json");
   std::ofstream(path) << text;
   return path.string();
 }
