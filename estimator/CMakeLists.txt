@@ -14,11 +14,15 @@ add_library(prolit_estimator
   src/pose_filter.cpp
   src/pipeline.cpp
   src/votes.cpp
-  src/detection.cpp)
+  src/detection.cpp
+  src/plot.cpp
+  src/overlay.cpp
+  src/eval_report.cpp
+  src/pmcl.cpp)
 add_library(prolit::estimator ALIAS prolit_estimator)
 target_include_directories(prolit_estimator PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(prolit_estimator PUBLIC prolit::core prolit::io prolit::scenes TBB::tbb nlohmann_json::nlohmann_json
-  PRIVATE nanoflann::nanoflann)
+  PRIVATE nanoflann::nanoflann fmt::fmt)
 
 # prolit::estimator_net - the LIT stage-1 network (libtorch): LIT / LIT-S with the lf, af and 2d
 # front ends, training data and light-field-consistent augmentation, training with checkpoints,

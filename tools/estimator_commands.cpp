@@ -3,7 +3,10 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
+#include <prolit/estimator/eval_report.h>
+#include <prolit/estimator/overlay.h>
 #include <prolit/estimator/pipeline.h>
+#include <prolit/estimator/pmcl.h>
 #ifdef PROLIT_WITH_TORCH
 #include <prolit/estimator/net/network_stage1.h>
 #endif
@@ -18,6 +21,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <algorithm>
 #include <memory>
 #include <optional>
@@ -30,8 +34,10 @@ using json = nlohmann::json;
 
 struct EstimatorCliOptions {
   std::string stage1 = "oracle";
+  std::string method = "lit";
   int threads = 0;
   lit::EstimatorOptions est;
+  lit::PmclOptions pmcl;
 };
 
 void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::string& seedOption) {
@@ -47,6 +53,35 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
   sub->add_option("--stall-iterations", o.est.filter.stallIterations, "stop when the best score has not improved for this many iterations (0 = never)")
       ->check(CLI::Range(0, 10000))->capture_default_str();
   sub->add_flag("!--no-size-prior", o.est.sizePrior, "use the depth likelihood alone, without the box-size prior");
+  sub->add_flag("!--no-occlusion", o.est.occlusionAware,
+                "score silhouettes against the whole region, also where something in front may hide the object");
+  sub->add_option("--method", o.method,
+                  "lit (stage 1 + depth likelihood at the centre + silhouette particle filter) or pmcl (the paper's baseline: "
+                  "ground-truth label, a search cube around the true location, the depth likelihood volume alone; needs --stage1 oracle)")
+      ->check(CLI::IsMember({"lit", "pmcl"}))
+      ->capture_default_str();
+  sub->add_option("--pmcl-search-size", o.pmcl.searchSize, "PMCL: edge of the search cube around the true location (m)")
+      ->check(CLI::Range(0.01, 5.0))->capture_default_str();
+  sub->add_option("--pmcl-depth-step", o.pmcl.depthStep, "PMCL: spacing of the depth likelihood volume's planes (m)")
+      ->check(CLI::Range(0.001, 0.1))->capture_default_str();
+}
+
+// Stage 2 of the chosen method on one frame's detections.
+std::vector<lit::ObjectEstimate> runMethod(const EstimatorCliOptions& o, const io::FrameRecord& frame, int64_t k,
+                                           const std::vector<lit::Detection>& detections, const lit::ModelSet& models) {
+  if (o.method == "pmcl") return lit::estimateFramePmcl(frame, k, detections, models, o.est, o.pmcl);
+  return lit::estimateFrame(frame, k, detections, models, o.est);
+}
+
+// Options that only one method reads are refused with the other, not ignored.
+void checkMethod(const EstimatorCliOptions& o, const CLI::App& app) {
+  if (o.method == "pmcl" && o.stage1 != "oracle")
+    fail("--method pmcl", "PMCL is given the ground-truth labels and locations: use it with --stage1 oracle, not '{}'", o.stage1);
+  if (o.method != "pmcl")
+    for (const char* name : {"--pmcl-search-size", "--pmcl-depth-step"})
+      if (app.count(name)) fail(name, "applies to --method pmcl only");
+  for (const char* name : {"--no-size-prior", "--no-occlusion"})
+    if (o.method == "pmcl" && app.count(name)) fail(name, "applies to --method lit only (PMCL scores with the depth likelihood volume alone)");
 }
 
 // Where detections come from: the oracle (the frame's labels) or a trained stage-1 model folder
@@ -126,7 +161,8 @@ struct EstimateCommand {
   bool overwrite = false;
   EstimatorCliOptions o;
 
-  void run() {
+  void run(const CLI::App& app) {
+    checkMethod(o, app);
     Stage1 stage1(o);
     std::unique_ptr<tbb::global_control> threads;
     if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
@@ -136,10 +172,16 @@ struct EstimateCommand {
     io::OutputFolder folder(out, overwrite, inputs, "estimates.json");
     json frames = json::array();
     std::string csv = "scene_id,im_id,obj_id,score,R,t,time\n";
+    fs::create_directories(folder.staging() / "overlays");
     for (const auto& [k, dir] : in.frames) {
       const io::FrameRecord frame = io::readFrameRecord(dir);
       const auto detections = stage1.detections(frame, in.models, o.est);
-      const auto estimates = lit::estimateFrame(frame, k, detections, in.models, o.est);
+      const auto estimates = runMethod(o, frame, k, detections, in.models);
+      std::vector<lit::OverlayOutline> outlines;
+      for (const lit::ObjectEstimate& e : estimates)
+        outlines.push_back({&in.models.get(e.detection.className), e.pose.cameraFromObject, lit::classColour(size_t(std::max(0, e.detection.classId - 1)))});
+      const std::string overlay = "overlays/" + io::frameFolderName(k) + ".png";
+      lit::writePoseOverlay(folder.staging() / overlay, frame, outlines);
       json objs = json::array();
       double frameSeconds = 0.0;
       for (const lit::ObjectEstimate& e : estimates) frameSeconds += e.seconds;
@@ -150,29 +192,29 @@ struct EstimateCommand {
                         {"pose_camera_from_object", poseJson(e.pose.cameraFromObject)}});
         csv += bopRow(k, e, frameSeconds);
       }
-      frames.push_back({{"frame", k}, {"dir", dir.string()}, {"objects", objs}});
+      frames.push_back({{"frame", k}, {"dir", dir.string()}, {"overlay", overlay}, {"objects", objs}});
       fmt::print("estimate: frame {}: {} objects\n", k, estimates.size());
     }
-    const json doc = {{"format", "prolit-estimates"}, {"prolit_version", PROLIT_VERSION}, {"stage1", o.stage1},
+    const json doc = {{"format", "prolit-estimates"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
                       {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"frames", frames}};
     io::writeFileAtomic(folder.staging() / "estimates.json", doc.dump(2) + "\n");
     io::writeFileAtomic(folder.staging() / "bop_results.csv", csv);
     folder.commit();
-    fmt::print("estimates (JSON, BOP CSV): {}\n", folder.target().string());
+    fmt::print("estimates (JSON, BOP CSV, overlays/): {}\n", folder.target().string());
   }
 };
 
 struct EvalCommand {
-  std::string dataset, scenario, out, method = "lit", baseline;
+  std::string dataset, scenario, out, baseline;
   uint64_t scenarioSeed = 1;
   int64_t frames = 8;
   double tolerance = 0.02;
   bool overwrite = false;
   EstimatorCliOptions o;
 
-  void run() {
+  void run(const CLI::App& app) {
+    checkMethod(o, app);
     Stage1 stage1(o);
-    if (method != "lit") fail("--method", "'{}': only 'lit' is available (PMCL is not built yet)", method);
     if (dataset.empty() == scenario.empty()) fail("eval", "give exactly one of --dataset DIR or --scenario FILE");
     std::unique_ptr<tbb::global_control> threads;
     if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
@@ -207,11 +249,16 @@ struct EvalCommand {
     const Input in = openInput(data);
     std::vector<lit::InstanceResult> results;
     json perInstance = json::array();
+    int64_t estimateCount = 0, matched = 0;
+    std::map<int64_t, fs::path> frameDirs;
     for (const auto& [k, dir] : in.frames) {
+      frameDirs[k] = dir;
       const io::FrameRecord frame = io::readFrameRecord(dir);
-      const auto estimates = lit::estimateFrame(frame, k, stage1.detections(frame, in.models, o.est), in.models, o.est);
+      const auto estimates = runMethod(o, frame, k, stage1.detections(frame, in.models, o.est), in.models);
+      estimateCount += int64_t(estimates.size());
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
+        matched += std::isfinite(r.addS);
         perInstance.push_back({{"frame", r.frame}, {"class", r.className}, {"instance_id", r.instanceId},
                                {"adds_m", std::isfinite(r.addS) ? json(r.addS) : json(nullptr)},
                                {"add_m", std::isfinite(r.add) ? json(r.add) : json(nullptr)}, {"score", r.score}, {"seconds", r.seconds}});
@@ -219,12 +266,17 @@ struct EvalCommand {
       fmt::print(stderr, "eval: frame {} done ({} instances so far)\n", k, results.size());
     }
     const json pose = lit::poseSummary(results);
-    json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", method}, {"stage1", o.stage1},
+    json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
                    {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
                    {"options", {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
                                 {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
-                                {"size_prior", o.est.sizePrior}}},
-                   {"pose", pose}, {"instances", perInstance}};
+                                {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware}}},
+                   {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
+                   {"pose", pose},
+                   {"detection", {{"estimates", estimateCount}, {"matched", matched},
+                                  {"recall", results.empty() ? json(nullptr) : json(double(matched) / double(results.size()))},
+                                  {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)}}},
+                   {"instances", perInstance}};
     fmt::print("{:<18} {:>9} {:>9} {:>11} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "s/object");
     auto row = [](const std::string& name, const json& s) {
       fmt::print("{:<18} {:>9} {:>9.3f} {:>11.3f} {:>9.2f}\n", name, s["instances"].get<int>(), s["adds_auc"].get<double>(),
@@ -239,9 +291,26 @@ struct EvalCommand {
       report["baseline"] = {{"file", baseline}, {"adds_auc", old}, {"tolerance", tolerance}};
       if (now < old - tolerance) regression = fmt::format("pooled ADD-S AUC fell from {:.4f} to {:.4f} (tolerance {})", old, now, tolerance);
     }
+    // The readable report: the accuracy-threshold plot, the worst instances as overlays, report.html.
+    std::vector<std::string> classes;
+    if (pose.contains("per_class"))
+      for (const auto& [name, s] : pose["per_class"].items()) classes.push_back(name);
+    lit::writeAccuracyThresholdPlot(folder.staging() / "accuracy_threshold.png", results, classes);
+    std::vector<lit::WorstCase> worst;
+    fs::create_directories(folder.staging() / "worst");
+    for (const lit::InstanceResult& r : lit::worstInstances(results, 8)) {
+      const io::FrameRecord frame = io::readFrameRecord(frameDirs.at(r.frame));
+      const lit::ObjectModel& model = in.models.get(r.className);
+      std::vector<lit::OverlayOutline> outlines{{&model, r.truth, {0, 200, 0}}};
+      if (std::isfinite(r.addS)) outlines.push_back({&model, r.estimate, {230, 20, 20}});
+      const std::string image = fmt::format("worst/{}_instance{}.png", io::frameFolderName(r.frame), r.instanceId);
+      lit::writePoseOverlay(folder.staging() / image, frame, outlines);
+      worst.push_back({r, image});
+    }
+    io::writeFileAtomic(folder.staging() / "report.html", lit::reportHtml(report, "accuracy_threshold.png", worst));
     io::writeFileAtomic(folder.staging() / "report.json", report.dump(2) + "\n");
     folder.commit();
-    fmt::print("report: {}\n", (folder.target() / "report.json").string());
+    fmt::print("report: {} (and report.html)\n", (folder.target() / "report.json").string());
     if (!regression.empty()) fail(baseline, "regression: {}", regression);
   }
 };
@@ -255,7 +324,7 @@ void registerEstimator(CLI::App& app) {
   e->add_option("--out", est->out, "output folder: estimates.json and bop_results.csv")->required();
   e->add_flag("--overwrite", est->overwrite, "replace an existing estimates folder (one holding estimates.json)");
   addEstimatorOptions(e, est->o, "--seed");
-  e->callback([est] { est->run(); });
+  e->callback([est, e] { est->run(*e); });
 
   auto ev = std::make_shared<EvalCommand>();
   CLI::App* v = app.add_subcommand("eval", "Closed loop: render or read test frames, run the estimator, score ADD-S AUC; --baseline makes it a regression check.");
@@ -263,13 +332,12 @@ void registerEstimator(CLI::App& app) {
   v->add_option("--scenario", ev->scenario, "render test frames of this scenario first (into REPORT_DIR/dataset)")->check(CLI::ExistingFile);
   v->add_option("--seed", ev->scenarioSeed, "scenario seed of the test frames (use one no training set used)")->capture_default_str();
   v->add_option("--frames", ev->frames, "test frames to render with --scenario")->check(CLI::Range(int64_t(1), int64_t(1) << 20))->capture_default_str();
-  v->add_option("--method", ev->method, "lit")->capture_default_str();
   v->add_option("--out", ev->out, "report folder (report.json)")->required();
   v->add_flag("--overwrite", ev->overwrite, "replace an existing report folder (one holding report.json)");
   v->add_option("--baseline", ev->baseline, "an earlier report.json: exit 1 when pooled ADD-S AUC fell by more than --tolerance")->check(CLI::ExistingFile);
   v->add_option("--tolerance", ev->tolerance, "allowed drop of pooled AUC against --baseline")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   addEstimatorOptions(v, ev->o, "--filter-seed");
-  v->callback([ev] { ev->run(); });
+  v->callback([ev, v] { ev->run(*v); });
 }
 
 }  // namespace prolit::cli

@@ -2,6 +2,8 @@
 #include <prolit/estimator/depth_likelihood.h>
 #include <prolit/io/image_io.h>
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -68,6 +70,20 @@ inline float dist3(const float a[3], const float* b) {
   return std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
 }
 
+// Jeon et al.'s cost T between the centre view c at pixel (x, y) and view a sampled at (sx, sy),
+// psi = |dcol| / (|drow| + |dcol|) weighting the x-gradient term.
+inline double jeonCost(const LightFieldImages& lf, int c, int a, double psi, int x, int y, double sx, double sy, const DlvOptions& o) {
+  const int w = lf.width, h = lf.height;
+  const size_t ci = (size_t(y) * w + x) * 3;
+  float I[3], Gx[3], Gy[3];
+  catmullRom(lf.rgb[a], w, h, sx, sy, I);
+  catmullRom(lf.gradX[a], w, h, sx, sy, Gx);
+  catmullRom(lf.gradY[a], w, h, sx, sy, Gy);
+  const double cI = std::min<double>(dist3(I, &lf.rgb[c][ci]), o.tau1);
+  const double cG = psi * std::min<double>(dist3(Gx, &lf.gradX[c][ci]), o.tau2) + (1 - psi) * std::min<double>(dist3(Gy, &lf.gradY[c][ci]), o.tau2);
+  return (1 - o.alpha) * cI + o.alpha * cG;
+}
+
 }  // namespace
 
 LightFieldImages makeLightField(const LightFieldRig& rig, std::vector<std::vector<float>> rgb) {
@@ -127,19 +143,10 @@ DepthDistribution depthLikelihood(const LightFieldImages& lf, int u, int v, cons
     for (int dy = -o.windowRadius; dy <= o.windowRadius; ++dy)
       for (int dx = -o.windowRadius; dx <= o.windowRadius; ++dx) {
         const int x = std::clamp(u + dx, 0, w - 1), y = std::clamp(v + dy, 0, h - 1);
-        const size_t ci = (size_t(y) * w + x) * 3;
         for (int k = 0; k < K; ++k) {
           // a point at disparity d seen at x in the centre view is at x - d * dcol in view a (rig.h);
           // vertically the shift is fy * b / Z, i.e. d * fy / fx
-          const double sx = x - disparity[k] * dj, sy = y - disparity[k] * aspect * di;
-          float I[3], Gx[3], Gy[3];
-          catmullRom(lf.rgb[a], w, h, sx, sy, I);
-          catmullRom(lf.gradX[a], w, h, sx, sy, Gx);
-          catmullRom(lf.gradY[a], w, h, sx, sy, Gy);
-          const double cI = std::min<double>(dist3(I, &lf.rgb[c][ci]), o.tau1);
-          const double cG = psi * std::min<double>(dist3(Gx, &lf.gradX[c][ci]), o.tau2) +
-                            (1 - psi) * std::min<double>(dist3(Gy, &lf.gradY[c][ci]), o.tau2);
-          out.cost[k] += (1 - o.alpha) * cI + o.alpha * cG;
+          out.cost[k] += jeonCost(lf, c, a, psi, x, y, x - disparity[k] * dj, y - disparity[k] * aspect * di, o);
         }
         ++samples;
       }
@@ -158,6 +165,64 @@ DepthDistribution depthLikelihood(const LightFieldImages& lf, int u, int v, cons
   for (int k = 0; k < K; ++k) sum += out.prob[k] = std::exp(-(out.cost[k] - minCost) / o.sigma);
   for (double& p : out.prob) p /= sum;
   return out;
+}
+
+float DepthLikelihoodVolume::at(int x, int y, double z) const {
+  if (x < roi.x0 || x > roi.x1 || y < roi.y0 || y > roi.y1 || depth.size() < 2) return 0.0f;
+  const double step = (depth.back() - depth.front()) / double(depth.size() - 1);
+  const double k = std::round((z - depth.front()) / step);
+  if (!(k >= 0 && k < double(depth.size()))) return 0.0f;
+  const int rw = roi.x1 - roi.x0 + 1;
+  return peak[(size_t(y - roi.y0) * rw + size_t(x - roi.x0)) * depth.size() + size_t(k)];
+}
+
+DepthLikelihoodVolume depthLikelihoodVolume(const LightFieldImages& lf, const PixelBounds& region, std::vector<double> depths, const DlvOptions& o) {
+  const LightFieldRig& rig = lf.rig;
+  const int c = rig.centreView(), w = lf.width, h = lf.height, r = std::max(0, o.windowRadius);
+  const int rc = rig.rowOf(c), cc = rig.colOf(c);
+  if (depths.size() < 2 || !std::is_sorted(depths.begin(), depths.end()) || !(depths.front() > 0))
+    fail("depth likelihood volume", "needs at least two ascending positive depths");
+  DepthLikelihoodVolume vol;
+  vol.roi = PixelBounds{std::max(0, region.x0), std::max(0, region.y0), std::min(w - 1, region.x1), std::min(h - 1, region.y1)};
+  vol.depth = std::move(depths);
+  if (vol.roi.empty()) return vol;
+  const int rw = vol.roi.x1 - vol.roi.x0 + 1, rh = vol.roi.y1 - vol.roi.y0 + 1, K = int(vol.depth.size());
+  // The window's pixels around the region, clamped to the image as depthLikelihood clamps them.
+  const int ex0 = std::max(0, vol.roi.x0 - r), ey0 = std::max(0, vol.roi.y0 - r);
+  const int ex1 = std::min(w - 1, vol.roi.x1 + r), ey1 = std::min(h - 1, vol.roi.y1 + r);
+  const int ew = ex1 - ex0 + 1, eh = ey1 - ey0 + 1;
+  const double aspect = rig.spec().fy / rig.spec().fx;
+  int views = 0;
+  for (int a = 0; a < rig.viewCount(); ++a) views += a != c;
+  std::vector<float> cost(size_t(rw) * rh * K, 0.0f);
+  // One depth plane per task: the per-pixel cost averaged over the views, then the window mean.
+  tbb::parallel_for(0, K, [&](int k) {
+    const double d = rig.disparityFromDepth(vol.depth[size_t(k)]);
+    std::vector<double> pixel(size_t(ew) * eh, 0.0);
+    for (int a = 0; a < rig.viewCount(); ++a) {
+      if (a == c) continue;
+      const int di = rig.rowOf(a) - rc, dj = rig.colOf(a) - cc;
+      const double psi = double(std::abs(dj)) / double(std::abs(di) + std::abs(dj));
+      for (int y = ey0; y <= ey1; ++y)
+        for (int x = ex0; x <= ex1; ++x) pixel[size_t(y - ey0) * ew + (x - ex0)] += jeonCost(lf, c, a, psi, x, y, x - d * dj, y - d * aspect * di, o);
+    }
+    for (int y = vol.roi.y0; y <= vol.roi.y1; ++y)
+      for (int x = vol.roi.x0; x <= vol.roi.x1; ++x) {
+        double sum = 0.0;
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) sum += pixel[size_t(std::clamp(y + dy, 0, h - 1) - ey0) * ew + (std::clamp(x + dx, 0, w - 1) - ex0)];
+        cost[(size_t(y - vol.roi.y0) * rw + (x - vol.roi.x0)) * K + k] = float(sum / (double(views) * (2 * r + 1) * (2 * r + 1)));
+      }
+  });
+  // Softmin over the planes per pixel (spec 5.5), divided by its largest value.
+  vol.peak.resize(cost.size());
+  for (size_t p = 0; p < size_t(rw) * rh; ++p) {
+    const float* s = &cost[p * K];
+    float* out = &vol.peak[p * K];
+    const float lo = *std::min_element(s, s + K);
+    for (int k = 0; k < K; ++k) out[k] = views ? float(std::exp(-(double(s[k]) - lo) / o.sigma)) : 1.0f;
+  }
+  return vol;
 }
 
 }  // namespace prolit::lit

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <set>
 #include <tuple>
 
 namespace prolit::lit {
@@ -17,7 +18,8 @@ std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const Mode
   const int c = rig.centreView(), w = rig.spec().width, h = rig.spec().height;
   const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
   const io::Image<uint8_t> seg = io::readImage<uint8_t>(frame.labelImage(c, "segmentation"), 1);
-  if (instance.width != w || instance.height != h || seg.width != w || seg.height != h)
+  const io::Image<float> depth = io::readImage<float>(frame.labelImage(c, "depth"), 1);
+  if (instance.width != w || instance.height != h || seg.width != w || seg.height != h || depth.width != w || depth.height != h)
     fail(frame.labelImage(c, "instance").string(), "label images do not have the rig's size {} x {}", w, h);
   std::vector<Detection> out;
   for (const io::FrameObject& o : frame.objects) {
@@ -35,6 +37,25 @@ std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const Mode
           d.boundary.at(x, y) = seg.at(x, y) == 2;
         }
     if (double(d.mask.count()) < options.minAreaFraction * w * h) continue;
+    // Occluders: every instance that borders the object's visible pixels while being clearly in
+    // front of it there (a distractor, another glass, a table edge). A floor the object stands on
+    // borders it at about the same depth, and walls behind it are farther: neither is an occluder.
+    std::set<uint16_t> occluderIds;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        if (!d.mask.at(x, y) || !std::isfinite(depth.at(x, y))) continue;
+        const float here = depth.at(x, y), margin = std::max(0.01f, 0.02f * here);
+        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+        for (int n = 0; n < 4; ++n) {
+          if (nx[n] < 0 || ny[n] < 0 || nx[n] >= w || ny[n] >= h) continue;
+          const uint16_t id = instance.at(nx[n], ny[n]);
+          if (id != 0 && id != o.instanceId && depth.at(nx[n], ny[n]) < here - margin) occluderIds.insert(id);
+        }
+      }
+    d.occluders = Mask(w, h);
+    if (!occluderIds.empty())
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) d.occluders.at(x, y) = occluderIds.count(instance.at(x, y)) != 0;
     d.box = d.mask.bounds();
     const std::optional<Vec2d>& centre = o.centrePerView[size_t(c)];
     d.centre = centre ? *centre : Vec2d(0.5 * (d.box.x0 + d.box.x1), 0.5 * (d.box.y0 + d.box.y1));
@@ -69,6 +90,19 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
       }
     // A boundary class too small to fit (a tiny or truncated object): the band of the mask instead.
     if (obs.boundary.count() < 8) obs.boundary = boundaryBand(obs.mask, d.box);
+    // Occlusion-aware score: the detection's own occluders, or, when it knows none (a network's
+    // detection, without depth order), every other detection's pixels.
+    if (!options.occlusionAware) {
+      obs.occluders = Mask();
+    } else if (d.occluders.pixels.size() == size_t(w) * h) {
+      obs.occluders = d.occluders;
+    } else {
+      obs.occluders = Mask(w, h);
+      for (size_t j = 0; j < detections.size(); ++j)
+        if (j != i && detections[j].mask.pixels.size() == obs.occluders.pixels.size())
+          for (size_t p = 0; p < obs.occluders.pixels.size(); ++p) obs.occluders.pixels[p] |= detections[j].mask.pixels[p];
+    }
+    for (size_t p = 0; p < obs.occluders.pixels.size() && p < d.mask.pixels.size(); ++p) obs.occluders.pixels[p] &= uint8_t(d.mask.pixels[p] == 0);
     obs.K = K;
     CentreCandidate cand;
     cand.pixel = d.centre;
@@ -145,6 +179,7 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
     r.frame = frameIndex;
     r.className = o.className;
     r.instanceId = o.instanceId;
+    r.truth = o.cameraFromObject();
     const ObjectModel& model = models.get(o.className);
     for (size_t k = 0; k < estimates.size(); ++k) {
       const ObjectEstimate& e = estimates[k];
@@ -154,6 +189,7 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
         r.add = addError(model.points, o.cameraFromObject(), e.pose.cameraFromObject);
         r.seconds = e.seconds;
         r.score = e.pose.score;
+        r.estimate = e.pose.cameraFromObject;
       }
     }
     out.push_back(r);

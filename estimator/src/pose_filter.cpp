@@ -12,10 +12,7 @@
 namespace prolit::lit {
 namespace {
 
-struct Particle {
-  Vec3d centre = Vec3d::Zero();  ///< cuboid centre, camera frame
-  Quatd rotation = Quatd::Identity();
-};
+using Particle = PoseParticle;
 
 // Random numbers keyed by (seed, iteration, particle): independent of scheduling.
 class Draws {
@@ -52,59 +49,84 @@ double poseScore(const ObjectModel& model, const Observation& obs, const Mat4d& 
   if (silhouette.width != obs.mask.width || silhouette.height != obs.mask.height) silhouette = Mask(obs.mask.width, obs.mask.height);
   const Box drawn = rasteriseSilhouette(model, cameraFromObject, obs.K, silhouette);
   const Box box = unionBox(obs.roi, Box{drawn.x0 - 2, drawn.y0 - 2, drawn.x1 + 2, drawn.y1 + 2});
-  const double region = iouInBox(silhouette, obs.mask, box);
+  const Mask* ignore = obs.occluders.pixels.empty() ? nullptr : &obs.occluders;
+  const double region = iouInBox(silhouette, obs.mask, box, ignore);
   const Mask band = boundaryBand(silhouette, drawn);
-  const double edge = iouInBox(band, obs.boundary, box);
+  const double edge = iouInBox(band, obs.boundary, box, ignore);
   return eta * region + (1.0 - eta) * edge;
+}
+
+namespace {
+
+Quatd uniformRotation(Draws& d) {  // Shoemake
+  const double u1 = d.uniform(), u2 = d.uniform(), u3 = d.uniform();
+  return Quatd(std::sqrt(u1) * std::cos(2 * std::numbers::pi * u3), std::sqrt(1 - u1) * std::sin(2 * std::numbers::pi * u2),
+               std::sqrt(1 - u1) * std::cos(2 * std::numbers::pi * u2), std::sqrt(u1) * std::sin(2 * std::numbers::pi * u3));
+}
+
+}  // namespace
+
+std::vector<PoseParticle> particlesFromCandidates(const std::vector<CentreCandidate>& candidates, const Mat3d& K, const PoseFilterOptions& o) {
+  const int n = std::max(1, o.particles);
+  std::vector<Particle> particles(n);
+  // Joint table over (candidate, depth hypothesis), drawn by systematic resampling.
+  std::vector<std::pair<int, int>> cells;
+  std::vector<double> cdf;
+  double total = 0.0;
+  for (size_t m = 0; m < candidates.size(); ++m)
+    for (size_t k = 0; k < candidates[m].depth.prob.size(); ++k) {
+      const double p = candidates[m].weight * candidates[m].depth.prob[k];
+      if (!(p > 0.0)) continue;
+      total += p;
+      cells.push_back({int(m), int(k)});
+      cdf.push_back(total);
+    }
+  if (cells.empty()) fail("pose filter", "no centre candidate with a depth likelihood to start from");
+  Draws d0(o.seed, 0xfffffff0u, 0);
+  const double offset = d0.uniform();
+  size_t cell = 0;
+  for (int i = 0; i < n; ++i) {
+    const double target = (offset + i) / n * total;
+    while (cell + 1 < cdf.size() && cdf[cell] < target) ++cell;
+    const CentreCandidate& c = candidates[size_t(cells[cell].first)];
+    const int k = cells[cell].second;
+    Draws d(o.seed, 0xfffffff1u, uint64_t(i));
+    const double u = c.pixel.x() + d.uniform() - 0.5, v = c.pixel.y() + d.uniform() - 0.5;
+    // depth uniform between the neighbouring hypotheses' midpoints
+    const std::vector<double>& z = c.depth.depth;
+    const double lo = k > 0 ? 0.5 * (z[k] + z[k - 1]) : z[k], hi = k + 1 < int(z.size()) ? 0.5 * (z[k] + z[k + 1]) : z[k];
+    const double depth = lo + (hi - lo) * d.uniform();
+    particles[i].centre = Vec3d((u - K(0, 2)) * depth / K(0, 0), (v - K(1, 2)) * depth / K(1, 1), depth);
+    particles[i].rotation = uniformRotation(d);
+  }
+  return particles;
+}
+
+std::vector<PoseParticle> particlesInBox(const Vec3d& centre, const Vec3d& halfSize, const PoseFilterOptions& o) {
+  std::vector<Particle> particles(size_t(std::max(1, o.particles)));
+  for (size_t i = 0; i < particles.size(); ++i) {
+    Draws d(o.seed, 0xfffffff2u, uint64_t(i));
+    for (int a = 0; a < 3; ++a) particles[i].centre[a] = centre[a] + halfSize[a] * (2.0 * d.uniform() - 1.0);
+    particles[i].rotation = uniformRotation(d);
+  }
+  return particles;
 }
 
 PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, const std::vector<CentreCandidate>& candidates,
                           const PoseFilterOptions& o, const Mat4d* start) {
-  const int n = std::max(1, o.particles);
-  std::vector<Particle> particles(n);
-  const Mat3d& K = obs.K;
+  std::vector<Particle> particles;
   if (start) {
     const Mat3d r = start->topLeftCorner<3, 3>();
-    for (Particle& p : particles) {
-      p.rotation = Quatd(r);
-      p.centre = r * model.centre() + start->topRightCorner<3, 1>();
-    }
+    particles.assign(size_t(std::max(1, o.particles)), Particle{r * model.centre() + start->topRightCorner<3, 1>(), Quatd(r)});
   } else {
-    // Joint table over (candidate, depth hypothesis), drawn by systematic resampling.
-    std::vector<std::pair<int, int>> cells;
-    std::vector<double> cdf;
-    double total = 0.0;
-    for (size_t m = 0; m < candidates.size(); ++m)
-      for (size_t k = 0; k < candidates[m].depth.prob.size(); ++k) {
-        const double p = candidates[m].weight * candidates[m].depth.prob[k];
-        if (!(p > 0.0)) continue;
-        total += p;
-        cells.push_back({int(m), int(k)});
-        cdf.push_back(total);
-      }
-    if (cells.empty()) fail("pose filter", "no centre candidate with a depth likelihood to start from");
-    Draws d0(o.seed, 0xfffffff0u, 0);
-    const double offset = d0.uniform();
-    size_t cell = 0;
-    for (int i = 0; i < n; ++i) {
-      const double target = (offset + i) / n * total;
-      while (cell + 1 < cdf.size() && cdf[cell] < target) ++cell;
-      const CentreCandidate& c = candidates[size_t(cells[cell].first)];
-      const int k = cells[cell].second;
-      Draws d(o.seed, 0xfffffff1u, uint64_t(i));
-      const double u = c.pixel.x() + d.uniform() - 0.5, v = c.pixel.y() + d.uniform() - 0.5;
-      // depth uniform between the neighbouring hypotheses' midpoints
-      const std::vector<double>& z = c.depth.depth;
-      const double lo = k > 0 ? 0.5 * (z[k] + z[k - 1]) : z[k], hi = k + 1 < int(z.size()) ? 0.5 * (z[k] + z[k + 1]) : z[k];
-      const double depth = lo + (hi - lo) * d.uniform();
-      particles[i].centre = Vec3d((u - K(0, 2)) * depth / K(0, 0), (v - K(1, 2)) * depth / K(1, 1), depth);
-      // uniform rotation (Shoemake)
-      const double u1 = d.uniform(), u2 = d.uniform(), u3 = d.uniform();
-      particles[i].rotation = Quatd(std::sqrt(u1) * std::cos(2 * std::numbers::pi * u3), std::sqrt(1 - u1) * std::sin(2 * std::numbers::pi * u2),
-                                    std::sqrt(1 - u1) * std::cos(2 * std::numbers::pi * u2), std::sqrt(u1) * std::sin(2 * std::numbers::pi * u3));
-    }
+    particles = particlesFromCandidates(candidates, obs.K, o);
   }
+  return runPoseFilter(model, std::move(particles), o, [&](const Mat4d& pose) { return poseScore(model, obs, pose, o.eta); });
+}
 
+PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> particles, const PoseFilterOptions& o, const PoseScorer& score) {
+  const int n = int(particles.size());
+  if (n == 0) fail("pose filter", "no particles to start from");
   PoseEstimate best;
   best.score = -1.0;
   std::vector<double> scores(n);
@@ -112,7 +134,7 @@ PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, cons
   int lastGain = 0;
   for (int it = 0; it < std::max(1, o.iterations); ++it) {
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 8), [&](const tbb::blocked_range<int>& r) {
-      for (int i = r.begin(); i < r.end(); ++i) scores[i] = poseScore(model, obs, poseOf(model, particles[i]), o.eta);
+      for (int i = r.begin(); i < r.end(); ++i) scores[i] = score(poseOf(model, particles[i]));
     });
     const int top = int(std::max_element(scores.begin(), scores.end()) - scores.begin());  // first of ties
     best.iterations = it + 1;

@@ -50,14 +50,16 @@ Mask boundaryBand(const Mask& m, const Box& box) {
   return band;
 }
 
-double iouInBox(const Mask& a, const Mask& b, const Box& box) {
+double iouInBox(const Mask& a, const Mask& b, const Box& box, const Mask* ignore) {
   int64_t inter = 0, uni = 0;
   for (int y = std::max(0, box.y0); y <= std::min(a.height - 1, box.y1); ++y) {
     const uint8_t* pa = &a.pixels[size_t(y) * a.width];
     const uint8_t* pb = &b.pixels[size_t(y) * b.width];
+    const uint8_t* pi = ignore ? &ignore->pixels[size_t(y) * ignore->width] : nullptr;
     for (int x = std::max(0, box.x0); x <= std::min(a.width - 1, box.x1); ++x) {
-      inter += pa[x] & pb[x];
-      uni += pa[x] | pb[x];
+      const int keep = pi ? 1 - (pi[x] & 1) : 1;
+      inter += (pa[x] & pb[x]) * keep;
+      uni += (pa[x] | pb[x]) * keep;
     }
   }
   return uni ? double(inter) / double(uni) : 0.0;

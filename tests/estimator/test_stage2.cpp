@@ -5,6 +5,7 @@
 #include <prolit/estimator/depth_likelihood.h>
 #include <prolit/estimator/metrics.h>
 #include <prolit/estimator/pipeline.h>
+#include <prolit/estimator/pmcl.h>
 #include <prolit/estimator/pose_filter.h>
 #include <prolit/estimator/silhouette.h>
 #include <prolit/io/frame_record.h>
@@ -101,6 +102,82 @@ TEST_F(DemoFixture, ParticleFilterConvergesFromThreeCentimetresAndTwentyDegreesO
   }
 }
 
+// The demo scene with its ball moved between the rig and the cup: a quarter of the cup is hidden.
+const fs::path& occludedFrame() {
+  static const fs::path dir = [] {
+    const fs::path d = fs::temp_directory_path() / ("prolit_estimator_occluded_" + std::to_string(getpid()));
+    fs::remove_all(d);
+    SceneDesc scene = loadScene(PROLIT_SOURCE_DIR "/scenes/demo/wine_cup.json");
+    bool moved = false;
+    for (ObjectDesc& o : scene.objects)
+      if (o.name == "bowl") {
+        o.worldFromObject = Mat4f::Identity();
+        o.worldFromObject.topRightCorner<3, 1>() = Vec3f(0.0f, 0.10f, 0.12f);
+        moved = true;
+      }
+    EXPECT_TRUE(moved) << "the demo scene's ball";
+    const CompiledScene compiled(scene);
+    scene.rig.resolve("demo");
+    const LightFieldRig rig(scene.rig, *scene.rigWorldFromCamera);
+    RenderSettings settings;
+    settings.spp = 1;
+    const LightFieldImage image = renderLightField(compiled, rig, settings);
+    writeFrame((d / "frame").string(), scene, rig, image, settings, FrameWriteOptions{});
+    return d / "frame";
+  }();
+  return dir;
+}
+
+TEST_F(DemoFixture, OracleOccludersAreWhatIsInFrontNotTheTableItStandsOn) {
+  const auto clear = oracleDetections(frame, models, options);
+  ASSERT_EQ(clear.size(), 1u);
+  EXPECT_EQ(clear[0].occluders.count(), 0) << "the table under the cup and the wall behind it hide nothing";
+
+  const io::FrameRecord occluded = io::readFrameRecord(occludedFrame());
+  const auto det = oracleDetections(occluded, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  const ObjectModel& model = models.get("wine_cup");
+  const Mat4d gt = occluded.objects[0].cameraFromObject();
+  const Mat3d K = occluded.rig.intrinsics(occluded.rig.centreView());
+  Mask full(det[0].mask.width, det[0].mask.height);
+  rasteriseSilhouette(model, gt, K, full);
+  // The occluders are the ball: they cover what the true silhouette loses, and nothing of the cup.
+  int64_t hidden = 0, hiddenOnBall = 0, overlap = 0;
+  for (size_t p = 0; p < full.pixels.size(); ++p) {
+    const bool lost = full.pixels[p] && !det[0].mask.pixels[p];
+    hidden += lost;
+    hiddenOnBall += lost && det[0].occluders.pixels[p];
+    overlap += det[0].mask.pixels[p] && det[0].occluders.pixels[p];
+  }
+  ASSERT_GT(hidden, full.count() / 5) << "the ball hides a good part of the cup (test set-up)";
+  EXPECT_GT(double(hiddenOnBall), 0.95 * double(hidden));
+  EXPECT_EQ(overlap, 0);
+
+  // At the true pose the occlusion-aware score sees a whole match, the plain one a poor one.
+  Observation obs;
+  obs.mask = det[0].mask;
+  obs.boundary = det[0].boundary;
+  obs.roi = Box{0, 0, obs.mask.width - 1, obs.mask.height - 1};
+  obs.K = K;
+  const double plain = poseScore(model, obs, gt, 1.0);
+  obs.occluders = det[0].occluders;
+  const double aware = poseScore(model, obs, gt, 1.0);
+  EXPECT_GT(aware, 0.93);
+  EXPECT_LT(plain, 0.85);
+
+  // And the filter, from 3 cm and 20 degrees off, finds the partly hidden cup.
+  Mat4d start = gt;
+  start.topLeftCorner<3, 3>() = gt.topLeftCorner<3, 3>() * Eigen::AngleAxisd(20.0 * std::numbers::pi / 180, Vec3d(1, 0, 1).normalized()).toRotationMatrix();
+  start.topRightCorner<3, 1>() += Vec3d(0.03, 0.0, 0.0);
+  PoseFilterOptions po;
+  po.particles = 150;
+  po.iterations = 60;
+  po.sigmaT0 = 0.02;
+  po.sigmaR0 = 0.2;
+  po.stopScore = 1.1;
+  EXPECT_LT(addSError(model.points, gt, estimatePose(model, obs, {}, po, &start).cameraFromObject), 0.005);
+}
+
 TEST_F(DemoFixture, OracleStageTwoFindsTheGlassFromTheLightField) {
   options.filter.particles = 200;
   options.filter.iterations = 60;
@@ -114,37 +191,118 @@ TEST_F(DemoFixture, OracleStageTwoFindsTheGlassFromTheLightField) {
   EXPECT_NEAR(est[0].depthFromDlv, zTrue, 0.05);
 }
 
-TEST(DepthLikelihood, PeaksAtTheDepthOfATexturedPlaneWithinOneHypothesis) {
+LightFieldRig planeTestRig() {
   RigSpec s;
   s.rows = s.cols = 5;
   s.baseline = 0.001;
   s.width = s.height = 96;
   s.hfovDeg = 40;
   s.resolve("test");
-  const LightFieldRig rig(s, Mat4d::Identity());
+  return LightFieldRig(s, Mat4d::Identity());
+}
+
+// A fronto-parallel plane at depth z with an aperiodic texture; each view's pixel sees the plane
+// point on its own ray (pinhole at the view's offset, rig.h): an independent rendering.
+LightFieldImages texturedPlane(const LightFieldRig& rig, double z) {
+  const RigSpec& s = rig.spec();
+  std::vector<std::vector<float>> views;
+  for (int v = 0; v < rig.viewCount(); ++v) {
+    const Mat3d K = rig.intrinsics(v);
+    const Vec3d o = rig.viewOffset(v);
+    std::vector<float> img(size_t(s.width) * s.height * 3);
+    for (int y = 0; y < s.height; ++y)
+      for (int x = 0; x < s.width; ++x) {
+        const double X = o.x() + (x - K(0, 2)) * z / K(0, 0), Y = o.y() + (y - K(1, 2)) * z / K(1, 1);
+        const double px = X / z * K(0, 0), py = Y / z * K(1, 1);  // plane texture in px at this depth
+        // smallest period 2 pi * 1.6 = 10 px: a band-limited texture, as a renderer's pixel filter leaves it
+        const double t = 0.5 + 0.2 * std::sin(px / 2.1) * std::cos(py / 2.9) + 0.15 * std::sin(px / 3.7 + py / 2.3) + 0.1 * std::cos(px / 1.6 - py / 5.1);
+        for (int c = 0; c < 3; ++c) img[(size_t(y) * s.width + x) * 3 + c] = float(std::clamp(t * (0.8 + 0.1 * c), 0.0, 1.0));
+      }
+    views.push_back(std::move(img));
+  }
+  return makeLightField(rig, std::move(views));
+}
+
+TEST(DepthLikelihood, PeaksAtTheDepthOfATexturedPlaneWithinOneHypothesis) {
+  const LightFieldRig rig = planeTestRig();
   for (const double z : {0.3, 0.5, 0.9}) {
-    // fronto-parallel plane at depth z with an aperiodic texture; each view's pixel sees the plane
-    // point on its own ray (pinhole at the view's offset, rig.h): an independent rendering.
-    std::vector<std::vector<float>> views;
-    for (int v = 0; v < rig.viewCount(); ++v) {
-      const Mat3d K = rig.intrinsics(v);
-      const Vec3d o = rig.viewOffset(v);
-      std::vector<float> img(size_t(s.width) * s.height * 3);
-      for (int y = 0; y < s.height; ++y)
-        for (int x = 0; x < s.width; ++x) {
-          const double X = o.x() + (x - K(0, 2)) * z / K(0, 0), Y = o.y() + (y - K(1, 2)) * z / K(1, 1);
-          const double px = X / z * K(0, 0), py = Y / z * K(1, 1);  // plane texture in px at this depth
-          // smallest period 2 pi * 1.6 = 10 px: a band-limited texture, as a renderer's pixel filter leaves it
-          const double t = 0.5 + 0.2 * std::sin(px / 2.1) * std::cos(py / 2.9) + 0.15 * std::sin(px / 3.7 + py / 2.3) + 0.1 * std::cos(px / 1.6 - py / 5.1);
-          for (int c = 0; c < 3; ++c) img[(size_t(y) * s.width + x) * 3 + c] = float(std::clamp(t * (0.8 + 0.1 * c), 0.0, 1.0));
-        }
-      views.push_back(std::move(img));
-    }
-    const LightFieldImages lf = makeLightField(rig, std::move(views));
+    const LightFieldImages lf = texturedPlane(rig, z);
     const DepthDistribution d = depthLikelihood(lf, 48, 48);
     const double step = (rig.disparityFromDepth(0.2) - rig.disparityFromDepth(1.5)) / 127;
     EXPECT_LE(std::abs(rig.disparityFromDepth(d.mode()) - rig.disparityFromDepth(z)), step) << "depth " << z << " found " << d.mode();
   }
+}
+
+TEST(DepthLikelihood, DenseVolumeMatchesThePointwiseLikelihoodAndPeaksAtThePlane) {
+  const LightFieldRig rig = planeTestRig();
+  const double z = 0.45;
+  const LightFieldImages lf = texturedPlane(rig, z);
+  std::vector<double> planes;
+  for (int k = 0; k <= 40; ++k) planes.push_back(0.35 + 0.005 * k);  // 0.35 .. 0.55 m, 5 mm steps
+  const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, PixelBounds{20, 30, 70, 60}, planes);
+  int atPlane = 0, pixels = 0;
+  for (int y = 30; y <= 60; ++y)
+    for (int x = 20; x <= 70; ++x) {
+      ++pixels;
+      atPlane += vol.at(x, y, z) >= 0.999f || vol.at(x, y, z - 0.005) >= 0.999f || vol.at(x, y, z + 0.005) >= 0.999f;
+    }
+  EXPECT_GT(atPlane, 0.95 * pixels) << "the peak within one plane of the true depth";
+  // The same cost, window and softmin as the pointwise likelihood at the same depths.
+  DlvOptions o;
+  o.minDepth = planes.front();
+  o.maxDepth = planes.back();
+  o.hypotheses = 41;
+  const DepthDistribution d = depthLikelihood(lf, 40, 41, o);
+  size_t best = 0;
+  for (size_t k = 0; k < planes.size(); ++k)
+    if (vol.at(40, 41, planes[k]) > vol.at(40, 41, planes[best])) best = k;
+  EXPECT_NEAR(planes[best], d.mode(), 0.0075) << "the pointwise likelihood's mode (its planes are uniform in disparity)";
+  EXPECT_EQ(vol.at(19, 41, z), 0.0f) << "outside the region";
+  EXPECT_EQ(vol.at(40, 41, 0.60), 0.0f) << "beyond the planes";
+}
+
+// A flat square plate (two triangles each way, closed as a thin slab) on the textured plane: the
+// PMCL score is highest at the plane's depth and falls off the plane.
+TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
+  const LightFieldRig rig = planeTestRig();
+  const double z = 0.45;
+  const LightFieldImages lf = texturedPlane(rig, z);
+  std::vector<double> planes;
+  for (int k = 0; k <= 60; ++k) planes.push_back(0.30 + 0.005 * k);
+  const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, PixelBounds{0, 0, 95, 95}, planes);
+  ObjectModel plate;
+  const float a = 0.03f, t = 0.001f;  // 6 cm square, 2 mm thick, centred on the origin, normal +-z
+  plate.rasterVertices = {{-a, -a, -t}, {a, -a, -t}, {a, a, -t}, {-a, a, -t}, {-a, -a, t}, {a, -a, t}, {a, a, t}, {-a, a, t}};
+  plate.rasterIndices = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7};
+  plate.closedRasterMesh = true;
+  plate.bboxMin = Vec3d(-a, -a, -t);
+  plate.bboxMax = Vec3d(a, a, t);
+  const SurfacePoints surface = surfacePoints(plate);
+  const Mat3d K = rig.intrinsics(rig.centreView());
+  auto at = [&](double depth) {
+    Mat4d pose = Mat4d::Identity();
+    pose(2, 3) = depth;
+    return pmclScore(surface, vol, K, pose);
+  };
+  // With a 1 mm baseline 3 cm of depth move the outer views' samples by a few hundredths of a
+  // pixel, so the likelihood is broad: the score falls off smoothly on both sides of the plane.
+  const double onPlane = at(z + t);  // its camera-facing face on the plane
+  EXPECT_GT(onPlane, 0.95);
+  for (const double side : {-1.0, 1.0}) {
+    double previous = onPlane;
+    for (const double off : {0.005, 0.01, 0.02, 0.03, 0.05}) {
+      const double s = at(z + t + side * off);
+      EXPECT_LT(s, previous) << side * off << " m off the plane";
+      previous = s;
+    }
+    EXPECT_LT(at(z + t + side * 0.03), 0.85 * onPlane) << "3 cm off";
+  }
+  // Only the faces towards the camera count (the back face, 2 mm deeper, and the edges do not):
+  // turned over, the plate shows its other face at the same depth and scores the same.
+  Mat4d flipped = Mat4d::Identity();
+  flipped.topLeftCorner<3, 3>() = Eigen::AngleAxisd(std::numbers::pi, Vec3d::UnitX()).toRotationMatrix();
+  flipped(2, 3) = z + t;
+  EXPECT_NEAR(pmclScore(surface, vol, K, flipped), onPlane, 0.05);
 }
 
 TEST(FrameReader, RejectsTamperedFrames) {

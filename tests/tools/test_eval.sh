@@ -12,7 +12,29 @@ fast=(--particles 60 --iterations 25)
 "$prolit" estimate ds --out est "${fast[@]}" >/dev/null 2>&1
 check "estimate writes estimates.json and a BOP results CSV" bash -c "test -f est/estimates.json && head -1 est/bop_results.csv | grep -q '^scene_id,im_id,obj_id,score,R,t,time$'"
 check "one CSV row per estimated object" bash -c "[ \$(python3 -c \"import json;print(sum(len(f['objects']) for f in json.load(open('est/estimates.json'))['frames']))\") -eq \$((\$(wc -l <est/bop_results.csv) - 1)) ]"
+check "estimate writes one overlay per frame, the centre view's size" python3 - <<'PY'
+import json, struct, glob, sys
+def size(p):
+    d = open(p, 'rb').read(24)
+    assert d[:8] == b'\x89PNG\r\n\x1a\n', p
+    return struct.unpack('>II', d[16:24])
+rig = json.load(open('ds/frames/000000/frame.json'))['rig']
+files = sorted(glob.glob('est/overlays/*.png'))
+sys.exit(0 if len(files) == 3 and all(size(f) == (rig['width'], rig['height']) for f in files) else 1)
+PY
+check "the overlay differs from the centre view (outlines drawn)" bash -c "! cmp -s est/overlays/000000.png ds/frames/000000/view_r2_c2.png"
 "$prolit" eval --dataset ds --out r1 --threads 1 "${fast[@]}" >/dev/null 2>&1
+check "eval writes report.html with the plot and the worst cases it names" bash -c "test -f r1/report.html && test -f r1/accuracy_threshold.png && python3 - <<'PY'
+import json, re, os, sys
+html = open('r1/report.html').read()
+rep = json.load(open('r1/report.json'))
+imgs = re.findall(r'<img src=\"([^\"]+)\"', html)
+ok = 'accuracy_threshold.png' in imgs and any(i.startswith('worst/') for i in imgs) and all(os.path.isfile('r1/' + i) for i in imgs)
+ok = ok and '%.3f' % rep['pose']['all']['adds_auc'] in html and 'Table II' in html and '0.45' in html
+d = rep['detection']
+ok = ok and d['matched'] == sum(1 for i in rep['instances'] if i['adds_m'] is not None) and abs(d['recall'] - d['matched'] / len(rep['instances'])) < 1e-12
+sys.exit(0 if ok else 1)
+PY"
 "$prolit" eval --dataset ds --out r2 --threads 2 "${fast[@]}" --baseline r1/report.json --tolerance 0 >log 2>&1
 rc=$?
 check "same configuration against its own baseline exits 0 (rc $rc)" [ "$rc" -eq 0 ]
@@ -22,7 +44,10 @@ check "the baseline has a meaningful AUC (> 0.3)" python3 -c "import json,sys;sy
 rc=$?
 check "a deliberately worse configuration fails the baseline check naming the metric (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'pooled ADD-S AUC fell' log"
 check "--stage1 with something that is no model folder is refused, not ignored" bash -c "! '$prolit' estimate ds --out e2 --stage1 somewhere >log 2>&1 && grep -Eq \"only 'oracle'|expected 'oracle' or a model folder\" log && test ! -e e2"
-check "--method pmcl is refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e3 --method pmcl >log 2>&1 && grep -q \"only 'lit'\" log"
+check "--method pmcl with a network stage 1 is refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e3 --method pmcl --stage1 somewhere >log 2>&1 && grep -q \"stage1 oracle\" log && test ! -e e3"
+"$prolit" eval --dataset ds --out pm --method pmcl "${fast[@]}" >log 2>&1
+check "eval --method pmcl scores the same instances as lit" python3 -c "import json,sys;a=json.load(open('r1/report.json'));b=json.load(open('pm/report.json'));sys.exit(0 if b['method']=='pmcl' and b['pmcl']['search_size_m']==0.4 and [i['instance_id'] for i in a['instances']]==[i['instance_id'] for i in b['instances']] else 1)"
+check "a PMCL-only option without --method pmcl is refused" bash -c "! '$prolit' eval --dataset ds --out e5 --pmcl-depth-step 0.01 >log 2>&1 && grep -q 'applies to --method pmcl only' log && test ! -e e5"
 check "estimate on a folder that is neither a frame nor a dataset fails naming it" bash -c "mkdir empty && ! '$prolit' estimate empty --out e4 >log 2>&1 && grep -q 'neither a prolit frame' log"
 [ "$fails" -eq 0 ] && echo "all eval checks passed" || echo "$fails eval checks failed"
 exit "$fails"

@@ -10,6 +10,7 @@
 // (LightFieldRig::disparityFromDepth): the rig is never re-derived here.
 // Thread safety: LightFieldImages is immutable after loading; evaluation is pure.
 #include <prolit/core/rig.h>
+#include <prolit/scenes/silhouette_raster.h>
 
 #include <filesystem>
 #include <vector>
@@ -46,5 +47,20 @@ struct DepthDistribution {
 
 /// D at centre-view pixel (u, v).
 DepthDistribution depthLikelihood(const LightFieldImages& lf, int u, int v, const DlvOptions& options = {});
+
+/// The dense volume over a region of the centre view and given depth planes (PMCL's input, spec
+/// 5.6): the same cost, window and softmin as depthLikelihood at every pixel, each pixel's
+/// distribution divided by its largest value (1 at the pixel's most likely depth).
+struct DepthLikelihoodVolume {
+  PixelBounds roi;                 ///< inclusive pixel bounds, inside the image
+  std::vector<double> depth;       ///< metres, ascending, uniform steps
+  std::vector<float> peak;         ///< ((y - y0) * width + (x - x0)) * planes + k
+  /// At the nearest plane; 0 outside the region or beyond the planes by more than half a step.
+  float at(int x, int y, double z) const;
+};
+
+/// Builds it with one TBB task per plane (the result does not depend on the thread count).
+DepthLikelihoodVolume depthLikelihoodVolume(const LightFieldImages& lf, const PixelBounds& region, std::vector<double> depths,
+                                            const DlvOptions& options = {});
 
 }  // namespace prolit::lit

@@ -28,16 +28,23 @@ struct Detection {
   Mask mask, boundary;           ///< transparent + boundary pixels, and boundary pixels
   Box box;
   int instanceId = 0;            ///< ground-truth instance (oracle stage 1), 0 if unknown
+  /// Pixels where something nearer may hide the object (empty: none known). The oracle marks every
+  /// instance that borders the object's visible pixels at least max(1 cm, 2 %) nearer (depth label);
+  /// for a detection without any (a network's: no depth order), estimateFrame takes the other
+  /// detections' masks.
+  Mask occluders;
 };
 
 struct EstimatorOptions {
   PoseFilterOptions filter;
   DlvOptions dlv;
   bool sizePrior = true;         ///< multiply the DLV by N(Z; f * diameter / box diagonal, 25 %) (spec 5.6's deviation switch)
+  bool occlusionAware = true;    ///< leave the detection's occluders out of the silhouette score (Detection::occluders)
   double minAreaFraction = 0.001;  ///< detections smaller than this fraction of the image are dropped
 };
 
-/// Detections from the frame's ground-truth centre-view labels (the upper bound of stage 1).
+/// Detections from the frame's ground-truth centre-view labels (the upper bound of stage 1),
+/// with occluders from the instance and depth labels.
 std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const ModelSet& models, const EstimatorOptions& options);
 
 struct ObjectEstimate {
@@ -60,6 +67,8 @@ struct InstanceResult {
   double addS = kMissing, add = kMissing;  ///< metres; infinite when not detected
   double seconds = 0.0;
   double score = 0.0;
+  Mat4d truth = Mat4d::Identity();     ///< ground-truth camera-from-object (model origin)
+  Mat4d estimate = Mat4d::Identity();  ///< the matched estimate's; meaningless when addS is infinite
 };
 
 /// Matches estimates to ground-truth instances (by instance id for the oracle; by mask IoU >= 0.1

@@ -4,7 +4,8 @@
 // the detection's centre votes and their depth likelihoods, then repeat score -> resample
 // (systematic) -> diffuse until the best score reaches `stopScore` or `iterations` are done. The
 // score of a pose is eta * IoU(silhouette, mask) + (1 - eta) * IoU(silhouette band, boundary mask)
-// over the observation's region of interest; resampling weights are exp(lambda * score). Diffusion
+// over the observation's region of interest, pixels marked as occluders left out; resampling
+// weights are exp(lambda * score). Diffusion
 // (metres, radians, standard deviations per axis) is annealed: sigma(k) = max(sigma0 * anneal^k,
 // sigmaMin). For a model symmetric about its y axis no diffusion is spent on the roll about it.
 //
@@ -17,6 +18,7 @@
 #include <prolit/estimator/silhouette.h>
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace prolit::lit {
@@ -42,8 +44,11 @@ struct PoseFilterOptions {
 
 /// What the filter fits: the object's mask and boundary pixels in the centre view (zero outside the
 /// region of interest), the region (detection box grown by 25 % per side) and the view's K.
+/// `occluders` (empty, or the image's size) marks pixels where something in front may hide the
+/// object: silhouette pixels there count neither for nor against a pose (occlusion-aware score).
 struct Observation {
   Mask mask, boundary;
+  Mask occluders;
   Box roi;
   Mat3d K = Mat3d::Identity();
 };
@@ -64,8 +69,30 @@ struct PoseEstimate {
 /// Score of one pose (the likelihood above).
 double poseScore(const ObjectModel& model, const Observation& obs, const Mat4d& cameraFromObject, double eta);
 
-/// Particles drawn from `candidates` (P(m, k) proportional to weight_m * prob_m(k), uniform
-/// rotations) unless `start` is given, in which case all start there.
+/// One particle: the object's cuboid centre in the camera frame (metres) and its rotation.
+struct PoseParticle {
+  Vec3d centre = Vec3d::Zero();
+  Quatd rotation = Quatd::Identity();
+};
+
+/// The score of a pose (camera-from-object, model origin) in [0, 1]. Called concurrently from
+/// several threads: it must be thread safe and depend on the pose alone.
+using PoseScorer = std::function<double(const Mat4d& cameraFromObject)>;
+
+/// `options.particles` particles drawn from `candidates` (P(m, k) proportional to weight_m *
+/// prob_m(k), pixel jittered by half a pixel, depth uniform within the hypothesis' bin, uniform
+/// rotations), back-projected through K.
+std::vector<PoseParticle> particlesFromCandidates(const std::vector<CentreCandidate>& candidates, const Mat3d& K, const PoseFilterOptions& options);
+
+/// `options.particles` particles uniform in the axis-aligned box centre +- halfSize (camera frame,
+/// metres), with uniform rotations (PMCL's start).
+std::vector<PoseParticle> particlesInBox(const Vec3d& centre, const Vec3d& halfSize, const PoseFilterOptions& options);
+
+/// The filter loop (score -> stop? -> resample -> diffuse) from `start` with any score.
+PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> start, const PoseFilterOptions& options, const PoseScorer& score);
+
+/// The LIT filter: particles from `candidates` (or all at `start` when given), scored by poseScore
+/// against `obs`.
 PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, const std::vector<CentreCandidate>& candidates,
                           const PoseFilterOptions& options, const Mat4d* start = nullptr);
 

@@ -34,7 +34,9 @@ Box rasteriseSilhouette(const ObjectModel& model, const Mat4d& cameraFromObject,
 Mask boundaryBand(const Mask& m, const Box& box);
 
 /// |a & b| / |a | b| over the pixels of `box` (clipped to the image); 0 when both are empty there.
-double iouInBox(const Mask& a, const Mask& b, const Box& box);
+/// Pixels set in `ignore` (same size, or null) count in neither: where something nearer may hide
+/// the object, its silhouette there is neither confirmed nor contradicted.
+double iouInBox(const Mask& a, const Mask& b, const Box& box, const Mask* ignore = nullptr);
 /// iouInBox over the whole image.
 double iou(const Mask& a, const Mask& b);
 

@@ -1,0 +1,40 @@
+#pragma once
+// The PMCL baseline of the paper's Table II (Zhou et al. 2018; estimator-spec section 8), hosted so
+// the comparison can be rerun: given the ground-truth label of each object and a 40 x 40 x 40 cm
+// search volume centred on its true cuboid centre, particles start uniformly in that volume with
+// uniform rotations, and the same particle filter as LIT's (pose_filter.h) scores a pose by the
+// depth likelihood volume alone: the mean, over the model's camera-facing surface points, of the
+// volume's peak-normalised likelihood at the point's pixel and depth. The volume covers the
+// search volume's image region with planes every 5 mm over its depth (80 planes).
+// Spec 8 marks the score and the start as inferred (PMCL's own code was not available).
+// Thread safety: pure; the filter's tasks share only read-only data.
+#include <prolit/estimator/pipeline.h>
+
+#include <vector>
+
+namespace prolit::lit {
+
+struct PmclOptions {
+  double searchSize = 0.4;   ///< edge of the search cube, metres
+  double depthStep = 0.005;  ///< spacing of the volume's depth planes, metres
+};
+
+/// The model's surface as about `targetPoints` uniformly spread points with outward normals
+/// (object frame), from its raster mesh; normals oriented by the closed mesh's signed volume;
+/// `twoSided` for open meshes, whose either side may face the camera.
+struct SurfacePoints {
+  std::vector<Vec3d> point, normal;
+  bool twoSided = false;
+};
+SurfacePoints surfacePoints(const ObjectModel& model, int targetPoints = 2000);
+
+/// The score of a pose against a volume: mean of vol.at over the points facing the camera (0 when
+/// none does).
+double pmclScore(const SurfacePoints& surface, const DepthLikelihoodVolume& vol, const Mat3d& K, const Mat4d& cameraFromObject);
+
+/// PMCL for every detection of one frame. Each detection must name its ground-truth instance
+/// (oracleDetections), whose true position centres the search cube. Seeds as estimateFrame.
+std::vector<ObjectEstimate> estimateFramePmcl(const io::FrameRecord& frame, int64_t frameIndex, const std::vector<Detection>& detections,
+                                              const ModelSet& models, const EstimatorOptions& options, const PmclOptions& pmcl = {});
+
+}  // namespace prolit::lit

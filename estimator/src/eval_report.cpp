@@ -1,0 +1,159 @@
+#include <prolit/estimator/eval_report.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <tuple>
+
+namespace prolit::lit {
+
+namespace {
+
+std::string escapeHtml(const std::string& s) {
+  std::string out;
+  for (char c : s) switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += c;
+    }
+  return out;
+}
+
+std::string hex(Rgb c) { return fmt::format("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]); }
+
+std::string number(const nlohmann::json& v, int decimals) {
+  return v.is_number() ? fmt::format("{:.{}f}", v.get<double>(), decimals) : std::string("&ndash;");
+}
+
+// Step curve of the accuracy against the threshold: (0, 0), then one step up at each error.
+PlotSeries accuracyCurve(std::vector<double> errors, double maxThreshold, Rgb colour) {
+  PlotSeries s;
+  s.colour = colour;
+  s.steps = true;
+  const double n = double(std::max<size_t>(1, errors.size()));
+  std::sort(errors.begin(), errors.end());
+  s.x.push_back(0.0);
+  s.y.push_back(0.0);
+  size_t below = 0;
+  for (double e : errors) {
+    if (!(e <= maxThreshold)) break;  // infinite (undetected) and too large: never counted
+    ++below;
+    s.x.push_back(e);
+    s.y.push_back(double(below) / n);
+  }
+  s.x.push_back(maxThreshold);
+  s.y.push_back(double(below) / n);
+  return s;
+}
+
+}  // namespace
+
+Rgb classColour(size_t classIndex) {
+  static const Rgb palette[] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189},
+                                {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
+  return palette[classIndex % (sizeof(palette) / sizeof(palette[0]))];
+}
+
+void writeAccuracyThresholdPlot(const std::filesystem::path& path, const std::vector<InstanceResult>& results,
+                                const std::vector<std::string>& classes, double maxThreshold) {
+  PlotPanel panel{0.0, maxThreshold, 0.0, 1.0, 5, 5, 2, 1, {}};
+  std::vector<double> all;
+  for (size_t c = 0; c < classes.size(); ++c) {
+    std::vector<double> errors;
+    for (const InstanceResult& r : results)
+      if (r.className == classes[c]) errors.push_back(r.addS);
+    if (!errors.empty()) panel.series.push_back(accuracyCurve(errors, maxThreshold, classColour(c)));
+  }
+  for (const InstanceResult& r : results) all.push_back(r.addS);
+  panel.series.push_back(accuracyCurve(all, maxThreshold, {0, 0, 0}));
+  writeLinePlot(path, 560, 400, {panel});
+}
+
+nlohmann::json paperTableII() {
+  const std::vector<std::string> cols = {"wine_cup", "tall_cup", "glass_jar", "champagne_flute", "bottle", "all"};
+  const std::vector<std::tuple<std::string, std::vector<double>, std::string>> rows = {
+      {"DOPE", {0.14, 0.16, 0.21, 0.16, 0.00, 0.18}, "< 1"},
+      {"AAE", {0.04, 0.15, 0.10, 0.05, 0.32, 0.08}, "< 1"},
+      {"PMCL", {0.24, 0.32, 0.46, 0.28, 0.34, 0.32}, "300"},
+      {"LIT", {0.38, 0.32, 0.62, 0.35, 0.44, 0.45}, "< 10"}};
+  nlohmann::json t = {{"source", "Zhou et al. 2020, Table II: ADD-S AUC (max 0.1 m) on 300 real Lytro images, 442 instances"},
+                      {"columns", cols}, {"rows", nlohmann::json::array()}};
+  for (const auto& [method, auc, seconds] : rows) t["rows"].push_back({{"method", method}, {"adds_auc", auc}, {"seconds_per_object", seconds}});
+  return t;
+}
+
+std::vector<InstanceResult> worstInstances(const std::vector<InstanceResult>& results, size_t n) {
+  std::vector<InstanceResult> sorted = results;
+  std::stable_sort(sorted.begin(), sorted.end(), [](const InstanceResult& a, const InstanceResult& b) {
+    if (a.addS != b.addS) return a.addS > b.addS;  // infinity (undetected) first
+    return std::tie(a.frame, a.instanceId) < std::tie(b.frame, b.instanceId);
+  });
+  if (sorted.size() > n) sorted.resize(n);
+  return sorted;
+}
+
+std::string reportHtml(const nlohmann::json& report, const std::string& plotImage, const std::vector<WorstCase>& worst) {
+  const nlohmann::json& pose = report.at("pose");
+  std::vector<std::string> classes;
+  if (pose.contains("per_class"))
+    for (const auto& [name, s] : pose["per_class"].items()) classes.push_back(name);
+  std::string h;
+  h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>prolit eval report</title>\n";
+  h += "<style>body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
+       "td,th{border:1px solid #bbb;padding:.3em .6em;text-align:right}th:first-child,td:first-child{text-align:left}"
+       "figure{display:inline-block;margin:.5em}figcaption{font-size:.85em}.swatch{display:inline-block;width:1em;height:.6em}</style>\n";
+  h += "</head><body>\n<h1>prolit eval report</h1>\n";
+  h += fmt::format("<p>Method <b>{}</b>, stage 1 <b>{}</b>, prolit {}. Input: <code>{}</code>.</p>\n",
+                   escapeHtml(report.value("method", "")), escapeHtml(report.value("stage1", "")), escapeHtml(report.value("prolit_version", "")),
+                   escapeHtml(report.contains("input") ? report["input"].dump() : ""));
+  h += "<h2>Pose: ADD-S</h2>\n<table><tr><th>class</th><th>instances</th><th>estimated</th><th>ADD-S AUC</th><th>ADD-S &lt; 2 cm</th><th>s / object</th></tr>\n";
+  auto row = [&](const std::string& name, const nlohmann::json& s, const std::string& swatch) {
+    h += fmt::format("<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", swatch, escapeHtml(name),
+                     s.value("instances", 0), s.value("estimated", 0), number(s.value("adds_auc", nlohmann::json()), 3),
+                     number(s.value("adds_below_2cm", nlohmann::json()), 3), number(s.value("seconds_per_object", nlohmann::json()), 2));
+  };
+  for (size_t c = 0; c < classes.size(); ++c)
+    row(classes[c], pose["per_class"][classes[c]], fmt::format("<span class=\"swatch\" style=\"background:{}\"></span> ", hex(classColour(c))));
+  row("all (pooled)", pose.at("all"), "<span class=\"swatch\" style=\"background:#000\"></span> ");
+  h += "</table>\n";
+  if (report.contains("detection")) {
+    const nlohmann::json& d = report["detection"];
+    h += fmt::format("<p>Detection: {} estimates, {} matched to a ground-truth instance; recall {}, precision {}.</p>\n", d.value("estimates", 0),
+                     d.value("matched", 0), number(d.value("recall", nlohmann::json()), 3), number(d.value("precision", nlohmann::json()), 3));
+  }
+  if (report.contains("baseline"))
+    h += fmt::format("<p>Baseline <code>{}</code>: pooled AUC {} (tolerance {}).</p>\n", escapeHtml(report["baseline"].value("file", "")),
+                     number(report["baseline"].value("adds_auc", nlohmann::json()), 4), number(report["baseline"].value("tolerance", nlohmann::json()), 3));
+  h += fmt::format("<figure><img src=\"{}\" alt=\"accuracy against ADD-S threshold\"><figcaption>Accuracy (fraction of instances with ADD-S "
+                   "below the threshold) against the threshold, 0 to 0.1 m; the AUC is the area under each curve divided by 0.1 m. One "
+                   "colour per class as in the table; black: all instances pooled.</figcaption></figure>\n",
+                   escapeHtml(plotImage));
+  const nlohmann::json paper = paperTableII();
+  h += "<h2>The paper's Table II, for orientation</h2>\n<p>" + escapeHtml(paper["source"].get<std::string>()) +
+       ". These are real captures after training on 75,000 synthetic light fields, so only the order of magnitude compares with a "
+       "synthetic test set.</p>\n<table><tr><th>method</th>";
+  for (const auto& c : paper["columns"]) h += "<th>" + escapeHtml(c.get<std::string>()) + "</th>";
+  h += "<th>s / object</th></tr>\n";
+  for (const auto& r : paper["rows"]) {
+    h += "<tr><td>" + escapeHtml(r["method"].get<std::string>()) + "</td>";
+    for (const auto& v : r["adds_auc"]) h += "<td>" + number(v, 2) + "</td>";
+    h += "<td>" + escapeHtml(r["seconds_per_object"].get<std::string>()) + "</td></tr>\n";
+  }
+  h += "</table>\n";
+  if (!worst.empty()) {
+    h += "<h2>Worst instances</h2>\n<p>Centre view; green: the ground-truth pose's outline, red: the estimate's.</p>\n";
+    for (const WorstCase& w : worst)
+      h += fmt::format("<figure><img src=\"{}\" alt=\"frame {} instance {}\"><figcaption>frame {}, {} (instance {}): ADD-S {}, score {:.3f}</figcaption></figure>\n",
+                       escapeHtml(w.image), w.result.frame, w.result.instanceId, w.result.frame, escapeHtml(w.result.className), w.result.instanceId,
+                       std::isfinite(w.result.addS) ? fmt::format("{:.1f} mm", 1000 * w.result.addS) : std::string("not detected"), w.result.score);
+  }
+  h += "</body></html>\n";
+  return h;
+}
+
+}  // namespace prolit::lit
