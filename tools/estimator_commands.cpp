@@ -119,14 +119,26 @@ class Stage1 {
 #endif
 };
 
-// A frame folder (has frame.json) or a dataset (has dataset.json): the frames to run on.
+// A frame folder (has frame.json), a dataset (has dataset.json), or, with a camera file, a
+// capture (a plain folder of sub-aperture images): the frames to run on.
 struct Input {
   std::vector<std::pair<int64_t, fs::path>> frames;
   lit::ModelSet models;
+  fs::path camera;  ///< set for a capture
+  io::FrameRecord read(const fs::path& dir) const { return camera.empty() ? io::readFrameRecord(dir) : io::readCaptureFolder(dir, camera); }
 };
 
-Input openInput(const fs::path& in) {
+Input openInput(const fs::path& in, const fs::path& camera = {}) {
   Input r;
+  const bool prolitInput = fs::exists(in / "dataset.json") || fs::exists(in / "frame.json");
+  if (!camera.empty()) {
+    if (prolitInput) fail("--camera", "{} is a prolit frame or dataset, which carries its own rig: --camera is for captures only", in.string());
+    io::readCaptureFolder(in, camera);  // a bad camera file or view folder is reported before anything else
+    r.frames.emplace_back(0, in);
+    r.models = lit::ModelSet::builtin();
+    r.camera = camera;
+    return r;
+  }
   if (fs::exists(in / "dataset.json")) {
     const io::DatasetRecord ds = io::readDatasetRecord(in);
     for (int64_t k : ds.frames) r.frames.emplace_back(k, ds.frameDir(k));
@@ -135,7 +147,7 @@ Input openInput(const fs::path& in) {
     r.frames.emplace_back(0, in);
     r.models = lit::ModelSet::builtin();
   } else {
-    fail(in.string(), "is neither a prolit frame folder (frame.json) nor a dataset (dataset.json)");
+    fail(in.string(), "is neither a prolit frame folder (frame.json) nor a dataset (dataset.json); for a folder of sub-aperture images give --camera FILE");
   }
   return r;
 }
@@ -157,7 +169,7 @@ std::string bopRow(int64_t frame, const lit::ObjectEstimate& e, double seconds) 
 }
 
 struct EstimateCommand {
-  std::string input, out;
+  std::string input, out, camera;
   bool overwrite = false;
   EstimatorCliOptions o;
 
@@ -166,15 +178,18 @@ struct EstimateCommand {
     Stage1 stage1(o);
     std::unique_ptr<tbb::global_control> threads;
     if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
-    const Input in = openInput(input);
+    const Input in = openInput(input, camera);
+    if (!in.camera.empty() && o.stage1 == "oracle")
+      fail("--stage1", "a capture has no labels for the oracle: give --stage1 MODEL_DIR (a model folder of `prolit train`)");
     std::vector<fs::path> inputs = stage1.inputs();
     inputs.push_back(input);
+    if (!camera.empty()) inputs.push_back(camera);
     io::OutputFolder folder(out, overwrite, inputs, "estimates.json");
     json frames = json::array();
     std::string csv = "scene_id,im_id,obj_id,score,R,t,time\n";
     fs::create_directories(folder.staging() / "overlays");
     for (const auto& [k, dir] : in.frames) {
-      const io::FrameRecord frame = io::readFrameRecord(dir);
+      const io::FrameRecord frame = in.read(dir);
       const auto detections = stage1.detections(frame, in.models, o.est);
       const auto estimates = runMethod(o, frame, k, detections, in.models);
       std::vector<lit::OverlayOutline> outlines;
@@ -320,7 +335,12 @@ struct EvalCommand {
 void registerEstimator(CLI::App& app) {
   auto est = std::make_shared<EstimateCommand>();
   CLI::App* e = app.add_subcommand("estimate", "LIT stage 2: 6D poses of the glass objects in a frame folder or dataset (docs/estimator.md).");
-  e->add_option("input", est->input, "prolit frame folder or dataset folder")->required()->check(CLI::ExistingDirectory);
+  e->add_option("input", est->input, "prolit frame folder, dataset folder, or (with --camera) a folder of sub-aperture images")
+      ->required()->check(CLI::ExistingDirectory);
+  e->add_option("--camera", est->camera,
+                "camera file of a capture (JSON: prolit_camera 1, baseline_m, fx and fy or hfov_deg, optional cx, cy, focus_distance_m, "
+                "rows, cols; docs/estimator.md)")
+      ->check(CLI::ExistingFile);
   e->add_option("--out", est->out, "output folder: estimates.json and bop_results.csv")->required();
   e->add_flag("--overwrite", est->overwrite, "replace an existing estimates folder (one holding estimates.json)");
   addEstimatorOptions(e, est->o, "--seed");

@@ -21,7 +21,6 @@
 #include <chrono>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <thread>
 #endif
 
@@ -54,38 +53,16 @@ struct SegmentInput {
   bool isFrame = true;
 };
 
-// A plain folder of sub-aperture images: view_r{row}_c{col}.png (0-based, prolit's names) or
-// Sub{i}_{j}.png (1-based, i the row, as decoded Lytro light fields); a full grid is required.
+// A plain folder of sub-aperture images (io::findSubApertureViews: view_r{row}_c{col}.png or
+// Sub{i}_{j}.png); a full grid is required.
 lit::LightFieldExample readSubApertureFolder(const fs::path& dir) {
-  const std::regex prolitName(R"(view_r(\d{1,2})_c(\d{1,2})\.png)"), lytroName(R"(Sub(\d{1,2})_(\d{1,2})\.png)");
-  std::map<std::pair<int, int>, fs::path> views;
-  int rows = 0, cols = 0;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string n = e.path().filename().string();
-    std::smatch m;
-    int r = -1, c = -1;
-    if (std::regex_match(n, m, prolitName)) {
-      r = std::stoi(m[1]);
-      c = std::stoi(m[2]);
-    } else if (std::regex_match(n, m, lytroName)) {
-      r = std::stoi(m[1]) - 1;
-      c = std::stoi(m[2]) - 1;
-      if (r < 0 || c < 0) fail(e.path().string(), "Sub{{i}}_{{j}} names are 1-based");
-    } else {
-      continue;
-    }
-    if (views.count({r, c})) fail(e.path().string(), "view ({}, {}) appears twice (both naming schemes?)", r, c);
-    views[{r, c}] = e.path();
-    rows = std::max(rows, r + 1);
-    cols = std::max(cols, c + 1);
-  }
-  if (views.empty()) fail(dir.string(), "no sub-aperture images (view_r{{row}}_c{{col}}.png or Sub{{i}}_{{j}}.png)");
-  if (int(views.size()) != rows * cols)
-    fail(dir.string(), "{} sub-aperture images do not fill a {}x{} grid", views.size(), rows, cols);
+  const io::SubApertureFolder found = io::findSubApertureViews(dir);
+  const int rows = found.rows, cols = found.cols;
   lit::LightFieldExample ex;
   ex.rows = rows;
   ex.cols = cols;
-  for (const auto& [rc, path] : views) {
+  for (size_t k = 0; k < found.views.size(); ++k) {
+    const fs::path& path = found.views[k];
     const io::Image<uint8_t> img = io::readImage<uint8_t>(path, 3);
     if (ex.width == 0) {
       ex.width = img.width;
@@ -94,7 +71,6 @@ lit::LightFieldExample readSubApertureFolder(const fs::path& dir) {
     }
     if (img.width != ex.width || img.height != ex.height)
       fail(path.string(), "is {}x{}, the other views {}x{}", img.width, img.height, ex.width, ex.height);
-    const size_t k = size_t(rc.first * cols + rc.second);
     std::copy(img.pixels.begin(), img.pixels.end(), ex.rgb.begin() + ptrdiff_t(k * img.pixels.size()));
   }
   return ex;

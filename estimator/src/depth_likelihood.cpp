@@ -102,10 +102,11 @@ LightFieldImages makeLightField(const LightFieldRig& rig, std::vector<std::vecto
   return lf;
 }
 
-LightFieldImages loadLightField(const std::filesystem::path& frameDir, const LightFieldRig& rig) {
+LightFieldImages loadLightField(const io::FrameRecord& frame) {
+  const LightFieldRig& rig = frame.rig;
   std::vector<std::vector<float>> rgb;
   for (int v = 0; v < rig.viewCount(); ++v) {
-    const std::filesystem::path p = frameDir / (rig.viewName(v) + ".png");
+    const std::filesystem::path p = frame.viewImage(v);
     const io::Image<uint8_t> img = io::readImage<uint8_t>(p, 3);
     if (img.width != rig.spec().width || img.height != rig.spec().height)
       fail(p.string(), "is {} x {}, the rig says {} x {}", img.width, img.height, rig.spec().width, rig.spec().height);
@@ -216,11 +217,18 @@ DepthLikelihoodVolume depthLikelihoodVolume(const LightFieldImages& lf, const Pi
   });
   // Softmin over the planes per pixel (spec 5.5), divided by its largest value.
   vol.peak.resize(cost.size());
+  std::vector<float> sorted(static_cast<size_t>(K));
   for (size_t p = 0; p < size_t(rw) * rh; ++p) {
     const float* s = &cost[p * K];
     float* out = &vol.peak[p * K];
     const float lo = *std::min_element(s, s + K);
-    for (int k = 0; k < K; ++k) out[k] = views ? float(std::exp(-(double(s[k]) - lo) / o.sigma)) : 1.0f;
+    double sigma = o.sigma;
+    if (o.adaptiveSigma) {
+      std::copy(s, s + K, sorted.begin());
+      std::nth_element(sorted.begin(), sorted.begin() + K / 2, sorted.end());
+      sigma = std::max(0.005, (double(sorted[size_t(K / 2)]) - lo) / 3.0);
+    }
+    for (int k = 0; k < K; ++k) out[k] = views ? float(std::exp(-(double(s[k]) - lo) / sigma)) : 1.0f;
   }
   return vol;
 }

@@ -68,7 +68,7 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
                                           const ModelSet& models, const EstimatorOptions& options) {
   std::vector<ObjectEstimate> out;
   if (detections.empty()) return out;
-  const LightFieldImages lf = loadLightField(frame.dir, frame.rig);
+  const LightFieldImages lf = loadLightField(frame);
   const Mat3d K = frame.rig.intrinsics(frame.rig.centreView());
   const int w = lf.width, h = lf.height;
   for (size_t i = 0; i < detections.size(); ++i) {

@@ -95,7 +95,7 @@ void writeLinePlot(const std::filesystem::path& path, int width, int height, con
     fail(path.string(), "plot of {} panels cannot be {} x {} px", panels.size(), width, height);
   Canvas cv(width, height);
   const int n = int(panels.size()), cell = width / n;
-  const int left = 64, right = 16, top = 20, bottom = 40;
+  const int left = 64, right = 24, top = 20, bottom = 40;  // right: room for the last x label
   for (int i = 0; i < n; ++i) drawPanel(cv, i * cell + left, top, cell - left - right, height - top - bottom, panels[size_t(i)]);
   io::writeImage(path, cv.w, cv.h, 3, cv.px.data());
 }

@@ -64,7 +64,7 @@ std::vector<ObjectEstimate> estimateFramePmcl(const io::FrameRecord& frame, int6
   if (detections.empty()) return out;
   if (!(pmcl.searchSize > 0.0 && pmcl.searchSize < 10.0 && pmcl.depthStep > 1e-4 && pmcl.depthStep < pmcl.searchSize))
     fail("pmcl", "search size {} m and depth step {} m are out of range", pmcl.searchSize, pmcl.depthStep);
-  const LightFieldImages lf = loadLightField(frame.dir, frame.rig);
+  const LightFieldImages lf = loadLightField(frame);
   const Mat3d K = frame.rig.intrinsics(frame.rig.centreView());
   const int w = lf.width, h = lf.height;
   for (size_t i = 0; i < detections.size(); ++i) {
@@ -94,7 +94,9 @@ std::vector<ObjectEstimate> estimateFramePmcl(const io::FrameRecord& frame, int6
     const double z0 = std::max(0.01, centre.z() - half);
     for (double z = z0; z <= centre.z() + half + 1e-9; z += pmcl.depthStep) depths.push_back(z);
     if (depths.size() < 2) depths.push_back(z0 + pmcl.depthStep);
-    const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, roi, depths, options.dlv);
+    DlvOptions dlv = options.dlv;
+    dlv.adaptiveSigma = pmcl.adaptiveSigma;
+    const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, roi, depths, dlv);
     PoseFilterOptions fo = options.filter;
     fo.seed = hashCombine(hashCombine(options.filter.seed, uint64_t(frameIndex)), i);
     ObjectEstimate e;

@@ -30,10 +30,10 @@ TEST(EvalReport, AccuracyPlotStepsUpAtTheInstancesError) {
   fs::remove(png);
   ASSERT_EQ(img.width, 560);
   ASSERT_EQ(img.height, 400);
-  // One panel: left margin 64 px, right 16, top 20, bottom 40, so x = 64 + 480 * t / 0.1 and
+  // One panel: left margin 64 px, right 24, top 20, bottom 40, so x = 64 + 472 * t / 0.1 and
   // y = 360 - 340 * accuracy. The pooled curve (black, drawn last) is 0 below 5 cm and 1 above.
   auto isBlack = [&](int x, int y) { return img.at(x, y, 0) == 0 && img.at(x, y, 1) == 0 && img.at(x, y, 2) == 0; };
-  EXPECT_TRUE(isBlack(304, 190)) << "the step at 0.05 m";
+  EXPECT_TRUE(isBlack(300, 190)) << "the step at 0.05 m";
   EXPECT_TRUE(isBlack(424, 20)) << "accuracy 1 beyond the error";
   EXPECT_TRUE(isBlack(200, 360)) << "accuracy 0 below it";
   EXPECT_FALSE(isBlack(200, 20)) << "nothing at accuracy 1 below the error";

@@ -269,7 +269,9 @@ TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
   const LightFieldImages lf = texturedPlane(rig, z);
   std::vector<double> planes;
   for (int k = 0; k <= 60; ++k) planes.push_back(0.30 + 0.005 * k);
-  const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, PixelBounds{0, 0, 95, 95}, planes);
+  DlvOptions o;
+  o.adaptiveSigma = PmclOptions{}.adaptiveSigma;  // the volume PMCL scores against
+  const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, PixelBounds{0, 0, 95, 95}, planes, o);
   ObjectModel plate;
   const float a = 0.03f, t = 0.001f;  // 6 cm square, 2 mm thick, centred on the origin, normal +-z
   plate.rasterVertices = {{-a, -a, -t}, {a, -a, -t}, {a, a, -t}, {-a, a, -t}, {-a, -a, t}, {a, -a, t}, {a, a, t}, {-a, a, t}};
@@ -285,7 +287,7 @@ TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
     return pmclScore(surface, vol, K, pose);
   };
   // With a 1 mm baseline 3 cm of depth move the outer views' samples by a few hundredths of a
-  // pixel, so the likelihood is broad: the score falls off smoothly on both sides of the plane.
+  // pixel; the contrast-normalised volume still makes the score fall off on both sides.
   const double onPlane = at(z + t);  // its camera-facing face on the plane
   EXPECT_GT(onPlane, 0.95);
   for (const double side : {-1.0, 1.0}) {
@@ -295,7 +297,7 @@ TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
       EXPECT_LT(s, previous) << side * off << " m off the plane";
       previous = s;
     }
-    EXPECT_LT(at(z + t + side * 0.03), 0.85 * onPlane) << "3 cm off";
+    EXPECT_LT(at(z + t + side * 0.03), 0.5 * onPlane) << "3 cm off";
   }
   // Only the faces towards the camera count (the back face, 2 mm deeper, and the edges do not):
   // turned over, the plate shows its other face at the same depth and scores the same.
@@ -334,6 +336,62 @@ namespace {
 // Estimates without an instance id (a network's detections) are matched to the truth by mask IoU
 // and class: the one covering the object scores its pose, one of another class or one far away
 // scores nothing (the instance counts as missed).
+// A capture made of the demo frame's views (Lytro names) and a camera file with its rig reads as
+// the same rig and the same pixels; hostile camera files and folders are refused naming the problem.
+TEST_F(DemoFixture, CaptureFolderReadsAsTheFramesRigAndViews) {
+  const fs::path cap = demoFrame().parent_path() / "capture";
+  fs::remove_all(cap);
+  fs::create_directories(cap);
+  const RigSpec& spec = frame.rig.spec();
+  for (int v = 0; v < frame.rig.viewCount(); ++v)
+    fs::copy_file(frame.viewImage(v), cap / ("Sub" + std::to_string(frame.rig.rowOf(v) + 1) + "_" + std::to_string(frame.rig.colOf(v) + 1) + ".png"));
+  const Mat3d Kc = frame.rig.intrinsics(frame.rig.centreView());
+  ASSERT_EQ(spec.focusDistance, 0.0);
+  const fs::path camera = cap.parent_path() / "camera.json";
+  auto writeCamera = [&](const nlohmann::json& j) { std::ofstream(camera) << j.dump(); };
+  const nlohmann::json good = {{"prolit_camera", 1}, {"rows", spec.rows}, {"cols", spec.cols}, {"baseline_m", spec.baseline},
+                               {"fx", spec.fx},      {"fy", spec.fy},     {"cx", Kc(0, 2)},     {"cy", Kc(1, 2)}};
+  writeCamera(good);
+  const io::FrameRecord capture = io::readCaptureFolder(cap, camera);
+  ASSERT_EQ(capture.rig.viewCount(), frame.rig.viewCount());
+  for (int v = 0; v < frame.rig.viewCount(); ++v) {
+    EXPECT_LT((capture.rig.intrinsics(v) - frame.rig.intrinsics(v)).cwiseAbs().maxCoeff(), 1e-9) << "view " << v;
+    EXPECT_LT((capture.rig.viewOffset(v) - frame.rig.viewOffset(v)).norm(), 1e-12) << "view " << v;
+  }
+  const LightFieldImages a = loadLightField(frame), b = loadLightField(capture);
+  EXPECT_EQ(a.rgb, b.rgb) << "view k of the capture is Sub{row+1}_{col+1}";
+  EXPECT_TRUE(capture.objects.empty());
+  EXPECT_FALSE(capture.hasLabels(capture.rig.centreView()));
+
+  auto errorOf = [&](const nlohmann::json& j) {
+    writeCamera(j);
+    try {
+      io::readCaptureFolder(cap, camera);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  nlohmann::json j = good;
+  j["fx"] = -300.0;
+  EXPECT_NE(errorOf(j).find("camera.json at /fx"), std::string::npos);
+  j = good;
+  j["baseline_m"] = 1e308;
+  EXPECT_NE(errorOf(j).find("baseline"), std::string::npos);
+  j = good;
+  j["focal"] = 300;
+  EXPECT_NE(errorOf(j).find("unknown key 'focal'"), std::string::npos);
+  j = good;
+  j["cols"] = 4;
+  EXPECT_NE(errorOf(j).find("5 x 5 grid"), std::string::npos);
+  j = good;
+  j.erase("fy");
+  EXPECT_NE(errorOf(j).find("both fx and fy"), std::string::npos);
+  fs::remove(cap / "Sub3_3.png");
+  EXPECT_NE(errorOf(good).find("do not fill a 5x5 grid"), std::string::npos);
+  fs::remove_all(cap);
+}
+
 TEST_F(DemoFixture, DetectionsWithoutInstanceIdAreMatchedByMaskIouAndClass) {
   auto det = oracleDetections(frame, models, options);
   ASSERT_EQ(det.size(), 1u);

@@ -49,5 +49,18 @@ check "--method pmcl with a network stage 1 is refused, not ignored" bash -c "! 
 check "eval --method pmcl scores the same instances as lit" python3 -c "import json,sys;a=json.load(open('r1/report.json'));b=json.load(open('pm/report.json'));sys.exit(0 if b['method']=='pmcl' and b['pmcl']['search_size_m']==0.4 and [i['instance_id'] for i in a['instances']]==[i['instance_id'] for i in b['instances']] else 1)"
 check "a PMCL-only option without --method pmcl is refused" bash -c "! '$prolit' eval --dataset ds --out e5 --pmcl-depth-step 0.01 >log 2>&1 && grep -q 'applies to --method pmcl only' log && test ! -e e5"
 check "estimate on a folder that is neither a frame nor a dataset fails naming it" bash -c "mkdir empty && ! '$prolit' estimate empty --out e4 >log 2>&1 && grep -q 'neither a prolit frame' log"
+mkdir cap
+for r in 0 1 2 3 4; do for c in 0 1 2 3 4; do cp "ds/frames/000000/view_r${r}_c${c}.png" "cap/Sub$((r + 1))_$((c + 1)).png"; done; done
+echo '{"prolit_camera": 1, "baseline_m": 0.001, "hfov_deg": 40}' >cam.json
+check "a capture with the oracle is refused (no labels), naming --stage1" bash -c "! '$prolit' estimate cap --camera cam.json --out e6 >log 2>&1 && grep -q 'no labels for the oracle' log && test ! -e e6"
+check "--camera with a prolit frame is refused, not ignored" bash -c "! '$prolit' estimate ds/frames/000000 --camera cam.json --out e7 >log 2>&1 && grep -q 'captures only' log && test ! -e e7"
+echo '{"prolit_camera": 1, "baseline_m": 0.001, "fx": -5, "fy": 40}' >bad_cam.json
+check "a camera file with a negative focal length is refused naming fx" bash -c "! '$prolit' estimate cap --camera bad_cam.json --stage1 oracle --out e8 >log 2>&1 && grep -q 'bad_cam.json at /fx' log && test ! -e e8"
+echo '{"prolit_camera": 1, "baseline_m": 0.001, "hfov_deg": 40, "rows": 3}' >bad_cam.json
+check "a camera file whose rows disagree with the folder is refused" bash -c "! '$prolit' estimate cap --camera bad_cam.json --stage1 oracle --out e8 >log 2>&1 && grep -q '5 x 5 grid' log"
+echo '{"prolit_camera": 1, "baseline_m": 1e308, "hfov_deg": 40}' >bad_cam.json
+check "a camera file with a 1e308 m baseline is refused" bash -c "! '$prolit' estimate cap --camera bad_cam.json --stage1 oracle --out e8 >log 2>&1 && grep -q 'baseline' log"
+ln -s /dev/zero zero_cam.json
+check "a camera file that is a link to /dev/zero is refused at once" bash -c "! timeout 20 '$prolit' estimate cap --camera zero_cam.json --stage1 oracle --out e8 >log 2>&1 && grep -q 'zero_cam.json' log"
 [ "$fails" -eq 0 ] && echo "all eval checks passed" || echo "$fails eval checks failed"
 exit "$fails"

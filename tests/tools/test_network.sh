@@ -3,7 +3,8 @@
 # with its files, segmentation of a frame, a dataset and a folder of Sub{i}_{j} sub-aperture images
 # (the same pixels give the same labels), an eval report with the documented keys, and the errors a
 # user can run into: an existing --out, an --out inside the dataset, a truncated model, a light
-# field with 24 views, a CUDA device on a CPU-only libtorch.
+# field with 24 views, a CUDA device on a CPU-only libtorch; and stage 2 on a capture (sub-aperture
+# images and a camera file) gives the same estimates as on the frame it was copied from.
 set -u
 source "$(dirname "$0")/check_lib.sh"
 cd "$tmp"
@@ -49,6 +50,27 @@ check "--stage1 MODEL_DIR without a classifier fails naming classifier.json" bas
 check "train-classifier writes classifier.pt and classifier.json into the model folder" bash -c "test -f model/classifier.pt && python3 -c \"import json,sys;j=json.load(open('model/classifier.json'));sys.exit(0 if j['format']=='prolit-mask-classifier' and len(j['classes'])>=1 else 1)\""
 "$prolit" estimate ds --stage1 model --out est1 --particles 40 --iterations 10 >log 2>&1
 check "estimate --stage1 MODEL_DIR runs stage 2 on the network's detections" bash -c "python3 -c \"import json,sys;j=json.load(open('est1/estimates.json'));sys.exit(0 if j['stage1']=='model' and len(j['frames'])==3 else 1)\""
+# A capture: the same views as frame 0 under Lytro names, and a camera file with the frame's rig.
+# (This 2-epoch model usually detects nothing, so the poses' equality rests on the unit test
+# CaptureFolderReadsAsTheFramesRigAndViews: same intrinsics, offsets and pixels for every view.)
+mkdir cap
+for r in 0 1 2 3 4; do for c in 0 1 2 3 4; do cp "ds/frames/000000/view_r${r}_c${c}.png" "cap/Sub$((r + 1))_$((c + 1)).png"; done; done
+python3 - <<'PY'
+import json
+f = json.load(open('ds/frames/000000/frame.json'))
+r = f['rig']
+K = f['views'][r['centre_view']]['K']  # the centre of an odd grid has no focus shift: K's cx, cy are the rig's
+json.dump({'prolit_camera': 1, 'rows': 5, 'cols': 5, 'baseline_m': r['baseline_m'], 'fx': r['fx'], 'fy': r['fy'], 'cx': K[0][2], 'cy': K[1][2],
+           'focus_distance_m': r['focus_distance_m']}, open('cam.json', 'w'))
+PY
+"$prolit" estimate ds/frames/000000 --stage1 model --out estf --particles 40 --iterations 10 >/dev/null 2>&1
+"$prolit" estimate cap --camera cam.json --stage1 model --out estc --particles 40 --iterations 10 >log 2>&1
+check "a capture with its camera file gives the frame's estimates" python3 -c "
+import json,sys
+strip=lambda objs: [{k: v for k, v in o.items() if k != 'seconds'} for o in objs]
+a=strip(json.load(open('estf/estimates.json'))['frames'][0]['objects']); b=strip(json.load(open('estc/estimates.json'))['frames'][0]['objects'])
+sys.exit(0 if a==b else 1)"
+check "a capture's estimate writes an overlay" test -f estc/overlays/000000.png
 "$prolit" eval --dataset ds --stage1 model --out ev1 --particles 40 --iterations 10 >log 2>&1
 check "eval --stage1 MODEL_DIR scores every ground-truth instance" bash -c "python3 -c \"import json,sys;j=json.load(open('ev1/report.json'));sys.exit(0 if j['pose']['all']['instances']>=3 else 1)\""
 # The bundled LIT-S (assets/models/lit-s, the default model) on frames of the bundled scenario it

@@ -10,6 +10,7 @@
 // (LightFieldRig::disparityFromDepth): the rig is never re-derived here.
 // Thread safety: LightFieldImages is immutable after loading; evaluation is pure.
 #include <prolit/core/rig.h>
+#include <prolit/io/frame_record.h>
 #include <prolit/scenes/silhouette_raster.h>
 
 #include <filesystem>
@@ -25,8 +26,8 @@ struct LightFieldImages {
   std::vector<std::vector<float>> rgb, gradX, gradY;  ///< per view, width * height * 3
 };
 
-/// Reads every view of a frame (DIR/view_rR_cC.png) through prolit::io; the rig gives the names.
-LightFieldImages loadLightField(const std::filesystem::path& frameDir, const LightFieldRig& rig);
+/// Reads every view of a frame or capture (FrameRecord::viewImage) through prolit::io.
+LightFieldImages loadLightField(const io::FrameRecord& frame);
 /// Builds the gradients of images already in memory (each width * height * 3, [0, 1]).
 LightFieldImages makeLightField(const LightFieldRig& rig, std::vector<std::vector<float>> rgb);
 
@@ -35,6 +36,9 @@ struct DlvOptions {
   int hypotheses = 128;
   int windowRadius = 2;                   ///< 5 x 5
   double sigma = 0.02;                    ///< softmin temperature
+  /// Per pixel sigma = max(0.005, (median_k S - min_k S) / 3) instead (spec 5.5's adaptive
+  /// alternative): a contrast-normalised likelihood; the dense volume only.
+  bool adaptiveSigma = false;
   double alpha = 0.5, tau1 = 0.5, tau2 = 0.5;
 };
 
@@ -49,8 +53,8 @@ struct DepthDistribution {
 DepthDistribution depthLikelihood(const LightFieldImages& lf, int u, int v, const DlvOptions& options = {});
 
 /// The dense volume over a region of the centre view and given depth planes (PMCL's input, spec
-/// 5.6): the same cost, window and softmin as depthLikelihood at every pixel, each pixel's
-/// distribution divided by its largest value (1 at the pixel's most likely depth).
+/// 5.6): the same cost, window and softmin as depthLikelihood at every pixel (or the adaptive
+/// softmin), each pixel's distribution divided by its largest value (1 at its most likely depth).
 struct DepthLikelihoodVolume {
   PixelBounds roi;                 ///< inclusive pixel bounds, inside the image
   std::vector<double> depth;       ///< metres, ascending, uniform steps

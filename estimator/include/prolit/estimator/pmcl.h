@@ -17,6 +17,9 @@ namespace prolit::lit {
 struct PmclOptions {
   double searchSize = 0.4;   ///< edge of the search cube, metres
   double depthStep = 0.005;  ///< spacing of the volume's depth planes, metres
+  /// The volume's softmin contrast-normalised per pixel (DlvOptions::adaptiveSigma): with the
+  /// fixed sigma a 1 mm baseline leaves every depth within a few centimetres near the peak.
+  bool adaptiveSigma = true;
 };
 
 /// The model's surface as about `targetPoints` uniformly spread points with outward normals

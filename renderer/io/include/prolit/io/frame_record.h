@@ -49,14 +49,33 @@ struct FrameRecord {
   /// empty for frames written before it existed. Id 0 is nothing (no surface).
   std::map<int, std::string> instanceNames;
   nlohmann::json json;        ///< the whole document, for fields without a typed reader yet
+  /// A capture's view images, k = row * cols + col (readCaptureFolder); empty for prolit frames.
+  std::vector<fs::path> viewPaths;
 
-  fs::path viewImage(int view) const;        ///< DIR/view_rR_cC.png
+  bool isCapture() const { return !viewPaths.empty(); }
+  fs::path viewImage(int view) const;        ///< DIR/view_rR_cC.png, or a capture's own file
   fs::path labelImage(int view, const std::string& kind) const;  ///< DIR/labels/view_rR_cC_<kind>.<png|exr>
   bool hasLabels(int view) const;
 };
 
 /// Reads and checks DIR/frame.json.
 FrameRecord readFrameRecord(const fs::path& frameDir);
+
+/// The sub-aperture images of a plain folder: view_r{row}_c{col}.png (0-based, prolit's names) or
+/// Sub{i}_{j}.png (1-based, i the row, as decoded Lytro light fields). Other files are ignored; the
+/// images must fill a full rows x cols grid (at most 64 x 64), one naming scheme per view.
+struct SubApertureFolder {
+  int rows = 0, cols = 0;
+  std::vector<fs::path> views;  ///< k = row * cols + col
+};
+SubApertureFolder findSubApertureViews(const fs::path& dir);
+
+/// A capture (docs/estimator.md "Captures"): a plain folder of sub-aperture images and a camera
+/// file (JSON: "prolit_camera": 1, "baseline_m", "fx" and "fy" or "hfov_deg", optional "cx", "cy"
+/// (the rig's principal point, pixels), "focus_distance_m" (0 = parallel), "rows" and "cols"
+/// (checked against the folder)). The record holds the rig (centre view at the identity pose) and
+/// the view paths; it has no labels and no objects. Every view must be an RGB image of one size.
+FrameRecord readCaptureFolder(const fs::path& dir, const fs::path& cameraFile);
 
 /// A native dataset's identity and the frames its manifest lists.
 struct DatasetRecord {
