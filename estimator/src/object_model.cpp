@@ -4,6 +4,7 @@
 #include <prolit/io/files.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
+#include <prolit/scenes/shapes.h>
 
 #include <nlohmann/json.hpp>
 
@@ -14,12 +15,14 @@ namespace {
 // 1 - cos(pi / 24) = 0.9 % of the radius, i.e. under 0.5 px for a 10 cm glass at 0.3 m.
 constexpr int kRasterSegments = 24;
 
-ObjectModel fromMeshes(const std::string& name, int classId, const MeshData& full, const MeshData& coarse, bool symmetric) {
+ObjectModel fromMeshes(const std::string& name, int classId, const MeshData& full, const MeshData& coarse, const MeshData& raster, bool symmetric) {
   ObjectModel m;
   m.name = name;
   m.classId = classId;
-  m.rasterVertices = coarse.positions;
-  m.rasterIndices = coarse.indices;
+  m.rasterVertices = raster.positions;
+  m.rasterIndices = raster.indices;
+  m.surfaceVertices = coarse.positions;
+  m.surfaceIndices = coarse.indices;
   m.bboxMin = Vec3d::Constant(1e300);
   m.bboxMax = Vec3d::Constant(-1e300);
   for (const Vec3f& p : full.positions) {
@@ -40,7 +43,15 @@ ModelSet ModelSet::builtin() {
   ModelSet s;
   int id = 1;
   for (const GlasswareInfo& g : glasswareCatalogue()) {
-    s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), true);
+    // The silhouette solids (glassware.h): the same outline as the labelled mesh, half the triangles.
+    MeshData raster;
+    for (const std::vector<Vec2f>& profile : silhouetteProfiles(g.name)) {
+      const MeshData part = makeLathe(profile, kRasterSegments);
+      const uint32_t base = uint32_t(raster.positions.size());
+      raster.positions.insert(raster.positions.end(), part.positions.begin(), part.positions.end());
+      for (uint32_t i : part.indices) raster.indices.push_back(base + i);
+    }
+    s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), raster, true);
     s.models_[g.name].closedRasterMesh = true;  // glassware.h: every mesh is closed (the cap too)
     s.models_[g.name].diameter = std::max(s.models_[g.name].diameter, profileDiameter(g.profile));
   }
@@ -76,7 +87,7 @@ ModelSet ModelSet::fromDataset(const std::filesystem::path& dir) {
     if (!(scale > 0.0 && scale < 1e3)) fail(idFile.string() + " at /classes", "class '{}' has a bad scale", name);
     MeshData full = loadMeshFile((dir / mesh).string());
     for (Vec3f& p : full.positions) p *= float(scale);
-    s.models_[name] = fromMeshes(name, c["class_id"], full, full, false);
+    s.models_[name] = fromMeshes(name, c["class_id"], full, full, full, false);
   }
   return s;
 }

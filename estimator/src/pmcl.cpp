@@ -11,17 +11,18 @@ namespace prolit::lit {
 
 SurfacePoints surfacePoints(const ObjectModel& model, int targetPoints) {
   SurfacePoints s;
-  const std::vector<Vec3f>& v = model.rasterVertices;
-  auto corner = [&](size_t i) { return v[model.rasterIndices[i]].cast<double>(); };
+  const std::vector<Vec3f>& v = model.surfaceVertices;
+  const std::vector<uint32_t>& index = model.surfaceIndices;
+  auto corner = [&](size_t i) { return v[index[i]].cast<double>(); };
   double signedVolume = 0.0, area = 0.0;
-  for (size_t i = 0; i + 2 < model.rasterIndices.size(); i += 3) {
+  for (size_t i = 0; i + 2 < index.size(); i += 3) {
     area += 0.5 * (corner(i + 1) - corner(i)).cross(corner(i + 2) - corner(i)).norm();
     signedVolume += corner(i).dot(corner(i + 1).cross(corner(i + 2))) / 6.0;
   }
   // Each triangle split into m x m equal sub-triangles with m = its longest edge / spacing, the
   // spacing chosen for about `targetPoints` points: their centroids sample the surface uniformly.
   const double spacing = std::sqrt(std::max(area, 1e-12) / std::max(1, targetPoints));
-  for (size_t i = 0; i + 2 < model.rasterIndices.size(); i += 3) {
+  for (size_t i = 0; i + 2 < index.size(); i += 3) {
     const Vec3d a = corner(i), b = corner(i + 1), c = corner(i + 2);
     const Vec3d n = (b - a).cross(c - a);
     if (!(n.norm() > 0.0)) continue;

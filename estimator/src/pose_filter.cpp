@@ -51,7 +51,8 @@ double poseScore(const ObjectModel& model, const Observation& obs, const Mat4d& 
   const Box box = unionBox(obs.roi, Box{drawn.x0 - 2, drawn.y0 - 2, drawn.x1 + 2, drawn.y1 + 2});
   const Mask* ignore = obs.occluders.pixels.empty() ? nullptr : &obs.occluders;
   const double region = iouInBox(silhouette, obs.mask, box, ignore);
-  const Mask band = boundaryBand(silhouette, drawn);
+  thread_local Mask band;
+  boundaryBandInto(silhouette, drawn, band);
   const double edge = iouInBox(band, obs.boundary, box, ignore);
   return eta * region + (1.0 - eta) * edge;
 }

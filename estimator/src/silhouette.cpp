@@ -30,23 +30,45 @@ Box rasteriseSilhouette(const ObjectModel& model, const Mat4d& cameraFromObject,
   return prolit::rasteriseSilhouette(mesh, cameraFromObject, K, mask.width, mask.height, mask.pixels.data());
 }
 
+void boundaryBandInto(const Mask& m, const Box& box, Mask& band) {
+  if (band.width != m.width || band.height != m.height) band = Mask(m.width, m.height);
+  std::fill(band.pixels.begin(), band.pixels.end(), 0);
+  if (box.empty()) return;
+  const int w = m.width, h = m.height;
+  const int x0 = std::max(0, box.x0 - 1), x1 = std::min(w - 1, box.x1 + 1);
+  const int y0 = std::max(0, box.y0 - 1), y1 = std::min(h - 1, box.y1 + 1);
+  if (x1 < x0 || y1 < y0) return;
+  // Separable 3 x 3 dilation (any) and erosion (all): first across each row (rows y0 - 1 .. y1 + 1,
+  // pixels outside the image off), then down the columns.
+  const int cols = x1 - x0 + 1;
+  thread_local std::vector<uint8_t> rowAny, rowAll;
+  rowAny.assign(size_t(cols) * (y1 - y0 + 3), 0);
+  rowAll.assign(rowAny.size(), 0);
+  for (int r = y0 - 1; r <= y1 + 1; ++r) {
+    if (r < 0 || r >= h) continue;  // off: any 0, all 0
+    const uint8_t* row = &m.pixels[size_t(r) * w];
+    uint8_t* any = &rowAny[size_t(r - y0 + 1) * cols];
+    uint8_t* all = &rowAll[size_t(r - y0 + 1) * cols];
+    for (int x = x0; x <= x1; ++x) {
+      const uint8_t l = x > 0 ? row[x - 1] : 0, c = row[x], rr = x + 1 < w ? row[x + 1] : 0;
+      any[x - x0] = l | c | rr;
+      all[x - x0] = l & c & rr;
+    }
+  }
+  for (int y = y0; y <= y1; ++y) {
+    const size_t up = size_t(y - y0) * cols, mid = up + cols, down = mid + cols;
+    uint8_t* out = &band.pixels[size_t(y) * w + x0];
+    for (int i = 0; i < cols; ++i) {
+      const uint8_t any = rowAny[up + i] | rowAny[mid + i] | rowAny[down + i];
+      const uint8_t all = rowAll[up + i] & rowAll[mid + i] & rowAll[down + i];
+      out[i] = any & uint8_t(all ^ 1);
+    }
+  }
+}
+
 Mask boundaryBand(const Mask& m, const Box& box) {
   Mask band(m.width, m.height);
-  if (box.empty()) return band;
-  const int x0 = std::max(0, box.x0 - 1), x1 = std::min(m.width - 1, box.x1 + 1);
-  const int y0 = std::max(0, box.y0 - 1), y1 = std::min(m.height - 1, box.y1 + 1);
-  for (int y = y0; y <= y1; ++y)
-    for (int x = x0; x <= x1; ++x) {
-      bool any = false, all = true;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int u = x + dx, v = y + dy;
-          const bool on = u >= 0 && v >= 0 && u < m.width && v < m.height && m.at(u, v);
-          any |= on;
-          all &= on;
-        }
-      band.at(x, y) = any && !all;
-    }
+  boundaryBandInto(m, box, band);
   return band;
 }
 

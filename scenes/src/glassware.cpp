@@ -242,6 +242,19 @@ std::vector<std::vector<Vec2f>> labelledProfiles(const std::string& name) {
   return parts;
 }
 
+std::vector<std::vector<Vec2f>> silhouetteProfiles(const std::string& name) {
+  std::vector<std::vector<Vec2f>> out;
+  for (const std::vector<Vec2f>& p : labelledProfiles(name)) {
+    size_t top = 0;
+    for (size_t i = 0; i < p.size(); ++i)
+      if (p[i].y() > p[top].y()) top = i;  // the first highest point: the rim's crown
+    std::vector<Vec2f> envelope(p.begin(), p.begin() + ptrdiff_t(top) + 1);
+    if (envelope.back().x() > 0.0f) envelope.push_back({0.0f, envelope.back().y()});
+    out.push_back(std::move(envelope));
+  }
+  return out;
+}
+
 MeshData makeBottleCap(int segments) {
   MeshData mesh = makeLathe(bottleCapProfile(), segments, 40.0f);
   mesh.name = mesh.source = "bottle_cap";

@@ -277,6 +277,8 @@ TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
   plate.rasterVertices = {{-a, -a, -t}, {a, -a, -t}, {a, a, -t}, {-a, a, -t}, {-a, -a, t}, {a, -a, t}, {a, a, t}, {-a, a, t}};
   plate.rasterIndices = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7};
   plate.closedRasterMesh = true;
+  plate.surfaceVertices = plate.rasterVertices;
+  plate.surfaceIndices = plate.rasterIndices;
   plate.bboxMin = Vec3d(-a, -a, -t);
   plate.bboxMax = Vec3d(a, a, t);
   const SurfacePoints surface = surfacePoints(plate);
@@ -305,6 +307,40 @@ TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
   flipped.topLeftCorner<3, 3>() = Eigen::AngleAxisd(std::numbers::pi, Vec3d::UnitX()).toRotationMatrix();
   flipped(2, 3) = z + t;
   EXPECT_NEAR(pmclScore(surface, vol, K, flipped), onPlane, 0.05);
+}
+
+// The band against its definition, evaluated pixel by pixel: on random blobs touching the image
+// border, dilate3x3 minus erode3x3 (outside the image off) inside the box grown by one, zero elsewhere.
+TEST(Silhouette, BoundaryBandIsDilationMinusErosionInsideTheBox) {
+  uint64_t state = 99;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return uint32_t(state >> 33);
+  };
+  for (int trial = 0; trial < 20; ++trial) {
+    const int w = 17 + int(next() % 23), h = 13 + int(next() % 19);
+    Mask m(w, h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) m.at(x, y) = (next() % 100) < 60;
+    const Box box{int(next() % w) - 2, int(next() % h) - 2, int(next() % w) + 3, int(next() % h) + 3};
+    Mask band(3, 3);
+    band.at(1, 1) = 1;  // a stale buffer of another size
+    boundaryBandInto(m, box, band);
+    ASSERT_EQ(band.width, w);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        bool any = false, all = true;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int u = x + dx, v = y + dy;
+            const bool on = u >= 0 && v >= 0 && u < w && v < h && m.at(u, v);
+            any |= on;
+            all &= on;
+          }
+        const bool inside = !box.empty() && x >= box.x0 - 1 && x <= box.x1 + 1 && y >= box.y0 - 1 && y <= box.y1 + 1;
+        ASSERT_EQ(band.at(x, y), uint8_t(inside && any && !all)) << "trial " << trial << " pixel " << x << ", " << y;
+      }
+  }
 }
 
 TEST(FrameReader, RejectsTamperedFrames) {

@@ -5,6 +5,7 @@
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/mesh_export.h>
 #include <prolit/scenes/shapes.h>
+#include <prolit/scenes/silhouette_raster.h>
 
 #include <gtest/gtest.h>
 
@@ -28,6 +29,47 @@ TEST_P(Glassware, MeshIsClosedOutwardAndManifold) {
   EXPECT_EQ(r.nonManifoldEdges, 0u);
   EXPECT_EQ(r.degenerateTriangles, 0u);
   EXPECT_GT(signedVolume(m), 0.0);
+}
+
+// The silhouette solids (silhouetteProfiles: outer wall closed by a disc at the rim) cast exactly
+// the labelled object's silhouette: rasterised with the labelled mesh's segments at 60 random
+// poses seen from all around (from above into the cavity too), the masks are identical.
+TEST_P(Glassware, SilhouetteSolidCastsTheLabelledObjectsSilhouette) {
+  const int segments = 24, w = 160, h = 160;
+  MeshData solid;
+  for (const std::vector<Vec2f>& profile : silhouetteProfiles(GetParam())) {
+    const MeshData part = makeLathe(profile, segments);
+    EXPECT_EQ(validateMesh(part).openEdges, 0u);
+    const uint32_t base = uint32_t(solid.positions.size());
+    solid.positions.insert(solid.positions.end(), part.positions.begin(), part.positions.end());
+    for (uint32_t i : part.indices) solid.indices.push_back(base + i);
+  }
+  const MeshData labelled = makeLabelledGlassware(GetParam(), segments);
+  EXPECT_LT(solid.indices.size(), labelled.indices.size() * 3 / 4) << "the point: fewer triangles";
+  Mat3d K;
+  K << 180.0, 0.0, 79.5, 0.0, 180.0, 79.5, 0.0, 0.0, 1.0;
+  uint64_t state = 12345;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) * 0x1p-53;
+  };
+  int64_t differing = 0, covered = 0;
+  for (int k = 0; k < 60; ++k) {
+    const Vec3d axis = Vec3d(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalized();
+    Mat4d pose = Mat4d::Identity();
+    pose.topLeftCorner<3, 3>() = Eigen::AngleAxisd(2.0 * 3.14159265358979 * uniform(), axis).toRotationMatrix();
+    pose.topRightCorner<3, 1>() = Vec3d(0.04 * (uniform() - 0.5), 0.04 * (uniform() - 0.5), 0.45 + 0.2 * uniform()) -
+                                  pose.topLeftCorner<3, 3>() * Vec3d(0.0, 0.06, 0.0);
+    std::vector<uint8_t> a(size_t(w) * h, 0), b(size_t(w) * h, 0);
+    rasteriseSilhouette(RasterMesh{solid.positions, solid.indices, true}, pose, K, w, h, a.data());
+    rasteriseSilhouette(RasterMesh{labelled.positions, labelled.indices, true}, pose, K, w, h, b.data());
+    for (size_t p = 0; p < a.size(); ++p) {
+      differing += a[p] != b[p];
+      covered += b[p];
+    }
+  }
+  EXPECT_GT(covered, 60 * 500) << "the objects are in view (test set-up)";
+  EXPECT_EQ(differing, 0);
 }
 
 TEST_P(Glassware, NoTwoTrianglesIntersect) {

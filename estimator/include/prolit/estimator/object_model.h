@@ -15,8 +15,10 @@ namespace prolit::lit {
 struct ObjectModel {
   std::string name;
   int classId = 0;
-  std::vector<Vec3f> rasterVertices;     ///< coarse mesh for silhouettes
+  std::vector<Vec3f> rasterVertices;     ///< coarse mesh for silhouettes (built-ins: glassware.h's silhouette solids)
   std::vector<uint32_t> rasterIndices;   ///< 3 per triangle
+  std::vector<Vec3f> surfaceVertices;    ///< coarse mesh of the real surfaces (PMCL's points): no silhouette lids
+  std::vector<uint32_t> surfaceIndices;  ///< 3 per triangle
   std::vector<Vec3d> points;             ///< ADD-S / ADD model points
   Vec3d bboxMin = Vec3d::Zero(), bboxMax = Vec3d::Zero();
   Vec3d centre() const { return 0.5 * (bboxMin + bboxMax); }

@@ -23,7 +23,7 @@ struct PmclOptions {
 };
 
 /// The model's surface as about `targetPoints` uniformly spread points with outward normals
-/// (object frame), from its raster mesh; normals oriented by the closed mesh's signed volume;
+/// (object frame), from its surface mesh (ObjectModel::surfaceVertices); normals oriented by the closed mesh's signed volume;
 /// `twoSided` for open meshes, whose either side may face the camera.
 struct SurfacePoints {
   std::vector<Vec3d> point, normal;

@@ -32,6 +32,8 @@ Box rasteriseSilhouette(const ObjectModel& model, const Mat4d& cameraFromObject,
 /// dilate3x3(m) minus erode3x3(m), restricted to `box` grown by one pixel: the 2-3 px band the
 /// training boundary labels use.
 Mask boundaryBand(const Mask& m, const Box& box);
+/// The same into `band` (resized to m's size when it differs), so a caller can reuse one buffer.
+void boundaryBandInto(const Mask& m, const Box& box, Mask& band);
 
 /// |a & b| / |a | b| over the pixels of `box` (clipped to the image); 0 when both are empty there.
 /// Pixels set in `ignore` (same size, or null) count in neither: where something nearer may hide

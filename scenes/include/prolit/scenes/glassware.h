@@ -49,6 +49,12 @@ double profileDiameter(const std::vector<std::vector<Vec2f>>& profiles);
 /// its cap. Object frame, metres.
 std::vector<std::vector<Vec2f>> labelledProfiles(const std::string& name);
 
+/// Profiles whose solids have the same silhouette as the labelled object from every viewpoint,
+/// with about half its triangles: each labelled profile's outer part, from the axis at its base to
+/// its highest point, closed by a disc there. Exact because every cavity opens only at the top: a
+/// line of sight through that disc must leave through the object's wall or floor.
+std::vector<std::vector<Vec2f>> silhouetteProfiles(const std::string& name);
+
 /// models_info for the catalogue (metres), of the labelled model (the bottle with its cap, as
 /// labels, boxes and exports use it): per class name its class_id (catalogue order from 1),
 /// diameter_m, min_m, size_m, parts, volume_m3 (of the glass's solid of revolution), wall_m and
