@@ -75,6 +75,7 @@ std::vector<lit::ObjectEstimate> runMethod(const EstimatorCliOptions& o, const i
 
 // Options that only one method reads are refused with the other, not ignored.
 void checkMethod(const EstimatorCliOptions& o, const CLI::App& app) {
+  if (o.method == "pmcl") o.pmcl.check();
   if (o.method == "pmcl" && o.stage1 != "oracle")
     fail("--method pmcl", "PMCL is given the ground-truth labels and locations: use it with --stage1 oracle, not '{}'", o.stage1);
   if (o.method != "pmcl")

@@ -58,6 +58,10 @@ struct SegmentInput {
 lit::LightFieldExample readSubApertureFolder(const fs::path& dir) {
   const io::SubApertureFolder found = io::findSubApertureViews(dir);
   const int rows = found.rows, cols = found.cols;
+  const io::ImageShape shape = io::readImageShape(found.views.front());
+  if (int64_t(shape.width) * shape.height * rows * cols > kMaxLightFieldPixels)
+    fail(dir.string(), "{} views of {} x {} px are more than the light-field limit of {} pixels", rows * cols, shape.width, shape.height,
+         kMaxLightFieldPixels);
   lit::LightFieldExample ex;
   ex.rows = rows;
   ex.cols = cols;

@@ -181,13 +181,19 @@ DepthLikelihoodVolume depthLikelihoodVolume(const LightFieldImages& lf, const Pi
   const LightFieldRig& rig = lf.rig;
   const int c = rig.centreView(), w = lf.width, h = lf.height, r = std::max(0, o.windowRadius);
   const int rc = rig.rowOf(c), cc = rig.colOf(c);
-  if (depths.size() < 2 || !std::is_sorted(depths.begin(), depths.end()) || !(depths.front() > 0))
+  if (depths.size() < 2 || !(depths.front() > 0) || !(depths.back() > depths.front()))
     fail("depth likelihood volume", "needs at least two ascending positive depths");
+  const double step = (depths.back() - depths.front()) / double(depths.size() - 1);
+  for (size_t k = 0; k < depths.size(); ++k)
+    if (!(std::abs(depths[k] - (depths.front() + step * double(k))) <= 1e-6 * step))
+      fail("depth likelihood volume", "depth planes must be uniformly spaced (plane {} is {} m)", k, depths[k]);
   DepthLikelihoodVolume vol;
   vol.roi = PixelBounds{std::max(0, region.x0), std::max(0, region.y0), std::min(w - 1, region.x1), std::min(h - 1, region.y1)};
   vol.depth = std::move(depths);
   if (vol.roi.empty()) return vol;
   const int rw = vol.roi.x1 - vol.roi.x0 + 1, rh = vol.roi.y1 - vol.roi.y0 + 1, K = int(vol.depth.size());
+  if (int64_t(rw) * rh * K > kMaxVolumeCells)
+    fail("depth likelihood volume", "{} x {} px x {} planes exceed the limit of {} cells (memory)", rw, rh, K, kMaxVolumeCells);
   // The window's pixels around the region, clamped to the image as depthLikelihood clamps them.
   const int ex0 = std::max(0, vol.roi.x0 - r), ey0 = std::max(0, vol.roi.y0 - r);
   const int ex1 = std::min(w - 1, vol.roi.x1 + r), ey1 = std::min(h - 1, vol.roi.y1 + r);

@@ -89,6 +89,8 @@ nlohmann::json paperTableII() {
 
 std::vector<InstanceResult> worstInstances(const std::vector<InstanceResult>& results, size_t n) {
   std::vector<InstanceResult> sorted = results;
+  for (InstanceResult& r : sorted)
+    if (std::isnan(r.addS)) r.addS = kMissing;  // a strict weak order needs no NaN: treat it as undetected
   std::stable_sort(sorted.begin(), sorted.end(), [](const InstanceResult& a, const InstanceResult& b) {
     if (a.addS != b.addS) return a.addS > b.addS;  // infinity (undetected) first
     return std::tie(a.frame, a.instanceId) < std::tie(b.frame, b.instanceId);

@@ -53,6 +53,7 @@ ModelSet ModelSet::builtin() {
     }
     s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), raster, true);
     s.models_[g.name].closedRasterMesh = true;  // glassware.h: every mesh is closed (the cap too)
+    s.models_[g.name].closedSurfaceMesh = true;
     s.models_[g.name].diameter = std::max(s.models_[g.name].diameter, profileDiameter(g.profile));
   }
   return s;

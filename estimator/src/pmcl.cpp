@@ -9,6 +9,12 @@
 
 namespace prolit::lit {
 
+void PmclOptions::check() const {
+  if (!(searchSize >= 0.01 && searchSize <= 5.0)) fail("pmcl", "search size {} m is outside [0.01, 5] m", searchSize);
+  if (!(depthStep >= 0.001 && depthStep <= 0.5 * searchSize))
+    fail("pmcl", "depth step {} m is outside [0.001 m, half the {} m search size]", depthStep, searchSize);
+}
+
 SurfacePoints surfacePoints(const ObjectModel& model, int targetPoints) {
   SurfacePoints s;
   const std::vector<Vec3f>& v = model.surfaceVertices;
@@ -28,9 +34,11 @@ SurfacePoints surfacePoints(const ObjectModel& model, int targetPoints) {
     if (!(n.norm() > 0.0)) continue;
     const double edge = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
     const int m = std::clamp(int(std::ceil(edge / spacing)), 1, 64);
+    const double subArea = 0.5 * n.norm() / double(m * m);
     auto add = [&](double u, double w) {
       s.point.push_back(a + u * (b - a) + w * (c - a));
       s.normal.push_back(n.normalized());
+      s.weight.push_back(subArea);
     };
     for (int p = 0; p < m; ++p)
       for (int q = 0; p + q < m; ++q) {
@@ -38,7 +46,7 @@ SurfacePoints surfacePoints(const ObjectModel& model, int targetPoints) {
         if (p + q < m - 1) add((p + 2.0 / 3) / m, (q + 2.0 / 3) / m);  // downward one
       }
   }
-  s.twoSided = !model.closedRasterMesh;
+  s.twoSided = !model.closedSurfaceMesh;
   if (!s.twoSided && signedVolume < 0.0)  // wound inwards: flip to outward normals
     for (Vec3d& n : s.normal) n = -n;
   return s;
@@ -47,24 +55,22 @@ SurfacePoints surfacePoints(const ObjectModel& model, int targetPoints) {
 double pmclScore(const SurfacePoints& surface, const DepthLikelihoodVolume& vol, const Mat3d& K, const Mat4d& cameraFromObject) {
   const Mat3d R = cameraFromObject.topLeftCorner<3, 3>();
   const Vec3d t = cameraFromObject.topRightCorner<3, 1>();
-  double sum = 0.0;
-  int facing = 0;
+  double sum = 0.0, facing = 0.0;
   for (size_t i = 0; i < surface.point.size(); ++i) {
     const Vec3d p = R * surface.point[i] + t;
     // The camera sits at the origin: a point faces it when its normal points against the ray.
     if (!(p.z() > 1e-6) || (!surface.twoSided && (R * surface.normal[i]).dot(p) >= 0.0)) continue;
-    ++facing;
-    sum += vol.at(int(std::lround(K(0, 0) * p.x() / p.z() + K(0, 2))), int(std::lround(K(1, 1) * p.y() / p.z() + K(1, 2))), p.z());
+    facing += surface.weight[i];
+    sum += surface.weight[i] * vol.at(int(std::lround(K(0, 0) * p.x() / p.z() + K(0, 2))), int(std::lround(K(1, 1) * p.y() / p.z() + K(1, 2))), p.z());
   }
-  return facing ? sum / facing : 0.0;
+  return facing > 0.0 ? sum / facing : 0.0;
 }
 
 std::vector<ObjectEstimate> estimateFramePmcl(const io::FrameRecord& frame, int64_t frameIndex, const std::vector<Detection>& detections,
                                               const ModelSet& models, const EstimatorOptions& options, const PmclOptions& pmcl) {
+  pmcl.check();
   std::vector<ObjectEstimate> out;
   if (detections.empty()) return out;
-  if (!(pmcl.searchSize > 0.0 && pmcl.searchSize < 10.0 && pmcl.depthStep > 1e-4 && pmcl.depthStep < pmcl.searchSize))
-    fail("pmcl", "search size {} m and depth step {} m are out of range", pmcl.searchSize, pmcl.depthStep);
   const LightFieldImages lf = loadLightField(frame);
   const Mat3d K = frame.rig.intrinsics(frame.rig.centreView());
   const int w = lf.width, h = lf.height;
@@ -93,8 +99,8 @@ std::vector<ObjectEstimate> estimateFramePmcl(const io::FrameRecord& frame, int6
     if (behind) roi = Box{0, 0, w - 1, h - 1};
     std::vector<double> depths;
     const double z0 = std::max(0.01, centre.z() - half);
-    for (double z = z0; z <= centre.z() + half + 1e-9; z += pmcl.depthStep) depths.push_back(z);
-    if (depths.size() < 2) depths.push_back(z0 + pmcl.depthStep);
+    const int planes = std::max(2, int(std::floor((centre.z() + half - z0) / pmcl.depthStep + 1e-9)) + 1);
+    for (int k = 0; k < planes; ++k) depths.push_back(z0 + pmcl.depthStep * k);  // uniform, as the volume requires
     DlvOptions dlv = options.dlv;
     dlv.adaptiveSigma = pmcl.adaptiveSigma;
     const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, roi, depths, dlv);

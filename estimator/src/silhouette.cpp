@@ -1,5 +1,9 @@
 #include <prolit/estimator/silhouette.h>
 
+#include <prolit/core/error.h>
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -73,6 +77,9 @@ Mask boundaryBand(const Mask& m, const Box& box) {
 }
 
 double iouInBox(const Mask& a, const Mask& b, const Box& box, const Mask* ignore) {
+  if (b.width != a.width || b.height != a.height || (ignore && (ignore->width != a.width || ignore->height != a.height)))
+    fail("iou", "masks of different sizes ({} x {}, {} x {}{})", a.width, a.height, b.width, b.height,
+         ignore ? fmt::format(", ignore {} x {}", ignore->width, ignore->height) : std::string());
   int64_t inter = 0, uni = 0;
   for (int y = std::max(0, box.y0); y <= std::min(a.height - 1, box.y1); ++y) {
     const uint8_t* pa = &a.pixels[size_t(y) * a.width];

@@ -273,12 +273,13 @@ TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
   o.adaptiveSigma = PmclOptions{}.adaptiveSigma;  // the volume PMCL scores against
   const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, PixelBounds{0, 0, 95, 95}, planes, o);
   ObjectModel plate;
-  const float a = 0.03f, t = 0.001f;  // 6 cm square, 2 mm thick, centred on the origin, normal +-z
+  const float a = 0.03f, t = 0.01f;  // 6 cm square, 2 cm thick, centred on the origin, normal +-z
   plate.rasterVertices = {{-a, -a, -t}, {a, -a, -t}, {a, a, -t}, {-a, a, -t}, {-a, -a, t}, {a, -a, t}, {a, a, t}, {-a, a, t}};
   plate.rasterIndices = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7};
   plate.closedRasterMesh = true;
   plate.surfaceVertices = plate.rasterVertices;
   plate.surfaceIndices = plate.rasterIndices;
+  plate.closedSurfaceMesh = true;
   plate.bboxMin = Vec3d(-a, -a, -t);
   plate.bboxMax = Vec3d(a, a, t);
   const SurfacePoints surface = surfacePoints(plate);
@@ -301,12 +302,18 @@ TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
     }
     EXPECT_LT(at(z + t + side * 0.03), 0.5 * onPlane) << "3 cm off";
   }
-  // Only the faces towards the camera count (the back face, 2 mm deeper, and the edges do not):
-  // turned over, the plate shows its other face at the same depth and scores the same.
+  // Only the faces towards the camera count (the back face, 2 cm deeper, and the edges do not):
+  // turned over, the plate shows its other face at the same depth and scores the same; with its
+  // normals turned inwards, the back face would be the one scored, and it is off the plane.
   Mat4d flipped = Mat4d::Identity();
   flipped.topLeftCorner<3, 3>() = Eigen::AngleAxisd(std::numbers::pi, Vec3d::UnitX()).toRotationMatrix();
   flipped(2, 3) = z + t;
   EXPECT_NEAR(pmclScore(surface, vol, K, flipped), onPlane, 0.05);
+  SurfacePoints inward = surface;
+  for (Vec3d& n : inward.normal) n = -n;
+  Mat4d pose = Mat4d::Identity();
+  pose(2, 3) = z + t;
+  EXPECT_LT(pmclScore(inward, vol, K, pose), 0.8 * onPlane);
 }
 
 // The band against its definition, evaluated pixel by pixel: on random blobs touching the image
@@ -326,6 +333,10 @@ TEST(Silhouette, BoundaryBandIsDilationMinusErosionInsideTheBox) {
     Mask band(3, 3);
     band.at(1, 1) = 1;  // a stale buffer of another size
     boundaryBandInto(m, box, band);
+    if (trial % 2) {  // and one of the same size full of stale pixels, as poseScore reuses it
+      std::fill(band.pixels.begin(), band.pixels.end(), 1);
+      boundaryBandInto(m, box, band);
+    }
     ASSERT_EQ(band.width, w);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
@@ -369,9 +380,6 @@ TEST(FrameReader, RejectsTamperedFrames) {
 namespace prolit::lit {
 namespace {
 
-// Estimates without an instance id (a network's detections) are matched to the truth by mask IoU
-// and class: the one covering the object scores its pose, one of another class or one far away
-// scores nothing (the instance counts as missed).
 // A capture made of the demo frame's views (Lytro names) and a camera file with its rig reads as
 // the same rig and the same pixels; hostile camera files and folders are refused naming the problem.
 TEST_F(DemoFixture, CaptureFolderReadsAsTheFramesRigAndViews) {
@@ -423,11 +431,32 @@ TEST_F(DemoFixture, CaptureFolderReadsAsTheFramesRigAndViews) {
   j = good;
   j.erase("fy");
   EXPECT_NE(errorOf(j).find("both fx and fy"), std::string::npos);
+  j = good;
+  j["description"] = nlohmann::json::array({nlohmann::json::array({1})});
+  EXPECT_NE(errorOf(j).find("camera.json at /description"), std::string::npos);
+  // An off-centre principal point is the rig's (every view's K, before any focus shift).
+  j = good;
+  j["cx"] = 50.25;
+  j["cy"] = 60.75;
+  writeCamera(j);
+  const io::FrameRecord shifted = io::readCaptureFolder(cap, camera);
+  EXPECT_EQ(shifted.rig.intrinsics(0)(0, 2), 50.25);
+  EXPECT_EQ(shifted.rig.intrinsics(24)(1, 2), 60.75);
+  // Folders: a second naming scheme, a 0 in a 1-based name, a missing view.
+  fs::rename(cap / "Sub1_1.png", cap / "view_r0_c0.png");
+  EXPECT_NE(errorOf(good).find("mixes"), std::string::npos);
+  fs::rename(cap / "view_r0_c0.png", cap / "Sub1_1.png");
+  fs::copy_file(cap / "Sub1_1.png", cap / "Sub0_1.png");
+  EXPECT_NE(errorOf(good).find("1-based"), std::string::npos);
+  fs::remove(cap / "Sub0_1.png");
   fs::remove(cap / "Sub3_3.png");
   EXPECT_NE(errorOf(good).find("do not fill a 5x5 grid"), std::string::npos);
   fs::remove_all(cap);
 }
 
+// Estimates without an instance id (a network's detections) are matched to the truth by mask IoU
+// and class: the one covering the object scores its pose, one of another class or one far away
+// scores nothing (the instance counts as missed).
 TEST_F(DemoFixture, DetectionsWithoutInstanceIdAreMatchedByMaskIouAndClass) {
   auto det = oracleDetections(frame, models, options);
   ASSERT_EQ(det.size(), 1u);

@@ -17,6 +17,7 @@ SubApertureFolder findSubApertureViews(const fs::path& dir) {
   const std::regex prolitName(R"(view_r(\d{1,2})_c(\d{1,2})\.png)"), lytroName(R"(Sub(\d{1,2})_(\d{1,2})\.png)");
   std::map<std::pair<int, int>, fs::path> views;
   SubApertureFolder f;
+  bool prolitNames = false, lytroNames = false;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string n = e.path().filename().string();
     std::smatch m;
@@ -24,20 +25,24 @@ SubApertureFolder findSubApertureViews(const fs::path& dir) {
     if (std::regex_match(n, m, prolitName)) {
       r = std::stoi(m[1]);
       c = std::stoi(m[2]);
+      prolitNames = true;
     } else if (std::regex_match(n, m, lytroName)) {
+      lytroNames = true;
       r = std::stoi(m[1]) - 1;
       c = std::stoi(m[2]) - 1;
       if (r < 0 || c < 0) fail(e.path().string(), "Sub{{i}}_{{j}} names are 1-based");
     } else {
       continue;
     }
-    if (r >= 64 || c >= 64) fail(e.path().string(), "view ({}, {}) is beyond the 64 x 64 views prolit reads", r, c);
+    if (r >= 1024 || c >= 1024) fail(e.path().string(), "view ({}, {}) is beyond the 1,024 rows and columns a rig may have", r, c);
     if (views.count({r, c})) fail(e.path().string(), "view ({}, {}) appears twice (both naming schemes?)", r, c);
     views[{r, c}] = e.path();
     f.rows = std::max(f.rows, r + 1);
     f.cols = std::max(f.cols, c + 1);
   }
   if (views.empty()) fail(dir.string(), "no sub-aperture images (view_r{{row}}_c{{col}}.png or Sub{{i}}_{{j}}.png)");
+  if (prolitNames && lytroNames) fail(dir.string(), "mixes view_r{{row}}_c{{col}}.png and Sub{{i}}_{{j}}.png names: use one scheme");
+  if (f.rows * f.cols > 1024) fail(dir.string(), "a {} x {} grid has more than the 1,024 views a rig may have", f.rows, f.cols);
   if (int(views.size()) != f.rows * f.cols) fail(dir.string(), "{} sub-aperture images do not fill a {}x{} grid", views.size(), f.rows, f.cols);
   for (const auto& [rc, path] : views) f.views.push_back(path);  // map order is row-major
   return f;
@@ -57,20 +62,23 @@ FrameRecord readCaptureFolder(const fs::path& dir, const fs::path& cameraFile) {
     if (key != "prolit_camera" && key != "rows" && key != "cols" && key != "baseline_m" && key != "fx" && key != "fy" && key != "hfov_deg" &&
         key != "cx" && key != "cy" && key != "focus_distance_m" && key != "description")
       fail(rd.where("/" + key), "unknown key '{}'", key);
+  if (j.contains("description") && (!j["description"].is_string() || j["description"].get_ref<const std::string&>().size() > 4096))
+    fail(rd.where("/description"), "expected a string of at most 4,096 characters");
   RigSpec s;
   s.rows = views.rows;
   s.cols = views.cols;
   for (const char* key : {"rows", "cols"})
     if (j.contains(key)) {
-      const int64_t n = rd.integer(j[key], std::string("/") + key, 1, 64);
+      const int64_t n = rd.integer(j[key], std::string("/") + key, 1, 1024);
       if (n != (key == std::string("rows") ? s.rows : s.cols))
         fail(rd.where(std::string("/") + key), "is {}, but {} holds a {} x {} grid of views", n, dir.string(), s.rows, s.cols);
     }
-  const Image<uint8_t> first = readImage<uint8_t>(views.views.front(), 3);
+  // The size from the first view's header; RigSpec::resolve bounds it (and the whole light field)
+  // before anything is decoded. Every view is checked against it when it is read.
+  const ImageShape first = readImageShape(views.views.front());
+  if (first.channels != 3) fail(views.views.front().string(), "has {} channels, expected 3 (RGB)", first.channels);
   s.width = first.width;
   s.height = first.height;
-  if (int64_t(s.width) * s.height * s.rows * s.cols > (int64_t(1) << 31))
-    fail(dir.string(), "{}x{} views of {}x{} px exceed the size limit", s.rows, s.cols, s.width, s.height);
   s.baseline = rd.number(rd.at(j, "baseline_m", "/"), "/baseline_m");
   if (j.contains("fx") != j.contains("fy")) fail(cameraFile.string(), "give both fx and fy, or hfov_deg");
   if (j.contains("fx")) {
@@ -93,7 +101,10 @@ FrameRecord readCaptureFolder(const fs::path& dir, const fs::path& cameraFile) {
   f.dir = dir;
   f.rig = LightFieldRig(s, Mat4d::Identity());
   f.viewPaths = views.views;
-  f.json = {{"format", "prolit-capture"}, {"camera", j}};
+  // Only checked values are kept: the camera document itself may be deeply nested.
+  f.json = {{"format", "prolit-capture"},
+            {"camera", {{"rows", s.rows}, {"cols", s.cols}, {"baseline_m", s.baseline}, {"fx", s.fx}, {"fy", s.fy}, {"cx", s.cx}, {"cy", s.cy},
+                        {"focus_distance_m", s.focusDistance}}}};
   return f;
 }
 

@@ -5,6 +5,7 @@
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
+#include <memory>
 #include <random>
 
 namespace prolit::io {
@@ -32,8 +33,9 @@ void write(const fs::path& path, int w, int h, int channels, OIIO::TypeDesc type
 
 }  // namespace
 
-template <typename T>
-Image<T> readImage(const fs::path& path, int channels) {
+namespace {
+
+std::unique_ptr<OIIO::ImageInput> openChecked(const fs::path& path) {
   requireRegularFile(path, "image file");
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) fail(path.string(), "cannot read image: {}", OIIO::geterror());
@@ -42,6 +44,20 @@ Image<T> readImage(const fs::path& path, int channels) {
     fail(path.string(), "unsupported image shape {}x{}x{} (depth {})", spec.width, spec.height, spec.nchannels, spec.depth);
   if (int64_t(spec.width) * spec.height * spec.nchannels > kMaxImagePixels * 4)
     fail(path.string(), "image of {}x{}x{} is larger than the limit", spec.width, spec.height, spec.nchannels);
+  return in;
+}
+
+}  // namespace
+
+ImageShape readImageShape(const fs::path& path) {
+  const auto in = openChecked(path);
+  return {in->spec().width, in->spec().height, in->spec().nchannels};
+}
+
+template <typename T>
+Image<T> readImage(const fs::path& path, int channels) {
+  auto in = openChecked(path);
+  const OIIO::ImageSpec& spec = in->spec();
   if (channels > 0 && spec.nchannels != channels)
     fail(path.string(), "has {} channels, expected {}", spec.nchannels, channels);
   Image<T> img;

@@ -63,7 +63,12 @@ struct DepthLikelihoodVolume {
   float at(int x, int y, double z) const;
 };
 
-/// Builds it with one TBB task per plane (the result does not depend on the thread count).
+/// Largest volume (pixels x planes) built: two float arrays of this many cells, 256 MB each.
+inline constexpr int64_t kMaxVolumeCells = int64_t(1) << 26;
+
+/// Builds it with one TBB task per plane (the result does not depend on the thread count). Depths
+/// must be positive, ascending and uniformly spaced; a region and planes beyond kMaxVolumeCells are
+/// refused.
 DepthLikelihoodVolume depthLikelihoodVolume(const LightFieldImages& lf, const PixelBounds& region, std::vector<double> depths,
                                             const DlvOptions& options = {});
 

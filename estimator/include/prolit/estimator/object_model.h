@@ -27,6 +27,7 @@ struct ObjectModel {
   /// The raster mesh is closed: every silhouette pixel is covered by the triangles of either facing,
   /// so the rasteriser draws only one facing (half the work). False for user meshes.
   bool closedRasterMesh = false;
+  bool closedSurfaceMesh = false;        ///< the same for the surface mesh (outward-facing points need it)
 };
 
 /// The models of a dataset's classes, looked up by class name.

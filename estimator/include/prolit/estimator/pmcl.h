@@ -5,7 +5,7 @@
 // uniform rotations, and the same particle filter as LIT's (pose_filter.h) scores a pose by the
 // depth likelihood volume alone: the mean, over the model's camera-facing surface points, of the
 // volume's peak-normalised likelihood at the point's pixel and depth. The volume covers the
-// search volume's image region with planes every 5 mm over its depth (80 planes).
+// search volume's image region with planes every 5 mm over its depth (81 planes, both ends).
 // Spec 8 marks the score and the start as inferred (PMCL's own code was not available).
 // Thread safety: pure; the filter's tasks share only read-only data.
 #include <prolit/estimator/pipeline.h>
@@ -17,22 +17,27 @@ namespace prolit::lit {
 struct PmclOptions {
   double searchSize = 0.4;   ///< edge of the search cube, metres
   double depthStep = 0.005;  ///< spacing of the volume's depth planes, metres
+  /// Refuses sizes and steps out of range (metres): search in [0.01, 5], step in [0.001, search / 2].
+  void check() const;
   /// The volume's softmin contrast-normalised per pixel (DlvOptions::adaptiveSigma): with the
   /// fixed sigma a 1 mm baseline leaves every depth within a few centimetres near the peak.
   bool adaptiveSigma = true;
 };
 
-/// The model's surface as about `targetPoints` uniformly spread points with outward normals
-/// (object frame), from its surface mesh (ObjectModel::surfaceVertices); normals oriented by the closed mesh's signed volume;
-/// `twoSided` for open meshes, whose either side may face the camera.
+/// The model's surface as about `targetPoints` points with outward normals and area weights
+/// (object frame), from its surface mesh (ObjectModel::surfaceVertices): each triangle split into
+/// m x m equal sub-triangles, m from its longest edge, each sub-triangle's centroid weighted by
+/// its area, so means over the points are area means. Normals oriented by the closed mesh's signed
+/// volume; `twoSided` for open meshes, whose either side may face the camera.
 struct SurfacePoints {
   std::vector<Vec3d> point, normal;
+  std::vector<double> weight;  ///< square metres
   bool twoSided = false;
 };
 SurfacePoints surfacePoints(const ObjectModel& model, int targetPoints = 2000);
 
-/// The score of a pose against a volume: mean of vol.at over the points facing the camera (0 when
-/// none does).
+/// The score of a pose against a volume: the area-weighted mean of vol.at over the points facing
+/// the camera (0 when none does).
 double pmclScore(const SurfacePoints& surface, const DepthLikelihoodVolume& vol, const Mat3d& K, const Mat4d& cameraFromObject);
 
 /// PMCL for every detection of one frame. Each detection must name its ground-truth instance

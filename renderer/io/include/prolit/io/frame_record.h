@@ -62,8 +62,8 @@ struct FrameRecord {
 FrameRecord readFrameRecord(const fs::path& frameDir);
 
 /// The sub-aperture images of a plain folder: view_r{row}_c{col}.png (0-based, prolit's names) or
-/// Sub{i}_{j}.png (1-based, i the row, as decoded Lytro light fields). Other files are ignored; the
-/// images must fill a full rows x cols grid (at most 64 x 64), one naming scheme per view.
+/// Sub{i}_{j}.png (1-based, i the row, as decoded Lytro light fields), one scheme per folder.
+/// Other files are ignored; the images must fill a full rows x cols grid of at most 1,024 views.
 struct SubApertureFolder {
   int rows = 0, cols = 0;
   std::vector<fs::path> views;  ///< k = row * cols + col

@@ -26,6 +26,12 @@ inline constexpr int64_t kMaxImagePixels = int64_t(1) << 28;
 template <typename T>
 Image<T> readImage(const fs::path& path, int channels = 0);
 
+/// Width, height and channels from the file's header alone (nothing decoded), with readImage's checks.
+struct ImageShape {
+  int width = 0, height = 0, channels = 0;
+};
+ImageShape readImageShape(const fs::path& path);
+
 void writeImage(const fs::path& path, int width, int height, int channels, const uint8_t* pixels);
 void writeImage(const fs::path& path, int width, int height, int channels, const uint16_t* pixels);
 /// .exr files are written ZIP-compressed; float pixels.
