@@ -125,8 +125,8 @@ class Stage1 {
 struct Input {
   std::vector<std::pair<int64_t, fs::path>> frames;
   lit::ModelSet models;
-  fs::path camera;  ///< set for a capture
-  io::FrameRecord read(const fs::path& dir) const { return camera.empty() ? io::readFrameRecord(dir) : io::readCaptureFolder(dir, camera); }
+  std::optional<io::FrameRecord> capture;  ///< read once, when the input is a capture
+  io::FrameRecord read(const fs::path& dir) const { return capture ? *capture : io::readFrameRecord(dir); }
 };
 
 Input openInput(const fs::path& in, const fs::path& camera = {}) {
@@ -134,10 +134,9 @@ Input openInput(const fs::path& in, const fs::path& camera = {}) {
   const bool prolitInput = fs::exists(in / "dataset.json") || fs::exists(in / "frame.json");
   if (!camera.empty()) {
     if (prolitInput) fail("--camera", "{} is a prolit frame or dataset, which carries its own rig: --camera is for captures only", in.string());
-    io::readCaptureFolder(in, camera);  // a bad camera file or view folder is reported before anything else
+    r.capture = io::readCaptureFolder(in, camera);  // a bad camera file or view folder is reported before anything else
     r.frames.emplace_back(0, in);
     r.models = lit::ModelSet::builtin();
-    r.camera = camera;
     return r;
   }
   if (fs::exists(in / "dataset.json")) {
@@ -180,7 +179,7 @@ struct EstimateCommand {
     std::unique_ptr<tbb::global_control> threads;
     if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
     const Input in = openInput(input, camera);
-    if (!in.camera.empty() && o.stage1 == "oracle")
+    if (in.capture && o.stage1 == "oracle")
       fail("--stage1", "a capture has no labels for the oracle: give --stage1 MODEL_DIR (a model folder of `prolit train`)");
     std::vector<fs::path> inputs = stage1.inputs();
     inputs.push_back(input);

@@ -64,6 +64,10 @@ std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const Mode
   return out;
 }
 
+uint64_t detectionSeed(uint64_t seed, int64_t frameIndex, size_t detection) {
+  return hashCombine(hashCombine(seed, uint64_t(frameIndex)), detection);
+}
+
 std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t frameIndex, const std::vector<Detection>& detections,
                                           const ModelSet& models, const EstimatorOptions& options) {
   std::vector<ObjectEstimate> out;
@@ -130,7 +134,7 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
     }
     e.depthFromDlv = cand.depth.mode();
     PoseFilterOptions fo = options.filter;
-    fo.seed = hashCombine(hashCombine(options.filter.seed, uint64_t(frameIndex)), i);  // independent streams per frame and detection
+    fo.seed = detectionSeed(options.filter.seed, frameIndex, i);
     e.pose = estimatePose(model, obs, {cand}, fo);
     e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     out.push_back(std::move(e));

@@ -1,7 +1,6 @@
 #include <prolit/estimator/pmcl.h>
 
 #include <prolit/core/error.h>
-#include <prolit/core/rng.h>
 
 #include <algorithm>
 #include <chrono>
@@ -105,7 +104,7 @@ std::vector<ObjectEstimate> estimateFramePmcl(const io::FrameRecord& frame, int6
     dlv.adaptiveSigma = pmcl.adaptiveSigma;
     const DepthLikelihoodVolume vol = depthLikelihoodVolume(lf, roi, depths, dlv);
     PoseFilterOptions fo = options.filter;
-    fo.seed = hashCombine(hashCombine(options.filter.seed, uint64_t(frameIndex)), i);
+    fo.seed = detectionSeed(options.filter.seed, frameIndex, i);
     ObjectEstimate e;
     e.detection = d;
     const SurfacePoints surface = surfacePoints(model);

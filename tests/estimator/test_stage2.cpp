@@ -28,21 +28,25 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Renders `scene` (its own rig, 1 spp) into the frame folder `out`; returns `out`.
+fs::path renderFrame(SceneDesc scene, const fs::path& out) {
+  const CompiledScene compiled(scene);
+  scene.rig.resolve("demo");
+  const LightFieldRig rig(scene.rig, *scene.rigWorldFromCamera);
+  RenderSettings settings;
+  settings.spp = 1;
+  const LightFieldImage image = renderLightField(compiled, rig, settings);
+  writeFrame(out.string(), scene, rig, image, settings, FrameWriteOptions{});
+  return out;
+}
+
 // The demo scene (a wine cup on a table, nothing in front of it) rendered once per test process.
 const fs::path& demoFrame() {
   static const fs::path dir = [] {
     const fs::path d = fs::temp_directory_path() / ("prolit_estimator_test_" + std::to_string(getpid()));
     fs::remove_all(d);
     SceneDesc scene = loadScene(PROLIT_SOURCE_DIR "/scenes/demo/wine_cup.json");
-    const CompiledScene compiled(scene);
-    scene.rig.resolve("demo");
-    const LightFieldRig rig(scene.rig, *scene.rigWorldFromCamera);
-    RenderSettings settings;
-    settings.spp = 1;
-    const LightFieldImage image = renderLightField(compiled, rig, settings);
-    FrameWriteOptions wo;
-    writeFrame((d / "frame").string(), scene, rig, image, settings, wo);
-    return d / "frame";
+    return renderFrame(scene, d / "frame");
   }();
   return dir;
 }
@@ -116,14 +120,7 @@ const fs::path& occludedFrame() {
         moved = true;
       }
     EXPECT_TRUE(moved) << "the demo scene's ball";
-    const CompiledScene compiled(scene);
-    scene.rig.resolve("demo");
-    const LightFieldRig rig(scene.rig, *scene.rigWorldFromCamera);
-    RenderSettings settings;
-    settings.spp = 1;
-    const LightFieldImage image = renderLightField(compiled, rig, settings);
-    writeFrame((d / "frame").string(), scene, rig, image, settings, FrameWriteOptions{});
-    return d / "frame";
+    return renderFrame(scene, d / "frame");
   }();
   return dir;
 }

@@ -54,8 +54,12 @@ struct ObjectEstimate {
   double seconds = 0.0;
 };
 
+/// The particle-filter seed of detection i of frame `frameIndex`: independent streams per frame and
+/// detection, the same for LIT and PMCL.
+uint64_t detectionSeed(uint64_t seed, int64_t frameIndex, size_t detection);
+
 /// Stage 2 for every detection of one frame (views read from the frame folder). The filter seed of
-/// detection i is derived from (options.filter.seed, frameIndex, i).
+/// detection i is detectionSeed(options.filter.seed, frameIndex, i).
 std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t frameIndex, const std::vector<Detection>& detections,
                                           const ModelSet& models, const EstimatorOptions& options);
 
