@@ -99,17 +99,35 @@ class Stage1 {
     fail("--stage1", "'{}': only 'oracle' is available (this prolit was built without libtorch)", source_);
 #endif
   }
-  std::vector<lit::Detection> detections(const io::FrameRecord& frame, const lit::ModelSet& models, const lit::EstimatorOptions& o) {
+  // With scoreSegmentation (eval), a network's segmentation of each frame is also scored against
+  // the frame's labels; segmentationReport() then holds the stage-1 metrics.
+  std::vector<lit::Detection> detections(const io::FrameRecord& frame, const lit::ModelSet& models, const lit::EstimatorOptions& o,
+                                         bool scoreSegmentation = false) {
 #ifdef PROLIT_WITH_TORCH
     if (net_) {
-      std::vector<lit::Detection> d = lit::networkDetections(*net_, frame, models);
+      std::vector<lit::Detection> d = lit::networkDetections(*net_, frame, models, scoreSegmentation ? &scores_ : nullptr);
       // The same minimum area as the oracle's.
       const double minPixels = o.minAreaFraction * frame.rig.spec().width * frame.rig.spec().height;
       d.erase(std::remove_if(d.begin(), d.end(), [&](const lit::Detection& x) { return double(x.mask.count()) < minPixels; }), d.end());
       return d;
     }
 #endif
+    (void)scoreSegmentation;  // the oracle's segmentation is the label itself
     return lit::oracleDetections(frame, models, o);
+  }
+  /// The stage-1 metrics (seg_eval.h) of the frames scored so far; null for the oracle, whose
+  /// segmentation is the ground truth.
+  json segmentationReport() const {
+#ifdef PROLIT_WITH_TORCH
+    if (net_) return scores_.report();
+#endif
+    return nullptr;
+  }
+  std::string segmentationTable() const {
+#ifdef PROLIT_WITH_TORCH
+    if (net_) return scores_.table();
+#endif
+    return {};
   }
   std::vector<fs::path> inputs() const { return source_ == "oracle" ? std::vector<fs::path>{} : std::vector<fs::path>{source_}; }
 
@@ -117,6 +135,7 @@ class Stage1 {
   std::string source_;
 #ifdef PROLIT_WITH_TORCH
   std::optional<lit::NetworkStage1> net_;
+  lit::SegmentationScores scores_;
 #endif
 };
 
@@ -231,6 +250,9 @@ struct EvalCommand {
     checkMethod(o, app);
     Stage1 stage1(o);
     if (dataset.empty() == scenario.empty()) fail("eval", "give exactly one of --dataset DIR or --scenario FILE");
+    if (!dataset.empty())
+      for (const char* name : {"--seed", "--frames"})
+        if (app.count(name)) fail(name, "applies to --scenario only (the frames of --dataset {} are already rendered)", dataset);
     std::unique_ptr<tbb::global_control> threads;
     if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
     std::vector<fs::path> inputs;
@@ -247,6 +269,10 @@ struct EvalCommand {
       if (!baselineReport.contains("pose") || !baselineReport["pose"].contains("all") || !baselineReport["pose"]["all"].contains("adds_auc") ||
           !baselineReport["pose"]["all"]["adds_auc"].is_number())
         fail(baseline, "not a prolit eval report (no pose/all/adds_auc)");
+      if (baselineReport.contains("segmentation") && !baselineReport["segmentation"].is_null() &&
+          !(baselineReport["segmentation"].is_object() && baselineReport["segmentation"].contains("miou") &&
+            (baselineReport["segmentation"]["miou"].is_number() || baselineReport["segmentation"]["miou"].is_null())))
+        fail(baseline, "malformed segmentation block (no number segmentation/miou)");
       inputs.push_back(baseline);
     }
     io::OutputFolder folder(out, overwrite, inputs, "report.json");
@@ -269,7 +295,7 @@ struct EvalCommand {
     for (const auto& [k, dir] : in.frames) {
       frameDirs[k] = dir;
       const io::FrameRecord frame = io::readFrameRecord(dir);
-      const auto estimates = runMethod(o, frame, k, stage1.detections(frame, in.models, o.est), in.models);
+      const auto estimates = runMethod(o, frame, k, stage1.detections(frame, in.models, o.est, true), in.models);
       estimateCount += int64_t(estimates.size());
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
@@ -281,6 +307,7 @@ struct EvalCommand {
       fmt::print(stderr, "eval: frame {} done ({} instances so far)\n", k, results.size());
     }
     const json pose = lit::poseSummary(results);
+    const json segmentation = stage1.segmentationReport();
     json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
                    {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
                    {"options", {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
@@ -288,6 +315,7 @@ struct EvalCommand {
                                 {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware}}},
                    {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
                    {"pose", pose},
+                   {"segmentation", segmentation},
                    {"detection", {{"estimates", estimateCount}, {"matched", matched},
                                   {"recall", results.empty() ? json(nullptr) : json(double(matched) / double(results.size()))},
                                   {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)}}},
@@ -300,11 +328,20 @@ struct EvalCommand {
     if (pose.contains("per_class"))
       for (const auto& [name, s] : pose["per_class"].items()) row(name, s);
     row("all (pooled)", pose["all"]);
-    std::string regression;
+    if (!segmentation.is_null()) fmt::print("stage-1 segmentation:\n{}", stage1.segmentationTable());
+    // The regression check: pooled ADD-S AUC, and mIoU where both reports have a network's
+    // segmentation (an oracle report has none to compare).
+    std::vector<std::string> regressions;
     if (!baselineReport.is_null()) {
       const double old = baselineReport["pose"]["all"]["adds_auc"], now = pose["all"]["adds_auc"];
       report["baseline"] = {{"file", baseline}, {"adds_auc", old}, {"tolerance", tolerance}};
-      if (now < old - tolerance) regression = fmt::format("pooled ADD-S AUC fell from {:.4f} to {:.4f} (tolerance {})", old, now, tolerance);
+      if (now < old - tolerance) regressions.push_back(fmt::format("pooled ADD-S AUC fell from {:.4f} to {:.4f}", old, now));
+      const json oldSeg = baselineReport.value("segmentation", json(nullptr));
+      if (oldSeg.is_object() && oldSeg["miou"].is_number() && segmentation.is_object() && segmentation["miou"].is_number()) {
+        const double oldMiou = oldSeg["miou"], nowMiou = segmentation["miou"];
+        report["baseline"]["miou"] = oldMiou;
+        if (nowMiou < oldMiou - tolerance) regressions.push_back(fmt::format("mIoU fell from {:.4f} to {:.4f}", oldMiou, nowMiou));
+      }
     }
     // The readable report: the accuracy-threshold plot, the worst instances as overlays, report.html.
     std::vector<std::string> classes;
@@ -326,7 +363,11 @@ struct EvalCommand {
     io::writeFileAtomic(folder.staging() / "report.json", report.dump(2) + "\n");
     folder.commit();
     fmt::print("report: {} (and report.html)\n", (folder.target() / "report.json").string());
-    if (!regression.empty()) fail(baseline, "regression: {}", regression);
+    if (!regressions.empty()) {
+      std::string all;
+      for (const std::string& r : regressions) all += (all.empty() ? "" : "; ") + r;
+      fail(baseline, "regression: {} (tolerance {})", all, tolerance);
+    }
   }
 };
 
@@ -354,8 +395,8 @@ void registerEstimator(CLI::App& app) {
   v->add_option("--frames", ev->frames, "test frames to render with --scenario")->check(CLI::Range(int64_t(1), int64_t(1) << 20))->capture_default_str();
   v->add_option("--out", ev->out, "report folder (report.json)")->required();
   v->add_flag("--overwrite", ev->overwrite, "replace an existing report folder (one holding report.json)");
-  v->add_option("--baseline", ev->baseline, "an earlier report.json: exit 1 when pooled ADD-S AUC fell by more than --tolerance")->check(CLI::ExistingFile);
-  v->add_option("--tolerance", ev->tolerance, "allowed drop of pooled AUC against --baseline")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  v->add_option("--baseline", ev->baseline, "an earlier report.json: exit 1 when pooled ADD-S AUC (or, with a network stage 1 in both, mIoU) fell by more than --tolerance")->check(CLI::ExistingFile);
+  v->add_option("--tolerance", ev->tolerance, "allowed drop of pooled AUC and of mIoU against --baseline")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   addEstimatorOptions(v, ev->o, "--filter-seed");
   v->callback([ev, v] { ev->run(*v); });
 }

@@ -128,9 +128,24 @@ std::string reportHtml(const nlohmann::json& report, const std::string& plotImag
     h += fmt::format("<p>Detection: {} estimates, {} matched to a ground-truth instance; recall {}, precision {}.</p>\n", d.value("estimates", 0),
                      d.value("matched", 0), number(d.value("recall", nlohmann::json()), 3), number(d.value("precision", nlohmann::json()), 3));
   }
-  if (report.contains("baseline"))
-    h += fmt::format("<p>Baseline <code>{}</code>: pooled AUC {} (tolerance {}).</p>\n", escapeHtml(report["baseline"].value("file", "")),
-                     number(report["baseline"].value("adds_auc", nlohmann::json()), 4), number(report["baseline"].value("tolerance", nlohmann::json()), 3));
+  if (report.contains("segmentation") && report["segmentation"].is_object()) {
+    const nlohmann::json& s = report["segmentation"];
+    h += "<h2>Stage 1: segmentation</h2>\n<table><tr><th>class</th><th>IoU</th><th>accuracy</th><th>BF</th></tr>\n";
+    if (s.contains("classes") && s["classes"].is_object())
+      for (const auto& [name, c] : s["classes"].items())
+        h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", escapeHtml(name), number(c.value("iou", nlohmann::json()), 4),
+                         number(c.value("accuracy", nlohmann::json()), 4), number(c.value("bf", nlohmann::json()), 4));
+    h += fmt::format("</table>\n<p>{} images: gAcc {}, mAcc {}, mIoU {}, wIoU {}, mean BF {} (threshold 0.75% of the image diagonal).</p>\n",
+                     s.value("images", 0), number(s.value("gacc", nlohmann::json()), 4), number(s.value("macc", nlohmann::json()), 4),
+                     number(s.value("miou", nlohmann::json()), 4), number(s.value("wiou", nlohmann::json()), 4),
+                     number(s.value("mean_bf", nlohmann::json()), 4));
+  }
+  if (report.contains("baseline")) {
+    const nlohmann::json& b = report["baseline"];
+    h += fmt::format("<p>Baseline <code>{}</code>: pooled AUC {}{} (tolerance {}).</p>\n", escapeHtml(b.value("file", "")),
+                     number(b.value("adds_auc", nlohmann::json()), 4),
+                     b.contains("miou") ? ", mIoU " + number(b["miou"], 4) : std::string(), number(b.value("tolerance", nlohmann::json()), 3));
+  }
   h += fmt::format("<figure><img src=\"{}\" alt=\"accuracy against ADD-S threshold\"><figcaption>Accuracy (fraction of instances with ADD-S "
                    "below the threshold) against the threshold, 0 to 0.1 m; the AUC is the area under each curve divided by 0.1 m. One "
                    "colour per class as in the table; black: all instances pooled.</figcaption></figure>\n",

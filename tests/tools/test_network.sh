@@ -3,7 +3,8 @@
 # with its files, segmentation of a frame, a dataset and a folder of Sub{i}_{j} sub-aperture images
 # (the same pixels give the same labels), an eval report with the documented keys, and the errors a
 # user can run into: an existing --out, an --out inside the dataset, a truncated model, a light
-# field with 24 views, a CUDA device on a CPU-only libtorch; and stage 2 on a capture (sub-aperture
+# field with 24 views, a CUDA device on a CPU-only libtorch; eval with a network stage 1 reports
+# eval-seg's metrics and checks mIoU against a baseline; and stage 2 on a capture (sub-aperture
 # images and a camera file) gives the same estimates as on the frame it was copied from.
 set -u
 source "$(dirname "$0")/check_lib.sh"
@@ -51,7 +52,8 @@ check "train-classifier writes classifier.pt and classifier.json into the model 
 "$prolit" estimate ds --stage1 model --out est1 --particles 40 --iterations 10 >log 2>&1
 check "estimate --stage1 MODEL_DIR runs stage 2 on the network's detections" bash -c "python3 -c \"import json,sys;j=json.load(open('est1/estimates.json'));sys.exit(0 if j['stage1']=='model' and len(j['frames'])==3 else 1)\""
 # A capture: the same views as frame 0 under Lytro names, and a camera file with the frame's rig.
-# (This 2-epoch model usually detects nothing, so the poses' equality rests on the unit test
+# (This 2-epoch model usually detects nothing, and so does the bundled one, whose classifier rejects
+# its blob-like masks, so the poses' equality rests on the unit test
 # CaptureFolderReadsAsTheFramesRigAndViews: same intrinsics, offsets and pixels for every view.)
 mkdir cap
 for r in 0 1 2 3 4; do for c in 0 1 2 3 4; do cp "ds/frames/000000/view_r${r}_c${c}.png" "cap/Sub$((r + 1))_$((c + 1)).png"; done; done
@@ -73,6 +75,18 @@ sys.exit(0 if a==b else 1)"
 check "a capture's estimate writes an overlay" test -f estc/overlays/000000.png
 "$prolit" eval --dataset ds --stage1 model --out ev1 --particles 40 --iterations 10 >log 2>&1
 check "eval --stage1 MODEL_DIR scores every ground-truth instance" bash -c "python3 -c \"import json,sys;j=json.load(open('ev1/report.json'));sys.exit(0 if j['pose']['all']['instances']>=3 else 1)\""
+check "eval --stage1 MODEL_DIR reports the stage-1 metrics that eval-seg computes on the same data" python3 -c "
+import json,sys
+e=json.load(open('ev1/report.json'))['segmentation']; s=json.load(open('report.json'))
+sys.exit(0 if e is not None and all(e[k]==s[k] for k in ('gacc','macc','miou','wiou','mean_bf','classes')) else 1)"
+check "eval's report.html has the segmentation table" grep -q 'Stage 1: segmentation' ev1/report.html
+python3 -c "
+import json
+j=json.load(open('ev1/report.json')); j['segmentation']['miou']=1.0; j['pose']['all']['adds_auc']=0.0
+json.dump(j, open('better_seg.json','w'))"
+"$prolit" eval --dataset ds --stage1 model --out ev2 --particles 40 --iterations 10 --baseline better_seg.json --tolerance 0.1 >log 2>&1
+rc=$?
+check "a baseline with a better mIoU fails the check naming mIoU (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'mIoU fell' log && ! grep -q 'AUC fell' log"
 # The bundled LIT-S (assets/models/lit-s, the default model) on frames of the bundled scenario it
 # never saw (seed 77; 1-3 objects per frame since 2026-12-17, the model saw one): a regression guard
 # below its measured 0.33 mIoU, 0.75 gAcc and 0.29 2-class glass IoU on these frames.

@@ -9,9 +9,12 @@ NetworkStage1 loadNetworkStage1(const fs::path& modelDir, const torch::Device& d
   return s;
 }
 
-std::vector<Detection> networkDetections(NetworkStage1& s, const io::FrameRecord& frame, const ModelSet& models) {
+std::vector<Detection> networkDetections(NetworkStage1& s, const io::FrameRecord& frame, const ModelSet& models,
+                                         SegmentationScores* scores) {
   s.model.info.checkInput(frame.rig.spec().rows, frame.rig.spec().cols, frame.dir.string());
-  const Segmentation seg = segment(s.model, readExample(frame, false), s.device);
+  const LightFieldExample example = readExample(frame, scores != nullptr);
+  const Segmentation seg = segment(s.model, example, s.device);
+  if (scores) scores->add(seg, example);
   std::vector<Detection> out;
   for (MaskComponent& c : findDetections(seg, s.detection)) {
     const MaskClassifier::Result r = s.classifier.classify(c.mask, c.box);

@@ -5,6 +5,7 @@
 // ground truth by mask IoU in scoreFrame). Thread safety: one thread per NetworkStage1.
 #include <prolit/estimator/detection.h>
 #include <prolit/estimator/net/mask_classifier.h>
+#include <prolit/estimator/net/seg_eval.h>
 #include <prolit/estimator/pipeline.h>
 
 namespace prolit::lit {
@@ -20,6 +21,9 @@ struct NetworkStage1 {
 NetworkStage1 loadNetworkStage1(const fs::path& modelDir, const torch::Device& device = torch::kCPU);
 
 /// Detections of one frame. Rejected masks are dropped; a class without an object model is an error.
-std::vector<Detection> networkDetections(NetworkStage1& stage1, const io::FrameRecord& frame, const ModelSet& models);
+/// With `scores`, the frame's segmentation is also scored against its labels (which it must have),
+/// so that `prolit eval` reports the stage-1 metrics of the very segmentation stage 2 used.
+std::vector<Detection> networkDetections(NetworkStage1& stage1, const io::FrameRecord& frame, const ModelSet& models,
+                                         SegmentationScores* scores = nullptr);
 
 }  // namespace prolit::lit
