@@ -302,7 +302,9 @@ struct EvalCommand {
         matched += std::isfinite(r.addS);
         perInstance.push_back({{"frame", r.frame}, {"class", r.className}, {"instance_id", r.instanceId},
                                {"adds_m", std::isfinite(r.addS) ? json(r.addS) : json(nullptr)},
-                               {"add_m", std::isfinite(r.add) ? json(r.add) : json(nullptr)}, {"score", r.score}, {"seconds", r.seconds}});
+                               {"add_m", std::isfinite(r.add) ? json(r.add) : json(nullptr)},
+                               {"mssd_m", std::isfinite(r.mssd) ? json(r.mssd) : json(nullptr)},
+                               {"mspd_px", std::isfinite(r.mspd) ? json(r.mspd) : json(nullptr)}, {"score", r.score}, {"seconds", r.seconds}});
       }
       fmt::print(stderr, "eval: frame {} done ({} instances so far)\n", k, results.size());
     }
@@ -320,10 +322,11 @@ struct EvalCommand {
                                   {"recall", results.empty() ? json(nullptr) : json(double(matched) / double(results.size()))},
                                   {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)}}},
                    {"instances", perInstance}};
-    fmt::print("{:<18} {:>9} {:>9} {:>11} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "s/object");
+    fmt::print("{:<18} {:>9} {:>9} {:>11} {:>9} {:>9} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "AR MSSD", "AR MSPD", "s/object");
     auto row = [](const std::string& name, const json& s) {
-      fmt::print("{:<18} {:>9} {:>9.3f} {:>11.3f} {:>9.2f}\n", name, s["instances"].get<int>(), s["adds_auc"].get<double>(),
-                 s["adds_below_2cm"].get<double>(), s["seconds_per_object"].get<double>());
+      fmt::print("{:<18} {:>9} {:>9.3f} {:>11.3f} {:>9.3f} {:>9.3f} {:>9.2f}\n", name, s["instances"].get<int>(), s["adds_auc"].get<double>(),
+                 s["adds_below_2cm"].get<double>(), s["bop"]["ar_mssd"].get<double>(), s["bop"]["ar_mspd"].get<double>(),
+                 s["seconds_per_object"].get<double>());
     };
     if (pose.contains("per_class"))
       for (const auto& [name, s] : pose["per_class"].items()) row(name, s);

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numbers>
 
 namespace prolit::lit {
 namespace {
@@ -49,6 +51,61 @@ double addSError(const std::vector<Vec3d>& points, const Mat4d& gt, const Mat4d&
     sum += std::sqrt(d2);
   }
   return sum / double(a.size());
+}
+
+std::vector<Mat4d> bopSymmetries(bool continuousAboutY, double maxSymDiscStep) {
+  if (!continuousAboutY) return {Mat4d::Identity()};
+  const int steps = int(std::ceil(std::numbers::pi / maxSymDiscStep));
+  const double step = 2.0 * std::numbers::pi / steps;
+  std::vector<Mat4d> out;
+  out.reserve(size_t(steps));
+  for (int i = 0; i < steps; ++i) {
+    Mat4d s = Mat4d::Identity();
+    s.topLeftCorner<3, 3>() = Eigen::AngleAxisd(i * step, Vec3d::UnitY()).toRotationMatrix();
+    out.push_back(s);  // the axis passes through the origin: no translation
+  }
+  return out;
+}
+
+double mssdError(const std::vector<Vec3d>& points, const Mat4d& gt, const Mat4d& est, const std::vector<Mat4d>& symmetries) {
+  const std::vector<Vec3d> e = transformed(points, est);
+  double best = std::numeric_limits<double>::infinity();
+  for (const Mat4d& s : symmetries) {
+    const Mat4d g = gt * s;
+    const Mat3d r = g.topLeftCorner<3, 3>();
+    const Vec3d t = g.topRightCorner<3, 1>();
+    double worst = 0.0;
+    for (size_t i = 0; i < points.size() && worst < best; ++i) worst = std::max(worst, (e[i] - (r * points[i] + t)).squaredNorm());
+    best = std::min(best, worst);
+  }
+  return points.empty() ? 0.0 : std::sqrt(best);
+}
+
+double mspdError(const std::vector<Vec3d>& points, const Mat3d& K, const Mat4d& gt, const Mat4d& est, const std::vector<Mat4d>& symmetries) {
+  auto project = [&](const Vec3d& p) {
+    const Vec3d q = K * p;
+    return Vec2d(q.x() / q.z(), q.y() / q.z());
+  };
+  std::vector<Vec2d> e;
+  e.reserve(points.size());
+  for (const Vec3d& p : transformed(points, est)) e.push_back(project(p));
+  double best = std::numeric_limits<double>::infinity();
+  for (const Mat4d& s : symmetries) {
+    const Mat4d g = gt * s;
+    const Mat3d r = g.topLeftCorner<3, 3>();
+    const Vec3d t = g.topRightCorner<3, 1>();
+    double worst = 0.0;
+    for (size_t i = 0; i < points.size() && worst < best; ++i) worst = std::max(worst, (e[i] - project(r * points[i] + t)).squaredNorm());
+    best = std::min(best, worst);
+  }
+  return points.empty() ? 0.0 : std::sqrt(best);
+}
+
+double averageRecall(const std::vector<double>& errors, const std::vector<double>& thresholds) {
+  if (errors.empty() || thresholds.empty()) return 0.0;
+  double sum = 0.0;
+  for (double th : thresholds) sum += accuracyBelow(errors, th);
+  return sum / double(thresholds.size());
 }
 
 double vocapAuc(const std::vector<double>& errors, double maxThreshold) {

@@ -146,6 +146,7 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
                                        const ModelSet& models, double minAreaFraction) {
   std::vector<InstanceResult> out;
   const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
+  const Mat3d K = frame.rig.intrinsics(c);
   const double minPixels = minAreaFraction * w * h;
   // Estimates without a ground-truth instance (a network's detections) are matched to the truth
   // greedily by mask IoU (>= 0.1, same class), the largest IoU first; each is used once.
@@ -185,12 +186,17 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
     r.instanceId = o.instanceId;
     r.truth = o.cameraFromObject();
     const ObjectModel& model = models.get(o.className);
+    r.diameter = model.diameter;
+    r.imageWidth = w;
     for (size_t k = 0; k < estimates.size(); ++k) {
       const ObjectEstimate& e = estimates[k];
       const auto m = matched.find(o.instanceId);
       if (e.detection.instanceId == o.instanceId || (m != matched.end() && m->second == k)) {
         r.addS = addSError(model.points, o.cameraFromObject(), e.pose.cameraFromObject);
         r.add = addError(model.points, o.cameraFromObject(), e.pose.cameraFromObject);
+        const std::vector<Mat4d> symmetries = bopSymmetries(model.symmetricAboutY);
+        r.mssd = mssdError(model.points, o.cameraFromObject(), e.pose.cameraFromObject, symmetries);
+        r.mspd = mspdError(model.points, K, o.cameraFromObject(), e.pose.cameraFromObject, symmetries);
         r.seconds = e.seconds;
         r.score = e.pose.score;
         r.estimate = e.pose.cameraFromObject;
@@ -201,15 +207,31 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
   return out;
 }
 
+namespace {
+// BOP19's thresholds (eval_bop19_pose.py): MSSD np.arange(0.05, 0.51, 0.05) of the diameter, MSPD
+// np.arange(5, 51, 5) px at a 640-px-wide image; computed as numpy's arange does (start + i * step),
+// so that an error on a threshold falls on the same side as in bop_toolkit.
+std::vector<double> arange(double start, double step, int count) {
+  std::vector<double> v;
+  for (int i = 0; i < count; ++i) v.push_back(start + i * step);
+  return v;
+}
+const std::vector<double> kBopMssdThresholds = arange(0.05, 0.05, 10);
+const std::vector<double> kBopMspdThresholds = arange(5.0, 5.0, 10);
+}  // namespace
+
 nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
   std::map<std::string, std::vector<const InstanceResult*>> byClass;
   for (const InstanceResult& r : results) byClass[r.className].push_back(&r);
   auto summary = [](const std::vector<const InstanceResult*>& rs) {
-    std::vector<double> errors;
+    std::vector<double> errors, mssd, mspd;
     double seconds = 0.0;
     int detected = 0;
     for (const InstanceResult* r : rs) {
       errors.push_back(r->addS);
+      // bop_toolkit normalises before thresholding: MSSD by the diameter, MSPD by 640 / width.
+      mssd.push_back(r->diameter > 0 ? r->mssd / r->diameter : kMissing);
+      mspd.push_back(r->imageWidth > 0 ? r->mspd * 640.0 / r->imageWidth : kMissing);
       if (std::isfinite(r->addS)) {
         seconds += r->seconds;
         ++detected;
@@ -217,7 +239,8 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
     }
     return nlohmann::json{{"instances", rs.size()},     {"estimated", detected},
                           {"adds_auc", vocapAuc(errors)}, {"adds_below_2cm", accuracyBelow(errors, 0.02)},
-                          {"seconds_per_object", detected ? seconds / detected : 0.0}};
+                          {"seconds_per_object", detected ? seconds / detected : 0.0},
+                          {"bop", {{"ar_mssd", averageRecall(mssd, kBopMssdThresholds)}, {"ar_mspd", averageRecall(mspd, kBopMspdThresholds)}}}};
   };
   nlohmann::json j;
   std::vector<const InstanceResult*> all;

@@ -51,6 +51,53 @@ TEST(AddS, RotationAboutSymmetryAxisIsZeroButAddIsNot) {
   EXPECT_GT(addError(m.points, gt, est), 0.005);
 }
 
+TEST(BopErrors, SymmetriesAreBopToolkitsDiscretisation) {
+  EXPECT_EQ(bopSymmetries(false).size(), 1u);
+  const std::vector<Mat4d> s = bopSymmetries(true);
+  ASSERT_EQ(s.size(), 315u);  // ceil(pi / 0.01), identity included
+  EXPECT_TRUE(s[0].isApprox(Mat4d::Identity(), 1e-15));
+  const Vec3d x = s[1].topLeftCorner<3, 3>() * Vec3d::UnitX();
+  EXPECT_NEAR(std::atan2(-x.z(), x.x()), 2 * std::numbers::pi / 315, 1e-12);  // +y rotation: x -> (cos, 0, -sin)
+  EXPECT_NEAR((s[1].topLeftCorner<3, 3>() * Vec3d::UnitY() - Vec3d::UnitY()).norm(), 0.0, 1e-15);
+}
+
+TEST(BopErrors, MssdOfIdentityIsZeroAndOfAnOffsetIsTheOffset) {
+  const ObjectModel& m = builtinModel("tall_cup");
+  const Mat4d gt = pose(Mat3d::Identity(), Vec3d(0, 0, 0.5)), est = pose(Mat3d::Identity(), Vec3d(0.03, 0.0, 0.5));
+  EXPECT_DOUBLE_EQ(mssdError(m.points, gt, gt, bopSymmetries(true)), 0.0);
+  EXPECT_NEAR(mssdError(m.points, gt, est, bopSymmetries(false)), 0.03, 1e-12);  // every point moves by the offset
+  // With the symmetry: rotating the truth about the axis cannot bring every point nearer than the offset.
+  EXPECT_NEAR(mssdError(m.points, gt, est, bopSymmetries(true)), 0.03, 1e-12);
+}
+
+TEST(BopErrors, RotationAboutTheSymmetryAxisIsForgivenOnlyWithTheSymmetry) {
+  const ObjectModel& m = builtinModel("glass_jar");
+  // 63 steps of the 315: one of the symmetry transformations exactly.
+  const Mat3d r = Eigen::AngleAxisd(63 * 2 * std::numbers::pi / 315, Vec3d::UnitY()).toRotationMatrix();
+  const Mat4d gt = pose(Mat3d::Identity(), Vec3d(0, 0, 0.5)), est = pose(r, Vec3d(0, 0, 0.5));
+  EXPECT_LT(mssdError(m.points, gt, est, bopSymmetries(true)), 1e-12);
+  // Without it the MSSD is the chord of the farthest point from the axis: 2 r sin(angle / 2).
+  double radius = 0.0;
+  for (const Vec3d& p : m.points) radius = std::max(radius, std::hypot(p.x(), p.z()));
+  EXPECT_NEAR(mssdError(m.points, gt, est, bopSymmetries(false)), 2 * radius * std::sin(63 * std::numbers::pi / 315), 1e-9);
+}
+
+TEST(BopErrors, MspdOfAnOffsetInAFrontoParallelPlaneIsFTimesOffsetOverDepth) {
+  // Points at one depth Z: a lateral offset d moves every projection by fx d / Z.
+  const std::vector<Vec3d> points{{-0.02, -0.01, 0}, {0.03, 0.02, 0}, {0.0, 0.04, 0}};
+  Mat3d K;
+  K << 300, 0, 112, 0, 310, 112, 0, 0, 1;
+  const Mat4d gt = pose(Mat3d::Identity(), Vec3d(0, 0, 0.6)), est = pose(Mat3d::Identity(), Vec3d(0.012, 0, 0.6));
+  EXPECT_NEAR(mspdError(points, K, gt, est, bopSymmetries(false)), 300 * 0.012 / 0.6, 1e-9);
+  EXPECT_DOUBLE_EQ(mspdError(points, K, gt, gt, bopSymmetries(false)), 0.0);
+}
+
+TEST(BopErrors, AverageRecallIsTheMeanOverThresholdsOfStrictRecall) {
+  // errors 0.1, 0.25, missing; thresholds 0.1, 0.2, 0.3: recalls 0 (strict <), 1/3, 2/3.
+  EXPECT_NEAR(averageRecall({0.1, 0.25, kMissing}, {0.1, 0.2, 0.3}), (0.0 + 1.0 / 3 + 2.0 / 3) / 3, 1e-12);
+  EXPECT_DOUBLE_EQ(averageRecall({}, {0.1}), 0.0);
+}
+
 TEST(VocapAuc, HandComputedCurve) {
   // finite <= 0.1: 0.01, 0.03 of n = 4: area = 0.01 * 1/4 + 0.02 * 2/4 + 0.07 * 2/4 = 0.0475
   EXPECT_NEAR(vocapAuc({0.01, 0.03, kMissing, 0.2}), 0.475, 1e-12);
@@ -81,6 +128,24 @@ TEST(PoseSummary, AllIsPooledNotTheMeanOfClasses) {
   EXPECT_NEAR(s["per_class"]["b"]["adds_auc"].get<double>(), 0.0, 1e-12);
   EXPECT_NEAR(s["all"]["adds_auc"].get<double>(), 0.25, 1e-12);  // 0.01/4 + 0.09/4, not the class mean 0.5
   EXPECT_EQ(s["all"]["instances"].get<int>(), 4);
+}
+
+TEST(PoseSummary, BopRecallsThresholdNormalisedErrors) {
+  // MSSD 12 mm of diameters 0.2 and 0.1 m: 0.06 and 0.12 of the diameter, below 9 and 8 of the ten
+  // thresholds 0.05 .. 0.5; MSPD 12 px at 320 px wide = 24 px at 640: below 6 of 5 .. 50; 3 px at
+  // 640 px: below all ten.
+  std::vector<InstanceResult> r(2);
+  for (InstanceResult& x : r) {
+    x.className = "a";
+    x.addS = 0.01;
+    x.mssd = 0.012;
+  }
+  r[0].diameter = 0.2, r[1].diameter = 0.1;
+  r[0].mspd = 12, r[0].imageWidth = 320;
+  r[1].mspd = 3, r[1].imageWidth = 640;
+  const nlohmann::json s = poseSummary(r);
+  EXPECT_NEAR(s["all"]["bop"]["ar_mssd"].get<double>(), (9 + 8) / 20.0, 1e-12);
+  EXPECT_NEAR(s["all"]["bop"]["ar_mspd"].get<double>(), (6 + 10) / 20.0, 1e-12);
 }
 
 TEST(Confusion, MetricsOfAHandComputedMatrix) {

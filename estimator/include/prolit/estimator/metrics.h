@@ -21,6 +21,25 @@ double addError(const std::vector<Vec3d>& points, const Mat4d& cameraFromObjectG
 /// ADD-S: (1/m) sum_x1 min_x2 |T_gt x1 - T_est x2| (nearest neighbour by a k-d tree, nanoflann).
 double addSError(const std::vector<Vec3d>& points, const Mat4d& cameraFromObjectGt, const Mat4d& cameraFromObjectEst);
 
+/// BOP's symmetry-aware errors (Hodan et al., BOP Challenge 2019; bop_toolkit pose_error.mssd/mspd).
+/// The symmetry transformations S (object frame, metres) are bop_toolkit's
+/// misc.get_symmetry_transformations with its evaluation step max_sym_disc_step = 0.01: the
+/// identity, and for a continuous symmetry about +y through the origin, rotations by
+/// i * 2 pi / ceil(pi / step), i = 0 .. ceil(pi / step) - 1 (315 of them).
+std::vector<Mat4d> bopSymmetries(bool continuousAboutY, double maxSymDiscStep = 0.01);
+/// MSSD: min over S of max over the points of |T_est x - T_gt S x| (metres).
+double mssdError(const std::vector<Vec3d>& points, const Mat4d& cameraFromObjectGt, const Mat4d& cameraFromObjectEst,
+                 const std::vector<Mat4d>& symmetries);
+/// MSPD: min over S of max over the points of |pi(T_est x) - pi(T_gt S x)| (pixels), pi the
+/// pinhole projection by K (OpenCV).
+double mspdError(const std::vector<Vec3d>& points, const Mat3d& K, const Mat4d& cameraFromObjectGt, const Mat4d& cameraFromObjectEst,
+                 const std::vector<Mat4d>& symmetries);
+/// BOP19's average recall of one error over its thresholds: the mean over `thresholds` of the
+/// fraction of instances with error < threshold (missing estimates: infinity, never correct).
+/// bop_toolkit's thresholds: MSSD 0.05, 0.10 .. 0.50 times the object diameter; MSPD 5, 10 .. 50 px
+/// times image width / 640 (eval_bop19_pose.py, eval_calc_scores.py).
+double averageRecall(const std::vector<double>& errors, const std::vector<double>& thresholds);
+
 /// Missing estimate: an infinite error (a failure at every threshold).
 inline constexpr double kMissing = std::numeric_limits<double>::infinity();
 

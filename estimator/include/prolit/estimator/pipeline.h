@@ -69,6 +69,10 @@ struct InstanceResult {
   std::string className;
   int instanceId = 0;
   double addS = kMissing, add = kMissing;  ///< metres; infinite when not detected
+  double mssd = kMissing;                  ///< BOP MSSD (metres; metrics.h); infinite when not detected
+  double mspd = kMissing;                  ///< BOP MSPD (centre-view pixels); infinite when not detected
+  double diameter = 0.0;                   ///< the model's (metres): MSSD's thresholds scale with it
+  int imageWidth = 0;                      ///< centre view (px): MSPD's thresholds scale with width / 640
   double seconds = 0.0;
   double score = 0.0;
   Mat4d truth = Mat4d::Identity();     ///< ground-truth camera-from-object (model origin)
@@ -82,7 +86,8 @@ struct InstanceResult {
 std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,
                                        const ModelSet& models, double minAreaFraction = 0.001);
 
-/// report.json's "pose" block: per class and "all" (pooled) AUC, ADD-S < 2 cm, mean time, counts.
+/// report.json's "pose" block: per class and "all" (pooled) AUC, ADD-S < 2 cm, mean time, counts,
+/// and BOP19's average recalls of MSSD and MSPD ("bop": ar_mssd, ar_mspd; no VSD, see docs).
 nlohmann::json poseSummary(const std::vector<InstanceResult>& results);
 
 }  // namespace prolit::lit
