@@ -47,9 +47,9 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
       ->capture_default_str();
   sub->add_option("--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")->check(CLI::Range(0, 1024));
   sub->add_option(seedOption, o.est.filter.seed, "particle-filter seed")->capture_default_str();
-  sub->add_option("--particles", o.est.filter.particles, "particles per object")->check(CLI::Range(1, 100000))->capture_default_str();
+  sub->add_option("--particles", o.est.filter.particles, "particles per object (--method pmcl: 400 unless given)")->check(CLI::Range(1, 100000))->capture_default_str();
   sub->add_option("--iterations", o.est.filter.iterations, "iteration limit")->check(CLI::Range(1, 10000))->capture_default_str();
-  sub->add_option("--stop-score", o.est.filter.stopScore, "stop once the best score reaches this")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--stop-score", o.est.filter.stopScore, "stop once the best score reaches this (--method pmcl: 0.7 unless given)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--stall-iterations", o.est.filter.stallIterations, "stop when the best score has not improved for this many iterations (0 = never)")
       ->check(CLI::Range(0, 10000))->capture_default_str();
   sub->add_flag("!--no-size-prior", o.est.sizePrior, "use the depth likelihood alone, without the box-size prior");
@@ -74,8 +74,10 @@ std::vector<lit::ObjectEstimate> runMethod(const EstimatorCliOptions& o, const i
 }
 
 // Options that only one method reads are refused with the other, not ignored.
-void checkMethod(const EstimatorCliOptions& o, const CLI::App& app) {
+void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
   if (o.method == "pmcl") o.pmcl.check();
+  if (o.method == "pmcl" && !app.count("--particles")) o.est.filter.particles = o.pmcl.particles;
+  if (o.method == "pmcl" && !app.count("--stop-score")) o.est.filter.stopScore = o.pmcl.stopScore;
   if (o.method == "pmcl" && o.stage1 != "oracle")
     fail("--method pmcl", "PMCL is given the ground-truth labels and locations: use it with --stage1 oracle, not '{}'", o.stage1);
   if (o.method != "pmcl")

@@ -8,6 +8,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <tuple>
+
 namespace prolit::lit {
 namespace {
 
@@ -34,10 +40,63 @@ ObjectModel fromMeshes(const std::string& name, int classId, const MeshData& ful
   // The exact largest vertex distance; built-in models replace it by the exact profileDiameter below.
   m.diameter = pointSetDiameter(full.positions);
   m.symmetricAboutY = symmetric;
+  // The box range from the coarse surface (its outline is within 1 % of the full mesh's).
+  std::tie(m.minProjectedDiagonal, m.maxProjectedDiagonal) = projectedDiagonalRange(coarse.positions);
   return m;
 }
 
 }  // namespace
+
+std::pair<double, double> projectedDiagonalRange(const std::vector<Vec3f>& points) {
+  if (points.empty()) return {0.0, 0.0};
+  const size_t stride = std::max<size_t>(1, (points.size() + 4095) / 4096);
+  std::vector<Vec3d> p;
+  for (size_t i = 0; i < points.size(); i += stride) p.push_back(points[i].cast<double>());
+  // The diagonal seen along direction (polar theta, azimuth phi) with the image axes rolled by roll.
+  auto diagonal = [&](double theta, double phi, double roll) {
+    const Vec3d d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+    const Vec3d a = (std::abs(d.x()) < 0.9 ? Vec3d::UnitX() : Vec3d::UnitY()).cross(d).normalized(), b = d.cross(a);
+    const Vec3d u = std::cos(roll) * a + std::sin(roll) * b, v = d.cross(u);
+    double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+    for (const Vec3d& q : p) {
+      const double x = q.dot(u), y = q.dot(v);
+      u0 = std::min(u0, x), u1 = std::max(u1, x), v0 = std::min(v0, y), v1 = std::max(v1, y);
+    }
+    return std::hypot(u1 - u0, v1 - v0);
+  };
+  constexpr int kDirections = 512, kRolls = 24;
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  struct Best {
+    double value, theta, phi, roll;
+  };
+  Best lo{std::numeric_limits<double>::infinity(), 0, 0, 0}, hi{0.0, 0, 0, 0};
+  for (int k = 0; k < kDirections; ++k) {
+    const double theta = std::acos(1.0 - (k + 0.5) / kDirections), phi = golden * k;  // the upper hemisphere: -d is alike
+    for (int j = 0; j < kRolls; ++j) {
+      const double roll = 0.5 * std::numbers::pi * j / kRolls, v = diagonal(theta, phi, roll);
+      if (v < lo.value) lo = {v, theta, phi, roll};
+      if (v > hi.value) hi = {v, theta, phi, roll};
+    }
+  }
+  // Refine both ends by a pattern search over (theta, phi, roll) with halving steps: the sphere
+  // sampling alone is about 6 degrees apart, which for a tall glass seen along its axis is 5 % on
+  // the smallest diagonal.
+  auto refine = [&](Best b, bool minimise) {
+    for (double step = 0.1; step > 1e-4; step *= 0.5)
+      for (bool moved = true; moved;) {
+        moved = false;
+        for (int axis = 0; axis < 3; ++axis)
+          for (double sign : {-1.0, 1.0}) {
+            Best c = b;
+            (axis == 0 ? c.theta : axis == 1 ? c.phi : c.roll) += sign * step;
+            c.value = diagonal(c.theta, c.phi, c.roll);
+            if (minimise ? c.value < b.value - 1e-12 : c.value > b.value + 1e-12) b = c, moved = true;
+          }
+      }
+    return b.value;
+  };
+  return {refine(lo, true), refine(hi, false)};
+}
 
 ModelSet ModelSet::builtin() {
   ModelSet s;

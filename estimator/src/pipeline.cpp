@@ -92,8 +92,11 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
         obs.mask.at(x, y) = d.mask.at(x, y);
         obs.boundary.at(x, y) = d.boundary.at(x, y);
       }
-    // A boundary class too small to fit (a tiny or truncated object): the band of the mask instead.
-    if (obs.boundary.count() < 8) obs.boundary = boundaryBand(obs.mask, d.box);
+    // The silhouette's boundary is scored by the labels' own rule and width; a frame without a
+    // boundary class (width 0), or one too small to fit (a tiny or truncated object): the mask's
+    // own inner band at the renderer's default width instead.
+    obs.boundaryWidth = frame.boundaryWidthPx > 0 ? frame.boundaryWidthPx : 2;
+    if (obs.boundary.count() < 8) obs.boundary = innerBoundaryBand(obs.mask, d.box, obs.boundaryWidth);
     // Occlusion-aware score: the detection's own occluders, or, when it knows none (a network's
     // detection, without depth order), every other detection's pixels.
     if (!options.occlusionAware) {
@@ -113,29 +116,50 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
     cand.weight = d.confidence;
     const int u = std::clamp(int(std::lround(d.centre.x())), 0, w - 1), v = std::clamp(int(std::lround(d.centre.y())), 0, h - 1);
     cand.depth = depthLikelihood(lf, u, v, options.dlv);
-    // The size prior (spec 5.6) from the model's diameter and the box diagonal: unbiased for a
-    // glass seen from the side, an overestimate of the depth seen along its axis (diagonal sqrt 2 D
-    // against sqrt(D^2 + H^2)), hence 25 % instead of the spec's 15 %; skipped for boxes cut by the
-    // image border, whose size says nothing.
+    // The size prior (spec 5.6, generalised): a whole view of the model at depth Z has a box
+    // diagonal between f * minProjectedDiagonal / Z and f * maxProjectedDiagonal / Z, so the box
+    // bounds Z to [f * min / diag, f * max / diag] (flat inside, Gaussian shoulders of 10 % of the
+    // bound outside, for perspective and label rounding). The spec's single Gaussian at f * diameter /
+    // diag is the upper end of this range: it put a flute seen along its axis 50 % too far. A box cut
+    // by the image border says nothing; an occluded one only bounds Z from above (it is smaller
+    // than the whole view, so f * max / diag stays an upper bound and f * min / diag does not).
     const bool cut = d.box.x0 <= 0 || d.box.y0 <= 0 || d.box.x1 >= w - 1 || d.box.y1 >= h - 1;
-    if (options.sizePrior && !cut) {
+    std::vector<CentreCandidate> candidates;
+    if (options.sizePrior && !cut && model.maxProjectedDiagonal > 0) {
       const double diag = std::hypot(d.box.x1 - d.box.x0 + 1.0, d.box.y1 - d.box.y0 + 1.0);
-      const double zBox = K(0, 0) * model.diameter / diag, sigma = 0.25 * zBox;
+      const bool occluded = obs.occluders.count() > 0;
+      const double zHi = K(0, 0) * model.maxProjectedDiagonal / diag;
+      const double zLo = occluded ? 0.0 : K(0, 0) * model.minProjectedDiagonal / diag;
+      auto prior = [&](double z) {
+        const double below = (zLo - z) / (0.1 * zLo), above = (z - zHi) / (0.1 * zHi);
+        return z < zLo ? std::exp(-0.5 * below * below) : z > zHi ? std::exp(-0.5 * above * above) : 1.0;
+      };
+      CentreCandidate boxOnly = cand;
       std::vector<double> weighted(cand.depth.prob.size());
-      double sum = 0.0;
+      double sum = 0.0, boxSum = 0.0;
       for (size_t k = 0; k < weighted.size(); ++k) {
-        const double r = (cand.depth.depth[k] - zBox) / sigma;
-        sum += weighted[k] = cand.depth.prob[k] * std::exp(-0.5 * r * r);
+        const double pz = prior(cand.depth.depth[k]);
+        sum += weighted[k] = cand.depth.prob[k] * pz;
+        boxSum += boxOnly.depth.prob[k] = pz;
       }
       if (sum > 0) {  // else the prior lies outside the hypotheses: keep the likelihood alone
         for (double& p : weighted) p /= sum;
         cand.depth.prob = std::move(weighted);
       }
+      // Half the particles start from the box range alone: at a glass centre the likelihood often
+      // peaks on the refracted background, and particles that all start there cannot leave it.
+      if (boxSum > 0 && options.boxOnlyFraction > 0) {
+        for (double& p : boxOnly.depth.prob) p /= boxSum;
+        boxOnly.weight = cand.weight * options.boxOnlyFraction;
+        cand.weight *= 1.0 - options.boxOnlyFraction;
+        candidates.push_back(boxOnly);
+      }
     }
+    candidates.insert(candidates.begin(), cand);
     e.depthFromDlv = cand.depth.mode();
     PoseFilterOptions fo = options.filter;
     fo.seed = detectionSeed(options.filter.seed, frameIndex, i);
-    e.pose = estimatePose(model, obs, {cand}, fo);
+    e.pose = estimatePose(model, obs, candidates, fo);
     e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     out.push_back(std::move(e));
   }

@@ -52,7 +52,7 @@ double poseScore(const ObjectModel& model, const Observation& obs, const Mat4d& 
   const Mask* ignore = obs.occluders.pixels.empty() ? nullptr : &obs.occluders;
   const double region = iouInBox(silhouette, obs.mask, box, ignore);
   thread_local Mask band;
-  boundaryBandInto(silhouette, drawn, band);
+  innerBoundaryBandInto(silhouette, drawn, obs.boundaryWidth, band);
   const double edge = iouInBox(band, obs.boundary, box, ignore);
   return eta * region + (1.0 - eta) * edge;
 }
@@ -184,6 +184,10 @@ PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> p
       if (model.symmetricAboutY) e.y() = 0.0;  // roll about the symmetry axis changes nothing
       const double angle = e.norm();
       if (angle > 0) p.rotation = (p.rotation * Quatd(Eigen::AngleAxisd(angle, e / angle))).normalized();
+      if (o.flipProbability > 0 && d.uniform() < o.flipProbability) {
+        const double phi = 2 * std::numbers::pi * d.uniform();  // axis in the model's xz plane
+        p.rotation = (p.rotation * Quatd(Eigen::AngleAxisd(std::numbers::pi, Vec3d(std::cos(phi), 0.0, std::sin(phi))))).normalized();
+      }
     }
     particles.swap(next);
   }

@@ -70,6 +70,60 @@ void boundaryBandInto(const Mask& m, const Box& box, Mask& band) {
   }
 }
 
+void innerBoundaryBandInto(const Mask& m, const Box& box, int width, Mask& band) {
+  if (band.width != m.width || band.height != m.height) band = Mask(m.width, m.height);
+  std::fill(band.pixels.begin(), band.pixels.end(), 0);
+  if (box.empty() || width <= 0) return;
+  if (width > 64) fail("boundary band", "width {} px is beyond the 64 px the labels allow", width);
+  const int w = m.width, h = m.height, R = width;
+  const int x0 = std::max(0, box.x0), x1 = std::min(w - 1, box.x1), y0 = std::max(0, box.y0), y1 = std::min(h - 1, box.y1);
+  if (x1 < x0 || y1 < y0) return;
+  // The disc |d| <= R is the union of its rows dy with half-widths floor(sqrt(R^2 - dy^2)); a pixel
+  // is interior when, in every row y + dy, its nearest pixel outside m (along that row, capped at
+  // R + 1; beyond the image nothing counts) is farther than that half-width.
+  const int cx0 = std::max(0, x0 - R), cx1 = std::min(w - 1, x1 + R), cols = cx1 - cx0 + 1;
+  const int ry0 = std::max(0, y0 - R), ry1 = std::min(h - 1, y1 + R);
+  thread_local std::vector<uint8_t> gap;  // [row - ry0][x - cx0]: distance to the nearest 0 in the row
+  gap.assign(size_t(cols) * (ry1 - ry0 + 1), uint8_t(R + 1));
+  const uint8_t cap = uint8_t(R + 1);
+  for (int y = ry0; y <= ry1; ++y) {
+    const uint8_t* row = &m.pixels[size_t(y) * w];
+    uint8_t* g = &gap[size_t(y - ry0) * cols];
+    uint8_t run = cap;  // from the left; pixels left of cx0 within R are read directly
+    for (int x = std::max(0, cx0 - R); x < cx0; ++x) run = row[x] ? uint8_t(std::min<int>(cap, run + 1)) : 0;
+    for (int x = cx0; x <= cx1; ++x) g[x - cx0] = run = row[x] ? uint8_t(std::min<int>(cap, run + 1)) : 0;
+    run = cap;
+    for (int x = std::min(w - 1, cx1 + R); x > cx1; --x) run = row[x] ? uint8_t(std::min<int>(cap, run + 1)) : 0;
+    for (int x = cx1; x >= cx0; --x) {
+      run = row[x] ? uint8_t(std::min<int>(cap, run + 1)) : 0;
+      g[x - cx0] = std::min(g[x - cx0], run);
+    }
+  }
+  // A row's gap counts the pixel itself as 1: "a 0 within half-width hw" is gap <= hw.
+  int halfWidth[2 * 64 + 1];
+  for (int dy = -R; dy <= R; ++dy) halfWidth[dy + R] = int(std::floor(std::sqrt(double(R * R - dy * dy)) + 1e-9));
+  for (int y = y0; y <= y1; ++y) {
+    const uint8_t* in = &m.pixels[size_t(y) * w];
+    uint8_t* out = &band.pixels[size_t(y) * w];
+    for (int x = x0; x <= x1; ++x) {
+      if (!in[x]) continue;
+      bool edge = false;
+      for (int dy = -R; dy <= R && !edge; ++dy) {
+        const int yy = y + dy;
+        if (yy < 0 || yy >= h) continue;  // the image border is not a contour
+        edge = gap[size_t(yy - ry0) * cols + (x - cx0)] <= halfWidth[dy + R];
+      }
+      out[x] = edge;
+    }
+  }
+}
+
+Mask innerBoundaryBand(const Mask& m, const Box& box, int width) {
+  Mask band(m.width, m.height);
+  innerBoundaryBandInto(m, box, width, band);
+  return band;
+}
+
 Mask boundaryBand(const Mask& m, const Box& box) {
   Mask band(m.width, m.height);
   boundaryBandInto(m, box, band);

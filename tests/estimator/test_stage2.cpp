@@ -12,6 +12,7 @@
 #include <prolit/io/image_io.h>
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/renderer/frame_writer.h>
+#include <prolit/renderer/labels.h>
 #include <prolit/renderer/render.h>
 #include <prolit/scenes/scene_json.h>
 
@@ -188,6 +189,69 @@ TEST_F(DemoFixture, OracleStageTwoFindsTheGlassFromTheLightField) {
   EXPECT_NEAR(est[0].depthFromDlv, zTrue, 0.05);
 }
 
+TEST(ObjectModel, ProjectedDiagonalRangeOfACylinderIsAlongItsAxisToSideOnAtFortyFiveDegrees) {
+  // A cylinder of radius r and height H > 2r: along its axis the box is 2r x 2r (diagonal 2 sqrt 2 r);
+  // side on, a 2r x H rectangle rolled 45 degrees has the box (2r + H) / sqrt 2 squared, diagonal
+  // 2r + H, the largest any view gives.
+  const double r = 0.03, H = 0.2;
+  std::vector<Vec3f> points;
+  for (int k = 0; k < 256; ++k) {
+    const double a = 2 * std::numbers::pi * k / 256;
+    for (double y : {0.0, H}) points.push_back(Vec3f(float(r * std::cos(a)), float(y), float(r * std::sin(a))));
+  }
+  const auto [lo, hi] = projectedDiagonalRange(points);
+  EXPECT_NEAR(lo, 2 * std::sqrt(2.0) * r, 0.002 * lo);
+  EXPECT_NEAR(hi, 2 * r + H, 0.002 * hi);
+  EXPECT_LE(lo, hi);
+}
+
+TEST_F(DemoFixture, RenderedBoxLiesInTheDepthRangeTheModelAllows) {
+  // The size prior's premise on a rendered frame: f * min / Z <= box diagonal <= f * max / Z.
+  const auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  const ObjectModel& m = models.get("wine_cup");
+  const double z = (frame.objects[0].cameraFromObject() * frame.objects[0].centreObject.homogeneous()).z();
+  const double f = frame.rig.intrinsics(frame.rig.centreView())(0, 0);
+  const double diag = std::hypot(det[0].box.x1 - det[0].box.x0 + 1.0, det[0].box.y1 - det[0].box.y0 + 1.0);
+  EXPECT_GE(diag, 0.97 * f * m.minProjectedDiagonal / z);
+  EXPECT_LE(diag, 1.03 * f * m.maxProjectedDiagonal / z);
+  EXPECT_LT(m.minProjectedDiagonal, m.maxProjectedDiagonal);
+}
+
+TEST_F(DemoFixture, FlipMovesLeaveAnUpsideDownStartThatGaussianStepsCannot) {
+  // All particles start at the true centre turned upside down (half a turn about the model's x).
+  const auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  const ObjectModel& model = models.get("wine_cup");
+  const Mat4d gt = frame.objects[0].cameraFromObject();
+  // Half a turn about the x axis through the cuboid centre: the centre stays, the cup is inverted.
+  Mat4d flip = Mat4d::Identity();
+  flip.topLeftCorner<3, 3>() = Eigen::AngleAxisd(std::numbers::pi, Vec3d::UnitX()).toRotationMatrix();
+  Mat4d aboutCentre = Mat4d::Identity(), back = Mat4d::Identity();
+  aboutCentre.topRightCorner<3, 1>() = model.centre();
+  back.topRightCorner<3, 1>() = -model.centre();
+  const Mat4d start = gt * aboutCentre * flip * back;
+  Observation obs;
+  obs.mask = det[0].mask;
+  obs.boundary = det[0].boundary;
+  obs.roi = Box{0, 0, obs.mask.width - 1, obs.mask.height - 1};
+  obs.K = frame.rig.intrinsics(frame.rig.centreView());
+  PoseFilterOptions po;
+  po.particles = 150;
+  po.iterations = 40;
+  po.sigmaT0 = 0.005;
+  po.sigmaR0 = 0.05;
+  po.stopScore = 1.1;
+  po.stallIterations = 0;
+  po.flipProbability = 0.0;
+  const PoseEstimate stuck = estimatePose(model, obs, {}, po, &start);
+  po.flipProbability = 0.05;
+  const PoseEstimate flipped = estimatePose(model, obs, {}, po, &start);
+  EXPECT_GT(addSError(model.points, gt, stuck.cameraFromObject), 0.02) << "small Gaussian steps stay upside down";
+  EXPECT_LT(addSError(model.points, gt, flipped.cameraFromObject), 0.01);
+  EXPECT_GT(flipped.score, stuck.score);
+}
+
 LightFieldRig planeTestRig() {
   RigSpec s;
   s.rows = s.cols = 5;
@@ -348,6 +412,39 @@ TEST(Silhouette, BoundaryBandIsDilationMinusErosionInsideTheBox) {
         const bool inside = !box.empty() && x >= box.x0 - 1 && x <= box.x1 + 1 && y >= box.y0 - 1 && y <= box.y1 + 1;
         ASSERT_EQ(band.at(x, y), uint8_t(inside && any && !all)) << "trial " << trial << " pixel " << x << ", " << y;
       }
+  }
+}
+
+TEST(Silhouette, InnerBandIsTheBoundaryLabelsOwnRule) {
+  // The renderer's segmentation rule (labels.h) on the same blobs is the truth: a silhouette's
+  // inner band must be exactly the pixels it labels boundary, for any width, at the image border too.
+  const int w = 53, h = 41;
+  uint64_t state = 99;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) * 0x1p-53;
+  };
+  for (int trial = 0; trial < 40; ++trial) {
+    Mask m(w, h);
+    for (int k = 0; k < 3; ++k) {  // a union of ellipses, some cut by the border
+      const double cx = uniform() * w, cy = uniform() * h, rx = 2 + uniform() * 15, ry = 2 + uniform() * 12;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          if ((x - cx) * (x - cx) / (rx * rx) + (y - cy) * (y - cy) / (ry * ry) <= 1.0) m.at(x, y) = 1;
+    }
+    std::vector<uint16_t> ids(m.pixels.begin(), m.pixels.end());
+    const std::vector<uint8_t> dielectric(m.pixels.begin(), m.pixels.end());  // per pixel: the blob is glass
+    for (int width : {1, 2, 3, 5}) {
+      const std::vector<uint8_t> seg = segmentationFromIds(ids, dielectric, w, h, width);
+      const Mask band = innerBoundaryBand(m, Box{0, 0, w - 1, h - 1}, width);
+      for (size_t i = 0; i < seg.size(); ++i) ASSERT_EQ(band.pixels[i], uint8_t(seg[i] == 2)) << "trial " << trial << " width " << width << " pixel " << i;
+    }
+    // Restricted to a box: the same pixels inside it, none outside.
+    const Box box{10, 8, 40, 30};
+    const Mask inBox = innerBoundaryBand(m, box, 2), all = innerBoundaryBand(m, Box{0, 0, w - 1, h - 1}, 2);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        ASSERT_EQ(inBox.at(x, y), (x >= box.x0 && x <= box.x1 && y >= box.y0 && y <= box.y1) ? all.at(x, y) : 0);
   }
 }
 

@@ -136,6 +136,8 @@ FrameRecord readFrameRecord(const fs::path& frameDir) {
   }
   if (!f.json.is_object() || !f.json.contains("format") || f.json["format"] != "prolit-frame") fail(file.string(), "not a prolit frame (format != prolit-frame)");
   f.rig = readRig(rd, f.json);
+  if (f.json.contains("render") && f.json["render"].is_object() && f.json["render"].contains("boundary_width_px"))
+    f.boundaryWidthPx = int(rd.integer(f.json["render"]["boundary_width_px"], "/render/boundary_width_px", 0, 64));
   const json& objects = rd.at(f.json, "objects", "/objects");
   if (!objects.is_array()) fail(rd.where("/objects"), "expected an array");
   for (size_t i = 0; i < objects.size(); ++i) {

@@ -23,12 +23,21 @@ struct ObjectModel {
   Vec3d bboxMin = Vec3d::Zero(), bboxMax = Vec3d::Zero();
   Vec3d centre() const { return 0.5 * (bboxMin + bboxMax); }
   double diameter = 0.0;                 ///< largest distance between two model points (metres)
+  /// Smallest and largest diagonal (metres) of the axis-aligned box of the model's orthographic
+  /// projection over view directions and rolls about them (projectedDiagonalRange): at depth Z
+  /// a whole, unoccluded view of the object has a box diagonal between f * min / Z and f * max / Z.
+  double minProjectedDiagonal = 0.0, maxProjectedDiagonal = 0.0;
   bool symmetricAboutY = false;          ///< continuous rotational symmetry about the object's +y axis
   /// The raster mesh is closed: every silhouette pixel is covered by the triangles of either facing,
   /// so the rasteriser draws only one facing (half the work). False for user meshes.
   bool closedRasterMesh = false;
   bool closedSurfaceMesh = false;        ///< the same for the surface mesh (outward-facing points need it)
 };
+
+/// {min, max} over view directions (a Fibonacci sphere of 512, both senses alike) and rolls (24
+/// over a quarter turn, where the box repeats) of the diagonal of the axis-aligned box of the
+/// points' orthographic projection. At most 4,096 of the points (evenly strided) are used.
+std::pair<double, double> projectedDiagonalRange(const std::vector<Vec3f>& points);
 
 /// The models of a dataset's classes, looked up by class name.
 class ModelSet {

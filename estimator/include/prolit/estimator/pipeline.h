@@ -38,7 +38,10 @@ struct Detection {
 struct EstimatorOptions {
   PoseFilterOptions filter;
   DlvOptions dlv;
-  bool sizePrior = true;         ///< multiply the DLV by N(Z; f * diameter / box diagonal, 25 %) (spec 5.6's deviation switch)
+  /// Multiply the DLV by the depth range the box size allows (spec 5.6, generalised: pipeline.cpp)
+  /// and start boxOnlyFraction of the particles from that range alone.
+  bool sizePrior = true;
+  double boxOnlyFraction = 0.5;
   bool occlusionAware = true;    ///< leave the detection's occluders out of the silhouette score (Detection::occluders)
   double minAreaFraction = 0.001;  ///< detections smaller than this fraction of the image are dropped
 };

@@ -29,11 +29,18 @@ struct Mask {
 /// `K`; returns the bounding box of what was drawn.
 Box rasteriseSilhouette(const ObjectModel& model, const Mat4d& cameraFromObject, const Mat3d& K, Mask& mask);
 
-/// dilate3x3(m) minus erode3x3(m), restricted to `box` grown by one pixel: the 2-3 px band the
-/// training boundary labels use.
+/// dilate3x3(m) minus erode3x3(m), restricted to `box` grown by one pixel: a 2-3 px band that
+/// straddles the outline (for drawing outlines).
 Mask boundaryBand(const Mask& m, const Box& box);
 /// The same into `band` (resized to m's size when it differs), so a caller can reuse one buffer.
 void boundaryBandInto(const Mask& m, const Box& box, Mask& band);
+
+/// The boundary class's own rule (renderer/labels.h) applied to a silhouette: the pixels of m
+/// (within `box`) with a pixel q at Euclidean distance <= width (pixel centres), inside the image,
+/// that is not in m. So it lies inside the outline, as the labels do: a band straddling the
+/// outline matches the labels best on a silhouette one pixel too small, which biased depths far.
+void innerBoundaryBandInto(const Mask& m, const Box& box, int width, Mask& band);
+Mask innerBoundaryBand(const Mask& m, const Box& box, int width);
 
 /// |a & b| / |a | b| over the pixels of `box` (clipped to the image); 0 when both are empty there.
 /// Pixels set in `ignore` (same size, or null) count in neither: where something nearer may hide

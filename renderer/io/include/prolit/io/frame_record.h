@@ -48,6 +48,10 @@ struct FrameRecord {
   /// Every instance id of the scene (labelled or not) with its object's name, from "instances";
   /// empty for frames written before it existed. Id 0 is nothing (no surface).
   std::map<int, std::string> instanceNames;
+  /// render.boundary_width_px: the boundary class is the transparent pixels within this many px
+  /// inside their silhouette (renderer/labels.h); 2 (the renderer's default) when absent, as in a
+  /// capture. 0: the frame has no boundary class.
+  int boundaryWidthPx = 2;
   nlohmann::json json;        ///< the whole document, for fields without a typed reader yet
   /// A capture's view images, k = row * cols + col (readCaptureFolder); empty for prolit frames.
   std::vector<fs::path> viewPaths;
