@@ -1,5 +1,7 @@
 #include <prolit/estimator/metrics.h>
 
+#include <prolit/core/error.h>
+
 #include <nanoflann.hpp>
 
 #include <algorithm>
@@ -55,6 +57,7 @@ double addSError(const std::vector<Vec3d>& points, const Mat4d& gt, const Mat4d&
 
 std::vector<Mat4d> bopSymmetries(bool continuousAboutY, double maxSymDiscStep) {
   if (!continuousAboutY) return {Mat4d::Identity()};
+  if (!(maxSymDiscStep > 0 && maxSymDiscStep < 10)) fail("BOP symmetries", "max_sym_disc_step {} is not in (0, 10)", maxSymDiscStep);
   const int steps = int(std::ceil(std::numbers::pi / maxSymDiscStep));
   const double step = 2.0 * std::numbers::pi / steps;
   std::vector<Mat4d> out;

@@ -97,6 +97,14 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
     // own inner band at the renderer's default width instead.
     obs.boundaryWidth = frame.boundaryWidthPx > 0 ? frame.boundaryWidthPx : 2;
     if (obs.boundary.count() < 8) obs.boundary = innerBoundaryBand(obs.mask, d.box, obs.boundaryWidth);
+    // Whether something may hide part of the object, for the size prior below (whatever the score
+    // does with it): the oracle's occluders, or for a detection without any (a network's) another
+    // detection with pixels in the region of interest.
+    bool occluded = d.occluders.count() > 0;
+    for (size_t j = 0; j < detections.size() && !occluded && d.occluders.pixels.empty(); ++j)
+      if (j != i && detections[j].mask.pixels.size() == size_t(w) * h)
+        for (int y = obs.roi.y0; y <= obs.roi.y1 && !occluded; ++y)
+          for (int x = obs.roi.x0; x <= obs.roi.x1 && !occluded; ++x) occluded = detections[j].mask.at(x, y) != 0;
     // Occlusion-aware score: the detection's own occluders, or, when it knows none (a network's
     // detection, without depth order), every other detection's pixels.
     if (!options.occlusionAware) {
@@ -120,14 +128,16 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
     // diagonal between f * minProjectedDiagonal / Z and f * maxProjectedDiagonal / Z, so the box
     // bounds Z to [f * min / diag, f * max / diag] (flat inside, Gaussian shoulders of 10 % of the
     // bound outside, for perspective and label rounding). The spec's single Gaussian at f * diameter /
-    // diag is the upper end of this range: it put a flute seen along its axis 50 % too far. A box cut
-    // by the image border says nothing; an occluded one only bounds Z from above (it is smaller
-    // than the whole view, so f * max / diag stays an upper bound and f * min / diag does not).
+    // diag lies inside this range (a rolled box's diagonal can exceed the diameter, up to sqrt 2
+    // times) and put a flute seen along its axis 50 % too far. A box cut by the image border says
+    // nothing; an occluded one only bounds Z from above (it is smaller than the whole view, so
+    // f * max / diag stays an upper bound and f * min / diag does not). "Flat" is per depth
+    // hypothesis: the hypotheses are uniform in disparity, so the box-only start puts more
+    // particles per metre at near depths (density ~ 1 / Z^2), as the likelihood's own grid does.
     const bool cut = d.box.x0 <= 0 || d.box.y0 <= 0 || d.box.x1 >= w - 1 || d.box.y1 >= h - 1;
     std::vector<CentreCandidate> candidates;
     if (options.sizePrior && !cut && model.maxProjectedDiagonal > 0) {
       const double diag = std::hypot(d.box.x1 - d.box.x0 + 1.0, d.box.y1 - d.box.y0 + 1.0);
-      const bool occluded = obs.occluders.count() > 0;
       const double zHi = K(0, 0) * model.maxProjectedDiagonal / diag;
       const double zLo = occluded ? 0.0 : K(0, 0) * model.minProjectedDiagonal / diag;
       auto prior = [&](double z) {
@@ -255,7 +265,7 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
       errors.push_back(r->addS);
       // bop_toolkit normalises before thresholding: MSSD by the diameter, MSPD by 640 / width.
       mssd.push_back(r->diameter > 0 ? r->mssd / r->diameter : kMissing);
-      mspd.push_back(r->imageWidth > 0 ? r->mspd * 640.0 / r->imageWidth : kMissing);
+      mspd.push_back(r->imageWidth > 0 ? (640.0 / r->imageWidth) * r->mspd : kMissing);  // bop_toolkit's factor * e
       if (std::isfinite(r->addS)) {
         seconds += r->seconds;
         ++detected;

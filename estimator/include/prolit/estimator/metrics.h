@@ -24,8 +24,9 @@ double addSError(const std::vector<Vec3d>& points, const Mat4d& cameraFromObject
 /// BOP's symmetry-aware errors (Hodan et al., BOP Challenge 2019; bop_toolkit pose_error.mssd/mspd).
 /// The symmetry transformations S (object frame, metres) are bop_toolkit's
 /// misc.get_symmetry_transformations with its evaluation step max_sym_disc_step = 0.01: the
-/// identity, and for a continuous symmetry about +y through the origin, rotations by
-/// i * 2 pi / ceil(pi / step), i = 0 .. ceil(pi / step) - 1 (315 of them).
+/// identity alone, or for a continuous symmetry about +y through the origin the rotations by
+/// i * 2 pi / ceil(pi / step), i = 0 .. ceil(pi / step) - 1 (315 in all, the identity among them).
+/// Throws prolit::Error for a step that is not positive and finite.
 std::vector<Mat4d> bopSymmetries(bool continuousAboutY, double maxSymDiscStep = 0.01);
 /// MSSD: min over S of max over the points of |T_est x - T_gt S x| (metres).
 double mssdError(const std::vector<Vec3d>& points, const Mat4d& cameraFromObjectGt, const Mat4d& cameraFromObjectEst,

@@ -1,7 +1,8 @@
 #pragma once
 // Pose overlays for people to look at: a frame's centre view with the outlines of posed models
-// drawn on it (the 2-3 px band of each model's silhouette, the same raster the particle filter
-// scores). Thread safety: pure functions; the image buffer is the caller's.
+// drawn on it (the 2-3 px band that straddles each model's silhouette outline, from the same
+// raster the particle filter scores; the filter itself scores the inner band, silhouette.h).
+// Thread safety: pure functions; the image buffer is the caller's.
 #include <prolit/core/math.h>
 #include <prolit/estimator/object_model.h>
 #include <prolit/estimator/plot.h>

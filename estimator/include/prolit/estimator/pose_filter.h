@@ -32,7 +32,7 @@ struct PoseFilterOptions {
   int iterations = 100;
   double stopScore = 0.85;      ///< stop once the best raw score reaches this (the paper: 0.7)
   /// Also stop when the best score has not risen by `stallGain` within this many iterations (0 = never):
-  /// at the true pose the boundary IoU of a 2-3 px band rarely lets the score reach 0.7.
+  /// an occluded or truncated object may never reach stopScore even at its true pose.
   int stallIterations = 20;
   double stallGain = 1e-3;
   double eta = 0.5;             ///< weight of the region IoU against the boundary IoU
