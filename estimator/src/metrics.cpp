@@ -70,18 +70,31 @@ std::vector<Mat4d> bopSymmetries(bool continuousAboutY, double maxSymDiscStep) {
   return out;
 }
 
-double mssdError(const std::vector<Vec3d>& points, const Mat4d& gt, const Mat4d& est, const std::vector<Mat4d>& symmetries) {
-  const std::vector<Vec3d> e = transformed(points, est);
+namespace {
+
+// min over S of max over the points of |e_i - f(T_gt S x_i)|, for `at` the estimate's image of
+// point i (camera point or projection) and `map` the same image of a camera point. The inner loop
+// stops once a symmetry cannot beat the best so far.
+template <typename Image, typename Map>
+double minOverSymmetriesOfMax(const std::vector<Vec3d>& points, const std::vector<Image>& e, const Mat4d& gt,
+                              const std::vector<Mat4d>& symmetries, Map map) {
+  if (points.empty()) return 0.0;
   double best = std::numeric_limits<double>::infinity();
   for (const Mat4d& s : symmetries) {
     const Mat4d g = gt * s;
     const Mat3d r = g.topLeftCorner<3, 3>();
     const Vec3d t = g.topRightCorner<3, 1>();
     double worst = 0.0;
-    for (size_t i = 0; i < points.size() && worst < best; ++i) worst = std::max(worst, (e[i] - (r * points[i] + t)).squaredNorm());
+    for (size_t i = 0; i < points.size() && worst < best; ++i) worst = std::max(worst, (e[i] - map(Vec3d(r * points[i] + t))).squaredNorm());
     best = std::min(best, worst);
   }
-  return points.empty() ? 0.0 : std::sqrt(best);
+  return std::sqrt(best);
+}
+
+}  // namespace
+
+double mssdError(const std::vector<Vec3d>& points, const Mat4d& gt, const Mat4d& est, const std::vector<Mat4d>& symmetries) {
+  return minOverSymmetriesOfMax(points, transformed(points, est), gt, symmetries, [](const Vec3d& p) { return p; });
 }
 
 double mspdError(const std::vector<Vec3d>& points, const Mat3d& K, const Mat4d& gt, const Mat4d& est, const std::vector<Mat4d>& symmetries) {
@@ -92,16 +105,7 @@ double mspdError(const std::vector<Vec3d>& points, const Mat3d& K, const Mat4d& 
   std::vector<Vec2d> e;
   e.reserve(points.size());
   for (const Vec3d& p : transformed(points, est)) e.push_back(project(p));
-  double best = std::numeric_limits<double>::infinity();
-  for (const Mat4d& s : symmetries) {
-    const Mat4d g = gt * s;
-    const Mat3d r = g.topLeftCorner<3, 3>();
-    const Vec3d t = g.topRightCorner<3, 1>();
-    double worst = 0.0;
-    for (size_t i = 0; i < points.size() && worst < best; ++i) worst = std::max(worst, (e[i] - project(r * points[i] + t)).squaredNorm());
-    best = std::min(best, worst);
-  }
-  return points.empty() ? 0.0 : std::sqrt(best);
+  return minOverSymmetriesOfMax(points, e, gt, symmetries, project);
 }
 
 double averageRecall(const std::vector<double>& errors, const std::vector<double>& thresholds) {

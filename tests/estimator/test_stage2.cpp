@@ -52,6 +52,16 @@ const fs::path& demoFrame() {
   return dir;
 }
 
+// What the filter fits for an oracle detection: its mask and boundary over the whole image.
+Observation wholeImageObservation(const Detection& d, const io::FrameRecord& frame) {
+  Observation obs;
+  obs.mask = d.mask;
+  obs.boundary = d.boundary;
+  obs.roi = Box{0, 0, obs.mask.width - 1, obs.mask.height - 1};
+  obs.K = frame.rig.intrinsics(frame.rig.centreView());
+  return obs;
+}
+
 struct DemoFixture : ::testing::Test {
   static void TearDownTestSuite() {}
   io::FrameRecord frame = io::readFrameRecord(demoFrame());
@@ -85,11 +95,7 @@ TEST_F(DemoFixture, ParticleFilterConvergesFromThreeCentimetresAndTwentyDegreesO
   Mat4d start = gt;
   start.topLeftCorner<3, 3>() = gt.topLeftCorner<3, 3>() * Eigen::AngleAxisd(20.0 * std::numbers::pi / 180, Vec3d(1, 0, 1).normalized()).toRotationMatrix();
   start.topRightCorner<3, 1>() += Vec3d(0.03, 0.0, 0.0);
-  Observation obs;
-  obs.mask = det[0].mask;
-  obs.boundary = det[0].boundary;
-  obs.roi = Box{0, 0, obs.mask.width - 1, obs.mask.height - 1};
-  obs.K = frame.rig.intrinsics(frame.rig.centreView());
+  const Observation obs = wholeImageObservation(det[0], frame);
   PoseFilterOptions po;
   po.particles = 150;
   po.iterations = 60;
@@ -231,11 +237,7 @@ TEST_F(DemoFixture, FlipMovesLeaveAnUpsideDownStartThatGaussianStepsCannot) {
   aboutCentre.topRightCorner<3, 1>() = model.centre();
   back.topRightCorner<3, 1>() = -model.centre();
   const Mat4d start = gt * aboutCentre * flip * back;
-  Observation obs;
-  obs.mask = det[0].mask;
-  obs.boundary = det[0].boundary;
-  obs.roi = Box{0, 0, obs.mask.width - 1, obs.mask.height - 1};
-  obs.K = frame.rig.intrinsics(frame.rig.centreView());
+  const Observation obs = wholeImageObservation(det[0], frame);
   PoseFilterOptions po;
   po.particles = 150;
   po.iterations = 40;
