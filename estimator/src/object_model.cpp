@@ -27,6 +27,7 @@ ObjectModel fromMeshes(const std::string& name, int classId, const MeshData& ful
   m.classId = classId;
   m.rasterVertices = raster.positions;
   m.rasterIndices = raster.indices;
+  m.rasterEdges = compileMeshEdges(m.rasterVertices, m.rasterIndices);
   m.surfaceVertices = coarse.positions;
   m.surfaceIndices = coarse.indices;
   m.bboxMin = Vec3d::Constant(1e300);

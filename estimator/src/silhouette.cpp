@@ -30,7 +30,7 @@ Box Mask::bounds() const {
 
 Box rasteriseSilhouette(const ObjectModel& model, const Mat4d& cameraFromObject, const Mat3d& K, Mask& mask) {
   std::fill(mask.pixels.begin(), mask.pixels.end(), 0);
-  const RasterMesh mesh{model.rasterVertices, model.rasterIndices, model.closedRasterMesh};
+  const RasterMesh mesh{model.rasterVertices, model.rasterIndices, model.closedRasterMesh, model.rasterEdges.sides.empty() ? nullptr : &model.rasterEdges};
   return prolit::rasteriseSilhouette(mesh, cameraFromObject, K, mask.width, mask.height, mask.pixels.data());
 }
 
@@ -78,43 +78,45 @@ void innerBoundaryBandInto(const Mask& m, const Box& box, int width, Mask& band)
   const int w = m.width, h = m.height, R = width;
   const int x0 = std::max(0, box.x0), x1 = std::min(w - 1, box.x1), y0 = std::max(0, box.y0), y1 = std::min(h - 1, box.y1);
   if (x1 < x0 || y1 < y0) return;
-  // The disc |d| <= R is the union of its rows dy with half-widths floor(sqrt(R^2 - dy^2)); a pixel
-  // is interior when, in every row y + dy, its nearest pixel outside m (along that row, capped at
-  // R + 1; beyond the image nothing counts) is farther than that half-width.
-  const int cx0 = std::max(0, x0 - R), cx1 = std::min(w - 1, x1 + R), cols = cx1 - cx0 + 1;
-  const int ry0 = std::max(0, y0 - R), ry1 = std::min(h - 1, y1 + R);
-  thread_local std::vector<uint8_t> gap;  // [row - ry0][x - cx0]: distance to the nearest 0 in the row
-  gap.assign(size_t(cols) * (ry1 - ry0 + 1), uint8_t(R + 1));
-  const uint8_t cap = uint8_t(R + 1);
-  for (int y = ry0; y <= ry1; ++y) {
-    const uint8_t* row = &m.pixels[size_t(y) * w];
-    uint8_t* g = &gap[size_t(y - ry0) * cols];
-    uint8_t run = cap;  // from the left; pixels left of cx0 within R are read directly
-    for (int x = std::max(0, cx0 - R); x < cx0; ++x) run = row[x] ? uint8_t(std::min<int>(cap, run + 1)) : 0;
-    for (int x = cx0; x <= cx1; ++x) g[x - cx0] = run = row[x] ? uint8_t(std::min<int>(cap, run + 1)) : 0;
-    run = cap;
-    for (int x = std::min(w - 1, cx1 + R); x > cx1; --x) run = row[x] ? uint8_t(std::min<int>(cap, run + 1)) : 0;
-    for (int x = cx1; x >= cx0; --x) {
-      run = row[x] ? uint8_t(std::min<int>(cap, run + 1)) : 0;
-      g[x - cx0] = std::min(g[x - cx0], run);
-    }
-  }
-  // A row's gap counts the pixel itself as 1: "a 0 within half-width hw" is gap <= hw.
+  // band = m minus its erosion by the disc |d| <= R (pixel centres), the disc being the union of its
+  // rows dy with half-widths floor(sqrt(R^2 - dy^2)); pixels beyond the image count as inside m
+  // (the image border is not a contour). The erosion is separable by rows: first each row eroded
+  // by every half-width the disc uses (running ANDs of shifted rows), then ANDed down the disc's
+  // rows. Byte-wise ANDs of whole rows, which the compiler vectorises.
   int halfWidth[2 * 64 + 1];
   for (int dy = -R; dy <= R; ++dy) halfWidth[dy + R] = int(std::floor(std::sqrt(double(R * R - dy * dy)) + 1e-9));
-  for (int y = y0; y <= y1; ++y) {
-    const uint8_t* in = &m.pixels[size_t(y) * w];
-    uint8_t* out = &band.pixels[size_t(y) * w];
-    for (int x = x0; x <= x1; ++x) {
-      if (!in[x]) continue;
-      bool edge = false;
-      for (int dy = -R; dy <= R && !edge; ++dy) {
-        const int yy = y + dy;
-        if (yy < 0 || yy >= h) continue;  // the image border is not a contour
-        edge = gap[size_t(yy - ry0) * cols + (x - cx0)] <= halfWidth[dy + R];
-      }
-      out[x] = edge;
+  const int cols = x1 - x0 + 1, padded = cols + 2 * R;
+  const int ry0 = std::max(0, y0 - R), ry1 = std::min(h - 1, y1 + R), rows = ry1 - ry0 + 1;
+  thread_local std::vector<uint8_t> pad, eroded, interior;
+  pad.assign(size_t(padded), 1);
+  eroded.resize(size_t(R + 1) * rows * cols);  // [halfWidth][row - ry0][x - x0]
+  for (int y = ry0; y <= ry1; ++y) {
+    const uint8_t* row = &m.pixels[size_t(y) * w];
+    const int from = std::max(0, x0 - R), to = std::min(w - 1, x1 + R);
+    std::fill(pad.begin(), pad.end(), uint8_t(1));
+    std::copy(row + from, row + to + 1, pad.begin() + (from - (x0 - R)));
+    uint8_t* e0 = &eroded[size_t(y - ry0) * cols];
+    std::copy(pad.begin() + R, pad.begin() + R + cols, e0);
+    for (int hw = 1; hw <= R; ++hw) {
+      const uint8_t* prev = &eroded[(size_t(hw - 1) * rows + (y - ry0)) * cols];
+      uint8_t* e = &eroded[(size_t(hw) * rows + (y - ry0)) * cols];
+      const uint8_t* left = pad.data() + R - hw;
+      const uint8_t* right = pad.data() + R + hw;
+      for (int i = 0; i < cols; ++i) e[i] = prev[i] & left[i] & right[i];
     }
+  }
+  interior.resize(size_t(cols));
+  for (int y = y0; y <= y1; ++y) {
+    std::fill(interior.begin(), interior.end(), uint8_t(1));
+    for (int dy = -R; dy <= R; ++dy) {
+      const int yy = y + dy;
+      if (yy < 0 || yy >= h) continue;  // beyond the image: inside
+      const uint8_t* e = &eroded[(size_t(halfWidth[dy + R]) * rows + (yy - ry0)) * cols];
+      for (int i = 0; i < cols; ++i) interior[i] &= e[i];
+    }
+    const uint8_t* in = &m.pixels[size_t(y) * w + x0];
+    uint8_t* out = &band.pixels[size_t(y) * w + x0];
+    for (int i = 0; i < cols; ++i) out[i] = in[i] & uint8_t(interior[i] ^ 1);
   }
 }
 
@@ -135,15 +137,26 @@ double iouInBox(const Mask& a, const Mask& b, const Box& box, const Mask* ignore
     fail("iou", "masks of different sizes ({} x {}, {} x {}{})", a.width, a.height, b.width, b.height,
          ignore ? fmt::format(", ignore {} x {}", ignore->width, ignore->height) : std::string());
   int64_t inter = 0, uni = 0;
+  const int x0 = std::max(0, box.x0), x1 = std::min(a.width - 1, box.x1);
   for (int y = std::max(0, box.y0); y <= std::min(a.height - 1, box.y1); ++y) {
     const uint8_t* pa = &a.pixels[size_t(y) * a.width];
     const uint8_t* pb = &b.pixels[size_t(y) * b.width];
-    const uint8_t* pi = ignore ? &ignore->pixels[size_t(y) * ignore->width] : nullptr;
-    for (int x = std::max(0, box.x0); x <= std::min(a.width - 1, box.x1); ++x) {
-      const int keep = pi ? 1 - (pi[x] & 1) : 1;
-      inter += (pa[x] & pb[x]) * keep;
-      uni += (pa[x] | pb[x]) * keep;
+    uint32_t rowInter = 0, rowUnion = 0;  // a row has < 2^32 pixels; 32-bit sums vectorise
+    if (ignore) {
+      const uint8_t* pi = &ignore->pixels[size_t(y) * ignore->width];
+      for (int x = x0; x <= x1; ++x) {
+        const uint8_t keep = uint8_t((pi[x] & 1) ^ 1);
+        rowInter += uint32_t(pa[x] & pb[x] & keep);
+        rowUnion += uint32_t((pa[x] | pb[x]) & keep);
+      }
+    } else {
+      for (int x = x0; x <= x1; ++x) {
+        rowInter += uint32_t(pa[x] & pb[x]);
+        rowUnion += uint32_t(pa[x] | pb[x]);
+      }
     }
+    inter += rowInter;
+    uni += rowUnion;
   }
   return uni ? double(inter) / double(uni) : 0.0;
 }

@@ -1,11 +1,154 @@
 #include <prolit/core/error.h>
+#include <prolit/core/rng.h>
 #include <prolit/scenes/silhouette_raster.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <unordered_map>
 #include <vector>
 
 namespace prolit {
+
+MeshEdges compileMeshEdges(std::span<const Vec3f> vertices, std::span<const uint32_t> indices) {
+  // Weld vertices at bitwise-equal positions (a lathe's seam, a pole), so that the two copies of a
+  // seam edge are one edge whose sides cancel: the outline then holds only real outline edges.
+  std::vector<uint32_t> weld(vertices.size());
+  {
+    std::unordered_map<uint64_t, std::vector<uint32_t>> byHash;
+    for (uint32_t v = 0; v < vertices.size(); ++v) {
+      const Vec3f& p = vertices[v];
+      uint32_t bits[3];
+      std::memcpy(bits, p.data(), sizeof bits);
+      std::vector<uint32_t>& same = byHash[hashCombine(hashCombine(bits[0], bits[1]), bits[2])];
+      weld[v] = v;
+      for (uint32_t u : same)
+        if (std::memcmp(vertices[u].data(), p.data(), sizeof bits) == 0) {
+          weld[v] = u;
+          break;
+        }
+      if (weld[v] == v) same.push_back(v);
+    }
+  }
+  MeshEdges out;
+  const size_t triangles = indices.size() / 3;
+  out.sides.resize(3 * triangles);
+  std::unordered_map<uint64_t, uint32_t> ids;
+  ids.reserve(3 * triangles / 2 + 1);
+  for (size_t t = 0; t < triangles; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = indices[3 * t + k], j = indices[3 * t + (k + 1) % 3];
+      if (i >= vertices.size() || j >= vertices.size()) fail("mesh edges", "triangle {} names vertex {} of {}", t, std::max(i, j), vertices.size());
+      const uint32_t from = weld[i], to = weld[j];
+      const uint32_t lo = std::min(from, to), hi = std::max(from, to);
+      const auto [it, added] = ids.try_emplace((uint64_t(lo) << 32) | hi, uint32_t(out.vertices.size() / 2));
+      if (added) {
+        out.vertices.push_back(lo);
+        out.vertices.push_back(hi);
+      }
+      out.sides[3 * t + k] = (it->second << 1) | uint32_t(from > to);
+    }
+  return out;
+}
+
+namespace {
+
+// Scanline fill of the outline of the front faces (see the header): uv are the projected vertices,
+// all in front of the camera.
+PixelBounds fillOutline(const RasterMesh& mesh, const std::vector<Vec2d>& uv, int width, int height, uint8_t* mask, uint8_t value) {
+  const MeshEdges& edges = *mesh.edges;
+  const size_t triangles = mesh.indices.size() / 3;
+  PROLIT_CHECK(edges.sides.size() == 3 * triangles);
+  thread_local std::vector<int> net;  // per edge: front sides run low -> high minus those run high -> low
+  net.assign(edges.vertices.size() / 2, 0);
+  for (size_t t = 0; t < triangles; ++t) {
+    const Vec2d a = uv[mesh.indices[3 * t]], b = uv[mesh.indices[3 * t + 1]], c = uv[mesh.indices[3 * t + 2]];
+    const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+    if (!(area > 0.0)) continue;  // the one facing the triangle fill draws
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t side = edges.sides[3 * t + k];
+      net[side >> 1] += (side & 1) ? -1 : 1;
+    }
+  }
+  struct Crossing {
+    double x;
+    int winding;
+  };
+  struct Span {
+    double x, y, slope;  // x at y, dx/dy
+    int row0, row1, winding;
+  };
+  thread_local std::vector<Span> spans;
+  spans.clear();
+  const double maxCoord = 1e6 + 4.0 * std::max(width, height);
+  const auto clampCoord = [&](double v) { return std::clamp(v, -maxCoord, maxCoord); };
+  PixelBounds drawn{width, height, -1, -1};
+  double minX = maxCoord, maxX = -maxCoord;
+  for (size_t e = 0; e < net.size(); ++e) {
+    if (net[e] == 0) continue;
+    Vec2d p = uv[edges.vertices[2 * e]], q = uv[edges.vertices[2 * e + 1]];
+    int winding = net[e];
+    if (p.y() > q.y()) {
+      std::swap(p, q);
+      winding = -winding;
+    }
+    minX = std::min({minX, p.x(), q.x()});
+    maxX = std::max({maxX, p.x(), q.x()});
+    // rows whose centre y satisfies p.y <= y < q.y (half open: a shared vertex is crossed once)
+    const int row0 = std::max(0, int(std::ceil(clampCoord(p.y()))));
+    const int row1 = std::min(height - 1, int(std::ceil(clampCoord(q.y()))) - 1);
+    if (row1 < row0) continue;
+    spans.push_back({p.x(), p.y(), (q.x() - p.x()) / (q.y() - p.y()), row0, row1, winding});
+    drawn.y0 = std::min(drawn.y0, row0);
+    drawn.y1 = std::max(drawn.y1, row1);
+  }
+  if (spans.empty()) return PixelBounds{width, height, -1, -1};
+  drawn.x0 = std::max(0, int(std::ceil(clampCoord(minX))));
+  drawn.x1 = std::min(width - 1, int(std::floor(clampCoord(maxX))));
+  if (drawn.x1 < drawn.x0) return PixelBounds{width, height, -1, -1};
+  // crossings bucketed by row (counting sort), then each row sorted by x
+  const int rows = drawn.y1 - drawn.y0 + 1;
+  thread_local std::vector<int> start;
+  thread_local std::vector<Crossing> crossings;
+  start.assign(size_t(rows) + 1, 0);
+  for (const Span& s : spans) {
+    ++start[size_t(s.row0 - drawn.y0)];
+    --start[size_t(s.row1 - drawn.y0) + 1];
+  }
+  for (int r = 1; r <= rows; ++r) start[r] += start[r - 1];  // crossings per row
+  int total = 0;
+  for (int r = 0; r <= rows; ++r) {
+    const int n = r < rows ? start[r] : 0;
+    start[r] = total;
+    total += n;
+  }
+  crossings.resize(size_t(total));
+  thread_local std::vector<int> fillAt;
+  fillAt.assign(start.begin(), start.end());
+  for (const Span& s : spans)
+    for (int y = s.row0; y <= s.row1; ++y) crossings[size_t(fillAt[y - drawn.y0]++)] = {s.x + (double(y) - s.y) * s.slope, s.winding};
+  for (int r = 0; r < rows; ++r) {
+    Crossing* first = crossings.data() + start[r];
+    Crossing* last = crossings.data() + start[r + 1];
+    std::sort(first, last, [](const Crossing& a, const Crossing& b) { return a.x < b.x; });
+    uint8_t* row = mask + size_t(drawn.y0 + r) * width;
+    int winding = 0;
+    double enter = 0.0;
+    for (Crossing* c = first; c != last; ++c) {
+      const int before = winding;
+      winding += c->winding;
+      if (before == 0 && winding != 0) enter = c->x;
+      if (before != 0 && winding == 0) {  // covered: enter <= x <= c->x
+        const int x0 = std::max(drawn.x0, int(std::ceil(clampCoord(enter))));
+        const int x1 = std::min(drawn.x1, int(std::floor(clampCoord(c->x))));
+        if (x0 <= x1) std::fill(row + x0, row + x1 + 1, value);
+      }
+    }
+  }
+  return drawn;
+}
+
+}  // namespace
 
 PixelBounds rasteriseSilhouette(const RasterMesh& mesh, const Mat4d& cameraFromObject, const Mat3d& K, int width, int height, uint8_t* mask,
                                 uint8_t value) {
@@ -21,6 +164,8 @@ PixelBounds rasteriseSilhouette(const RasterMesh& mesh, const Mat4d& cameraFromO
     front[i] = p.z() > 1e-3;
     uv[i] = front[i] ? Vec2d(K(0, 0) * p.x() / p.z() + K(0, 2), K(1, 1) * p.y() / p.z() + K(1, 2)) : Vec2d::Zero();
   }
+  if (mesh.closed && mesh.edges && std::all_of(front.begin(), front.end(), [](uint8_t f) { return f != 0; }))
+    return fillOutline(mesh, uv, width, height, mask, value);
   PixelBounds drawn{width, height, -1, -1};
   const double maxCoord = 1e6 + 4.0 * std::max(width, height);
   for (size_t f = 0; f + 2 < mesh.indices.size(); f += 3) {

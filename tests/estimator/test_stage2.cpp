@@ -340,6 +340,7 @@ TEST(Pmcl, ScoreOfAPlateOnATexturedPlanePeaksAtItsDepth) {
   plate.rasterVertices = {{-a, -a, -t}, {a, -a, -t}, {a, a, -t}, {-a, a, -t}, {-a, -a, t}, {a, -a, t}, {a, a, t}, {-a, a, t}};
   plate.rasterIndices = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7};
   plate.closedRasterMesh = true;
+  plate.rasterEdges = compileMeshEdges(plate.rasterVertices, plate.rasterIndices);
   plate.surfaceVertices = plate.rasterVertices;
   plate.surfaceIndices = plate.rasterIndices;
   plate.closedSurfaceMesh = true;

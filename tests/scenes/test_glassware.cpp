@@ -72,6 +72,58 @@ TEST_P(Glassware, SilhouetteSolidCastsTheLabelledObjectsSilhouette) {
   EXPECT_EQ(differing, 0);
 }
 
+// The outline fill (a closed mesh with compiled edges) sets the pixels the triangle fill sets: the
+// silhouette solid and the labelled mesh at 60 random poses, some cut by the image border, and one
+// with a vertex behind the near limit (the fallback). Pixel centres exactly on an outline, where
+// the two may differ, do not occur at random poses.
+TEST_P(Glassware, OutlineFillSetsThePixelsOfTheTriangleFill) {
+  const int w = 120, h = 100;
+  const MeshData labelled = makeLabelledGlassware(GetParam(), 24);
+  MeshData solid;
+  for (const std::vector<Vec2f>& profile : silhouetteProfiles(GetParam())) {
+    const MeshData part = makeLathe(profile, 24);
+    const uint32_t base = uint32_t(solid.positions.size());
+    solid.positions.insert(solid.positions.end(), part.positions.begin(), part.positions.end());
+    for (uint32_t i : part.indices) solid.indices.push_back(base + i);
+  }
+  Mat3d K;
+  K << 180.0, 0.0, 59.5, 0.0, 180.0, 49.5, 0.0, 0.0, 1.0;
+  uint64_t state = 777;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) * 0x1p-53;
+  };
+  for (const MeshData* mesh : {static_cast<const MeshData*>(&solid), &labelled}) {
+    const MeshEdges edges = compileMeshEdges(mesh->positions, mesh->indices);
+    // closed: every edge is run once each way, so the sides of all faces cancel
+    std::vector<int> net(edges.vertices.size() / 2, 0);
+    for (uint32_t side : edges.sides) net[side >> 1] += (side & 1) ? -1 : 1;
+    for (int n : net) ASSERT_EQ(n, 0);
+    int64_t covered = 0, differing = 0;
+    for (int k = 0; k <= 60; ++k) {
+      const Vec3d axis = Vec3d(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalized();
+      Mat4d pose = Mat4d::Identity();
+      pose.topLeftCorner<3, 3>() = Eigen::AngleAxisd(2.0 * 3.14159265358979 * uniform(), axis).toRotationMatrix();
+      const double depth = k == 60 ? 0.05 : 0.35 + 0.3 * uniform();  // the last one reaches behind the camera
+      pose.topRightCorner<3, 1>() = Vec3d(0.2 * (uniform() - 0.5), 0.2 * (uniform() - 0.5), depth);
+      std::vector<uint8_t> outline(size_t(w) * h, 0), triangles(size_t(w) * h, 0);
+      const PixelBounds b = rasteriseSilhouette(RasterMesh{mesh->positions, mesh->indices, true, &edges}, pose, K, w, h, outline.data(), 3);
+      rasteriseSilhouette(RasterMesh{mesh->positions, mesh->indices, true}, pose, K, w, h, triangles.data(), 3);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const size_t p = size_t(y) * w + x;
+          differing += outline[p] != triangles[p];
+          covered += outline[p] == 3;
+          if (outline[p]) {
+            EXPECT_TRUE(x >= b.x0 && x <= b.x1 && y >= b.y0 && y <= b.y1) << "set pixel outside the returned bounds";
+          }
+        }
+    }
+    EXPECT_GT(covered, 60 * 300) << "the objects are in view (test set-up)";
+    EXPECT_EQ(differing, 0);
+  }
+}
+
 TEST_P(Glassware, NoTwoTrianglesIntersect) {
   // A self-intersecting shell has no consistent inside, so refraction through it is wrong.
   EXPECT_EQ(prolit::testing::intersectingTrianglePairs(makeGlassware(GetParam(), 48)), 0);

@@ -4,6 +4,7 @@
 // full-resolution labelled mesh, as the YCB-Video toolbox uses the model's vertices), the model-frame
 // box centre (the 2D-centre point of the labels) and the symmetry axis. Object frame, metres.
 #include <prolit/core/math.h>
+#include <prolit/scenes/silhouette_raster.h>
 
 #include <filesystem>
 #include <map>
@@ -31,6 +32,7 @@ struct ObjectModel {
   /// The raster mesh is closed: every silhouette pixel is covered by the triangles of either facing,
   /// so the rasteriser draws only one facing (half the work). False for user meshes.
   bool closedRasterMesh = false;
+  MeshEdges rasterEdges;                 ///< compileMeshEdges(rasterVertices, rasterIndices): a closed mesh is filled from its outline (empty: by triangles)
   bool closedSurfaceMesh = false;        ///< the same for the surface mesh (outward-facing points need it)
 };
 
