@@ -18,7 +18,7 @@ struct PmclOptions {
   double searchSize = 0.4;   ///< edge of the search cube, metres
   double depthStep = 0.005;  ///< spacing of the volume's depth planes, metres
   /// PMCL's own filter defaults, which `prolit eval/estimate --method pmcl` uses unless --particles
-  /// or --stop-score are given: the spec's 400 and 0.7 (LIT's 200 and 0.85 are for its silhouette
+  /// or --stop-score are given: the spec's 400 and 0.7 (LIT's stop at 0.9 is for its silhouette
   /// score, pose_filter.h; the PMCL figures in docs/estimator.md were measured with these). The
   /// rest of the filter is LIT's, the flip move (pose_filter.h) included.
   int particles = 400;

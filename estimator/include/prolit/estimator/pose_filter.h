@@ -24,13 +24,13 @@
 namespace prolit::lit {
 
 struct PoseFilterOptions {
-  /// 200 particles and a stop at 0.85, not the spec's 400 and 0.7: with the boundary scored by the
+  /// The spec's 400 particles, but a stop at 0.9, not its 0.7: with the boundary scored by the
   /// labels' own rule (Observation::boundaryWidth) the true pose scores 0.85-0.95, so 0.7 stopped
-  /// at visibly worse poses; on 48 test frames 400 / 0.7 gave pooled AUC 0.885 at 1.29 s per
-  /// object, 200 / 0.85 0.896 at 1.01 s, 400 / 0.85 0.905 at 1.77 s (docs/estimator.md).
-  int particles = 200;
+  /// at visibly worse poses. On 48 test frames (docs/estimator.md), pooled AUC / s per object:
+  /// 400 / 0.7 0.885, 200 / 0.85 0.896 / 0.32, 400 / 0.85 0.901 / 0.53, 400 / 0.9 0.905 / 0.67.
+  int particles = 400;
   int iterations = 100;
-  double stopScore = 0.85;      ///< stop once the best raw score reaches this (the paper: 0.7)
+  double stopScore = 0.9;       ///< stop once the best raw score reaches this (the paper: 0.7)
   /// Also stop when the best score has not risen by `stallGain` within this many iterations (0 = never):
   /// an occluded or truncated object may never reach stopScore even at its true pose.
   int stallIterations = 20;
