@@ -59,10 +59,13 @@ PixelBounds fillOutline(const RasterMesh& mesh, const std::vector<Vec2d>& uv, in
   const MeshEdges& edges = *mesh.edges;
   const size_t triangles = mesh.indices.size() / 3;
   PROLIT_CHECK(edges.sides.size() == 3 * triangles);
+  for (uint32_t v : edges.vertices) PROLIT_CHECK(v < uv.size());
   thread_local std::vector<int> net;  // per edge: front sides run low -> high minus those run high -> low
   net.assign(edges.vertices.size() / 2, 0);
   for (size_t t = 0; t < triangles; ++t) {
-    const Vec2d a = uv[mesh.indices[3 * t]], b = uv[mesh.indices[3 * t + 1]], c = uv[mesh.indices[3 * t + 2]];
+    const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
+    PROLIT_CHECK(i0 < uv.size() && i1 < uv.size() && i2 < uv.size());
+    const Vec2d a = uv[i0], b = uv[i1], c = uv[i2];
     const double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
     if (!(area > 0.0)) continue;  // the one facing the triangle fill draws
     for (int k = 0; k < 3; ++k) {
@@ -75,7 +78,7 @@ PixelBounds fillOutline(const RasterMesh& mesh, const std::vector<Vec2d>& uv, in
     int winding;
   };
   struct Span {
-    double x, y, slope;  // x at y, dx/dy
+    double x, y, dx, dy;  // from (x, y) by (dx, dy), dy > 0
     int row0, row1, winding;
   };
   thread_local std::vector<Span> spans;
@@ -87,6 +90,7 @@ PixelBounds fillOutline(const RasterMesh& mesh, const std::vector<Vec2d>& uv, in
   for (size_t e = 0; e < net.size(); ++e) {
     if (net[e] == 0) continue;
     Vec2d p = uv[edges.vertices[2 * e]], q = uv[edges.vertices[2 * e + 1]];
+    if (!p.allFinite() || !q.allFinite()) continue;  // nothing sensible to draw (and NaN would break the sort)
     int winding = net[e];
     if (p.y() > q.y()) {
       std::swap(p, q);
@@ -98,7 +102,7 @@ PixelBounds fillOutline(const RasterMesh& mesh, const std::vector<Vec2d>& uv, in
     const int row0 = std::max(0, int(std::ceil(clampCoord(p.y()))));
     const int row1 = std::min(height - 1, int(std::ceil(clampCoord(q.y()))) - 1);
     if (row1 < row0) continue;
-    spans.push_back({p.x(), p.y(), (q.x() - p.x()) / (q.y() - p.y()), row0, row1, winding});
+    spans.push_back({p.x(), p.y(), q.x() - p.x(), q.y() - p.y(), row0, row1, winding});
     drawn.y0 = std::min(drawn.y0, row0);
     drawn.y1 = std::max(drawn.y1, row1);
   }
@@ -126,7 +130,7 @@ PixelBounds fillOutline(const RasterMesh& mesh, const std::vector<Vec2d>& uv, in
   thread_local std::vector<int> fillAt;
   fillAt.assign(start.begin(), start.end());
   for (const Span& s : spans)
-    for (int y = s.row0; y <= s.row1; ++y) crossings[size_t(fillAt[y - drawn.y0]++)] = {s.x + (double(y) - s.y) * s.slope, s.winding};
+    for (int y = s.row0; y <= s.row1; ++y) crossings[size_t(fillAt[y - drawn.y0]++)] = {s.x + (double(y) - s.y) / s.dy * s.dx, s.winding};  // (y - s.y) / dy in [0, 1]: finite
   for (int r = 0; r < rows; ++r) {
     Crossing* first = crossings.data() + start[r];
     Crossing* last = crossings.data() + start[r + 1];
