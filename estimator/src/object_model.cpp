@@ -100,23 +100,28 @@ std::pair<double, double> projectedDiagonalRange(const std::vector<Vec3f>& point
 }
 
 ModelSet ModelSet::builtin() {
-  ModelSet s;
-  int id = 1;
-  for (const GlasswareInfo& g : glasswareCatalogue()) {
-    // The silhouette solids (glassware.h): the same outline as the labelled mesh, half the triangles.
-    MeshData raster;
-    for (const std::vector<Vec2f>& profile : silhouetteProfiles(g.name)) {
-      const MeshData part = makeLathe(profile, kRasterSegments);
-      const uint32_t base = uint32_t(raster.positions.size());
-      raster.positions.insert(raster.positions.end(), part.positions.begin(), part.positions.end());
-      for (uint32_t i : part.indices) raster.indices.push_back(base + i);
+  // Built once (the projected-diagonal search and the meshes cost tens of ms; thread-safe static
+  // initialisation), then copied: callers own their set.
+  static const ModelSet models = [] {
+    ModelSet s;
+    int id = 1;
+    for (const GlasswareInfo& g : glasswareCatalogue()) {
+      // The silhouette solids (glassware.h): the same outline as the labelled mesh, half the triangles.
+      MeshData raster;
+      for (const std::vector<Vec2f>& profile : silhouetteProfiles(g.name)) {
+        const MeshData part = makeLathe(profile, kRasterSegments);
+        const uint32_t base = uint32_t(raster.positions.size());
+        raster.positions.insert(raster.positions.end(), part.positions.begin(), part.positions.end());
+        for (uint32_t i : part.indices) raster.indices.push_back(base + i);
+      }
+      s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), raster, true);
+      s.models_[g.name].closedRasterMesh = true;  // glassware.h: every mesh is closed (the cap too)
+      s.models_[g.name].closedSurfaceMesh = true;
+      s.models_[g.name].diameter = std::max(s.models_[g.name].diameter, profileDiameter(g.profile));
     }
-    s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), raster, true);
-    s.models_[g.name].closedRasterMesh = true;  // glassware.h: every mesh is closed (the cap too)
-    s.models_[g.name].closedSurfaceMesh = true;
-    s.models_[g.name].diameter = std::max(s.models_[g.name].diameter, profileDiameter(g.profile));
-  }
-  return s;
+    return s;
+  }();
+  return models;
 }
 
 ModelSet ModelSet::fromDataset(const std::filesystem::path& dir) {
