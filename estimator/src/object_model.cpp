@@ -27,7 +27,6 @@ ObjectModel fromMeshes(const std::string& name, int classId, const MeshData& ful
   m.classId = classId;
   m.rasterVertices = raster.positions;
   m.rasterIndices = raster.indices;
-  m.rasterEdges = compileMeshEdges(m.rasterVertices, m.rasterIndices);
   m.surfaceVertices = coarse.positions;
   m.surfaceIndices = coarse.indices;
   m.bboxMin = Vec3d::Constant(1e300);
@@ -116,6 +115,7 @@ ModelSet ModelSet::builtin() {
       }
       s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), raster, true);
       s.models_[g.name].closedRasterMesh = true;  // glassware.h: every mesh is closed (the cap too)
+      s.models_[g.name].rasterEdges = compileMeshEdges(s.models_[g.name].rasterVertices, s.models_[g.name].rasterIndices);
       s.models_[g.name].closedSurfaceMesh = true;
       s.models_[g.name].diameter = std::max(s.models_[g.name].diameter, profileDiameter(g.profile));
     }

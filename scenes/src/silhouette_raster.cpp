@@ -31,6 +31,7 @@ MeshEdges compileMeshEdges(std::span<const Vec3f> vertices, std::span<const uint
     }
   }
   MeshEdges out;
+  out.vertexCount = vertices.size();
   const size_t triangles = indices.size() / 3;
   out.sides.resize(3 * triangles);
   std::unordered_map<uint64_t, uint32_t> ids;
@@ -59,7 +60,7 @@ PixelBounds fillOutline(const RasterMesh& mesh, const std::vector<Vec2d>& uv, in
   const MeshEdges& edges = *mesh.edges;
   const size_t triangles = mesh.indices.size() / 3;
   PROLIT_CHECK(edges.sides.size() == 3 * triangles);
-  for (uint32_t v : edges.vertices) PROLIT_CHECK(v < uv.size());
+  PROLIT_CHECK(edges.vertexCount == uv.size());  // compiled from this mesh (its indices were checked then)
   thread_local std::vector<int> net;  // per edge: front sides run low -> high minus those run high -> low
   net.assign(edges.vertices.size() / 2, 0);
   for (size_t t = 0; t < triangles; ++t) {

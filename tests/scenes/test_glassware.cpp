@@ -74,8 +74,9 @@ TEST_P(Glassware, SilhouetteSolidCastsTheLabelledObjectsSilhouette) {
 
 // The outline fill (a closed mesh with compiled edges) sets the pixels the triangle fill sets: the
 // silhouette solid and the labelled mesh at 60 random poses, some cut by the image border, and one
-// with a vertex behind the near limit (the fallback). Pixel centres exactly on an outline, where
-// the two may differ, do not occur at random poses.
+// with a vertex behind the near limit, where the outline fill would be wrong (such vertices have
+// no projection) and the raster must fall back to the triangles. Pixel centres on, or within
+// rounding of, an edge, where the two may differ, do not occur at random poses.
 TEST_P(Glassware, OutlineFillSetsThePixelsOfTheTriangleFill) {
   const int w = 120, h = 100;
   const MeshData labelled = makeLabelledGlassware(GetParam(), 24);
@@ -104,8 +105,16 @@ TEST_P(Glassware, OutlineFillSetsThePixelsOfTheTriangleFill) {
       const Vec3d axis = Vec3d(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalized();
       Mat4d pose = Mat4d::Identity();
       pose.topLeftCorner<3, 3>() = Eigen::AngleAxisd(2.0 * 3.14159265358979 * uniform(), axis).toRotationMatrix();
-      const double depth = k == 60 ? 0.05 : 0.35 + 0.3 * uniform();  // the last one reaches behind the camera
-      pose.topRightCorner<3, 1>() = Vec3d(0.2 * (uniform() - 0.5), 0.2 * (uniform() - 0.5), depth);
+      // the last pose puts the middle of the object 1 cm in front of the camera: part of it is behind
+      const double depth = k == 60 ? 0.01 : 0.35 + 0.3 * uniform();
+      pose.topRightCorner<3, 1>() = Vec3d(0.2 * (uniform() - 0.5), 0.2 * (uniform() - 0.5), depth) - pose.topLeftCorner<3, 3>() * Vec3d(0.0, 0.07, 0.0);
+      double nearest = 1e9;
+      for (const Vec3f& v : mesh->positions) nearest = std::min(nearest, (pose.topLeftCorner<3, 3>() * v.cast<double>() + pose.topRightCorner<3, 1>()).z());
+      if (k == 60) {
+        ASSERT_LE(nearest, 1e-3) << "the last pose must reach behind the near limit (test set-up)";
+      } else {
+        ASSERT_GT(nearest, 1e-3) << "test set-up";
+      }
       std::vector<uint8_t> outline(size_t(w) * h, 0), triangles(size_t(w) * h, 0);
       const PixelBounds b = rasteriseSilhouette(RasterMesh{mesh->positions, mesh->indices, true, &edges}, pose, K, w, h, outline.data(), 3);
       rasteriseSilhouette(RasterMesh{mesh->positions, mesh->indices, true}, pose, K, w, h, triangles.data(), 3);

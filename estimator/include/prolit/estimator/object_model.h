@@ -32,7 +32,7 @@ struct ObjectModel {
   /// The raster mesh is closed: every silhouette pixel is covered by the triangles of either facing,
   /// so the rasteriser draws only one facing (half the work). False for user meshes.
   bool closedRasterMesh = false;
-  MeshEdges rasterEdges;                 ///< compileMeshEdges(rasterVertices, rasterIndices): a closed mesh is filled from its outline (empty: by triangles)
+  MeshEdges rasterEdges;                 ///< compileMeshEdges(rasterVertices, rasterIndices) for a closed raster mesh (its outline fill); empty: filled by triangles
   bool closedSurfaceMesh = false;        ///< the same for the surface mesh (outward-facing points need it)
 };
 

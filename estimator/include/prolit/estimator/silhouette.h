@@ -1,7 +1,8 @@
 #pragma once
 // Binary masks and the silhouette of a posed model (estimator-spec 6.3-6.4). The silhouette is the
-// one object raster of prolit::scenes (silhouette_raster.h: edge functions at pixel centres, no
-// z-buffer, one facing for closed meshes) over the model's coarse mesh.
+// one object raster of prolit::scenes (silhouette_raster.h: pixel centres, no z-buffer, one facing
+// and the outline fill for closed meshes) over the model's raster mesh (the built-ins' silhouette
+// solids).
 // Thread safety: functions are pure; a Mask is owned by its caller.
 #include <prolit/core/math.h>
 #include <prolit/estimator/object_model.h>

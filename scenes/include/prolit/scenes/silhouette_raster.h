@@ -11,11 +11,13 @@
 // draws both. The mesh is compiled once (it is only read); re-posing costs one vertex transform.
 //
 // A closed mesh with its edges compiled (MeshEdges) is filled from its outline instead: the sides
-// of the front-facing triangles that no other front-facing triangle cancels form closed loops whose
-// winding number at a point is the number of front faces covering it, so filling where it is
-// non-zero (scanlines at pixel centres) sets the same pixels as filling every front triangle,
-// except centres lying exactly on the outline (measure zero), at a fraction of the cost: the
-// particle filter's hot loop. With a vertex behind the near limit it falls back to the triangles.
+// of the front-facing triangles sum to a chain whose winding number at a point is the number of
+// front faces covering it (all wind the same way), so filling where it is non-zero (scanlines at
+// pixel centres) sets the same pixels as filling every front triangle, except centres on, or
+// within rounding of, an edge (measure zero), whatever the mesh. Sides that cancel (shared by two
+// front faces, seams welded) are dropped, which is where the speed comes from: only the outline is
+// scanned. The particle filter's hot loop. With a vertex behind the near limit it falls back to
+// the triangles.
 // Thread safety: pure; scratch buffers are thread-local.
 #include <prolit/core/math.h>
 
@@ -31,12 +33,15 @@ struct PixelBounds {
   bool empty() const { return x1 < x0 || y1 < y0; }
 };
 
-/// The undirected edges of a triangle mesh, for the outline fill. Edge e joins vertices
-/// vertices[2e] < vertices[2e + 1]; side k of triangle t (corner k to corner k + 1) is edge
-/// sides[3t + k] >> 1, run from the lower vertex to the higher when its low bit is 0.
+/// The undirected edges of a triangle mesh, for the outline fill. Vertices at bitwise-equal
+/// positions are welded to the first of them; edge e joins the representatives vertices[2e] <=
+/// vertices[2e + 1] (equal for a side welded to a point); side k of triangle t (corner k to corner
+/// k + 1) is edge sides[3t + k] >> 1, run from the lower vertex to the higher when its low bit is 0.
+/// Valid only for the vertices and indices it was compiled from (checked: their counts).
 struct MeshEdges {
   std::vector<uint32_t> vertices;
   std::vector<uint32_t> sides;
+  size_t vertexCount = 0;  ///< of the mesh compiled
 };
 /// Compiles the edges of the triangles `indices` (3 per triangle) over `vertices`, welding vertices
 /// at bitwise-equal positions; any triangle soup is accepted. Throws prolit::Error on an index
@@ -48,12 +53,13 @@ struct RasterMesh {
   std::span<const Vec3f> vertices;
   std::span<const uint32_t> indices;  ///< 3 per triangle, each < vertices.size()
   bool closed = false;                ///< a closed shell: one facing suffices
-  const MeshEdges* edges = nullptr;   ///< compileMeshEdges(indices), for a closed mesh's outline fill (optional)
+  const MeshEdges* edges = nullptr;   ///< compileMeshEdges(vertices, indices), for a closed mesh's outline fill (optional)
 };
 
 /// Sets `mask[y * width + x] = value` at every pixel centre the silhouette of `mesh` at
 /// `cameraFromObject` (rigid, metres) seen through `K` covers; other pixels are left as they are.
-/// Returns the bounds of the triangles' pixel boxes that were visited (a superset of what was set).
+/// Returns bounds that contain every pixel set (the triangle fill: the visited triangles' pixel
+/// boxes; the outline fill: the outline's rows in the image and its x extent), clipped to the image.
 PixelBounds rasteriseSilhouette(const RasterMesh& mesh, const Mat4d& cameraFromObject, const Mat3d& K, int width, int height, uint8_t* mask,
                                 uint8_t value = 1);
 
