@@ -52,8 +52,8 @@ check "train-classifier writes classifier.pt and classifier.json into the model 
 "$prolit" estimate ds --stage1 model --out est1 --particles 40 --iterations 10 >log 2>&1
 check "estimate --stage1 MODEL_DIR runs stage 2 on the network's detections" bash -c "python3 -c \"import json,sys;j=json.load(open('est1/estimates.json'));sys.exit(0 if j['stage1']=='model' and len(j['frames'])==3 else 1)\""
 # A capture: the same views as frame 0 under Lytro names, and a camera file with the frame's rig.
-# (This 2-epoch model usually detects nothing, and so does the bundled one, whose classifier rejects
-# its blob-like masks, so the poses' equality rests on the unit test
+# (This 2-epoch model usually detects nothing, and the bundled one detects few objects, so the
+# poses' equality rests on the unit test
 # CaptureFolderReadsAsTheFramesRigAndViews: same intrinsics, offsets and pixels for every view.)
 mkdir cap
 for r in 0 1 2 3 4; do for c in 0 1 2 3 4; do cp "ds/frames/000000/view_r${r}_c${c}.png" "cap/Sub$((r + 1))_$((c + 1)).png"; done; done
@@ -88,14 +88,14 @@ json.dump(j, open('better_seg.json','w'))"
 rc=$?
 check "a baseline with a better mIoU fails the check naming mIoU (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'mIoU fell' log && ! grep -q 'AUC fell' log"
 # The bundled LIT-S (assets/models/lit-s, the default model) on frames of the bundled scenario it
-# never saw (seed 77; 1-3 objects per frame since 2026-12-17, the model saw one): a regression guard
-# below its measured 0.33 mIoU, 0.75 gAcc and 0.29 2-class glass IoU on these frames.
+# never saw (seed 77; it was trained on seed 1): a regression guard below its measured 0.69 mIoU,
+# 0.96 gAcc and 0.74 2-class glass IoU on these frames.
 "$prolit" generate --scenario "$src/scenes/scenarios/prolit.json" --frames 3 --seed 77 --out bundled >/dev/null 2>&1
 "$prolit" eval-seg bundled --out bundled.json --threads 2 >log 2>&1
-check "the bundled model segments unseen bundled-scenario frames (mIoU > 0.25, gAcc > 0.7, glass IoU > 0.15)" python3 -c "
+check "the bundled model segments unseen bundled-scenario frames (mIoU > 0.6, gAcc > 0.9, glass IoU > 0.65)" python3 -c "
 import json,sys
 j=json.load(open('bundled.json'))
-sys.exit(0 if j['miou']>0.25 and j['gacc']>0.7 and j['two_class']['glass_iou']>0.15 else 1)"
+sys.exit(0 if j['miou']>0.6 and j['gacc']>0.9 and j['two_class']['glass_iou']>0.65 else 1)"
 "$prolit" segment bundled/frames/000001 --out segb >/dev/null 2>&1
 check "segment works without --model (the bundled one)" test -f segb/overlay.png
 [ "$fails" -eq 0 ] && echo "all network checks passed" || echo "$fails network checks failed"
