@@ -106,13 +106,7 @@ ModelSet ModelSet::builtin() {
     int id = 1;
     for (const GlasswareInfo& g : glasswareCatalogue()) {
       // The silhouette solids (glassware.h): the same outline as the labelled mesh, half the triangles.
-      MeshData raster;
-      for (const std::vector<Vec2f>& profile : silhouetteProfiles(g.name)) {
-        const MeshData part = makeLathe(profile, kRasterSegments);
-        const uint32_t base = uint32_t(raster.positions.size());
-        raster.positions.insert(raster.positions.end(), part.positions.begin(), part.positions.end());
-        for (uint32_t i : part.indices) raster.indices.push_back(base + i);
-      }
+      const MeshData raster = makeSilhouetteSolid(g.name, kRasterSegments);
       s.models_[g.name] = fromMeshes(g.name, id++, makeLabelledGlassware(g.name), makeLabelledGlassware(g.name, kRasterSegments), raster, true);
       s.models_[g.name].closedRasterMesh = true;  // glassware.h: every mesh is closed (the cap too)
       s.models_[g.name].rasterEdges = compileMeshEdges(s.models_[g.name].rasterVertices, s.models_[g.name].rasterIndices);

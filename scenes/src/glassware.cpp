@@ -261,6 +261,17 @@ MeshData makeBottleCap(int segments) {
   return mesh;
 }
 
+MeshData makeSilhouetteSolid(const std::string& name, int segments) {
+  MeshData solid;
+  for (const std::vector<Vec2f>& profile : silhouetteProfiles(name)) {
+    const MeshData part = makeLathe(profile, segments);
+    const uint32_t base = uint32_t(solid.positions.size());
+    solid.positions.insert(solid.positions.end(), part.positions.begin(), part.positions.end());
+    for (uint32_t i : part.indices) solid.indices.push_back(base + i);
+  }
+  return solid;
+}
+
 MeshData makeLabelledGlassware(const std::string& name, int segments) {
   MeshData m = makeGlassware(name, segments);
   if (name != "bottle") return m;

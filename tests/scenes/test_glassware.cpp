@@ -36,14 +36,8 @@ TEST_P(Glassware, MeshIsClosedOutwardAndManifold) {
 // poses seen from all around (from above into the cavity too), the masks are identical.
 TEST_P(Glassware, SilhouetteSolidCastsTheLabelledObjectsSilhouette) {
   const int segments = 24, w = 160, h = 160;
-  MeshData solid;
-  for (const std::vector<Vec2f>& profile : silhouetteProfiles(GetParam())) {
-    const MeshData part = makeLathe(profile, segments);
-    EXPECT_EQ(validateMesh(part).openEdges, 0u);
-    const uint32_t base = uint32_t(solid.positions.size());
-    solid.positions.insert(solid.positions.end(), part.positions.begin(), part.positions.end());
-    for (uint32_t i : part.indices) solid.indices.push_back(base + i);
-  }
+  for (const std::vector<Vec2f>& profile : silhouetteProfiles(GetParam())) EXPECT_EQ(validateMesh(makeLathe(profile, segments)).openEdges, 0u);
+  const MeshData solid = makeSilhouetteSolid(GetParam(), segments);
   const MeshData labelled = makeLabelledGlassware(GetParam(), segments);
   EXPECT_LT(solid.indices.size(), labelled.indices.size() * 3 / 4) << "the point: fewer triangles";
   Mat3d K;
@@ -80,13 +74,7 @@ TEST_P(Glassware, SilhouetteSolidCastsTheLabelledObjectsSilhouette) {
 TEST_P(Glassware, OutlineFillSetsThePixelsOfTheTriangleFill) {
   const int w = 120, h = 100;
   const MeshData labelled = makeLabelledGlassware(GetParam(), 24);
-  MeshData solid;
-  for (const std::vector<Vec2f>& profile : silhouetteProfiles(GetParam())) {
-    const MeshData part = makeLathe(profile, 24);
-    const uint32_t base = uint32_t(solid.positions.size());
-    solid.positions.insert(solid.positions.end(), part.positions.begin(), part.positions.end());
-    for (uint32_t i : part.indices) solid.indices.push_back(base + i);
-  }
+  const MeshData solid = makeSilhouetteSolid(GetParam(), 24);
   Mat3d K;
   K << 180.0, 0.0, 59.5, 0.0, 180.0, 49.5, 0.0, 0.0, 1.0;
   uint64_t state = 777;

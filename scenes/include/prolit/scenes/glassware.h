@@ -54,6 +54,9 @@ std::vector<std::vector<Vec2f>> labelledProfiles(const std::string& name);
 /// its highest point, closed by a disc there. Exact because every cavity opens only at the top: a
 /// line of sight through that disc must leave through the object's wall or floor.
 std::vector<std::vector<Vec2f>> silhouetteProfiles(const std::string& name);
+/// The silhouette solid: every silhouette profile lathed with `segments` and merged (positions and
+/// indices only). Each part is closed. Object frame, metres.
+MeshData makeSilhouetteSolid(const std::string& name, int segments);
 
 /// models_info for the catalogue (metres), of the labelled model (the bottle with its cap, as
 /// labels, boxes and exports use it): per class name its class_id (catalogue order from 1),
