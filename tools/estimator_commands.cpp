@@ -36,6 +36,8 @@ struct EstimatorCliOptions {
   std::string stage1 = "oracle";
   std::string method = "lit";
   int threads = 0;
+  int fitClasses = 2;        ///< network stage 1: classes fitted per detection (NetworkStage1::fitClasses)
+  double rejectAbove = 1.0;  ///< network stage 1: NetworkStage1::rejectAbove
   lit::EstimatorOptions est;
   lit::PmclOptions pmcl;
 };
@@ -46,6 +48,20 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
                   "`prolit train` with its `prolit train-classifier` classifier")
       ->capture_default_str();
   sub->add_option("--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")->check(CLI::Range(0, 1024));
+  sub->add_option("--fit-classes", o.fitClasses,
+                  "with a network stage 1: fit the models of the classifier's K most probable classes to each detection and keep "
+                  "the best-scoring pose (1 = the classifier's class only)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  sub->add_option("--race-iterations", o.est.raceIterations,
+                  "with --fit-classes above 1: iterations every class is fitted for before only the best-scoring one goes on")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  sub->add_option("--reject-above", o.rejectAbove,
+                  "with a network stage 1: drop a detection when the mask classifier's probability of 'reject' exceeds this "
+                  "(1 = keep every detection)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_option(seedOption, o.est.filter.seed, "particle-filter seed")->capture_default_str();
   sub->add_option("--particles", o.est.filter.particles, "particles per object (--method pmcl: 400 unless given)")->check(CLI::Range(1, 100000))->capture_default_str();
   sub->add_option("--iterations", o.est.filter.iterations, "iteration limit")->check(CLI::Range(1, 10000))->capture_default_str();
@@ -78,6 +94,8 @@ void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
   if (o.method == "pmcl") o.pmcl.check();
   if (o.method == "pmcl" && !app.count("--particles")) o.est.filter.particles = o.pmcl.particles;
   if (o.method == "pmcl" && !app.count("--stop-score")) o.est.filter.stopScore = o.pmcl.stopScore;
+  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations"})
+    if (o.stage1 == "oracle" && app.count(name)) fail(name, "applies to a network stage 1 only (the oracle's detections are the labelled objects)");
   if (o.method == "pmcl" && o.stage1 != "oracle")
     fail("--method pmcl", "PMCL is given the ground-truth labels and locations: use it with --stage1 oracle, not '{}'", o.stage1);
   if (o.method != "pmcl")
@@ -97,6 +115,8 @@ class Stage1 {
     if (!fs::is_directory(source_)) fail("--stage1", "'{}': expected 'oracle' or a model folder of `prolit train`", source_);
     torchThreads(o.threads);
     net_.emplace(lit::loadNetworkStage1(source_));
+    net_->fitClasses = o.fitClasses;
+    net_->rejectAbove = o.rejectAbove;
 #else
     fail("--stage1", "'{}': only 'oracle' is available (this prolit was built without libtorch)", source_);
 #endif
@@ -316,7 +336,10 @@ struct EvalCommand {
                    {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
                    {"options", {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
                                 {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
-                                {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware}}},
+                                {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware},
+                                {"fit_classes", o.stage1 == "oracle" ? json(nullptr) : json(o.fitClasses)},
+                                {"race_iterations", o.stage1 == "oracle" ? json(nullptr) : json(o.est.raceIterations)},
+                                {"reject_above", o.stage1 == "oracle" ? json(nullptr) : json(o.rejectAbove)}}},
                    {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
                    {"pose", pose},
                    {"segmentation", segmentation},

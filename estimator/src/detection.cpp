@@ -58,7 +58,52 @@ struct Mode {
 
 // Modes of the votes: mean-shift from spread-out seeds, merged within one bandwidth; each vote
 // then counts for its nearest mode.
-std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwidth) {
+double voteDensity(const std::vector<CentreVote>& votes, const Vec2d& x, double bandwidth) {
+  const double inv2s2 = 1.0 / (2.0 * bandwidth * bandwidth);
+  double d = 0;
+  for (const CentreVote& v : votes) d += v.confidence * std::exp(-(v.centre - x).squaredNorm() * inv2s2);
+  return d;
+}
+
+// Modes are one object when the vote density along the segment joining them never falls below
+// valleyRatio times the lower of their two peaks (union over all such pairs); a group keeps its
+// densest mode. Noisy votes of one object give bumps with shallow saddles between them, two
+// objects' votes two peaks with a deep valley.
+std::vector<Mode> mergeAcrossShallowValleys(const std::vector<CentreVote>& votes, const std::vector<Mode>& modes, double bandwidth,
+                                            double valleyRatio) {
+  const size_t n = modes.size();
+  std::vector<double> peak(n);
+  for (size_t i = 0; i < n; ++i) peak[i] = voteDensity(votes, modes[i].at, bandwidth);
+  std::vector<size_t> group(n);
+  for (size_t i = 0; i < n; ++i) group[i] = i;
+  auto root = [&](size_t i) {
+    while (group[i] != i) i = group[i] = group[group[i]];
+    return i;
+  };
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) {
+      if (root(i) == root(j)) continue;
+      const double floor = valleyRatio * std::min(peak[i], peak[j]);
+      const int steps = std::max(2, int(std::ceil((modes[j].at - modes[i].at).norm() / (0.5 * bandwidth))));
+      bool shallow = true;
+      for (int k = 1; k < steps && shallow; ++k) {
+        const double t = double(k) / steps;
+        shallow = voteDensity(votes, (1 - t) * modes[i].at + t * modes[j].at, bandwidth) >= floor;
+      }
+      if (shallow) group[root(j)] = root(i);
+    }
+  std::vector<Mode> merged;
+  for (size_t i = 0; i < n; ++i) {
+    if (root(i) != i) continue;
+    size_t best = i;
+    for (size_t k = 0; k < n; ++k)
+      if (root(k) == i && peak[k] > peak[best]) best = k;
+    merged.push_back(modes[best]);
+  }
+  return merged;
+}
+
+std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwidth, double valleyRatio) {
   std::vector<CentreVote> sample = votes;
   if (sample.size() > 2000) {  // a deterministic stride keeps the cost bounded
     std::vector<CentreVote> s;
@@ -82,6 +127,7 @@ std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwid
     for (const Mode& m : modes) merged = merged || (m.at - x).norm() < bandwidth;
     if (!merged) modes.push_back({x});
   }
+  if (valleyRatio > 0 && modes.size() > 1) modes = mergeAcrossShallowValleys(sample, modes, bandwidth, valleyRatio);
   for (const CentreVote& v : votes) {
     size_t best = 0;
     for (size_t k = 1; k < modes.size(); ++k)
@@ -134,7 +180,7 @@ std::vector<MaskComponent> findDetections(const Segmentation& s, const Detection
         votes.push_back({Vec2d(s.centres[2 * i], s.centres[2 * i + 1]), double(s.confidence[i])});
         votePixel.push_back(i);
       }
-      std::vector<Mode> modes = voteModes(votes, voteBandwidth(w));
+      std::vector<Mode> modes = voteModes(votes, o.bandwidthScale * voteBandwidth(w), o.valleyRatio);
       double mass = 0;
       for (const Mode& m : modes) mass += m.mass;
       std::vector<Mode> kept;

@@ -68,6 +68,59 @@ uint64_t detectionSeed(uint64_t seed, int64_t frameIndex, size_t detection) {
   return hashCombine(hashCombine(seed, uint64_t(frameIndex)), detection);
 }
 
+namespace {
+
+// The particles' starts for one class: the DLV at the detection's centre weighted by the size prior
+// of that class's model, and (boxOnlyFraction of the weight) the prior alone.
+std::vector<CentreCandidate> priorCandidates(const ObjectModel& model, const Detection& d, const Mat3d& K, int w, int h, bool occluded,
+                                             CentreCandidate cand, const EstimatorOptions& options) {
+  // The size prior (spec 5.6, generalised): a whole view of the model at depth Z has a box
+  // diagonal between f * minProjectedDiagonal / Z and f * maxProjectedDiagonal / Z, so the box
+  // bounds Z to [f * min / diag, f * max / diag] (flat inside, Gaussian shoulders of 10 % of the
+  // bound outside, for perspective and label rounding). The spec's single Gaussian at f * diameter /
+  // diag lies inside this range (a rolled box's diagonal can exceed the diameter, up to sqrt 2
+  // times) and put a flute seen along its axis 50 % too far. A box cut by the image border says
+  // nothing; an occluded one only bounds Z from above (it is smaller than the whole view, so
+  // f * max / diag stays an upper bound and f * min / diag does not). "Flat" is per depth
+  // hypothesis: the hypotheses are uniform in disparity, so the box-only start puts more
+  // particles per metre at near depths (density ~ 1 / Z^2), as the likelihood's own grid does.
+  const bool cut = d.box.x0 <= 0 || d.box.y0 <= 0 || d.box.x1 >= w - 1 || d.box.y1 >= h - 1;
+  std::vector<CentreCandidate> candidates;
+  if (options.sizePrior && !cut && model.maxProjectedDiagonal > 0) {
+    const double diag = std::hypot(d.box.x1 - d.box.x0 + 1.0, d.box.y1 - d.box.y0 + 1.0);
+    const double zHi = K(0, 0) * model.maxProjectedDiagonal / diag;
+    const double zLo = occluded ? 0.0 : K(0, 0) * model.minProjectedDiagonal / diag;
+    auto prior = [&](double z) {
+      const double below = (zLo - z) / (0.1 * zLo), above = (z - zHi) / (0.1 * zHi);
+      return z < zLo ? std::exp(-0.5 * below * below) : z > zHi ? std::exp(-0.5 * above * above) : 1.0;
+    };
+    CentreCandidate boxOnly = cand;
+    std::vector<double> weighted(cand.depth.prob.size());
+    double sum = 0.0, boxSum = 0.0;
+    for (size_t k = 0; k < weighted.size(); ++k) {
+      const double pz = prior(cand.depth.depth[k]);
+      sum += weighted[k] = cand.depth.prob[k] * pz;
+      boxSum += boxOnly.depth.prob[k] = pz;
+    }
+    if (sum > 0) {  // else the prior lies outside the hypotheses: keep the likelihood alone
+      for (double& p : weighted) p /= sum;
+      cand.depth.prob = std::move(weighted);
+    }
+    // Half the particles start from the box range alone: at a glass centre the likelihood often
+    // peaks on the refracted background, and particles that all start there cannot leave it.
+    if (boxSum > 0 && options.boxOnlyFraction > 0) {
+      for (double& p : boxOnly.depth.prob) p /= boxSum;
+      boxOnly.weight = cand.weight * options.boxOnlyFraction;
+      cand.weight *= 1.0 - options.boxOnlyFraction;
+      candidates.push_back(boxOnly);
+    }
+  }
+  candidates.insert(candidates.begin(), cand);
+  return candidates;
+}
+
+}  // namespace
+
 std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t frameIndex, const std::vector<Detection>& detections,
                                           const ModelSet& models, const EstimatorOptions& options) {
   std::vector<ObjectEstimate> out;
@@ -78,9 +131,9 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
   for (size_t i = 0; i < detections.size(); ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     const Detection& d = detections[i];
-    const ObjectModel& model = models.get(d.className);
     ObjectEstimate e;
     e.detection = d;
+    e.detection.alternatives.clear();
     // Region of interest: the box grown by 25 % per side (spec 6.3); the masks are cut to it.
     Observation obs;
     const int gx = (d.box.x1 - d.box.x0 + 1) / 4, gy = (d.box.y1 - d.box.y0 + 1) / 4;
@@ -123,53 +176,23 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
     cand.pixel = d.centre;
     cand.weight = d.confidence;
     const int u = std::clamp(int(std::lround(d.centre.x())), 0, w - 1), v = std::clamp(int(std::lround(d.centre.y())), 0, h - 1);
-    cand.depth = depthLikelihood(lf, u, v, options.dlv);
-    // The size prior (spec 5.6, generalised): a whole view of the model at depth Z has a box
-    // diagonal between f * minProjectedDiagonal / Z and f * maxProjectedDiagonal / Z, so the box
-    // bounds Z to [f * min / diag, f * max / diag] (flat inside, Gaussian shoulders of 10 % of the
-    // bound outside, for perspective and label rounding). The spec's single Gaussian at f * diameter /
-    // diag lies inside this range (a rolled box's diagonal can exceed the diameter, up to sqrt 2
-    // times) and put a flute seen along its axis 50 % too far. A box cut by the image border says
-    // nothing; an occluded one only bounds Z from above (it is smaller than the whole view, so
-    // f * max / diag stays an upper bound and f * min / diag does not). "Flat" is per depth
-    // hypothesis: the hypotheses are uniform in disparity, so the box-only start puts more
-    // particles per metre at near depths (density ~ 1 / Z^2), as the likelihood's own grid does.
-    const bool cut = d.box.x0 <= 0 || d.box.y0 <= 0 || d.box.x1 >= w - 1 || d.box.y1 >= h - 1;
-    std::vector<CentreCandidate> candidates;
-    if (options.sizePrior && !cut && model.maxProjectedDiagonal > 0) {
-      const double diag = std::hypot(d.box.x1 - d.box.x0 + 1.0, d.box.y1 - d.box.y0 + 1.0);
-      const double zHi = K(0, 0) * model.maxProjectedDiagonal / diag;
-      const double zLo = occluded ? 0.0 : K(0, 0) * model.minProjectedDiagonal / diag;
-      auto prior = [&](double z) {
-        const double below = (zLo - z) / (0.1 * zLo), above = (z - zHi) / (0.1 * zHi);
-        return z < zLo ? std::exp(-0.5 * below * below) : z > zHi ? std::exp(-0.5 * above * above) : 1.0;
-      };
-      CentreCandidate boxOnly = cand;
-      std::vector<double> weighted(cand.depth.prob.size());
-      double sum = 0.0, boxSum = 0.0;
-      for (size_t k = 0; k < weighted.size(); ++k) {
-        const double pz = prior(cand.depth.depth[k]);
-        sum += weighted[k] = cand.depth.prob[k] * pz;
-        boxSum += boxOnly.depth.prob[k] = pz;
-      }
-      if (sum > 0) {  // else the prior lies outside the hypotheses: keep the likelihood alone
-        for (double& p : weighted) p /= sum;
-        cand.depth.prob = std::move(weighted);
-      }
-      // Half the particles start from the box range alone: at a glass centre the likelihood often
-      // peaks on the refracted background, and particles that all start there cannot leave it.
-      if (boxSum > 0 && options.boxOnlyFraction > 0) {
-        for (double& p : boxOnly.depth.prob) p /= boxSum;
-        boxOnly.weight = cand.weight * options.boxOnlyFraction;
-        cand.weight *= 1.0 - options.boxOnlyFraction;
-        candidates.push_back(boxOnly);
-      }
-    }
-    candidates.insert(candidates.begin(), cand);
-    e.depthFromDlv = cand.depth.mode();
+    const DepthDistribution depth = depthLikelihood(lf, u, v, options.dlv);
+    std::vector<ClassCandidate> classes{{d.className, d.classId}};
+    classes.insert(classes.end(), d.alternatives.begin(), d.alternatives.end());
+    // Every class the detection may be is fitted for raceIterations; the best-scoring one goes on.
     PoseFilterOptions fo = options.filter;
     fo.seed = detectionSeed(options.filter.seed, frameIndex, i);
-    e.pose = estimatePose(model, obs, candidates, fo);
+    std::vector<ModelHypothesis> hypotheses;
+    for (const ClassCandidate& c : classes) {
+      const ObjectModel& model = models.get(c.className);
+      cand.depth = depth;
+      hypotheses.push_back({&model, priorCandidates(model, d, K, w, h, occluded, cand, options)});
+    }
+    const auto [winner, pose] = estimatePoseAmong(hypotheses, obs, fo, options.raceIterations);
+    e.pose = pose;
+    e.depthFromDlv = hypotheses[winner].candidates.front().depth.mode();
+    e.detection.className = classes[winner].className;
+    e.detection.classId = classes[winner].classId;
     e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     out.push_back(std::move(e));
   }

@@ -125,27 +125,50 @@ PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, cons
   return runPoseFilter(model, std::move(particles), o, [&](const Mat4d& pose) { return poseScore(model, obs, pose, o.eta); });
 }
 
-PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> particles, const PoseFilterOptions& o, const PoseScorer& score) {
-  const int n = int(particles.size());
-  if (n == 0) fail("pose filter", "no particles to start from");
-  PoseEstimate best;
-  best.score = -1.0;
+std::pair<size_t, PoseEstimate> estimatePoseAmong(const std::vector<ModelHypothesis>& hypotheses, const Observation& obs,
+                                                  const PoseFilterOptions& o, int raceIterations) {
+  if (hypotheses.empty()) fail("pose filter", "no model to fit");
+  std::vector<PoseFilterRun> runs;
+  std::vector<PoseScorer> scorers;
+  for (const ModelHypothesis& h : hypotheses) {
+    runs.emplace_back(particlesFromCandidates(h.candidates, obs.K, o));
+    scorers.push_back([&obs, &o, model = h.model](const Mat4d& pose) { return poseScore(*model, obs, pose, o.eta); });
+  }
+  const int end = std::max(1, o.iterations);
+  const int race = hypotheses.size() == 1 ? end : std::clamp(raceIterations, 1, end);
+  for (size_t k = 0; k < runs.size(); ++k) runs[k].advance(*hypotheses[k].model, o, scorers[k], race);
+  size_t lead = 0;  // ties keep the earlier hypothesis
+  for (size_t k = 1; k < runs.size(); ++k)
+    if (runs[k].best().score > runs[lead].best().score) lead = k;
+  runs[lead].advance(*hypotheses[lead].model, o, scorers[lead], end);
+  return {lead, runs[lead].best()};
+}
+
+PoseFilterRun::PoseFilterRun(std::vector<PoseParticle> start) : particles_(std::move(start)) {
+  if (particles_.empty()) fail("pose filter", "no particles to start from");
+  best_.score = -1.0;
+}
+
+void PoseFilterRun::advance(const ObjectModel& model, const PoseFilterOptions& o, const PoseScorer& score, int untilIteration) {
+  const int n = int(particles_.size());
+  const int last = std::max(1, o.iterations);
   std::vector<double> scores(n);
   std::vector<Particle> next(n);
-  int lastGain = 0;
-  for (int it = 0; it < std::max(1, o.iterations); ++it) {
+  for (; !finished_ && iteration_ < std::min(untilIteration, last); ++iteration_) {
+    const int it = iteration_;
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 8), [&](const tbb::blocked_range<int>& r) {
-      for (int i = r.begin(); i < r.end(); ++i) scores[i] = score(poseOf(model, particles[i]));
+      for (int i = r.begin(); i < r.end(); ++i) scores[i] = score(poseOf(model, particles_[i]));
     });
     const int top = int(std::max_element(scores.begin(), scores.end()) - scores.begin());  // first of ties
-    best.iterations = it + 1;
-    if (scores[top] > best.score) {
-      if (scores[top] > best.score + o.stallGain) lastGain = it;
-      best.score = scores[top];
-      best.cameraFromObject = poseOf(model, particles[top]);
+    best_.iterations = it + 1;
+    if (scores[top] > best_.score) {
+      if (scores[top] > best_.score + o.stallGain) lastGain_ = it;
+      best_.score = scores[top];
+      best_.cameraFromObject = poseOf(model, particles_[top]);
     }
-    if (scores[top] >= o.stopScore || it + 1 == o.iterations) break;
-    if (o.stallIterations > 0 && it - lastGain >= o.stallIterations) break;
+    if (scores[top] >= o.stopScore || it + 1 == o.iterations) finished_ = true;
+    if (o.stallIterations > 0 && it - lastGain_ >= o.stallIterations) finished_ = true;
+    if (finished_) break;
     // weights, systematic resampling
     std::vector<double> cdf(n);
     double total = 0.0;
@@ -159,7 +182,7 @@ PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> p
     for (int i = 0; i < n; ++i) {
       const double target = (offset + i) / n * total;
       while (j + 1 < n && cdf[j] < target) ++j;
-      next[i] = particles[j];
+      next[i] = particles_[j];
     }
     // elitist carry-over of the best particles in the final iterations (no noise)
     int elite = 0;
@@ -174,7 +197,7 @@ PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> p
     const double sigmaR = std::max(o.sigmaR0 * std::pow(o.anneal, it), o.sigmaRMin);
     for (int i = 0; i < n; ++i) {
       if (i < elite) {
-        next[i] = particles[order[i]];
+        next[i] = particles_[order[i]];
         continue;
       }
       Draws d(o.seed, uint64_t(it) + 1, uint64_t(i));
@@ -189,9 +212,15 @@ PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> p
         p.rotation = (p.rotation * Quatd(Eigen::AngleAxisd(std::numbers::pi, Vec3d(std::cos(phi), 0.0, std::sin(phi))))).normalized();
       }
     }
-    particles.swap(next);
+    particles_.swap(next);
   }
-  return best;
+  if (iteration_ >= last) finished_ = true;
+}
+
+PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> particles, const PoseFilterOptions& o, const PoseScorer& score) {
+  PoseFilterRun run(std::move(particles));
+  run.advance(model, o, score, std::max(1, o.iterations));
+  return run.best();
 }
 
 }  // namespace prolit::lit

@@ -1,6 +1,8 @@
 // Detection from a segmentation and centre votes (estimator-spec 4.2), on synthetic inputs whose
 // right answer is known: two touching discs voting for their own centres split into two parts at
-// those centres; a speck below the area limit and a 1-px line vanish; a hole is filled.
+// those centres; one disc whose votes form two bumps with a shallow saddle between them stays whole
+// (and splits under the spec's plain mode rule); a speck below the area limit and a 1-px line
+// vanish; a hole is filled.
 #include <prolit/estimator/detection.h>
 
 #include <gtest/gtest.h>
@@ -57,6 +59,25 @@ TEST(Detection, TouchingObjectsSplitAtTheirVotedCentres) {
   EXPECT_GT(right.box.x0, 45);
   EXPECT_NEAR(left.confidence, 0.8, 1e-6);
   EXPECT_GT(left.boundary.count(), 0);
+}
+
+TEST(Detection, OneObjectWhoseVotesFormTwoBumpsIsNotSplit) {
+  // Left half votes 6 px left of the centre, right half 6 px right: at the 4 px bandwidth the vote
+  // density has two peaks of 1 + exp(-144 / 32) = 1.01 (per unit mass) and 2 exp(-36 / 32) = 0.65
+  // midway, a saddle at 0.64 of the peaks: above the default valley ratio of 0.4.
+  Segmentation s = blank(224, 224);  // the bandwidth is 4 px at this width
+  disc(s, {112, 112}, 25, {112, 112});
+  for (int y = 0; y < 224; ++y)
+    for (int x = 0; x < 224; ++x) s.centres[2 * (size_t(y) * 224 + x)] += x < 112 ? -6.0f : 6.0f;
+  const auto merged = findDetections(s);
+  ASSERT_EQ(merged.size(), 1u);
+  EXPECT_NEAR(std::abs(merged[0].centre.x() - 112), 6, 0.5);  // the denser bump's mode
+  DetectionOptions specRule;
+  specRule.valleyRatio = 0;  // every mode with enough votes is an object
+  EXPECT_EQ(findDetections(s, specRule).size(), 2u);
+  DetectionOptions strict;
+  strict.valleyRatio = 0.7;  // a saddle at 0.64 of the peaks is a valley at this ratio
+  EXPECT_EQ(findDetections(s, strict).size(), 2u);
 }
 
 TEST(Detection, SpecksAndThinLinesVanishAndHolesAreFilled) {

@@ -113,6 +113,32 @@ TEST_F(DemoFixture, ParticleFilterConvergesFromThreeCentimetresAndTwentyDegreesO
   }
 }
 
+TEST_F(DemoFixture, FilterRunInStepsIsTheSameRunAndARaceOfOneIsEstimatePose) {
+  const auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  const ObjectModel& model = models.get("wine_cup");
+  const Observation obs = wholeImageObservation(det[0], frame);
+  PoseFilterOptions po;
+  po.particles = 60;
+  po.iterations = 30;
+  po.stopScore = 1.1;  // run all iterations
+  CentreCandidate c;
+  c.pixel = det[0].centre;
+  c.depth.depth = {0.3, 0.4, 0.5};
+  c.depth.prob = {0.2, 0.6, 0.2};
+  const PoseScorer score = [&](const Mat4d& pose) { return poseScore(model, obs, pose, po.eta); };
+  const PoseEstimate whole = runPoseFilter(model, particlesFromCandidates({c}, obs.K, po), po, score);
+  PoseFilterRun steps(particlesFromCandidates({c}, obs.K, po));
+  for (int k : {1, 7, 7, 20, 1000}) steps.advance(model, po, score, k);
+  EXPECT_TRUE(steps.finished());
+  EXPECT_EQ(steps.best().cameraFromObject, whole.cameraFromObject);
+  EXPECT_EQ(steps.best().score, whole.score);
+  EXPECT_EQ(steps.best().iterations, whole.iterations);
+  const auto [index, raced] = estimatePoseAmong({{&model, {c}}}, obs, po, 5);
+  EXPECT_EQ(index, 0u);
+  EXPECT_EQ(raced.cameraFromObject, estimatePose(model, obs, {c}, po).cameraFromObject);
+}
+
 // The demo scene with its ball moved between the rig and the cup: a quarter of the cup is hidden.
 const fs::path& occludedFrame() {
   static const fs::path dir = [] {
@@ -193,6 +219,29 @@ TEST_F(DemoFixture, OracleStageTwoFindsTheGlassFromTheLightField) {
   // the depth likelihood with the size prior lands near the object (cuboid centre depth)
   const double zTrue = (frame.objects[0].cameraFromObject() * frame.objects[0].centreObject.homogeneous()).z();
   EXPECT_NEAR(est[0].depthFromDlv, zTrue, 0.05);
+}
+
+TEST_F(DemoFixture, StageTwoKeepsTheClassWhoseModelFitsTheLightFieldBest) {
+  // The demo glass is a wine cup. Named a bottle with the wine cup as the runner-up, or the other
+  // way round, stage 2 fits both models and keeps the wine cup: its silhouette explains the mask.
+  options.filter.particles = 200;
+  options.filter.iterations = 60;
+  const auto truth = oracleDetections(frame, models, options);
+  ASSERT_EQ(truth.size(), 1u);
+  ASSERT_EQ(truth[0].className, "wine_cup");
+  for (const bool wrongFirst : {true, false}) {
+    Detection d = truth[0];
+    const ClassCandidate bottle{"bottle", models.get("bottle").classId}, cup{d.className, d.classId};
+    d.className = wrongFirst ? bottle.className : cup.className;
+    d.classId = wrongFirst ? bottle.classId : cup.classId;
+    d.alternatives = {wrongFirst ? cup : bottle};
+    const auto est = estimateFrame(frame, 0, {d}, models, options);
+    ASSERT_EQ(est.size(), 1u);
+    EXPECT_EQ(est[0].detection.className, "wine_cup") << "wrong class first: " << wrongFirst;
+    EXPECT_EQ(est[0].detection.classId, cup.classId);
+    EXPECT_TRUE(est[0].detection.alternatives.empty());
+    EXPECT_LT(scoreFrame(0, frame, est, models)[0].addS, 0.02);
+  }
 }
 
 TEST(ObjectModel, ProjectedDiagonalRangeOfACylinderIsAlongItsAxisToSideOnAtFortyFiveDegrees) {

@@ -51,6 +51,7 @@ check "PMCL is a different method: its errors are not LIT's" python3 -c "import 
 check "a PMCL depth step larger than half the search cube is refused" bash -c "! '$prolit' eval --dataset ds --out e9 --method pmcl --pmcl-search-size 0.05 --pmcl-depth-step 0.04 >log 2>&1 && grep -q 'depth step' log && test ! -e e9"
 check "--seed or --frames with --dataset is refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e10 --seed 3 >log 2>&1 && grep -q 'applies to --scenario only' log && ! '$prolit' eval --dataset ds --out e10 --frames 2 >log 2>&1 && grep -q 'applies to --scenario only' log && test ! -e e10"
 check "an oracle report has no segmentation block to compare (null)" python3 -c "import json,sys;sys.exit(0 if json.load(open('r1/report.json'))['segmentation'] is None else 1)"
+check "--fit-classes and --reject-above with the oracle are refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e11 --fit-classes 3 >log 2>&1 && grep -q 'network stage 1 only' log && ! '$prolit' estimate ds --out e11 --reject-above 0.2 >log 2>&1 && grep -q 'network stage 1 only' log && test ! -e e11"
 check "a PMCL-only option without --method pmcl is refused" bash -c "! '$prolit' eval --dataset ds --out e5 --pmcl-depth-step 0.01 >log 2>&1 && grep -q 'applies to --method pmcl only' log && test ! -e e5"
 check "estimate on a folder that is neither a frame nor a dataset fails naming it" bash -c "mkdir empty && ! '$prolit' estimate empty --out e4 >log 2>&1 && grep -q 'neither a prolit frame' log"
 mkdir cap

@@ -64,6 +64,8 @@ MaskClassifier::Result MaskClassifier::classify(const Mask& mask, const Box& box
   const int best = int(prob.argmax().item<int64_t>());
   Result r;
   r.score = prob[best].item<double>();
+  r.probability.resize(size_t(prob.size(0)));
+  for (int64_t k = 0; k < prob.size(0); ++k) r.probability[size_t(k)] = prob[k].item<double>();
   r.classIndex = (best == int(classes.size()) || r.score < minScore) ? -1 : best;
   return r;
 }

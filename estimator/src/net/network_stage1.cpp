@@ -2,6 +2,8 @@
 
 #include <prolit/core/error.h>
 
+#include <algorithm>
+
 namespace prolit::lit {
 
 NetworkStage1 loadNetworkStage1(const fs::path& modelDir, const torch::Device& device) {
@@ -17,13 +19,23 @@ std::vector<Detection> networkDetections(NetworkStage1& s, const io::FrameRecord
   if (scores) scores->add(seg, example);
   std::vector<Detection> out;
   for (MaskComponent& c : findDetections(seg, s.detection)) {
-    const MaskClassifier::Result r = s.classifier.classify(c.mask, c.box);
-    if (r.classIndex < 0) continue;
-    const ClassifierClass& cls = s.classifier.classes[size_t(r.classIndex)];
-    if (!models.contains(cls.name)) throw Error(frame.dir.string(), "the classifier names class '" + cls.name + "', which has no object model");
+    const MaskClassifier::Result r = s.classifier.classify(c.mask, c.box, 0.0);
+    if (r.probability.back() > s.rejectAbove) continue;
+    std::vector<size_t> order;  // object classes, most probable first (ties by index)
+    for (size_t k = 0; k < s.classifier.classes.size(); ++k) order.push_back(k);
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return r.probability[a] > r.probability[b]; });
     Detection d;
-    d.className = cls.name;
-    d.classId = cls.classId;
+    for (size_t rank = 0; rank < order.size() && rank < size_t(std::max(1, s.fitClasses)); ++rank) {
+      const ClassifierClass& cls = s.classifier.classes[order[rank]];
+      if (rank > 0 && r.probability[order[rank]] < s.minFitProbability) break;
+      if (!models.contains(cls.name)) throw Error(frame.dir.string(), "the classifier names class '" + cls.name + "', which has no object model");
+      if (rank == 0) {
+        d.className = cls.name;
+        d.classId = cls.classId;
+      } else {
+        d.alternatives.push_back({cls.name, cls.classId});
+      }
+    }
     d.centre = c.centre;
     d.confidence = c.confidence > 0 ? c.confidence : 1e-3;
     d.mask = std::move(c.mask);

@@ -3,9 +3,12 @@
 //  1. foreground = pixels labelled transparent or boundary; a 3x3 opening, then a 3x3 closing,
 //     then holes filled; 8-connected components; those under minAreaFraction of the image dropped;
 //  2. instance splitting by the centre votes: confidence-weighted mean-shift of the component's
-//     votes (bandwidth 4 px at 224 px); modes with at least minModeVotes votes and minModeMass of the
-//     component's vote mass survive; with two or more, each voting pixel goes to the nearest mode
-//     and every other pixel to the part of the nearest voting pixel (breadth-first in the component).
+//     votes (bandwidth 4 px at 224 px); modes joined by a ridge of vote density that stays above
+//     valleyRatio of the lower peak are merged (one object's noisy votes: LIT-S's spread over
+//     10-15 px and split a wine cup into up to six parts under the spec's rule alone); modes with
+//     at least minModeVotes votes and minModeMass of the component's vote mass survive; with two or
+//     more, each voting pixel goes to the nearest mode and every other pixel to the part of the
+//     nearest voting pixel (breadth-first in the component).
 // A part's centre is its mode, its confidence the mean confidence of its 50 strongest votes, its
 // box the tight box of its pixels. The object label is not decided here (mask_classifier.h).
 // Units: centre-view pixels. Deterministic; thread safety: pure functions.
@@ -20,6 +23,8 @@ struct DetectionOptions {
   double minAreaFraction = 0.001;
   int minModeVotes = 20;
   double minModeMass = 0.1;
+  double bandwidthScale = 1.0;  ///< mean-shift bandwidth in units of voteBandwidth (4 px at 224 px)
+  double valleyRatio = 0.4;     ///< > 0: merge modes across shallow valleys (detection.cpp); 0: the spec's split
 };
 
 struct MaskComponent {

@@ -20,9 +20,18 @@
 
 namespace prolit::lit {
 
+/// An object class stage 2 may fit to a detection.
+struct ClassCandidate {
+  std::string className;
+  int classId = 0;
+};
+
 struct Detection {
   std::string className;
   int classId = 0;
+  /// Further classes to fit (a classifier's runners-up): stage 2 fits the model of className and of
+  /// each of these and keeps the class whose pose scores best (analysis by synthesis). Empty: className only.
+  std::vector<ClassCandidate> alternatives;
   Vec2d centre = Vec2d::Zero();  ///< centre-view pixel of the object's cuboid centre
   double confidence = 1.0;
   Mask mask, boundary;           ///< transparent + boundary pixels, and boundary pixels
@@ -44,6 +53,9 @@ struct EstimatorOptions {
   double boxOnlyFraction = 0.5;
   bool occlusionAware = true;    ///< leave the detection's occluders out of the silhouette score (Detection::occluders)
   double minAreaFraction = 0.001;  ///< detections smaller than this fraction of the image are dropped
+  /// With alternatives, every class is fitted for this many iterations and only the best goes on
+  /// (estimatePoseAmong).
+  int raceIterations = 20;
 };
 
 /// Detections from the frame's ground-truth centre-view labels (the upper bound of stage 1),
@@ -51,7 +63,7 @@ struct EstimatorOptions {
 std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const ModelSet& models, const EstimatorOptions& options);
 
 struct ObjectEstimate {
-  Detection detection;
+  Detection detection;  ///< as given, with className/classId the winning class and no alternatives
   PoseEstimate pose;
   double depthFromDlv = 0.0;  ///< most likely depth of the (prior-weighted) likelihood, metres
   double seconds = 0.0;

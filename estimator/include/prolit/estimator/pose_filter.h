@@ -103,9 +103,38 @@ std::vector<PoseParticle> particlesInBox(const Vec3d& centre, const Vec3d& halfS
 /// The filter loop (score -> stop? -> resample -> diffuse) from `start` with any score.
 PoseEstimate runPoseFilter(const ObjectModel& model, std::vector<PoseParticle> start, const PoseFilterOptions& options, const PoseScorer& score);
 
+/// The same loop, run in steps: advance(..., k) runs it up to iteration k (or its stop), a later
+/// call goes on from there. Any split into steps gives what runPoseFilter gives with the same
+/// model, options and score (the random numbers are keyed by iteration). Not thread safe.
+class PoseFilterRun {
+ public:
+  explicit PoseFilterRun(std::vector<PoseParticle> start);  ///< throws for no particles
+  void advance(const ObjectModel& model, const PoseFilterOptions& options, const PoseScorer& score, int untilIteration);
+  bool finished() const { return finished_; }  ///< stopped (score, stall) or at options.iterations
+  const PoseEstimate& best() const { return best_; }
+
+ private:
+  std::vector<PoseParticle> particles_;
+  PoseEstimate best_;
+  int iteration_ = 0, lastGain_ = 0;
+  bool finished_ = false;
+};
+
 /// The LIT filter: particles from `candidates` (or all at `start` when given), scored by poseScore
 /// against `obs`.
 PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, const std::vector<CentreCandidate>& candidates,
                           const PoseFilterOptions& options, const Mat4d* start = nullptr);
+
+/// One object model among several that may explain an observation, with its particles' starts.
+struct ModelHypothesis {
+  const ObjectModel* model = nullptr;
+  std::vector<CentreCandidate> candidates;
+};
+
+/// The LIT filter for several models (classes) of one observation, as a race: every model's filter
+/// runs for `raceIterations`, then only the one with the best score so far goes on to its end.
+/// Returns that model's index and estimate. One hypothesis is estimatePose exactly.
+std::pair<size_t, PoseEstimate> estimatePoseAmong(const std::vector<ModelHypothesis>& hypotheses, const Observation& obs,
+                                                  const PoseFilterOptions& options, int raceIterations);
 
 }  // namespace prolit::lit

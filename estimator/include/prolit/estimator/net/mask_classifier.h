@@ -48,6 +48,7 @@ struct MaskClassifier {
   struct Result {
     int classIndex = -1;  ///< into classes; -1 = rejected
     double score = 0.0;   ///< softmax probability of the winning class
+    std::vector<double> probability;  ///< softmax per class, then "reject" (classes.size() + 1)
   };
   /// Rejects when "reject" wins or the best probability is below minScore.
   Result classify(const Mask& mask, const Box& box, double minScore = 0.5);

@@ -15,12 +15,20 @@ struct NetworkStage1 {
   MaskClassifier classifier;
   torch::Device device = torch::kCPU;
   DetectionOptions detection;
+  /// A mask is dropped when the classifier's probability of "reject" exceeds rejectAbove (1: never).
+  /// Otherwise stage 2 fits the models of the fitClasses most probable object classes (those of
+  /// probability at least minFitProbability after the first) and keeps the one whose pose scores
+  /// best (Detection::alternatives).
+  double rejectAbove = 1.0;
+  int fitClasses = 2;
+  double minFitProbability = 0.05;
 };
 
 /// Loads MODEL_DIR's network and classifier; errors name the missing or bad file.
 NetworkStage1 loadNetworkStage1(const fs::path& modelDir, const torch::Device& device = torch::kCPU);
 
-/// Detections of one frame. Rejected masks are dropped; a class without an object model is an error.
+/// Detections of one frame, className the most probable class and alternatives the runners-up to fit.
+/// Rejected masks are dropped; a class without an object model is an error.
 /// With `scores`, the frame's segmentation is also scored against its labels (which it must have),
 /// so that `prolit eval` reports the stage-1 metrics of the very segmentation stage 2 used.
 std::vector<Detection> networkDetections(NetworkStage1& stage1, const io::FrameRecord& frame, const ModelSet& models,
