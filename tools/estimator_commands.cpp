@@ -82,6 +82,18 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
       ->check(CLI::Range(0.001, 0.1))->capture_default_str();
 }
 
+// The options the results depend on, for estimates.json and report.json (network-only ones null
+// with the oracle).
+json optionsJson(const EstimatorCliOptions& o) {
+  const bool net = o.stage1 != "oracle";
+  return {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
+          {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
+          {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware},
+          {"fit_classes", net ? json(o.fitClasses) : json(nullptr)},
+          {"race_iterations", net ? json(o.est.raceIterations) : json(nullptr)},
+          {"reject_above", net ? json(o.rejectAbove) : json(nullptr)}};
+}
+
 // Stage 2 of the chosen method on one frame's detections.
 std::vector<lit::ObjectEstimate> runMethod(const EstimatorCliOptions& o, const io::FrameRecord& frame, int64_t k,
                                            const std::vector<lit::Detection>& detections, const lit::ModelSet& models) {
@@ -94,6 +106,7 @@ void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
   if (o.method == "pmcl") o.pmcl.check();
   if (o.method == "pmcl" && !app.count("--particles")) o.est.filter.particles = o.pmcl.particles;
   if (o.method == "pmcl" && !app.count("--stop-score")) o.est.filter.stopScore = o.pmcl.stopScore;
+  if (o.fitClasses == 1 && app.count("--race-iterations")) fail("--race-iterations", "applies to --fit-classes above 1 only (one class has no race)");
   for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations"})
     if (o.stage1 == "oracle" && app.count(name)) fail(name, "applies to a network stage 1 only (the oracle's detections are the labelled objects)");
   if (o.method == "pmcl" && o.stage1 != "oracle")
@@ -252,7 +265,8 @@ struct EstimateCommand {
       fmt::print("estimate: frame {}: {} objects\n", k, estimates.size());
     }
     const json doc = {{"format", "prolit-estimates"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
-                      {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"frames", frames}};
+                      {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o)},
+                      {"frames", frames}};
     io::writeFileAtomic(folder.staging() / "estimates.json", doc.dump(2) + "\n");
     io::writeFileAtomic(folder.staging() / "bop_results.csv", csv);
     folder.commit();
@@ -334,12 +348,7 @@ struct EvalCommand {
     const json segmentation = stage1.segmentationReport();
     json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
                    {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
-                   {"options", {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
-                                {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
-                                {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware},
-                                {"fit_classes", o.stage1 == "oracle" ? json(nullptr) : json(o.fitClasses)},
-                                {"race_iterations", o.stage1 == "oracle" ? json(nullptr) : json(o.est.raceIterations)},
-                                {"reject_above", o.stage1 == "oracle" ? json(nullptr) : json(o.rejectAbove)}}},
+                   {"options", optionsJson(o)},
                    {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
                    {"pose", pose},
                    {"segmentation", segmentation},

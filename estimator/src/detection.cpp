@@ -52,9 +52,24 @@ namespace {
 
 struct Mode {
   Vec2d at = Vec2d::Zero();
+  std::vector<Vec2d> members;  ///< the mean-shift modes merged into this one (at among them)
   double mass = 0;
   int64_t votes = 0;
 };
+
+// A vote belongs to the mode with the nearest member: a merged group keeps the votes of all its bumps.
+double squaredDistance(const Mode& m, const Vec2d& p) {
+  double d = (p - m.at).squaredNorm();
+  for (const Vec2d& q : m.members) d = std::min(d, (p - q).squaredNorm());
+  return d;
+}
+
+size_t nearestMode(const std::vector<Mode>& modes, const Vec2d& p) {
+  size_t best = 0;
+  for (size_t k = 1; k < modes.size(); ++k)
+    if (squaredDistance(modes[k], p) < squaredDistance(modes[best], p)) best = k;
+  return best;
+}
 
 // Modes of the votes: mean-shift from spread-out seeds, merged within one bandwidth; each vote
 // then counts for its nearest mode.
@@ -66,9 +81,12 @@ double voteDensity(const std::vector<CentreVote>& votes, const Vec2d& x, double 
 }
 
 // Modes are one object when the vote density along the segment joining them never falls below
-// valleyRatio times the lower of their two peaks (union over all such pairs); a group keeps its
-// densest mode. Noisy votes of one object give bumps with shallow saddles between them, two
-// objects' votes two peaks with a deep valley.
+// valleyRatio times the lower of their two peaks (union over all such pairs, none farther apart
+// than kMaxMergeBandwidths bandwidths, which also bounds the cost); a group is centred on its
+// densest mode and keeps the others as members. Noisy votes of one object give bumps with shallow
+// saddles between them, two objects' votes two peaks with a deep valley.
+constexpr double kMaxMergeBandwidths = 8.0;
+
 std::vector<Mode> mergeAcrossShallowValleys(const std::vector<CentreVote>& votes, const std::vector<Mode>& modes, double bandwidth,
                                             double valleyRatio) {
   const size_t n = modes.size();
@@ -82,7 +100,7 @@ std::vector<Mode> mergeAcrossShallowValleys(const std::vector<CentreVote>& votes
   };
   for (size_t i = 0; i < n; ++i)
     for (size_t j = i + 1; j < n; ++j) {
-      if (root(i) == root(j)) continue;
+      if (root(i) == root(j) || (modes[j].at - modes[i].at).norm() > kMaxMergeBandwidths * bandwidth) continue;
       const double floor = valleyRatio * std::min(peak[i], peak[j]);
       const int steps = std::max(2, int(std::ceil((modes[j].at - modes[i].at).norm() / (0.5 * bandwidth))));
       bool shallow = true;
@@ -96,9 +114,14 @@ std::vector<Mode> mergeAcrossShallowValleys(const std::vector<CentreVote>& votes
   for (size_t i = 0; i < n; ++i) {
     if (root(i) != i) continue;
     size_t best = i;
+    Mode group;
     for (size_t k = 0; k < n; ++k)
-      if (root(k) == i && peak[k] > peak[best]) best = k;
-    merged.push_back(modes[best]);
+      if (root(k) == i) {
+        if (peak[k] > peak[best]) best = k;
+        group.members.push_back(modes[k].at);
+      }
+    group.at = modes[best].at;
+    merged.push_back(std::move(group));
   }
   return merged;
 }
@@ -129,10 +152,8 @@ std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwid
   }
   if (valleyRatio > 0 && modes.size() > 1) modes = mergeAcrossShallowValleys(sample, modes, bandwidth, valleyRatio);
   for (const CentreVote& v : votes) {
-    size_t best = 0;
-    for (size_t k = 1; k < modes.size(); ++k)
-      if ((v.centre - modes[k].at).squaredNorm() < (v.centre - modes[best].at).squaredNorm()) best = k;
     if (!modes.empty()) {
+      const size_t best = nearestMode(modes, v.centre);
       modes[best].mass += v.confidence;
       ++modes[best].votes;
     }
@@ -196,10 +217,7 @@ std::vector<MaskComponent> findDetections(const Segmentation& s, const Detection
       std::vector<int> part(size_t(w) * h, -1);
       std::deque<std::pair<int, int>> grow;
       for (size_t k = 0; k < votes.size(); ++k) {
-        size_t best = 0;
-        for (size_t m = 1; m < kept.size(); ++m)
-          if ((votes[k].centre - kept[m].at).squaredNorm() < (votes[k].centre - kept[best].at).squaredNorm()) best = m;
-        part[votePixel[k]] = int(best);
+        part[votePixel[k]] = int(nearestMode(kept, votes[k].centre));
         grow.emplace_back(int(votePixel[k] % size_t(w)), int(votePixel[k] / size_t(w)));
       }
       if (grow.empty()) {

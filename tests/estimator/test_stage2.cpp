@@ -137,6 +137,13 @@ TEST_F(DemoFixture, FilterRunInStepsIsTheSameRunAndARaceOfOneIsEstimatePose) {
   const auto [index, raced] = estimatePoseAmong({{&model, {c}}}, obs, po, 5);
   EXPECT_EQ(index, 0u);
   EXPECT_EQ(raced.cameraFromObject, estimatePose(model, obs, {c}, po).cameraFromObject);
+  // A race as long as the runs is the better of the two separate filters.
+  const ObjectModel& bottle = models.get("bottle");
+  const PoseEstimate asBottle = estimatePose(bottle, obs, {c}, po), asCup = estimatePose(model, obs, {c}, po);
+  const auto [winner, best] = estimatePoseAmong({{&bottle, {c}}, {&model, {c}}}, obs, po, po.iterations);
+  EXPECT_EQ(winner, asCup.score > asBottle.score ? 1u : 0u);
+  EXPECT_EQ(best.cameraFromObject, (winner == 1 ? asCup : asBottle).cameraFromObject);
+  EXPECT_EQ(best.score, std::max(asCup.score, asBottle.score));
 }
 
 // The demo scene with its ball moved between the rig and the cup: a quarter of the cup is hidden.

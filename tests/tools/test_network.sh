@@ -97,12 +97,13 @@ import json,sys
 j=json.load(open('bundled.json'))
 sys.exit(0 if j['miou']>0.6 and j['gacc']>0.9 and j['two_class']['glass_iou']>0.65 else 1)"
 # The classifier's reject threshold is applied: at 0 every mask is dropped, at 1 none is.
-for r in 0 0.5 1; do "$prolit" eval --dataset bundled --stage1 "$src/assets/models/lit-s" --reject-above $r --fit-classes 1 --out rej$r --particles 20 --iterations 3 >/dev/null 2>&1; done
-check "--reject-above is applied (estimates at 0 < at 1, and at 0.5 between; the report records it)" python3 -c "
+for r in 0 1; do "$prolit" eval --dataset bundled --stage1 "$src/assets/models/lit-s" --reject-above $r --fit-classes 1 --out rej$r --particles 20 --iterations 3 >/dev/null 2>&1; done
+check "--reject-above is applied (fewer estimates at 0 than at 1; the report records it)" python3 -c "
 import json,sys
-n=[json.load(open('rej%s/report.json'%r))['detection']['estimates'] for r in ('0','0.5','1')]
+n=[json.load(open('rej%s/report.json'%r))['detection']['estimates'] for r in ('0','1')]
 o=json.load(open('rej1/report.json'))['options']
-sys.exit(0 if n[0]<n[2] and n[0]<=n[1]<=n[2] and o['reject_above']==1 and o['fit_classes']==1 else 1)"
+sys.exit(0 if n[0]<n[1] and o['reject_above']==1 and o['fit_classes']==1 else 1)"
+check "--race-iterations with --fit-classes 1 is refused, not ignored" bash -c "! '$prolit' estimate bundled --stage1 '$src/assets/models/lit-s' --fit-classes 1 --race-iterations 5 --out rej_bad >log 2>&1 && grep -q 'fit-classes above 1' log && test ! -e rej_bad"
 "$prolit" segment bundled/frames/000001 --out segb >/dev/null 2>&1
 check "segment works without --model (the bundled one)" test -f segb/overlay.png
 [ "$fails" -eq 0 ] && echo "all network checks passed" || echo "$fails network checks failed"

@@ -28,6 +28,7 @@ std::vector<Detection> networkDetections(NetworkStage1& s, const io::FrameRecord
     for (size_t rank = 0; rank < order.size() && rank < size_t(std::max(1, s.fitClasses)); ++rank) {
       const ClassifierClass& cls = s.classifier.classes[order[rank]];
       if (rank > 0 && r.probability[order[rank]] < s.minFitProbability) break;
+      if (rank > 0 && !models.contains(cls.name)) continue;  // a runner-up without a model is not fitted
       if (!models.contains(cls.name)) throw Error(frame.dir.string(), "the classifier names class '" + cls.name + "', which has no object model");
       if (rank == 0) {
         d.className = cls.name;

@@ -3,7 +3,7 @@
 //  1. foreground = pixels labelled transparent or boundary; a 3x3 opening, then a 3x3 closing,
 //     then holes filled; 8-connected components; those under minAreaFraction of the image dropped;
 //  2. instance splitting by the centre votes: confidence-weighted mean-shift of the component's
-//     votes (bandwidth 4 px at 224 px); modes joined by a ridge of vote density that stays above
+//     votes (bandwidth bandwidthScale x 4 px at 224 px); modes joined by a ridge of vote density that stays above
 //     valleyRatio of the lower peak are merged (one object's noisy votes: LIT-S's spread over
 //     10-15 px and split a wine cup into up to six parts under the spec's rule alone); modes with
 //     at least minModeVotes votes and minModeMass of the component's vote mass survive; with two or

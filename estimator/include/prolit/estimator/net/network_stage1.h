@@ -28,7 +28,8 @@ struct NetworkStage1 {
 NetworkStage1 loadNetworkStage1(const fs::path& modelDir, const torch::Device& device = torch::kCPU);
 
 /// Detections of one frame, className the most probable class and alternatives the runners-up to fit.
-/// Rejected masks are dropped; a class without an object model is an error.
+/// Rejected masks are dropped; a most probable class without an object model is an error (a
+/// runner-up without one is not fitted).
 /// With `scores`, the frame's segmentation is also scored against its labels (which it must have),
 /// so that `prolit eval` reports the stage-1 metrics of the very segmentation stage 2 used.
 std::vector<Detection> networkDetections(NetworkStage1& stage1, const io::FrameRecord& frame, const ModelSet& models,
