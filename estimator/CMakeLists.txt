@@ -15,6 +15,7 @@ add_library(prolit_estimator
   src/pipeline.cpp
   src/votes.cpp
   src/detection.cpp
+  src/detection_ap.cpp
   src/plot.cpp
   src/overlay.cpp
   src/eval_report.cpp

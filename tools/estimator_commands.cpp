@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include <prolit/core/error.h>
+#include <prolit/estimator/detection_ap.h>
 #include <prolit/estimator/eval_report.h>
 #include <prolit/estimator/overlay.h>
 #include <prolit/estimator/pipeline.h>
@@ -13,6 +14,7 @@
 #include <prolit/generator/dataset.h>
 #include <prolit/io/files.h>
 #include <prolit/io/frame_record.h>
+#include <prolit/io/image_io.h>
 #include <prolit/io/output_folder.h>
 #include <prolit/version.h>
 
@@ -92,6 +94,32 @@ json optionsJson(const EstimatorCliOptions& o) {
           {"fit_classes", net ? json(o.fitClasses) : json(nullptr)},
           {"race_iterations", net ? json(o.est.raceIterations) : json(nullptr)},
           {"reject_above", net ? json(o.rejectAbove) : json(nullptr)}};
+}
+
+// Detection AP's ground truth: the instances scoreFrame scores (visible in at least minAreaFraction
+// of the centre view), each boxed by its pixels in the centre view's instance labels.
+std::vector<lit::ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFraction) {
+  const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
+  const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
+  std::map<int, lit::Box> boxOf;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int id = instance.pixels[size_t(y) * w + x];
+      if (id == 0) continue;
+      auto [it, fresh] = boxOf.emplace(id, lit::Box{x, y, x, y});
+      if (!fresh) it->second = lit::Box{std::min(it->second.x0, x), std::min(it->second.y0, y), std::max(it->second.x1, x), std::max(it->second.y1, y)};
+    }
+  std::vector<lit::ClassBox> out;
+  for (const io::FrameObject& ob : frame.objects)
+    if (double(ob.visiblePixelsIn(c)) >= minAreaFraction * w * h && boxOf.count(ob.instanceId)) out.push_back({ob.className, boxOf[ob.instanceId]});
+  return out;
+}
+
+// Detection AP's detections: each estimate's box, class and stage-2 score.
+std::vector<lit::ClassBox> estimateBoxes(const std::vector<lit::ObjectEstimate>& estimates) {
+  std::vector<lit::ClassBox> out;
+  for (const lit::ObjectEstimate& e : estimates) out.push_back({e.detection.className, e.detection.box, e.pose.score});
+  return out;
 }
 
 // Stage 2 of the chosen method on one frame's detections.
@@ -327,12 +355,14 @@ struct EvalCommand {
     std::vector<lit::InstanceResult> results;
     json perInstance = json::array();
     int64_t estimateCount = 0, matched = 0;
+    lit::VocDetectionAp detectionAp;
     std::map<int64_t, fs::path> frameDirs;
     for (const auto& [k, dir] : in.frames) {
       frameDirs[k] = dir;
       const io::FrameRecord frame = io::readFrameRecord(dir);
       const auto estimates = runMethod(o, frame, k, stage1.detections(frame, in.models, o.est, true), in.models);
       estimateCount += int64_t(estimates.size());
+      detectionAp.addImage(truthBoxes(frame, o.est.minAreaFraction), estimateBoxes(estimates));
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
         matched += std::isfinite(r.addS);
@@ -354,7 +384,8 @@ struct EvalCommand {
                    {"segmentation", segmentation},
                    {"detection", {{"estimates", estimateCount}, {"matched", matched},
                                   {"recall", results.empty() ? json(nullptr) : json(double(matched) / double(results.size()))},
-                                  {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)}}},
+                                  {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)},
+                                  {"voc_ap", detectionAp.report()}}},
                    {"instances", perInstance}};
     fmt::print("{:<18} {:>9} {:>9} {:>11} {:>9} {:>9} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "AR MSSD", "AR MSPD", "s/object");
     auto row = [](const std::string& name, const json& s) {
@@ -365,6 +396,8 @@ struct EvalCommand {
     if (pose.contains("per_class"))
       for (const auto& [name, s] : pose["per_class"].items()) row(name, s);
     row("all (pooled)", pose["all"]);
+    const json& ap = report["detection"]["voc_ap"]["map"];
+    fmt::print("detection: {} estimates, {} matched; VOC mAP@0.5 {}\n", estimateCount, matched, ap.is_null() ? std::string("-") : fmt::format("{:.3f}", ap.get<double>()));
     if (!segmentation.is_null()) fmt::print("stage-1 segmentation:\n{}", stage1.segmentationTable());
     // The regression check: pooled ADD-S AUC, and mIoU where both reports have a network's
     // segmentation (an oracle report has none to compare).

@@ -130,6 +130,9 @@ std::string reportHtml(const nlohmann::json& report, const std::string& plotImag
     const nlohmann::json& d = report["detection"];
     h += fmt::format("<p>Detection: {} estimates, {} matched to a ground-truth instance; recall {}, precision {}.</p>\n", d.value("estimates", 0),
                      d.value("matched", 0), number(d.value("recall", nlohmann::json()), 3), number(d.value("precision", nlohmann::json()), 3));
+    if (d.contains("voc_ap") && d["voc_ap"].is_object())
+      h += fmt::format("<p>Detection AP (PASCAL VOC, box IoU &gt; 0.5, ranked by the stage-2 score): mAP {}.</p>\n",
+                       number(d["voc_ap"].value("map", nlohmann::json()), 3));
   }
   if (report.contains("segmentation") && report["segmentation"].is_object()) {
     const nlohmann::json& s = report["segmentation"];

@@ -50,6 +50,10 @@ check "eval --method pmcl scores the same instances as lit" python3 -c "import j
 check "PMCL is a different method: its errors are not LIT's" python3 -c "import json,sys;a=json.load(open('r1/report.json'));b=json.load(open('pm/report.json'));sys.exit(0 if [i['adds_m'] for i in a['instances']]!=[i['adds_m'] for i in b['instances']] else 1)"
 check "a PMCL depth step larger than half the search cube is refused" bash -c "! '$prolit' eval --dataset ds --out e9 --method pmcl --pmcl-search-size 0.05 --pmcl-depth-step 0.04 >log 2>&1 && grep -q 'depth step' log && test ! -e e9"
 check "--seed or --frames with --dataset is refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e10 --seed 3 >log 2>&1 && grep -q 'applies to --scenario only' log && ! '$prolit' eval --dataset ds --out e10 --frames 2 >log 2>&1 && grep -q 'applies to --scenario only' log && test ! -e e10"
+check "the oracle's detections are the labelled boxes: VOC detection mAP 1 over the classes present" python3 -c "
+import json,sys
+a=json.load(open('r1/report.json'))['detection']['voc_ap']
+sys.exit(0 if a['map']==1.0 and a['iou_threshold']==0.5 and all(c['ap']==1.0 and c['positives']>0 for c in a['per_class'].values()) else 1)"
 check "an oracle report has no segmentation block to compare (null)" python3 -c "import json,sys;sys.exit(0 if json.load(open('r1/report.json'))['segmentation'] is None else 1)"
 check "--fit-classes and --reject-above with the oracle are refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e11 --fit-classes 3 >log 2>&1 && grep -q 'network stage 1 only' log && ! '$prolit' estimate ds --out e11 --reject-above 0.2 >log 2>&1 && grep -q 'network stage 1 only' log && ! '$prolit' eval --dataset ds --out e11 --fit-classes 2 --race-iterations 5 >log 2>&1 && grep -q 'network stage 1 only' log && test ! -e e11"
 check "a PMCL-only option without --method pmcl is refused" bash -c "! '$prolit' eval --dataset ds --out e5 --pmcl-depth-step 0.01 >log 2>&1 && grep -q 'applies to --method pmcl only' log && test ! -e e5"
