@@ -100,7 +100,10 @@ json optionsJson(const EstimatorCliOptions& o) {
 // of the centre view), each boxed by its pixels in the centre view's instance labels.
 std::vector<lit::ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFraction) {
   const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
-  const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
+  const fs::path labels = frame.labelImage(c, "instance");
+  const io::Image<uint16_t> instance = io::readImage<uint16_t>(labels, 1);
+  if (instance.width != w || instance.height != h)
+    fail(labels.string(), "is {} x {}, the rig's views are {} x {}", instance.width, instance.height, w, h);
   std::map<int, lit::Box> boxOf;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
@@ -110,8 +113,12 @@ std::vector<lit::ClassBox> truthBoxes(const io::FrameRecord& frame, double minAr
       if (!fresh) it->second = lit::Box{std::min(it->second.x0, x), std::min(it->second.y0, y), std::max(it->second.x1, x), std::max(it->second.y1, y)};
     }
   std::vector<lit::ClassBox> out;
-  for (const io::FrameObject& ob : frame.objects)
-    if (double(ob.visiblePixelsIn(c)) >= minAreaFraction * w * h && boxOf.count(ob.instanceId)) out.push_back({ob.className, boxOf[ob.instanceId]});
+  for (const io::FrameObject& ob : frame.objects) {
+    if (double(ob.visiblePixelsIn(c)) < minAreaFraction * w * h || ob.visiblePixelsIn(c) == 0) continue;
+    if (!boxOf.count(ob.instanceId))
+      fail(labels.string(), "has no pixel of instance {} ('{}'), which frame.json says is visible", ob.instanceId, ob.name);
+    out.push_back({ob.className, boxOf[ob.instanceId]});
+  }
   return out;
 }
 

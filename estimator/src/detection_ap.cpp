@@ -1,6 +1,8 @@
 #include <prolit/estimator/detection_ap.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace prolit::lit {
@@ -9,15 +11,21 @@ double vocBoxIou(const Box& a, const Box& b) {
   const int64_t iw = int64_t(std::min(a.x1, b.x1)) - std::max(a.x0, b.x0) + 1;
   const int64_t ih = int64_t(std::min(a.y1, b.y1)) - std::max(a.y0, b.y0) + 1;
   if (iw <= 0 || ih <= 0) return 0.0;
-  const auto area = [](const Box& r) { return std::max<int64_t>(0, int64_t(r.x1) - r.x0 + 1) * std::max<int64_t>(0, int64_t(r.y1) - r.y0 + 1); };
+  const auto area = [](const Box& r) { return double(std::max<int64_t>(0, int64_t(r.x1) - r.x0 + 1)) * double(std::max<int64_t>(0, int64_t(r.y1) - r.y0 + 1)); };
   const double inter = double(iw) * double(ih);
-  return inter / (double(area(a)) + double(area(b)) - inter);
+  return inter / (area(a) + area(b) - inter);
 }
+
+namespace {
+// Scores in ranking order; NaN ranks last (numpy's argsort(-confidence) does the same), so the
+// comparison stays a strict weak ordering.
+double rankKey(double score) { return std::isnan(score) ? -std::numeric_limits<double>::infinity() : score; }
+}  // namespace
 
 std::vector<bool> vocTruePositives(const std::vector<ClassBox>& truth, const std::vector<ClassBox>& detections, double minOverlap) {
   std::vector<size_t> order(detections.size());
   std::iota(order.begin(), order.end(), size_t(0));
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return detections[a].score > detections[b].score; });
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return rankKey(detections[a].score) > rankKey(detections[b].score); });
   std::vector<bool> claimed(truth.size(), false), positive(detections.size(), false);
   for (size_t d : order) {
     double best = -1.0;
@@ -34,7 +42,7 @@ std::vector<bool> vocTruePositives(const std::vector<ClassBox>& truth, const std
 
 double vocAveragePrecision(std::vector<RankedDetection> detections, int64_t positives) {
   if (positives <= 0 || detections.empty()) return 0.0;
-  std::stable_sort(detections.begin(), detections.end(), [](const RankedDetection& a, const RankedDetection& b) { return a.score > b.score; });
+  std::stable_sort(detections.begin(), detections.end(), [](const RankedDetection& a, const RankedDetection& b) { return rankKey(a.score) > rankKey(b.score); });
   // mrec = [0, rec..., 1], mpre = [0, prec..., 0] as voc_ap pads them.
   std::vector<double> mrec{0.0}, mpre{0.0};
   int64_t tp = 0, fp = 0;

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace prolit::lit {
 namespace {
 
@@ -28,6 +30,12 @@ TEST(DetectionAp, ClaimsGoInScoreOrderToTheBestBoxOnly) {
   };
   const std::vector<bool> tp = vocTruePositives(truth, det);
   EXPECT_EQ(tp, (std::vector<bool>{false, true, false, false, true}));
+  // Two overlapping cups: the second detection's best box (IoU 1) is claimed, so it is a false
+  // positive although the other box overlaps it by 90 / 110 > 0.5 (VOC does not try the next box).
+  const std::vector<ClassBox> pair{{"cup", {0, 0, 9, 9}}, {"cup", {1, 0, 10, 9}}};
+  EXPECT_EQ(vocTruePositives(pair, {{"cup", {0, 0, 9, 9}, 0.9}, {"cup", {0, 0, 9, 9}, 0.8}}), (std::vector<bool>{true, false}));
+  // A NaN score ranks last.
+  EXPECT_EQ(vocTruePositives({truth[0]}, {{"cup", {0, 0, 9, 9}, std::nan("")}, {"cup", {0, 0, 9, 9}, 0.1}}), (std::vector<bool>{false, true}));
 }
 
 TEST(DetectionAp, AreaUnderTheMonotonePrecisionEnvelope) {

@@ -3,7 +3,8 @@
 // py-faster-rcnn's voc_eval with use_07_metric=False), to report the detection stage's quality
 // (estimator-spec 4.3: "detection AP (VOC, IoU 0.5)"):
 //  - within an image, detections claim ground-truth boxes of their class in descending score (ties
-//    in input order): each takes the box it overlaps most; it is a true positive when that overlap
+//    in input order, this code's own rule: VOC's unstable sort leaves them unspecified; NaN last):
+//    each takes the box it overlaps most; it is a true positive when that overlap
 //    exceeds 0.5 and the box is not yet claimed, a false positive otherwise (VOC does not try the
 //    next box);
 //  - overlap = VOC's IoU of inclusive pixel boxes (widths and heights with the +1 of pixel indices);
