@@ -96,39 +96,6 @@ json optionsJson(const EstimatorCliOptions& o) {
           {"reject_above", net ? json(o.rejectAbove) : json(nullptr)}};
 }
 
-// Detection AP's ground truth: the instances scoreFrame scores (visible in at least minAreaFraction
-// of the centre view), each boxed by its pixels in the centre view's instance labels.
-std::vector<lit::ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFraction) {
-  const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
-  const fs::path labels = frame.labelImage(c, "instance");
-  const io::Image<uint16_t> instance = io::readImage<uint16_t>(labels, 1);
-  if (instance.width != w || instance.height != h)
-    fail(labels.string(), "is {} x {}, the rig's views are {} x {}", instance.width, instance.height, w, h);
-  std::map<int, lit::Box> boxOf;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const int id = instance.pixels[size_t(y) * w + x];
-      if (id == 0) continue;
-      auto [it, fresh] = boxOf.emplace(id, lit::Box{x, y, x, y});
-      if (!fresh) it->second = lit::Box{std::min(it->second.x0, x), std::min(it->second.y0, y), std::max(it->second.x1, x), std::max(it->second.y1, y)};
-    }
-  std::vector<lit::ClassBox> out;
-  for (const io::FrameObject& ob : frame.objects) {
-    if (double(ob.visiblePixelsIn(c)) < minAreaFraction * w * h || ob.visiblePixelsIn(c) == 0) continue;
-    if (!boxOf.count(ob.instanceId))
-      fail(labels.string(), "has no pixel of instance {} ('{}'), which frame.json says is visible", ob.instanceId, ob.name);
-    out.push_back({ob.className, boxOf[ob.instanceId]});
-  }
-  return out;
-}
-
-// Detection AP's detections: each estimate's box, class and stage-2 score.
-std::vector<lit::ClassBox> estimateBoxes(const std::vector<lit::ObjectEstimate>& estimates) {
-  std::vector<lit::ClassBox> out;
-  for (const lit::ObjectEstimate& e : estimates) out.push_back({e.detection.className, e.detection.box, e.pose.score});
-  return out;
-}
-
 // Stage 2 of the chosen method on one frame's detections.
 std::vector<lit::ObjectEstimate> runMethod(const EstimatorCliOptions& o, const io::FrameRecord& frame, int64_t k,
                                            const std::vector<lit::Detection>& detections, const lit::ModelSet& models) {
@@ -369,7 +336,7 @@ struct EvalCommand {
       const io::FrameRecord frame = io::readFrameRecord(dir);
       const auto estimates = runMethod(o, frame, k, stage1.detections(frame, in.models, o.est, true), in.models);
       estimateCount += int64_t(estimates.size());
-      detectionAp.addImage(truthBoxes(frame, o.est.minAreaFraction), estimateBoxes(estimates));
+      detectionAp.addImage(lit::truthBoxes(frame, o.est.minAreaFraction), lit::estimateBoxes(estimates));
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
         matched += std::isfinite(r.addS);

@@ -199,6 +199,39 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
   return out;
 }
 
+// Detection AP's ground truth: the instances scoreFrame scores (visible in at least minAreaFraction
+// of the centre view), each boxed by its pixels in the centre view's instance labels.
+std::vector<ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFraction) {
+  const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
+  const std::filesystem::path labels = frame.labelImage(c, "instance");
+  const io::Image<uint16_t> instance = io::readImage<uint16_t>(labels, 1);
+  if (instance.width != w || instance.height != h)
+    fail(labels.string(), "is {} x {}, the rig's views are {} x {}", instance.width, instance.height, w, h);
+  std::map<int, Box> boxOf;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int id = instance.pixels[size_t(y) * w + x];
+      if (id == 0) continue;
+      auto [it, fresh] = boxOf.emplace(id, Box{x, y, x, y});
+      if (!fresh) it->second = Box{std::min(it->second.x0, x), std::min(it->second.y0, y), std::max(it->second.x1, x), std::max(it->second.y1, y)};
+    }
+  std::vector<ClassBox> out;
+  for (const io::FrameObject& ob : frame.objects) {
+    if (double(ob.visiblePixelsIn(c)) < minAreaFraction * w * h || ob.visiblePixelsIn(c) == 0) continue;
+    if (!boxOf.count(ob.instanceId))
+      fail(labels.string(), "has no pixel of instance {} ('{}'), which frame.json says is visible", ob.instanceId, ob.name);
+    out.push_back({ob.className, boxOf[ob.instanceId]});
+  }
+  return out;
+}
+
+// Detection AP's detections: each estimate's box, class and stage-2 score.
+std::vector<ClassBox> estimateBoxes(const std::vector<ObjectEstimate>& estimates) {
+  std::vector<ClassBox> out;
+  for (const ObjectEstimate& e : estimates) out.push_back({e.detection.className, e.detection.box, e.pose.score});
+  return out;
+}
+
 std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,
                                        const ModelSet& models, double minAreaFraction) {
   std::vector<InstanceResult> out;

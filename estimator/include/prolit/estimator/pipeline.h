@@ -7,6 +7,7 @@
 // scoreFrame scores estimates against the frames' ground-truth poses with ADD-S, poseSummary gives
 // VOCap AUC per class and pooled over all instances. Everything is deterministic for (inputs, options).
 #include <prolit/estimator/depth_likelihood.h>
+#include <prolit/estimator/detection_ap.h>
 #include <prolit/estimator/metrics.h>
 #include <prolit/estimator/object_model.h>
 #include <prolit/estimator/pose_filter.h>
@@ -100,6 +101,13 @@ struct InstanceResult {
 /// in the centre view; one without an estimate scores an infinite error.
 std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,
                                        const ModelSet& models, double minAreaFraction = 0.001);
+
+/// Detection AP's ground truth (detection_ap.h): the instances scoreFrame scores, each boxed by its
+/// pixels in the centre view's instance labels; a label image of another size, or one without a
+/// pixel of an instance frame.json calls visible, is an error naming it.
+std::vector<ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFraction = 0.001);
+/// Detection AP's detections: each estimate's class, detection box and stage-2 score.
+std::vector<ClassBox> estimateBoxes(const std::vector<ObjectEstimate>& estimates);
 
 /// report.json's "pose" block: per class and "all" (pooled) AUC, ADD-S < 2 cm, mean time, counts,
 /// and BOP19's average recalls of MSSD and MSPD ("bop": ar_mssd, ar_mspd; no VSD, see docs).
