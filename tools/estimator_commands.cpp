@@ -40,6 +40,7 @@ struct EstimatorCliOptions {
   int threads = 0;
   int fitClasses = 2;        ///< network stage 1: classes fitted per detection (NetworkStage1::fitClasses)
   double rejectAbove = 1.0;  ///< network stage 1: NetworkStage1::rejectAbove
+  double minFitProbability = 0.05;  ///< network stage 1: NetworkStage1::minFitProbability
   lit::EstimatorOptions est;
   lit::PmclOptions pmcl;
 };
@@ -55,8 +56,14 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
                   "the best-scoring pose (1 = the classifier's class only)")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
+  sub->add_option("--min-fit-probability", o.minFitProbability,
+                  "with --fit-classes above 1: a class after the most probable is fitted only if the classifier gives it at least "
+                  "this probability (0 = always)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   sub->add_option("--race-iterations", o.est.raceIterations,
-                  "with --fit-classes above 1: iterations every class is fitted for before only the best-scoring one goes on")
+                  "with --fit-classes above 1: iterations every class is fitted for before only the best-scoring one goes on "
+                  "(with more than two classes, successive halving: each earlier round half as long, keeping the better half)")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
   sub->add_option("--reject-above", o.rejectAbove,
@@ -93,7 +100,8 @@ json optionsJson(const EstimatorCliOptions& o) {
           {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware},
           {"fit_classes", net ? json(o.fitClasses) : json(nullptr)},
           {"race_iterations", net ? json(o.est.raceIterations) : json(nullptr)},
-          {"reject_above", net ? json(o.rejectAbove) : json(nullptr)}};
+          {"reject_above", net ? json(o.rejectAbove) : json(nullptr)},
+          {"min_fit_probability", net ? json(o.minFitProbability) : json(nullptr)}};
 }
 
 // Stage 2 of the chosen method on one frame's detections.
@@ -108,8 +116,9 @@ void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
   if (o.method == "pmcl") o.pmcl.check();
   if (o.method == "pmcl" && !app.count("--particles")) o.est.filter.particles = o.pmcl.particles;
   if (o.method == "pmcl" && !app.count("--stop-score")) o.est.filter.stopScore = o.pmcl.stopScore;
-  if (o.fitClasses == 1 && app.count("--race-iterations")) fail("--race-iterations", "applies to --fit-classes above 1 only (one class has no race)");
-  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations"})
+  for (const char* name : {"--race-iterations", "--min-fit-probability"})
+    if (o.fitClasses == 1 && app.count(name)) fail(name, "applies to --fit-classes above 1 only (one class has no race)");
+  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability"})
     if (o.stage1 == "oracle" && app.count(name)) fail(name, "applies to a network stage 1 only (the oracle's detections are the labelled objects)");
   if (o.method == "pmcl" && o.stage1 != "oracle")
     fail("--method pmcl", "PMCL is given the ground-truth labels and locations: use it with --stage1 oracle, not '{}'", o.stage1);
@@ -132,6 +141,7 @@ class Stage1 {
     net_.emplace(lit::loadNetworkStage1(source_));
     net_->fitClasses = o.fitClasses;
     net_->rejectAbove = o.rejectAbove;
+    net_->minFitProbability = o.minFitProbability;
 #else
     fail("--stage1", "'{}': only 'oracle' is available (this prolit was built without libtorch)", source_);
 #endif
@@ -257,7 +267,8 @@ struct EstimateCommand {
       double frameSeconds = 0.0;
       for (const lit::ObjectEstimate& e : estimates) frameSeconds += e.seconds;
       for (const lit::ObjectEstimate& e : estimates) {
-        objs.push_back({{"class", e.detection.className}, {"class_id", e.detection.classId}, {"score", e.pose.score},
+        objs.push_back({{"class", e.detection.className}, {"class_id", e.detection.classId},
+                        {"proposed_class", e.proposedClass.empty() ? e.detection.className : e.proposedClass}, {"score", e.pose.score},
                         {"centre_px", {e.detection.centre.x(), e.detection.centre.y()}}, {"iterations", e.pose.iterations},
                         {"depth_from_dlv_m", e.depthFromDlv}, {"seconds", e.seconds},
                         {"pose_camera_from_object", poseJson(e.pose.cameraFromObject)}});
@@ -330,6 +341,7 @@ struct EvalCommand {
     json perInstance = json::array();
     int64_t estimateCount = 0, matched = 0;
     lit::VocDetectionAp detectionAp;
+    std::vector<lit::ClassDecision> classDecisions;
     std::map<int64_t, fs::path> frameDirs;
     for (const auto& [k, dir] : in.frames) {
       frameDirs[k] = dir;
@@ -337,6 +349,7 @@ struct EvalCommand {
       const auto estimates = runMethod(o, frame, k, stage1.detections(frame, in.models, o.est, true), in.models);
       estimateCount += int64_t(estimates.size());
       detectionAp.addImage(lit::truthBoxes(frame, o.est.minAreaFraction), lit::estimateBoxes(estimates));
+      for (lit::ClassDecision& d : lit::classDecisions(frame, estimates, o.est.minAreaFraction)) classDecisions.push_back(std::move(d));
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
         matched += std::isfinite(r.addS);
@@ -359,7 +372,8 @@ struct EvalCommand {
                    {"detection", {{"estimates", estimateCount}, {"matched", matched},
                                   {"recall", results.empty() ? json(nullptr) : json(double(matched) / double(results.size()))},
                                   {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)},
-                                  {"voc_ap", detectionAp.report()}}},
+                                  {"voc_ap", detectionAp.report()},
+                                  {"classes", lit::classDecisionSummary(classDecisions)}}},
                    {"instances", perInstance}};
     fmt::print("{:<18} {:>9} {:>9} {:>11} {:>9} {:>9} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "AR MSSD", "AR MSPD", "s/object");
     auto row = [](const std::string& name, const json& s) {
@@ -372,6 +386,10 @@ struct EvalCommand {
     row("all (pooled)", pose["all"]);
     const json& ap = report["detection"]["voc_ap"]["map"];
     fmt::print("detection: {} estimates, {} matched; VOC mAP@0.5 {}\n", estimateCount, matched, ap.is_null() ? std::string("-") : fmt::format("{:.3f}", ap.get<double>()));
+    const json& cls = report["detection"]["classes"];
+    auto percent = [](const json& v) { return v.is_null() ? std::string("-") : fmt::format("{:.0f} %", 100.0 * v.get<double>()); };
+    fmt::print("classes: {} of {} instances segmented as one object (mask IoU >= 0.5); of those, stage 1's class right {}, after the race {}\n",
+               cls["segmented"].get<int64_t>(), cls["instances"].get<int64_t>(), percent(cls["proposed_accuracy"]), percent(cls["final_accuracy"]));
     if (!segmentation.is_null()) fmt::print("stage-1 segmentation:\n{}", stage1.segmentationTable());
     // The regression check: pooled ADD-S AUC, and mIoU where both reports have a network's
     // segmentation (an oracle report has none to compare).

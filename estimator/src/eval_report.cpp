@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <tuple>
 
 namespace prolit::lit {
@@ -133,6 +134,29 @@ std::string reportHtml(const nlohmann::json& report, const std::string& plotImag
     if (d.contains("voc_ap") && d["voc_ap"].is_object())
       h += fmt::format("<p>Detection AP (PASCAL VOC, box IoU &gt; 0.5, ranked by the stage-2 score): mAP {}.</p>\n",
                        number(d["voc_ap"].value("map", nlohmann::json()), 3));
+    if (d.contains("classes") && d["classes"].is_object() && d["classes"].contains("confusion") && d["classes"]["confusion"].is_object()) {
+      const nlohmann::json& c = d["classes"];
+      h += fmt::format("<p>Classes: {} of {} instances segmented as one object (an estimate's mask IoU &gt;= 0.5); of those, stage 1's "
+                       "class right {}, after the class race {}.</p>\n",
+                       c.value("segmented", 0), c.value("instances", 0), number(c.value("proposed_accuracy", nlohmann::json()), 3),
+                       number(c.value("final_accuracy", nlohmann::json()), 3));
+      std::set<std::string> columns;
+      for (const auto& [truth, row] : c["confusion"].items())
+        if (row.is_object())
+          for (const auto& [est, n] : row.items()) columns.insert(est);
+      std::vector<std::string> ordered(columns.begin(), columns.end());
+      std::stable_partition(ordered.begin(), ordered.end(), [](const std::string& s) { return s != "none"; });  // "none" last
+      h += "<table><tr><th>truth \\ estimate</th>";
+      for (const std::string& col : ordered) h += "<th>" + escapeHtml(col) + "</th>";
+      h += "</tr>\n";
+      for (const auto& [truth, row] : c["confusion"].items()) {
+        h += "<tr><td>" + escapeHtml(truth) + "</td>";
+        for (const std::string& col : ordered)
+          h += fmt::format("<td>{}</td>", row.is_object() && row.contains(col) && row[col].is_number() ? row[col].get<int64_t>() : int64_t(0));
+        h += "</tr>\n";
+      }
+      h += "</table>\n";
+    }
   }
   if (report.contains("segmentation") && report["segmentation"].is_object()) {
     const nlohmann::json& s = report["segmentation"];

@@ -134,6 +134,7 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
     ObjectEstimate e;
     e.detection = d;
     e.detection.alternatives.clear();
+    e.proposedClass = d.className;
     // Region of interest: the box grown by 25 % per side (spec 6.3); the masks are cut to it.
     Observation obs;
     const int gx = (d.box.x1 - d.box.x0 + 1) / 4, gy = (d.box.y1 - d.box.y0 + 1) / 4;
@@ -223,6 +224,66 @@ std::vector<ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFra
     out.push_back({ob.className, boxOf[ob.instanceId]});
   }
   return out;
+}
+
+std::vector<ClassDecision> classDecisions(const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates, double minAreaFraction) {
+  const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
+  const std::filesystem::path labels = frame.labelImage(c, "instance");
+  const io::Image<uint16_t> instance = io::readImage<uint16_t>(labels, 1);
+  if (instance.width != w || instance.height != h)
+    fail(labels.string(), "is {} x {}, the rig's views are {} x {}", instance.width, instance.height, w, h);
+  std::vector<ClassDecision> out;
+  for (const io::FrameObject& ob : frame.objects) {
+    if (double(ob.visiblePixelsIn(c)) < minAreaFraction * w * h || ob.visiblePixelsIn(c) == 0) continue;
+    ClassDecision decision;
+    decision.truthClass = ob.className;
+    int64_t truthPixels = 0;
+    for (const uint16_t id : instance.pixels) truthPixels += id == ob.instanceId;
+    if (truthPixels == 0) fail(labels.string(), "has no pixel of instance {} ('{}'), which frame.json says is visible", ob.instanceId, ob.name);
+    const ObjectEstimate* best = nullptr;
+    for (const ObjectEstimate& e : estimates) {
+      const Mask& m = e.detection.mask;
+      if (m.width != w || m.height != h) continue;
+      int64_t inter = 0, uni = 0;
+      for (size_t i = 0; i < m.pixels.size(); ++i) {
+        const bool a = instance.pixels[i] == ob.instanceId, b = m.pixels[i] != 0;
+        inter += a && b;
+        uni += a || b;
+      }
+      const double iou = uni ? double(inter) / double(uni) : 0.0;
+      if (iou > decision.maskIou) {  // the first of equal IoUs
+        decision.maskIou = iou;
+        best = &e;
+      }
+    }
+    if (best && decision.maskIou >= 0.5) {
+      decision.proposedClass = best->proposedClass.empty() ? best->detection.className : best->proposedClass;
+      decision.finalClass = best->detection.className;
+    }
+    out.push_back(decision);
+  }
+  return out;
+}
+
+nlohmann::json classDecisionSummary(const std::vector<ClassDecision>& decisions) {
+  int64_t segmented = 0, proposedRight = 0, finalRight = 0;
+  std::map<std::string, std::map<std::string, int64_t>> confusion;
+  for (const ClassDecision& d : decisions) {
+    const bool isSegmented = !d.finalClass.empty();
+    segmented += isSegmented;
+    proposedRight += isSegmented && d.proposedClass == d.truthClass;
+    finalRight += isSegmented && d.finalClass == d.truthClass;
+    ++confusion[d.truthClass][isSegmented ? d.finalClass : "none"];
+  }
+  auto fraction = [](int64_t a, int64_t b) { return b ? nlohmann::json(double(a) / double(b)) : nlohmann::json(nullptr); };
+  return {{"instances", int64_t(decisions.size())},
+          {"segmented", segmented},
+          {"segmented_fraction", fraction(segmented, int64_t(decisions.size()))},
+          {"proposed_class_right", proposedRight},
+          {"final_class_right", finalRight},
+          {"proposed_accuracy", fraction(proposedRight, segmented)},
+          {"final_accuracy", fraction(finalRight, segmented)},
+          {"confusion", confusion}};
 }
 
 // Detection AP's detections: each estimate's box, class and stage-2 score.

@@ -136,10 +136,21 @@ std::pair<size_t, PoseEstimate> estimatePoseAmong(const std::vector<ModelHypothe
   }
   const int end = std::max(1, o.iterations);
   const int race = hypotheses.size() == 1 ? end : std::clamp(raceIterations, 1, end);
-  for (size_t k = 0; k < runs.size(); ++k) runs[k].advance(*hypotheses[k].model, o, scorers[k], race);
-  size_t lead = 0;  // ties keep the earlier hypothesis
-  for (size_t k = 1; k < runs.size(); ++k)
-    if (runs[k].best().score > runs[lead].best().score) lead = k;
+  // Successive halving: with n hypotheses, m = ceil(log2 n) rounds; round j (0-based) ends at
+  // race / 2^(m-1-j) iterations and keeps the ceil(half) best-scoring so far (ties: the earlier).
+  // Two hypotheses are one round to `race`; five run 5, 3 of them 10, 2 of them 20 (race 20).
+  std::vector<size_t> alive(runs.size());
+  for (size_t k = 0; k < alive.size(); ++k) alive[k] = k;
+  int rounds = 0;
+  while ((size_t(1) << rounds) < runs.size()) ++rounds;
+  for (int j = 0; j < rounds && alive.size() > 1; ++j) {
+    const int until = std::max(1, race >> (rounds - 1 - j));
+    for (const size_t k : alive) runs[k].advance(*hypotheses[k].model, o, scorers[k], until);
+    std::stable_sort(alive.begin(), alive.end(), [&](size_t a, size_t b) { return runs[a].best().score > runs[b].best().score; });
+    alive.resize((alive.size() + 1) / 2);
+    std::sort(alive.begin(), alive.end());  // survivors in hypothesis order again
+  }
+  const size_t lead = alive.front();
   runs[lead].advance(*hypotheses[lead].model, o, scorers[lead], end);
   return {lead, runs[lead].best()};
 }

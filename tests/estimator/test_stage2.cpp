@@ -249,6 +249,17 @@ TEST_F(DemoFixture, StageTwoKeepsTheClassWhoseModelFitsTheLightFieldBest) {
     EXPECT_TRUE(est[0].detection.alternatives.empty());
     EXPECT_LT(scoreFrame(0, frame, est, models)[0].addS, 0.02);
   }
+  // All five classes, the wine cup last: the successive-halving race (5, then 3, then 2) still keeps it.
+  Detection d = truth[0];
+  d.className = "bottle";
+  d.classId = models.get("bottle").classId;
+  d.alternatives.clear();
+  for (const char* name : {"tall_cup", "glass_jar", "champagne_flute", "wine_cup"}) d.alternatives.push_back({name, models.get(name).classId});
+  const auto est = estimateFrame(frame, 0, {d}, models, options);
+  ASSERT_EQ(est.size(), 1u);
+  EXPECT_EQ(est[0].detection.className, "wine_cup");
+  EXPECT_EQ(est[0].proposedClass, "bottle");
+  EXPECT_LT(scoreFrame(0, frame, est, models)[0].addS, 0.02);
 }
 
 TEST(ObjectModel, ProjectedDiagonalRangeOfACylinderIsAlongItsAxisToSideOnAtFortyFiveDegrees) {
@@ -627,6 +638,57 @@ TEST_F(DemoFixture, DetectionsWithoutInstanceIdAreMatchedByMaskIouAndClass) {
   elsewhere.detection.mask = Mask(e.detection.mask.width, e.detection.mask.height);
   elsewhere.detection.mask.at(0, 0) = 1;
   EXPECT_FALSE(std::isfinite(scoreFrame(0, frame, {elsewhere}, models)[0].addS));
+}
+
+// The class decisions behind report.json's confusion matrix: the estimate whose mask overlaps the
+// instance most decides, if its IoU reaches 0.5, whatever its class; a mask shrunk to under half the
+// object (IoU < 0.5) counts as not segmented.
+TEST_F(DemoFixture, ClassDecisionsTakeTheBestOverlappingMaskOfAnyClass) {
+  auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  ObjectEstimate whole;
+  whole.detection = det[0];
+  whole.detection.instanceId = 0;
+  whole.proposedClass = "bottle";
+  whole.detection.className = "glass_jar";  // proposed a bottle, raced to a jar; the truth is a wine cup
+  // A second estimate of the right class covering the object's first 40 % of pixels in raster order
+  // (IoU 0.4).
+  ObjectEstimate part = whole;
+  part.proposedClass = part.detection.className = "wine_cup";
+  const int64_t objectPixels = int64_t(det[0].mask.count());
+  int64_t partPixels = 0;
+  for (uint8_t& p : part.detection.mask.pixels)
+    if (p) {
+      if (10 * partPixels >= 4 * objectPixels) p = 0;
+      else ++partPixels;
+    }
+  ASSERT_LT(2 * partPixels, objectPixels);
+  auto decisions = classDecisions(frame, {part, whole});
+  ASSERT_EQ(decisions.size(), 1u);
+  EXPECT_EQ(decisions[0].truthClass, "wine_cup");
+  EXPECT_EQ(decisions[0].proposedClass, "bottle");
+  EXPECT_EQ(decisions[0].finalClass, "glass_jar");
+  EXPECT_DOUBLE_EQ(decisions[0].maskIou, 1.0);  // the oracle mask is the instance's visible pixels
+  nlohmann::json s = classDecisionSummary(decisions);
+  EXPECT_EQ(s["segmented"], 1);
+  EXPECT_EQ(s["proposed_class_right"], 0);
+  EXPECT_EQ(s["confusion"]["wine_cup"]["glass_jar"], 1);
+  // The part alone: under half the object, so not segmented as one object; its IoU is kept.
+  decisions = classDecisions(frame, {part});
+  ASSERT_EQ(decisions.size(), 1u);
+  EXPECT_TRUE(decisions[0].finalClass.empty());
+  EXPECT_NEAR(decisions[0].maskIou, double(partPixels) / double(objectPixels), 1e-12);
+  s = classDecisionSummary(decisions);
+  EXPECT_EQ(s["segmented"], 0);
+  EXPECT_TRUE(s["final_accuracy"].is_null());
+  EXPECT_EQ(s["confusion"]["wine_cup"]["none"], 1);
+  // Two instances, one right after the race: the fractions count over the segmented ones.
+  s = classDecisionSummary({{"bottle", "cup", "bottle", 0.9}, {"bottle", "bottle", "bottle", 0.8}, {"flute", "", "", 0.2}});
+  EXPECT_DOUBLE_EQ(s["segmented_fraction"].get<double>(), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(s["proposed_accuracy"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(s["final_accuracy"].get<double>(), 1.0);
+  EXPECT_EQ(s["confusion"]["bottle"]["bottle"], 2);
+  EXPECT_EQ(s["confusion"]["flute"]["none"], 1);
 }
 
 }  // namespace

@@ -54,8 +54,13 @@ check "the oracle's detections are the labelled boxes: VOC detection mAP 1 over 
 import json,sys
 a=json.load(open('r1/report.json'))['detection']['voc_ap']
 sys.exit(0 if a['map']==1.0 and a['iou_threshold']==0.5 and all(c['ap']==1.0 and c['positives']>0 for c in a['per_class'].values()) else 1)"
+check "the oracle segments every instance as one object of its own class: a diagonal confusion matrix" python3 -c "
+import json,sys
+r=json.load(open('r1/report.json'));c=r['detection']['classes'];n=len(r['instances'])
+diag=all(k==t for t,row in c['confusion'].items() for k in row)
+sys.exit(0 if n>0 and c['instances']==n and c['segmented']==n and c['final_accuracy']==1.0 and c['proposed_accuracy']==1.0 and diag and sum(sum(row.values()) for row in c['confusion'].values())==n else 1)"
 check "an oracle report has no segmentation block to compare (null)" python3 -c "import json,sys;sys.exit(0 if json.load(open('r1/report.json'))['segmentation'] is None else 1)"
-check "--fit-classes and --reject-above with the oracle are refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e11 --fit-classes 3 >log 2>&1 && grep -q 'network stage 1 only' log && ! '$prolit' estimate ds --out e11 --reject-above 0.2 >log 2>&1 && grep -q 'network stage 1 only' log && ! '$prolit' eval --dataset ds --out e11 --fit-classes 2 --race-iterations 5 >log 2>&1 && grep -q 'network stage 1 only' log && test ! -e e11"
+check "--fit-classes and --reject-above with the oracle are refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e11 --fit-classes 3 >log 2>&1 && grep -q 'network stage 1 only' log && ! '$prolit' estimate ds --out e11 --reject-above 0.2 >log 2>&1 && grep -q 'network stage 1 only' log && ! '$prolit' eval --dataset ds --out e11 --fit-classes 2 --race-iterations 5 >log 2>&1 && grep -q 'network stage 1 only' log && ! '$prolit' eval --dataset ds --out e11 --min-fit-probability 0 >log 2>&1 && grep -q 'network stage 1 only' log && test ! -e e11"
 check "a PMCL-only option without --method pmcl is refused" bash -c "! '$prolit' eval --dataset ds --out e5 --pmcl-depth-step 0.01 >log 2>&1 && grep -q 'applies to --method pmcl only' log && test ! -e e5"
 check "estimate on a folder that is neither a frame nor a dataset fails naming it" bash -c "mkdir empty && ! '$prolit' estimate empty --out e4 >log 2>&1 && grep -q 'neither a prolit frame' log"
 mkdir cap

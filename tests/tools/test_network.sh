@@ -103,7 +103,27 @@ import json,sys
 n=[json.load(open('rej%s/report.json'%r))['detection']['estimates'] for r in ('0','1')]
 o=json.load(open('rej1/report.json'))['options']
 sys.exit(0 if n[0]<n[1] and o['reject_above']==1 and o['fit_classes']==1 else 1)"
-check "--race-iterations with --fit-classes 1 is refused, not ignored" bash -c "! '$prolit' estimate bundled --stage1 '$src/assets/models/lit-s' --fit-classes 1 --race-iterations 5 --out rej_bad >log 2>&1 && grep -q 'fit-classes above 1' log && test ! -e rej_bad"
+check "--race-iterations or --min-fit-probability with --fit-classes 1 is refused, not ignored" bash -c "! '$prolit' estimate bundled --stage1 '$src/assets/models/lit-s' --fit-classes 1 --race-iterations 5 --out rej_bad >log 2>&1 && grep -q 'fit-classes above 1' log && ! '$prolit' estimate bundled --stage1 '$src/assets/models/lit-s' --fit-classes 1 --min-fit-probability 0 --out rej_bad >log 2>&1 && grep -q 'fit-classes above 1' log && test ! -e rej_bad"
+# Byte-identical for any thread count: libtorch's kernels split their sums by thread count, so
+# inference runs on one intra-op thread (OneIntraOpThread); before, the votes differed in the last bits.
+for t in 1 2; do "$prolit" segment bundled/frames/000000 --threads $t --out segt$t >/dev/null 2>&1; done
+check "segment's votes and labels are byte-identical for --threads 1 and 2" bash -c "cmp segt1/centre_votes.exr segt2/centre_votes.exr && cmp segt1/segmentation.png segt2/segmentation.png"
+for t in 1 2; do "$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --threads $t --out estt$t --particles 30 --iterations 6 >/dev/null 2>&1; done
+check "estimate with the network gives the same poses for --threads 1 and 2" python3 -c "
+import json,sys
+def poses(d):
+    j=json.load(open(d+'/estimates.json'))
+    for f in j['frames']:
+        for o in f['objects']: o.pop('seconds',None)
+        f.pop('seconds',None)
+    return j['frames']
+a,b=poses('estt1'),poses('estt2')
+sys.exit(0 if a==b and sum(len(f['objects']) for f in a)>0 else 1)"
+"$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --fit-classes 5 --min-fit-probability 0 --out fit5 --particles 20 --iterations 6 >/dev/null 2>&1
+check "--min-fit-probability is applied and recorded" python3 -c "
+import json,sys
+o=json.load(open('fit5/estimates.json'))['options']
+sys.exit(0 if o['min_fit_probability']==0 and o['fit_classes']==5 else 1)"
 "$prolit" segment bundled/frames/000001 --out segb >/dev/null 2>&1
 check "segment works without --model (the bundled one)" test -f segb/overlay.png
 [ "$fails" -eq 0 ] && echo "all network checks passed" || echo "$fails network checks failed"

@@ -57,6 +57,7 @@ std::pair<torch::Tensor, torch::Tensor> maskNetInput(const Mask& mask, const Box
 }
 
 MaskClassifier::Result MaskClassifier::classify(const Mask& mask, const Box& box, double minScore) {
+  const OneIntraOpThread oneThread;  // byte-identical for any --threads (model.h)
   torch::NoGradGuard g;
   net->eval();
   auto [m, s] = maskNetInput(mask, box);

@@ -147,8 +147,16 @@ torch::Device parseDevice(const std::string& name) {
   return d;
 }
 
+OneIntraOpThread::OneIntraOpThread() : previous_(torch::get_num_threads()) {
+  if (previous_ != 1) torch::set_num_threads(1);
+}
+OneIntraOpThread::~OneIntraOpThread() {
+  if (previous_ != 1) torch::set_num_threads(previous_);
+}
+
 Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device) {
   model.info.checkInput(ex.rows, ex.cols, "segment");
+  const OneIntraOpThread oneThread;
   torch::NoGradGuard noGrad;
   model.net->eval();
   model.net->to(device);

@@ -65,6 +65,7 @@ std::vector<Detection> oracleDetections(const io::FrameRecord& frame, const Mode
 
 struct ObjectEstimate {
   Detection detection;  ///< as given, with className/classId the winning class and no alternatives
+  std::string proposedClass;  ///< stage 1's own (most probable) class: the detection's className before the race
   PoseEstimate pose;
   double depthFromDlv = 0.0;  ///< most likely depth of the (prior-weighted) likelihood, metres
   double seconds = 0.0;
@@ -108,6 +109,23 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
 std::vector<ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFraction = 0.001);
 /// Detection AP's detections: each estimate's class, detection box and stage-2 score.
 std::vector<ClassBox> estimateBoxes(const std::vector<ObjectEstimate>& estimates);
+
+/// Stage 1's class decision for one ground-truth instance (the instances scoreFrame scores): the
+/// estimate whose mask overlaps the instance's centre-view pixels most, any class, if that mask IoU
+/// is at least 0.5 (the instance was segmented as one object); empty classes otherwise.
+struct ClassDecision {
+  std::string truthClass;
+  std::string proposedClass;  ///< that estimate's ObjectEstimate::proposedClass (the classifier's first choice)
+  std::string finalClass;     ///< its className after the class race
+  double maskIou = 0.0;       ///< the best mask IoU of any estimate, whether or not it reached 0.5
+};
+/// One per instance scoreFrame scores, in frame.json's order; the instance label image is read
+/// and checked as in truthBoxes.
+std::vector<ClassDecision> classDecisions(const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates, double minAreaFraction = 0.001);
+/// report.json's "detection"/"classes" block: how many instances were segmented as one object, how
+/// often the proposed and the final class were right, and the confusion matrix of the final class
+/// (rows the truth, columns the estimate, "none" for an instance not segmented).
+nlohmann::json classDecisionSummary(const std::vector<ClassDecision>& decisions);
 
 /// report.json's "pose" block: per class and "all" (pooled) AUC, ADD-S < 2 cm, mean time, counts,
 /// and BOP19's average recalls of MSSD and MSPD ("bop": ar_mssd, ar_mspd; no VSD, see docs).

@@ -131,8 +131,10 @@ struct ModelHypothesis {
   std::vector<CentreCandidate> candidates;
 };
 
-/// The LIT filter for several models (classes) of one observation, as a race: every model's filter
-/// runs for `raceIterations`, then only the one with the best score so far goes on to its end.
+/// The LIT filter for several models (classes) of one observation, as a race by successive halving:
+/// with n models, ceil(log2 n) rounds, each ending at twice the previous one's iteration and the
+/// last at `raceIterations`, each keeping the better-scoring half (rounded up); then only the
+/// one left goes on to its end. Two models: both run `raceIterations`, the better goes on.
 /// Returns that model's index and estimate. One hypothesis is estimatePose exactly.
 std::pair<size_t, PoseEstimate> estimatePoseAmong(const std::vector<ModelHypothesis>& hypotheses, const Observation& obs,
                                                   const PoseFilterOptions& options, int raceIterations);

@@ -56,4 +56,22 @@ torch::Device parseDevice(const std::string& name);
 /// Runs the network on the whole light field (no crop, no augmentation).
 Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device = torch::kCPU);
 
+/// For its lifetime, libtorch computes on one intra-op thread; the previous count comes back after.
+/// Inference (segment, MaskClassifier::classify) runs under it because libtorch's CPU kernels split
+/// their sums by thread count: the centre votes of `--threads 1` and `--threads 2` differed in the
+/// last bits (measured on Debian's libtorch 1.13), and outputs must be byte-identical for any thread
+/// count. Costs about a fifth of the inference time on 2 cores, little next to stage 2. Training
+/// keeps its threads (it is reproducible for a fixed thread count only, docs/estimator.md).
+/// Not thread safe (the count is process-wide): one inference at a time.
+class OneIntraOpThread {
+ public:
+  OneIntraOpThread();
+  ~OneIntraOpThread();
+  OneIntraOpThread(const OneIntraOpThread&) = delete;
+  OneIntraOpThread& operator=(const OneIntraOpThread&) = delete;
+
+ private:
+  int previous_;
+};
+
 }  // namespace prolit::lit
