@@ -311,7 +311,12 @@ void registerNetwork(CLI::App& app) {
   c->add_option("--seed", cl->seed, "seed")->capture_default_str();
   c->add_option("--threads", cl->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
   c->add_flag("!--no-predictions", cl->usePredictions, "train on ground-truth masks only, not on the model's own detections");
-  c->callback([cl, clData, clModel] {
+  auto clInput = std::make_shared<std::string>(lit::inputName(cl->input));
+  c->add_option("--input", *clInput, "what the classifier sees: 'mask' (the binary mask) or 'mask+colour' (the mask and the centre view's colour over it)")
+      ->check(CLI::IsMember({"mask", "mask+colour"}))
+      ->capture_default_str();
+  c->callback([cl, clData, clModel, clInput] {
+    cl->input = lit::parseClassifierInput(*clInput, "--input");
     cl->datasets.assign(clData->begin(), clData->end());
     cl->threads = torchThreads(cl->threads);
     cl->modelDir = *clModel;

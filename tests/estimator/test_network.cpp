@@ -2,7 +2,9 @@
 // light-field-consistent augmentation, the losses, the model folder and training reproducibility.
 // Built and run with libtorch only (the Release build; Debian's libtorch has no sanitizer build).
 #include <prolit/core/error.h>
+#include <prolit/core/sha256.h>
 #include <prolit/estimator/net/lit_network.h>
+#include <prolit/estimator/net/mask_classifier.h>
 #include <prolit/estimator/net/model.h>
 #include <prolit/estimator/net/seg_eval.h>
 #include <prolit/estimator/net/train.h>
@@ -206,6 +208,71 @@ TEST(Loss, MatchesTheSpecFormulasOnAHandCase) {
   EXPECT_NEAR(l.pos.item<double>(), (0.1 + 0.2) / 2, 1e-6);
   EXPECT_NEAR(l.conf.item<double>(), std::abs(0.5 - std::exp(-std::hypot(0.1, 0.2))), 1e-6);
   EXPECT_NEAR(l.total.item<double>(), ce + 8 * 0.15 + 2 * std::abs(0.5 - std::exp(-std::hypot(0.1, 0.2))), 1e-5);
+}
+
+// The classifier's input: the mask in channel 0 and, with the colour, the centre view's RGB / 255
+// of the same crop pixels in channels 1-3 (a wrong-sized view is refused); the sidecar's "input"
+// picks the channels, an unknown one is refused naming classifier.json, a missing one means mask.
+TEST(MaskClassifier, ColourChannelsAreTheCropsPixelsAndTheSidecarNamesTheInput) {
+  const int w = 40, h = 30;
+  Mask mask(w, h);
+  for (int y = 10; y < 20; ++y)
+    for (int x = 12; x < 22; ++x) mask.at(x, y) = 1;
+  std::vector<uint8_t> rgb(size_t(w) * h * 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) rgb[(size_t(y) * w + x) * 3 + c] = uint8_t((x * 7 + y * 3 + c * 50) % 256);
+  const CentreViewRgb view{rgb.data(), w, h};
+  const Box box = mask.bounds();
+  const auto [plain, ps] = maskNetInput(mask, box);
+  const auto [coloured, cs] = maskNetInput(mask, box, &view);
+  ASSERT_EQ(plain.size(0), 1);
+  ASSERT_EQ(coloured.size(0), 4);
+  EXPECT_TRUE(torch::equal(plain[0], coloured[0]));
+  EXPECT_TRUE(torch::equal(ps, cs));
+  // The crop is the 10 x 10 box padded to 12 x 12 around its centre: input pixel (i, j) samples
+  // image pixel floor(17 + 0.5 - 6 + (i + 0.5) * 12 / 64), the same for the mask and the colour.
+  for (int j : {0, 20, 63})
+    for (int i : {0, 31, 63}) {
+      const int x = int(std::floor(16.5 + 0.5 - 6.0 + (i + 0.5) * 12.0 / 64)), y = int(std::floor(14.5 + 0.5 - 6.0 + (j + 0.5) * 12.0 / 64));
+      EXPECT_EQ(coloured[0][j][i].item<float>(), float(mask.at(x, y)));
+      for (int c = 0; c < 3; ++c) EXPECT_FLOAT_EQ(coloured[1 + c][j][i].item<float>(), float(rgb[(size_t(y) * w + x) * 3 + c]) / 255.0f);
+    }
+  std::vector<uint8_t> small(size_t(w - 1) * h * 3);
+  const CentreViewRgb wrong{small.data(), w - 1, h};
+  EXPECT_THROW(maskNetInput(mask, box, &wrong), Error);
+
+  // Sidecar round trip through a folder: "input" read back; unknown refused; absent = mask.
+  const fs::path dir = fs::temp_directory_path() / ("prolit_classifier_input_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  MaskNet net(3, 4);
+  const std::string bytes = moduleBytes(*net);
+  io::writeFileAtomic(dir / "classifier.pt", bytes);
+  Sha256 hash;
+  hash.update(bytes);
+  auto writeSidecar = [&](const nlohmann::json& input) {
+    nlohmann::json j{{"format", "prolit-mask-classifier"}, {"format_version", 1},
+                     {"classes", {{{"name", "a"}, {"class_id", 1}}, {{"name", "b"}, {"class_id", 2}}, {{"name", "c"}, {"class_id", 3}}}},
+                     {"weights", {{"file", "classifier.pt"}, {"sha256", hash.hexDigest()}}}};
+    if (!input.is_null()) j["input"] = input;
+    io::writeFileAtomic(dir / "classifier.json", j.dump());
+  };
+  writeSidecar("mask+colour");
+  MaskClassifier c = loadMaskClassifier(dir);
+  EXPECT_EQ(c.input, ClassifierInput::MaskAndColour);
+  EXPECT_EQ(c.classify(mask, box, 0.0, &view).probability.size(), 4u);
+  EXPECT_THROW(c.classify(mask, box, 0.0), Error);  // no colour for a colour classifier
+  writeSidecar("depth");
+  try {
+    loadMaskClassifier(dir);
+    ADD_FAILURE() << "an unknown input was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("classifier.json"), std::string::npos) << e.what();
+  }
+  writeSidecar(nullptr);  // an older classifier: mask only, so 4-channel weights do not load
+  EXPECT_THROW(loadMaskClassifier(dir), Error);
+  fs::remove_all(dir);
 }
 
 TEST(ClassWeights, AuthorsRuleAndNoTransparentPixels) {

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <random>
 
 namespace prolit::lit {
@@ -20,9 +21,25 @@ namespace prolit::lit {
 using json = nlohmann::json;
 namespace nn = torch::nn;
 
-MaskNetImpl::MaskNetImpl(int objectClasses) {
+int inputChannels(ClassifierInput input) { return input == ClassifierInput::MaskAndColour ? 4 : 1; }
+
+std::string inputName(ClassifierInput input) { return input == ClassifierInput::MaskAndColour ? "mask+colour" : "mask"; }
+
+ClassifierInput parseClassifierInput(const std::string& name, const std::string& where) {
+  if (name == "mask") return ClassifierInput::Mask;
+  if (name == "mask+colour") return ClassifierInput::MaskAndColour;
+  throw Error(where, fmt::format("classifier input '{}': expected 'mask' or 'mask+colour'", name));
+}
+
+CentreViewRgb centreViewOf(const LightFieldExample& ex) {
+  const size_t view = size_t((ex.rows / 2) * ex.cols + ex.cols / 2), size = size_t(ex.width) * ex.height * 3;
+  if (ex.rgb.size() < (view + 1) * size) throw Error("mask classifier", "the light field has no centre view's pixels");
+  return {ex.rgb.data() + view * size, ex.width, ex.height};
+}
+
+MaskNetImpl::MaskNetImpl(int objectClasses, int inputChannels) {
   nn::Sequential f;
-  int in = 1;
+  int in = inputChannels;
   for (int out : {8, 16, 32, 64}) {
     f->push_back(nn::Conv2d(nn::Conv2dOptions(in, out, 3).stride(2).padding(1).bias(false)));
     f->push_back(nn::BatchNorm2d(out));
@@ -38,8 +55,12 @@ torch::Tensor MaskNetImpl::forward(const torch::Tensor& masks, const torch::Tens
   return head_->forward(torch::cat({f, scalars}, 1));
 }
 
-std::pair<torch::Tensor, torch::Tensor> maskNetInput(const Mask& mask, const Box& box) {
-  torch::Tensor m = torch::zeros({1, kMaskInputSize, kMaskInputSize});
+std::pair<torch::Tensor, torch::Tensor> maskNetInput(const Mask& mask, const Box& box, const CentreViewRgb* colour) {
+  if (colour && (colour->rgb == nullptr || colour->width != mask.width || colour->height != mask.height))
+    throw Error("mask classifier", fmt::format("the centre view ({} x {}) is not the mask's size ({} x {})", colour ? colour->width : 0,
+                                               colour ? colour->height : 0, mask.width, mask.height));
+  const int64_t channels = colour ? 4 : 1, plane = int64_t(kMaskInputSize) * kMaskInputSize;
+  torch::Tensor m = torch::zeros({channels, kMaskInputSize, kMaskInputSize});
   const double bw = box.x1 - box.x0 + 1, bh = box.y1 - box.y0 + 1;
   const double side = 1.2 * std::max(bw, bh), cx = 0.5 * (box.x0 + box.x1), cy = 0.5 * (box.y0 + box.y1);
   float* p = m.data_ptr<float>();
@@ -50,17 +71,23 @@ std::pair<torch::Tensor, torch::Tensor> maskNetInput(const Mask& mask, const Box
     for (int i = 0; i < kMaskInputSize; ++i) {
       const int x = int(std::floor(cx + 0.5 - side / 2 + (i + 0.5) * side / kMaskInputSize));
       const int y = int(std::floor(cy + 0.5 - side / 2 + (j + 0.5) * side / kMaskInputSize));
-      if (x >= 0 && y >= 0 && x < mask.width && y < mask.height) p[j * kMaskInputSize + i] = mask.at(x, y);
+      if (x < 0 || y < 0 || x >= mask.width || y >= mask.height) continue;  // outside the image: 0 in every channel
+      p[j * kMaskInputSize + i] = mask.at(x, y);
+      if (colour)
+        for (int ch = 0; ch < 3; ++ch)
+          p[(1 + ch) * plane + j * kMaskInputSize + i] = float(colour->rgb[(size_t(y) * colour->width + x) * 3 + ch]) / 255.0f;
     }
   const torch::Tensor scalars = torch::tensor({float(std::log(bw / bh)), float(double(count) / (bw * bh))});
   return {m, scalars};
 }
 
-MaskClassifier::Result MaskClassifier::classify(const Mask& mask, const Box& box, double minScore) {
+MaskClassifier::Result MaskClassifier::classify(const Mask& mask, const Box& box, double minScore, const CentreViewRgb* colour) {
+  if (input == ClassifierInput::MaskAndColour && !colour)
+    throw Error("mask classifier", "this classifier (input mask+colour) needs the centre view's colour");
   const OneIntraOpThread oneThread;  // byte-identical for any --threads (model.h)
   torch::NoGradGuard g;
   net->eval();
-  auto [m, s] = maskNetInput(mask, box);
+  auto [m, s] = maskNetInput(mask, box, input == ClassifierInput::MaskAndColour ? colour : nullptr);
   const torch::Tensor prob = net->forward(m.unsqueeze(0), s.unsqueeze(0)).softmax(1)[0];
   const int best = int(prob.argmax().item<int64_t>());
   Result r;
@@ -119,21 +146,26 @@ double trainMaskClassifier(const ClassifierTrainOptions& o) {
   const int64_t reject = int64_t(classes.size());
   std::vector<MaskSample> samples;
   int64_t fromTruth = 0, fromPredictions = 0, rejects = 0;
+  const bool withColour = o.input == ClassifierInput::MaskAndColour;
   for (const io::FrameRecord& f : frames) {
     const int c = f.rig.centreView(), w = f.rig.spec().width, h = f.rig.spec().height;
     const io::Image<uint16_t> inst = io::readImage<uint16_t>(f.labelImage(c, "instance"), 1);
+    std::optional<LightFieldExample> example;
+    if (stage1 || withColour) example = readExample(f, false);
+    const std::optional<CentreViewRgb> colour = withColour ? std::optional<CentreViewRgb>(centreViewOf(*example)) : std::nullopt;
+    const CentreViewRgb* colourOrNull = colour ? &*colour : nullptr;
     std::vector<std::pair<Mask, int64_t>> truth;
     for (const io::FrameObject& ob : f.objects) {
       Mask m(w, h);
       for (size_t i = 0; i < m.pixels.size(); ++i) m.pixels[i] = inst.pixels[i] == ob.instanceId;
       if (double(m.count()) < 0.001 * w * h) continue;
-      auto [t, s] = maskNetInput(m, m.bounds());
+      auto [t, s] = maskNetInput(m, m.bounds(), colourOrNull);
       samples.push_back({t, s, indexOf[ob.className]});
       ++fromTruth;
       truth.emplace_back(std::move(m), indexOf[ob.className]);
     }
     if (!stage1) continue;
-    const Segmentation seg = segment(*stage1, readExample(f, false));
+    const Segmentation seg = segment(*stage1, *example);
     for (const MaskComponent& d : findDetections(seg)) {
       int64_t label = reject;
       double best = 0.5;
@@ -144,7 +176,7 @@ double trainMaskClassifier(const ClassifierTrainOptions& o) {
           label = cls;
         }
       }
-      auto [t, s] = maskNetInput(d.mask, d.box);
+      auto [t, s] = maskNetInput(d.mask, d.box, colourOrNull);
       samples.push_back({t, s, label});
       ++fromPredictions;
       rejects += label == reject;
@@ -154,7 +186,7 @@ double trainMaskClassifier(const ClassifierTrainOptions& o) {
     fmt::print(stderr, "train-classifier: {} classes, {} masks ({} ground truth, {} predicted of which {} reject)\n", classes.size(),
                samples.size(), fromTruth, fromPredictions, rejects);
   torch::manual_seed(o.seed);
-  MaskNet net(int(classes.size()));
+  MaskNet net(int(classes.size()), inputChannels(o.input));
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-3));
   std::mt19937_64 rng(o.seed ^ 0x6D61736Bull);
   std::vector<size_t> order(samples.size());
@@ -170,8 +202,15 @@ double trainMaskClassifier(const ClassifierTrainOptions& o) {
       std::vector<int64_t> ls;
       for (size_t k = b; k < std::min(order.size(), b + size_t(o.batch)); ++k) {
         const MaskSample& s = samples[order[k]];
-        // Flips keep a mask's class (the glasses are symmetric about their vertical axis).
-        ms.push_back(rng() & 1 ? s.mask.flip({2}) : s.mask);
+        // Flips keep a mask's class (the glasses are symmetric about their vertical axis). The
+        // colour channels get a gain in [0.7, 1.3] and an offset in [-0.1, 0.1], the same for all
+        // three (what a glass shows is its background, whose brightness is not its class).
+        torch::Tensor m = rng() & 1 ? s.mask.flip({2}) : s.mask;
+        if (m.size(0) > 1) {
+          const double gain = 0.7 + 0.6 * double(rng() >> 11) * 0x1.0p-53, offset = -0.1 + 0.2 * double(rng() >> 11) * 0x1.0p-53;
+          m = torch::cat({m.narrow(0, 0, 1), (m.narrow(0, 1, 3) * gain + offset).clamp(0.0, 1.0)}, 0);
+        }
+        ms.push_back(m);
         ss.push_back(s.scalars);
         ls.push_back(s.label);
       }
@@ -197,7 +236,7 @@ double trainMaskClassifier(const ClassifierTrainOptions& o) {
   io::writeFileAtomic(o.modelDir / "classifier.pt", bytes);
   io::writeFileAtomic(o.modelDir / "classifier.json",
                       json{{"format", "prolit-mask-classifier"}, {"format_version", 1}, {"prolit_version", PROLIT_VERSION},
-                           {"classes", cls}, {"reject", "the last logit"}, {"weights", {{"file", "classifier.pt"}, {"sha256", hash.hexDigest()}}},
+                           {"classes", cls}, {"input", inputName(o.input)}, {"reject", "the last logit"}, {"weights", {{"file", "classifier.pt"}, {"sha256", hash.hexDigest()}}},
                            {"training", {{"datasets", datasets}, {"masks", samples.size()}, {"from_truth", fromTruth},
                                          {"from_predictions", fromPredictions}, {"rejects", rejects}, {"epochs", o.epochs},
                                          {"seed", o.seed}, {"training_accuracy", accuracy}}}}
@@ -220,6 +259,7 @@ MaskClassifier loadMaskClassifier(const fs::path& modelDir) {
     if (j.at("format").get<std::string>() != "prolit-mask-classifier" || j.at("format_version").get<int>() != 1)
       throw Error(sidecar.string(), "not a prolit mask classifier of format version 1");
     for (const json& k : j.at("classes")) c.classes.push_back({k.at("name").get<std::string>(), k.at("class_id").get<int>()});
+    if (j.contains("input")) c.input = parseClassifierInput(j.at("input").get<std::string>(), sidecar.string());
   } catch (const json::exception& e) {
     throw Error(sidecar.string(), fmt::format("malformed ({})", e.what()));
   }
@@ -229,7 +269,7 @@ MaskClassifier loadMaskClassifier(const fs::path& modelDir) {
   h.update(bytes);
   if (h.hexDigest() != j["weights"].value("sha256", ""))
     throw Error(weights.string(), "SHA-256 does not match classifier.json (truncated, corrupted or from another classifier)");
-  c.net = MaskNet(int(c.classes.size()));
+  c.net = MaskNet(int(c.classes.size()), inputChannels(c.input));
   loadModuleBytes(*c.net, bytes, weights.string());
   c.net->eval();
   return c;

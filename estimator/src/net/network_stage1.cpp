@@ -17,9 +17,10 @@ std::vector<Detection> networkDetections(NetworkStage1& s, const io::FrameRecord
   const LightFieldExample example = readExample(frame, scores != nullptr);
   const Segmentation seg = segment(s.model, example, s.device);
   if (scores) scores->add(seg, example);
+  const CentreViewRgb colour = centreViewOf(example);
   std::vector<Detection> out;
   for (MaskComponent& c : findDetections(seg, s.detection)) {
-    const MaskClassifier::Result r = s.classifier.classify(c.mask, c.box, 0.0);
+    const MaskClassifier::Result r = s.classifier.classify(c.mask, c.box, 0.0, &colour);
     if (r.probability.back() > s.rejectAbove) continue;
     std::vector<size_t> order;  // object classes, most probable first (ties by index)
     for (size_t k = 0; k < s.classifier.classes.size(); ++k) order.push_back(k);
