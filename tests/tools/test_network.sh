@@ -48,11 +48,13 @@ check "--device cuda on a CPU-only libtorch is a clear error" bash -c "! '$proli
 check "segment refuses to write into its input" bash -c "! '$prolit' segment ds --model model --out ds >log 2>&1 && test -f ds/manifest.json"
 check "--stage1 MODEL_DIR without a classifier fails naming classifier.json" bash -c "! '$prolit' estimate ds --stage1 model --out est0 >log 2>&1 && grep -q 'classifier.json' log && test ! -e est0"
 "$prolit" train-classifier ds --model model --epochs 2 --threads 1 >log 2>&1
-check "train-classifier writes classifier.pt and classifier.json into the model folder" bash -c "test -f model/classifier.pt && python3 -c \"import json,sys;j=json.load(open('model/classifier.json'));sys.exit(0 if j['format']=='prolit-mask-classifier' and len(j['classes'])>=1 and j['input']=='mask+colour' else 1)\""
-cp -r model model_maskonly && rm model_maskonly/classifier.*
-"$prolit" train-classifier ds --model model_maskonly --epochs 1 --threads 1 --input mask >log 2>&1
-check "train-classifier --input mask is applied and recorded" python3 -c "import json,sys;sys.exit(0 if json.load(open('model_maskonly/classifier.json'))['input']=='mask' else 1)"
-check "train-classifier --input with another name is refused" bash -c "! '$prolit' train-classifier ds --model model_maskonly --input depth >log 2>&1 && grep -q 'input' log"
+check "train-classifier writes classifier.pt and classifier.json into the model folder" bash -c "test -f model/classifier.pt && python3 -c \"import json,sys;j=json.load(open('model/classifier.json'));sys.exit(0 if j['format']=='prolit-mask-classifier' and len(j['classes'])>=1 and j['input']=='mask' else 1)\""
+cp -r model model_colour && rm model_colour/classifier.*
+"$prolit" train-classifier ds --model model_colour --epochs 1 --threads 1 --input mask+colour >log 2>&1
+check "train-classifier --input mask+colour is applied and recorded" python3 -c "import json,sys;sys.exit(0 if json.load(open('model_colour/classifier.json'))['input']=='mask+colour' else 1)"
+"$prolit" estimate ds --stage1 model_colour --out estcol --particles 20 --iterations 4 >log 2>&1
+check "a mask+colour classifier runs in stage 2" python3 -c "import json,sys;sys.exit(0 if json.load(open('estcol/estimates.json'))['options']['fit_classes']==2 else 1)"
+check "train-classifier --input with another name is refused" bash -c "! '$prolit' train-classifier ds --model model_colour --input depth >log 2>&1 && grep -q 'input' log"
 "$prolit" estimate ds --stage1 model --out est1 --particles 40 --iterations 10 >log 2>&1
 check "estimate --stage1 MODEL_DIR runs stage 2 on the network's detections" bash -c "python3 -c \"import json,sys;j=json.load(open('est1/estimates.json'));sys.exit(0 if j['stage1']=='model' and len(j['frames'])==3 else 1)\""
 # A capture: the same views as frame 0 under Lytro names, and a camera file with the frame's rig.

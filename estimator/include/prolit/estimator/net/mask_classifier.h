@@ -2,8 +2,9 @@
 // "MaskNet" (estimator-spec 4.2, step 3): names the object of a detected mask. Input: the binary
 // mask cropped to its box padded to a square with a 10 % margin, resized (nearest) to 64 x 64,
 // optionally with the centre view's colour over the same crop (three more channels, RGB / 255:
-// `train-classifier --input mask+colour`, the default since 2026-12-20; a glass's stem, foot or
-// cap shows in the image where the network's mask loses it), plus two scalars (log box aspect
+// `train-classifier --input mask+colour`; a glass's stem, foot or cap shows in the image where the
+// network's mask loses it, but on 320 training frames it learnt their backgrounds: worse on the
+// test frames, docs/estimator.md), plus two scalars (log box aspect
 // ratio w / h, fill ratio = mask pixels / box pixels). Network: four 3x3 stride-2 convs (8, 16,
 // 32, 64 channels, BN, ReLU), global average pooling, one linear layer over the 64 features and
 // the 2 scalars -> one logit per object class plus "reject".
@@ -84,7 +85,7 @@ struct ClassifierTrainOptions {
   std::vector<fs::path> datasets;
   fs::path modelDir;          ///< stage-1 model folder; the classifier is written into it
   bool usePredictions = true;  ///< add the stage-1 model's detections as training masks
-  ClassifierInput input = ClassifierInput::MaskAndColour;
+  ClassifierInput input = ClassifierInput::Mask;  // mask+colour overfitted the backgrounds of 320 frames (docs/estimator.md)
   int epochs = 15;
   int batch = 64;
   uint64_t seed = 1;
