@@ -125,6 +125,19 @@ PoseEstimate estimatePose(const ObjectModel& model, const Observation& obs, cons
   return runPoseFilter(model, std::move(particles), o, [&](const Mat4d& pose) { return poseScore(model, obs, pose, o.eta); });
 }
 
+std::vector<RaceRound> raceSchedule(size_t models, int race) {
+  if (models < 2 || race < 1) fail("pose filter", "a race needs at least 2 models and 1 iteration (got {} and {})", models, race);
+  int rounds = 0;
+  while ((size_t(1) << rounds) < models) ++rounds;
+  std::vector<RaceRound> schedule;
+  size_t alive = models;
+  for (int j = 0; j < rounds; ++j) {
+    alive = (alive + 1) / 2;
+    schedule.push_back({std::max(1, race >> (rounds - 1 - j)), alive});
+  }
+  return schedule;
+}
+
 std::pair<size_t, PoseEstimate> estimatePoseAmong(const std::vector<ModelHypothesis>& hypotheses, const Observation& obs,
                                                   const PoseFilterOptions& o, int raceIterations) {
   if (hypotheses.empty()) fail("pose filter", "no model to fit");
@@ -136,20 +149,15 @@ std::pair<size_t, PoseEstimate> estimatePoseAmong(const std::vector<ModelHypothe
   }
   const int end = std::max(1, o.iterations);
   const int race = hypotheses.size() == 1 ? end : std::clamp(raceIterations, 1, end);
-  // Successive halving: with n hypotheses, m = ceil(log2 n) rounds; round j (0-based) ends at
-  // race / 2^(m-1-j) iterations and keeps the ceil(half) best-scoring so far (ties: the earlier).
-  // Two hypotheses are one round to `race`; five run 5, 3 of them 10, 2 of them 20 (race 20).
   std::vector<size_t> alive(runs.size());
   for (size_t k = 0; k < alive.size(); ++k) alive[k] = k;
-  int rounds = 0;
-  while ((size_t(1) << rounds) < runs.size()) ++rounds;
-  for (int j = 0; j < rounds && alive.size() > 1; ++j) {
-    const int until = std::max(1, race >> (rounds - 1 - j));
-    for (const size_t k : alive) runs[k].advance(*hypotheses[k].model, o, scorers[k], until);
-    std::stable_sort(alive.begin(), alive.end(), [&](size_t a, size_t b) { return runs[a].best().score > runs[b].best().score; });
-    alive.resize((alive.size() + 1) / 2);
-    std::sort(alive.begin(), alive.end());  // survivors in hypothesis order again
-  }
+  if (runs.size() > 1)
+    for (const RaceRound& round : raceSchedule(runs.size(), race)) {
+      for (const size_t k : alive) runs[k].advance(*hypotheses[k].model, o, scorers[k], round.untilIteration);
+      std::stable_sort(alive.begin(), alive.end(), [&](size_t a, size_t b) { return runs[a].best().score > runs[b].best().score; });
+      alive.resize(round.keep);
+      std::sort(alive.begin(), alive.end());  // survivors in hypothesis order again
+    }
   const size_t lead = alive.front();
   runs[lead].advance(*hypotheses[lead].model, o, scorers[lead], end);
   return {lead, runs[lead].best()};

@@ -231,7 +231,7 @@ TEST(MaskClassifier, ColourChannelsAreTheCropsPixelsAndTheSidecarNamesTheInput) 
   EXPECT_TRUE(torch::equal(plain[0], coloured[0]));
   EXPECT_TRUE(torch::equal(ps, cs));
   // The crop is the 10 x 10 box padded to 12 x 12 around its centre: input pixel (i, j) samples
-  // image pixel floor(17 + 0.5 - 6 + (i + 0.5) * 12 / 64), the same for the mask and the colour.
+  // image pixel floor(16.5 + 0.5 - 6 + (i + 0.5) * 12 / 64) (x; y likewise about 14.5), the same for the mask and the colour.
   for (int j : {0, 20, 63})
     for (int i : {0, 31, 63}) {
       const int x = int(std::floor(16.5 + 0.5 - 6.0 + (i + 0.5) * 12.0 / 64)), y = int(std::floor(14.5 + 0.5 - 6.0 + (j + 0.5) * 12.0 / 64));

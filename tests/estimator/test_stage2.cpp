@@ -262,6 +262,27 @@ TEST_F(DemoFixture, StageTwoKeepsTheClassWhoseModelFitsTheLightFieldBest) {
   EXPECT_LT(scoreFrame(0, frame, est, models)[0].addS, 0.02);
 }
 
+// The class race's successive halving, by hand: ceil(log2 n) rounds ending at race >> (m-1-j)
+// (at least 1), each keeping ceil(half); two models are one round to the race's end.
+TEST(PoseFilter, RaceScheduleHalvesTheFieldAndDoublesTheIterations) {
+  auto rounds = [](size_t n, int race) {
+    std::vector<std::pair<int, size_t>> r;
+    for (const RaceRound& x : raceSchedule(n, race)) r.emplace_back(x.untilIteration, x.keep);
+    return r;
+  };
+  using R = std::vector<std::pair<int, size_t>>;
+  EXPECT_EQ(rounds(2, 20), (R{{20, 1}}));
+  EXPECT_EQ(rounds(3, 20), (R{{10, 2}, {20, 1}}));
+  EXPECT_EQ(rounds(4, 20), (R{{10, 2}, {20, 1}}));
+  EXPECT_EQ(rounds(5, 20), (R{{5, 3}, {10, 2}, {20, 1}}));
+  EXPECT_EQ(rounds(5, 15), (R{{3, 3}, {7, 2}, {15, 1}}));
+  EXPECT_EQ(rounds(8, 40), (R{{10, 4}, {20, 2}, {40, 1}}));
+  EXPECT_EQ(rounds(9, 40), (R{{5, 5}, {10, 3}, {20, 2}, {40, 1}}));
+  EXPECT_EQ(rounds(5, 2), (R{{1, 3}, {1, 2}, {2, 1}}));  // a short race repeats a count
+  EXPECT_THROW(raceSchedule(1, 20), Error);
+  EXPECT_THROW(raceSchedule(3, 0), Error);
+}
+
 TEST(ObjectModel, ProjectedDiagonalRangeOfACylinderIsAlongItsAxisToSideOnAtFortyFiveDegrees) {
   // A cylinder of radius r and height H > 2r: along its axis the box is 2r x 2r (diagonal 2 sqrt 2 r);
   // side on, a 2r x H rectangle rolled 45 degrees has the box (2r + H) / sqrt 2 squared, diagonal
@@ -682,7 +703,8 @@ TEST_F(DemoFixture, ClassDecisionsTakeTheBestOverlappingMaskOfAnyClass) {
   EXPECT_EQ(s["segmented"], 0);
   EXPECT_TRUE(s["final_accuracy"].is_null());
   EXPECT_EQ(s["confusion"]["wine_cup"]["none"], 1);
-  // Two instances, one right after the race: the fractions count over the segmented ones.
+  // Three instances, two segmented (one right as proposed, both right after the race): the
+  // fractions count over the segmented ones.
   s = classDecisionSummary({{"bottle", "cup", "bottle", 0.9}, {"bottle", "bottle", "bottle", 0.8}, {"flute", "", "", 0.2}});
   EXPECT_DOUBLE_EQ(s["segmented_fraction"].get<double>(), 2.0 / 3.0);
   EXPECT_DOUBLE_EQ(s["proposed_accuracy"].get<double>(), 0.5);

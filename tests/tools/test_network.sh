@@ -52,8 +52,6 @@ check "train-classifier writes classifier.pt and classifier.json into the model 
 cp -r model model_colour && rm model_colour/classifier.*
 "$prolit" train-classifier ds --model model_colour --epochs 1 --threads 1 --input mask+colour >log 2>&1
 check "train-classifier --input mask+colour is applied and recorded" python3 -c "import json,sys;sys.exit(0 if json.load(open('model_colour/classifier.json'))['input']=='mask+colour' else 1)"
-"$prolit" estimate ds --stage1 model_colour --out estcol --particles 20 --iterations 4 >log 2>&1
-check "a mask+colour classifier runs in stage 2" python3 -c "import json,sys;sys.exit(0 if json.load(open('estcol/estimates.json'))['options']['fit_classes']==2 else 1)"
 check "train-classifier --input with another name is refused" bash -c "! '$prolit' train-classifier ds --model model_colour --input depth >log 2>&1 && grep -q 'input' log"
 "$prolit" estimate ds --stage1 model --out est1 --particles 40 --iterations 10 >log 2>&1
 check "estimate --stage1 MODEL_DIR runs stage 2 on the network's detections" bash -c "python3 -c \"import json,sys;j=json.load(open('est1/estimates.json'));sys.exit(0 if j['stage1']=='model' and len(j['frames'])==3 else 1)\""
@@ -125,11 +123,28 @@ def poses(d):
     return j['frames']
 a,b=poses('estt1'),poses('estt2')
 sys.exit(0 if a==b and sum(len(f['objects']) for f in a)>0 else 1)"
-"$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --fit-classes 5 --min-fit-probability 0 --out fit5 --particles 20 --iterations 6 >/dev/null 2>&1
-check "--min-fit-probability is applied and recorded" python3 -c "
+# --min-fit-probability 1 lets no runner-up in: five classes are then the first class alone.
+"$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --fit-classes 5 --min-fit-probability 1 --out fit5 --particles 30 --iterations 6 >/dev/null 2>&1
+"$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --fit-classes 1 --out fit1 --particles 30 --iterations 6 >/dev/null 2>&1
+check "--min-fit-probability is applied (at 1, five classes fit as one) and recorded" python3 -c "
 import json,sys
-o=json.load(open('fit5/estimates.json'))['options']
-sys.exit(0 if o['min_fit_probability']==0 and o['fit_classes']==5 else 1)"
+def load(d):
+    j=json.load(open(d+'/estimates.json'))
+    for f in j['frames']:
+        for o in f['objects']: o.pop('seconds',None)
+        f.pop('seconds',None)
+    return j
+a,b=load('fit5'),load('fit1')
+sys.exit(0 if a['frames']==b['frames'] and a['options']['min_fit_probability']==1 and a['options']['fit_classes']==5 and sum(len(f['objects']) for f in a['frames'])>0 else 1)"
+# A classifier that sees the colour, over the bundled network's detections, in stage 2.
+cp -r "$src/assets/models/lit-s" colour_lits && rm colour_lits/classifier.*
+"$prolit" train-classifier bundled --model colour_lits --epochs 1 --threads 1 --input mask+colour >/dev/null 2>&1
+"$prolit" estimate bundled --stage1 colour_lits --out estcol --particles 20 --iterations 4 >/dev/null 2>&1
+check "a mask+colour classifier names the bundled network's detections in stage 2" python3 -c "
+import json,sys
+j=json.load(open('estcol/estimates.json'));names={'wine_cup','tall_cup','glass_jar','champagne_flute','bottle'}
+objs=[o for f in j['frames'] for o in f['objects']]
+sys.exit(0 if objs and all(o['class'] in names and o['proposed_class'] in names for o in objs) else 1)"
 "$prolit" segment bundled/frames/000001 --out segb >/dev/null 2>&1
 check "segment works without --model (the bundled one)" test -f segb/overlay.png
 [ "$fails" -eq 0 ] && echo "all network checks passed" || echo "$fails network checks failed"

@@ -204,7 +204,9 @@ double trainMaskClassifier(const ClassifierTrainOptions& o) {
         const MaskSample& s = samples[order[k]];
         // Flips keep a mask's class (the glasses are symmetric about their vertical axis). The
         // colour channels get a gain in [0.7, 1.3] and an offset in [-0.1, 0.1], the same for all
-        // three (what a glass shows is its background, whose brightness is not its class).
+        // three (what a glass shows is its background, whose brightness is not its class). It
+        // also reaches a crop's padding outside the image (0 in every channel at inference): a
+        // small mismatch, left because a black image pixel cannot be told from padding here.
         torch::Tensor m = rng() & 1 ? s.mask.flip({2}) : s.mask;
         if (m.size(0) > 1) {
           const double gain = 0.7 + 0.6 * double(rng() >> 11) * 0x1.0p-53, offset = -0.1 + 0.2 * double(rng() >> 11) * 0x1.0p-53;

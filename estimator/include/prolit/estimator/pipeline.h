@@ -120,7 +120,8 @@ struct ClassDecision {
   double maskIou = 0.0;       ///< the best mask IoU of any estimate, whether or not it reached 0.5
 };
 /// One per instance scoreFrame scores, in frame.json's order; the instance label image is read
-/// and checked as in truthBoxes.
+/// and checked as in truthBoxes. Not a matching: two instances may name the same estimate (only
+/// when its mask has IoU exactly 0.5 with each).
 std::vector<ClassDecision> classDecisions(const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates, double minAreaFraction = 0.001);
 /// report.json's "detection"/"classes" block: how many instances were segmented as one object, how
 /// often the proposed and the final class were right, and the confusion matrix of the final class

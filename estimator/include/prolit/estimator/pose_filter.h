@@ -131,11 +131,23 @@ struct ModelHypothesis {
   std::vector<CentreCandidate> candidates;
 };
 
-/// The LIT filter for several models (classes) of one observation, as a race by successive halving:
-/// with n models, ceil(log2 n) rounds, each ending at twice the previous one's iteration and the
-/// last at `raceIterations`, each keeping the better-scoring half (rounded up); then only the
-/// one left goes on to its end. Two models: both run `raceIterations`, the better goes on.
-/// Returns that model's index and estimate. One hypothesis is estimatePose exactly.
+/// One round of a class race: every model still in it runs to `untilIteration`, then the `keep`
+/// best-scoring go on.
+struct RaceRound {
+  int untilIteration = 0;
+  size_t keep = 0;
+};
+/// The successive-halving schedule of `models` (>= 2) models racing for `race` (>= 1) iterations:
+/// m = ceil(log2 models) rounds; round j (0-based) ends at max(1, race >> (m - 1 - j)) iterations
+/// and keeps ceil(half) of those in it, the last keeping 1. Two models: one round to `race`; five
+/// with race 20: to 5 keeping 3, to 10 keeping 2, to 20 keeping 1. (A small race can repeat an
+/// iteration count: a round then adds no iterations and only drops models.)
+std::vector<RaceRound> raceSchedule(size_t models, int race);
+
+/// The LIT filter for several models (classes) of one observation, as a race (raceSchedule, with
+/// `raceIterations` clamped to [1, options.iterations]; ties keep the earlier model); then only the
+/// one left goes on to its end. Returns that model's index and estimate. One hypothesis is
+/// estimatePose exactly.
 std::pair<size_t, PoseEstimate> estimatePoseAmong(const std::vector<ModelHypothesis>& hypotheses, const Observation& obs,
                                                   const PoseFilterOptions& options, int raceIterations);
 

@@ -62,7 +62,9 @@ Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torc
 /// last bits (measured on Debian's libtorch 1.13), and outputs must be byte-identical for any thread
 /// count. Costs about a fifth of the inference time on 2 cores, little next to stage 2. Training
 /// keeps its threads (it is reproducible for a fixed thread count only, docs/estimator.md).
-/// Not thread safe (the count is process-wide): one inference at a time.
+/// Assumes libtorch's OpenMP threading (Debian's build): with the native thread pool a later
+/// set_num_threads is ignored and byte-identity would not hold. Not thread safe (it changes the
+/// calling thread's OpenMP count and libtorch's global one): one inference at a time.
 class OneIntraOpThread {
  public:
   OneIntraOpThread();
