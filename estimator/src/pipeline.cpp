@@ -200,14 +200,35 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
   return out;
 }
 
+namespace {
+// The centre view's instance labels, refused naming the file when not the rig's size.
+io::Image<uint16_t> centreInstanceLabels(const io::FrameRecord& frame) {
+  const int w = frame.rig.spec().width, h = frame.rig.spec().height;
+  const std::filesystem::path labels = frame.labelImage(frame.rig.centreView(), "instance");
+  io::Image<uint16_t> instance = io::readImage<uint16_t>(labels, 1);
+  if (instance.width != w || instance.height != h)
+    fail(labels.string(), "is {} x {}, the rig's views are {} x {}", instance.width, instance.height, w, h);
+  return instance;
+}
+
+// IoU of a full-image mask with the pixels of instance `id` (same size).
+double instanceMaskIou(const io::Image<uint16_t>& instance, int id, const Mask& mask) {
+  int64_t inter = 0, uni = 0;
+  for (size_t i = 0; i < mask.pixels.size(); ++i) {
+    const bool a = instance.pixels[i] == id, b = mask.pixels[i] != 0;
+    inter += a && b;
+    uni += a || b;
+  }
+  return uni ? double(inter) / double(uni) : 0.0;
+}
+}  // namespace
+
 // Detection AP's ground truth: the instances scoreFrame scores (visible in at least minAreaFraction
 // of the centre view), each boxed by its pixels in the centre view's instance labels.
 std::vector<ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFraction) {
   const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
   const std::filesystem::path labels = frame.labelImage(c, "instance");
-  const io::Image<uint16_t> instance = io::readImage<uint16_t>(labels, 1);
-  if (instance.width != w || instance.height != h)
-    fail(labels.string(), "is {} x {}, the rig's views are {} x {}", instance.width, instance.height, w, h);
+  const io::Image<uint16_t> instance = centreInstanceLabels(frame);
   std::map<int, Box> boxOf;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
@@ -229,9 +250,7 @@ std::vector<ClassBox> truthBoxes(const io::FrameRecord& frame, double minAreaFra
 std::vector<ClassDecision> classDecisions(const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates, double minAreaFraction) {
   const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
   const std::filesystem::path labels = frame.labelImage(c, "instance");
-  const io::Image<uint16_t> instance = io::readImage<uint16_t>(labels, 1);
-  if (instance.width != w || instance.height != h)
-    fail(labels.string(), "is {} x {}, the rig's views are {} x {}", instance.width, instance.height, w, h);
+  const io::Image<uint16_t> instance = centreInstanceLabels(frame);
   std::vector<ClassDecision> out;
   for (const io::FrameObject& ob : frame.objects) {
     if (double(ob.visiblePixelsIn(c)) < minAreaFraction * w * h || ob.visiblePixelsIn(c) == 0) continue;
@@ -244,13 +263,7 @@ std::vector<ClassDecision> classDecisions(const io::FrameRecord& frame, const st
     for (const ObjectEstimate& e : estimates) {
       const Mask& m = e.detection.mask;
       if (m.width != w || m.height != h) continue;
-      int64_t inter = 0, uni = 0;
-      for (size_t i = 0; i < m.pixels.size(); ++i) {
-        const bool a = instance.pixels[i] == ob.instanceId, b = m.pixels[i] != 0;
-        inter += a && b;
-        uni += a || b;
-      }
-      const double iou = uni ? double(inter) / double(uni) : 0.0;
+      const double iou = instanceMaskIou(instance, ob.instanceId, m);
       if (iou > decision.maskIou) {  // the first of equal IoUs
         decision.maskIou = iou;
         best = &e;
@@ -311,13 +324,7 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
       for (size_t k = 0; k < estimates.size(); ++k) {
         const Detection& d = estimates[k].detection;
         if (d.instanceId != 0 || d.className != o.className || d.mask.width != w || d.mask.height != h) continue;
-        int64_t inter = 0, uni = 0;
-        for (size_t i = 0; i < d.mask.pixels.size(); ++i) {
-          const bool a = instance.pixels[i] == o.instanceId, b = d.mask.pixels[i] != 0;
-          inter += a && b;
-          uni += a || b;
-        }
-        const double iou = uni ? double(inter) / double(uni) : 0.0;
+        const double iou = instanceMaskIou(instance, o.instanceId, d.mask);
         if (iou >= 0.1) pairs.emplace_back(-iou, o.instanceId, k);
       }
     std::sort(pairs.begin(), pairs.end());

@@ -113,29 +113,24 @@ check "--race-iterations or --min-fit-probability with --fit-classes 1 is refuse
 for t in 1 2; do "$prolit" segment bundled/frames/000000 --threads $t --out segt$t >/dev/null 2>&1; done
 check "segment's votes and labels are byte-identical for --threads 1 and 2" bash -c "cmp segt1/centre_votes.exr segt2/centre_votes.exr && cmp segt1/segmentation.png segt2/segmentation.png"
 for t in 1 2; do "$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --threads $t --out estt$t --particles 30 --iterations 6 >/dev/null 2>&1; done
-check "estimate with the network gives the same poses for --threads 1 and 2" python3 -c "
-import json,sys
+# estimates.json's frames without their timings, for comparing two runs.
+frames_py="import json,sys
 def poses(d):
     j=json.load(open(d+'/estimates.json'))
     for f in j['frames']:
         for o in f['objects']: o.pop('seconds',None)
         f.pop('seconds',None)
     return j['frames']
+"
+check "estimate with the network gives the same poses for --threads 1 and 2" python3 -c "$frames_py
 a,b=poses('estt1'),poses('estt2')
 sys.exit(0 if a==b and sum(len(f['objects']) for f in a)>0 else 1)"
 # --min-fit-probability 1 lets no runner-up in: five classes are then the first class alone.
 "$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --fit-classes 5 --min-fit-probability 1 --out fit5 --particles 30 --iterations 6 >/dev/null 2>&1
 "$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --fit-classes 1 --out fit1 --particles 30 --iterations 6 >/dev/null 2>&1
-check "--min-fit-probability is applied (at 1, five classes fit as one) and recorded" python3 -c "
-import json,sys
-def load(d):
-    j=json.load(open(d+'/estimates.json'))
-    for f in j['frames']:
-        for o in f['objects']: o.pop('seconds',None)
-        f.pop('seconds',None)
-    return j
-a,b=load('fit5'),load('fit1')
-sys.exit(0 if a['frames']==b['frames'] and a['options']['min_fit_probability']==1 and a['options']['fit_classes']==5 and sum(len(f['objects']) for f in a['frames'])>0 else 1)"
+check "--min-fit-probability is applied (at 1, five classes fit as one) and recorded" python3 -c "$frames_py
+a,b=poses('fit5'),poses('fit1');o=json.load(open('fit5/estimates.json'))['options']
+sys.exit(0 if a==b and o['min_fit_probability']==1 and o['fit_classes']==5 and sum(len(f['objects']) for f in a)>0 else 1)"
 # A classifier that sees the colour, over the bundled network's detections, in stage 2.
 cp -r "$src/assets/models/lit-s" colour_lits && rm colour_lits/classifier.*
 "$prolit" train-classifier bundled --model colour_lits --epochs 1 --threads 1 --input mask+colour >/dev/null 2>&1
