@@ -41,6 +41,8 @@ struct EstimatorCliOptions {
   int fitClasses = 2;        ///< network stage 1: classes fitted per detection (NetworkStage1::fitClasses)
   double rejectAbove = 1.0;  ///< network stage 1: NetworkStage1::rejectAbove
   double minFitProbability = 0.05;  ///< network stage 1: NetworkStage1::minFitProbability
+  std::string classes = "auto";     ///< network stage 1: what names the objects (lit::parseClassSource)
+  bool rejectAboveGiven = false;    ///< --reject-above was on the command line (refused with the class head)
   lit::EstimatorOptions est;
   lit::PmclOptions pmcl;
 };
@@ -48,7 +50,7 @@ struct EstimatorCliOptions {
 void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::string& seedOption) {
   sub->add_option("--stage1", o.stage1,
                   "where segmentation and centres come from: 'oracle' (the frame's ground-truth labels) or a model folder of "
-                  "`prolit train` with its `prolit train-classifier` classifier")
+                  "`prolit train` with a class head (--class-head) or with its `prolit train-classifier` classifier")
       ->capture_default_str();
   sub->add_option("--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")->check(CLI::Range(0, 1024));
   sub->add_option("--fit-classes", o.fitClasses,
@@ -65,6 +67,11 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
                   "with --fit-classes above 1: iterations every class is fitted for before only the best-scoring one goes on "
                   "(with more than two classes, successive halving: each earlier round half as long, keeping the better half)")
       ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  sub->add_option("--classes", o.classes,
+                  "with a network stage 1: what names each detection: 'head' (the network's class head), 'classifier' (the mask "
+                  "classifier of `prolit train-classifier`), or 'auto' (the head if the model has one)")
+      ->check(CLI::IsMember({"auto", "head", "classifier"}))
       ->capture_default_str();
   sub->add_option("--reject-above", o.rejectAbove,
                   "with a network stage 1: drop a detection when the mask classifier's probability of 'reject' exceeds this "
@@ -92,8 +99,8 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
 }
 
 // The options the results depend on, for estimates.json and report.json (network-only ones null
-// with the oracle).
-json optionsJson(const EstimatorCliOptions& o) {
+// with the oracle); `classes` is what named the objects ("head" or "classifier"; empty: the oracle).
+json optionsJson(const EstimatorCliOptions& o, const std::string& classes) {
   const bool net = o.stage1 != "oracle";
   return {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
           {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
@@ -101,7 +108,8 @@ json optionsJson(const EstimatorCliOptions& o) {
           {"fit_classes", net ? json(o.fitClasses) : json(nullptr)},
           {"race_iterations", net ? json(o.est.raceIterations) : json(nullptr)},
           {"reject_above", net ? json(o.rejectAbove) : json(nullptr)},
-          {"min_fit_probability", net ? json(o.minFitProbability) : json(nullptr)}};
+          {"min_fit_probability", net ? json(o.minFitProbability) : json(nullptr)},
+          {"classes", net ? json(classes) : json(nullptr)}};
 }
 
 // Stage 2 of the chosen method on one frame's detections.
@@ -118,7 +126,8 @@ void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
   if (o.method == "pmcl" && !app.count("--stop-score")) o.est.filter.stopScore = o.pmcl.stopScore;
   for (const char* name : {"--race-iterations", "--min-fit-probability"})
     if (o.fitClasses == 1 && app.count(name)) fail(name, "applies to --fit-classes above 1 only (one class has no race)");
-  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability"})
+  o.rejectAboveGiven = app.count("--reject-above") > 0;
+  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability", "--classes"})
     if (o.stage1 == "oracle" && app.count(name)) fail(name, "applies to a network stage 1 only (the oracle's detections are the labelled objects)");
   if (o.method == "pmcl" && o.stage1 != "oracle")
     fail("--method pmcl", "PMCL is given the ground-truth labels and locations: use it with --stage1 oracle, not '{}'", o.stage1);
@@ -138,7 +147,9 @@ class Stage1 {
 #ifdef PROLIT_WITH_TORCH
     if (!fs::is_directory(source_)) fail("--stage1", "'{}': expected 'oracle' or a model folder of `prolit train`", source_);
     torchThreads(o.threads);
-    net_.emplace(lit::loadNetworkStage1(source_));
+    net_.emplace(lit::loadNetworkStage1(source_, o.classes));
+    if (net_->classSource == lit::ClassSource::Head && o.rejectAboveGiven)
+      fail("--reject-above", "applies to the mask classifier only (the class head of '{}' has no reject class; add --classes classifier)", source_);
     net_->fitClasses = o.fitClasses;
     net_->rejectAbove = o.rejectAbove;
     net_->minFitProbability = o.minFitProbability;
@@ -177,6 +188,13 @@ class Stage1 {
     return {};
   }
   std::vector<fs::path> inputs() const { return source_ == "oracle" ? std::vector<fs::path>{} : std::vector<fs::path>{source_}; }
+  /// What names the objects: "head" or "classifier"; empty for the oracle.
+  std::string classes() const {
+#ifdef PROLIT_WITH_TORCH
+    if (net_) return lit::classSourceName(net_->classSource);
+#endif
+    return {};
+  }
 
  private:
   std::string source_;
@@ -278,7 +296,7 @@ struct EstimateCommand {
       fmt::print("estimate: frame {}: {} objects\n", k, estimates.size());
     }
     const json doc = {{"format", "prolit-estimates"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
-                      {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o)},
+                      {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o, stage1.classes())},
                       {"frames", frames}};
     io::writeFileAtomic(folder.staging() / "estimates.json", doc.dump(2) + "\n");
     io::writeFileAtomic(folder.staging() / "bop_results.csv", csv);
@@ -365,7 +383,7 @@ struct EvalCommand {
     const json segmentation = stage1.segmentationReport();
     json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
                    {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
-                   {"options", optionsJson(o)},
+                   {"options", optionsJson(o, stage1.classes())},
                    {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
                    {"pose", pose},
                    {"segmentation", segmentation},

@@ -151,6 +151,17 @@ struct SegmentCommand {
         votes[3 * i + 2] = s.confidence[i];
       }
       io::writeImage(dir / "centre_votes.exr", s.width, s.height, 3, votes.data());
+      if (s.objectClasses > 0) {
+        // 0 where the segmentation is background, else 1 + the most probable class's index.
+        std::vector<uint16_t> cls(s.labels.size(), 0);
+        const size_t k = size_t(s.objectClasses);
+        for (size_t i = 0; i < cls.size(); ++i) {
+          if (s.labels[i] == lit::kLabelBackground) continue;
+          const float* p = s.classProbability.data() + i * k;
+          cls[i] = uint16_t(1 + (std::max_element(p, p + k) - p));
+        }
+        io::writeImage(dir / "classes.png", s.width, s.height, 1, cls.data());
+      }
       const std::vector<uint8_t> ov = overlay(ex, s);
       io::writeImage(dir / "overlay.png", s.width, s.height, 3, ov.data());
       int64_t transparent = 0;
@@ -158,11 +169,17 @@ struct SegmentCommand {
       frames.push_back({{"input", in.dir.string()}, {"output", in.name.empty() ? "." : in.name}, {"transparent_pixels", transparent}});
       fmt::print(stderr, "segment: {} ({} transparent pixels)\n", in.dir.string(), transparent);
     }
-    const json doc = {{"format", "prolit-segmentation"}, {"prolit_version", PROLIT_VERSION}, {"model", model},
-                      {"files", {{"segmentation.png", "uint8 per pixel: 0 background, 1 transparent, 2 boundary (centre view)"},
-                                 {"centre_votes.exr", "float RGB: voted centre x, y (px, OpenCV) and confidence; meaningful where segmentation is 1"},
-                                 {"overlay.png", "centre view, transparent green, boundary red, strongest 100 votes yellow"}}},
-                      {"frames", frames}};
+    json doc = {{"format", "prolit-segmentation"}, {"prolit_version", PROLIT_VERSION}, {"model", model},
+                {"files", {{"segmentation.png", "uint8 per pixel: 0 background, 1 transparent, 2 boundary (centre view)"},
+                           {"centre_votes.exr", "float RGB: voted centre x, y (px, OpenCV) and confidence; meaningful where segmentation is 1"},
+                           {"overlay.png", "centre view, transparent green, boundary red, strongest 100 votes yellow"}}},
+                {"frames", frames}};
+    if (!m.info.objectClasses.empty()) {
+      doc["files"]["classes.png"] = "uint16 per pixel: 0 where segmentation is 0, else 1 + the index in object_classes of the class head's most probable class";
+      json classes = json::array();
+      for (const lit::ObjectClass& c : m.info.objectClasses) classes.push_back({{"name", c.name}, {"class_id", c.classId}});
+      doc["object_classes"] = classes;
+    }
     io::writeFileAtomic(folder.staging() / "segment.json", doc.dump(2) + "\n");
     folder.commit();
     fmt::print("segmentation: {}\n", folder.target().string());
@@ -197,7 +214,7 @@ struct EvalSegCommand {
       const io::FrameRecord rec = io::readFrameRecord(ds.frameDir(k));
       m.info.checkInput(rec.rig.spec().rows, rec.rig.spec().cols, rec.dir.string());
       const lit::LightFieldExample ex = lit::readExample(rec, true);
-      scores.add(lit::segment(m, ex, dev), ex);
+      scores.add(lit::segment(m, ex, dev), ex, m.info.objectClasses);
     }
     json report = scores.report();
     report["format"] = "prolit-segmentation-report";
@@ -289,6 +306,11 @@ void registerNetwork(CLI::App& app) {
   t->add_option("--device", tr->device, "cpu, or cuda[:N] with a CUDA build of libtorch")->capture_default_str();
   t->add_option("--stop-after", tr->stopAfterEpochs, "end this run after N epochs (checkpointed; continue with --resume), to fit time slots")
       ->check(CLI::Range(0, 100000));
+  t->add_flag("--class-head", tr->classHead,
+              "add a class head: per-pixel logits over the datasets' labelled classes on the vote decoder, trained with "
+              "cross-entropy at the glass pixels; `prolit estimate` then names detections with it (no classifier needed)");
+  t->add_option("--init", tr->init, "start from this model folder's weights (same arch, front end and rig; a class head may be added)")
+      ->check(CLI::ExistingDirectory);
   t->add_flag("--resume", tr->resume, "continue the training in --out from its last checkpoint (same options and data)");
   t->callback([tr, datasets, outDir] {
     tr->datasets.assign(datasets->begin(), datasets->end());

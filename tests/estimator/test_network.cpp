@@ -6,16 +6,19 @@
 #include <prolit/estimator/net/lit_network.h>
 #include <prolit/estimator/net/mask_classifier.h>
 #include <prolit/estimator/net/model.h>
+#include <prolit/estimator/net/network_stage1.h>
 #include <prolit/estimator/net/seg_eval.h>
 #include <prolit/estimator/net/train.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/io/files.h>
+#include <prolit/io/image_io.h>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <fstream>
+#include <set>
 
 namespace prolit::lit {
 namespace {
@@ -88,6 +91,22 @@ TEST(Network, ShapesAndRefusedInputs) {
   bad.arch = "lit-s";
   bad.frontEnd = "epi";
   EXPECT_THROW(bad.check("test"), Error);
+  // A class head of K classes: K more logits per pixel from the vote decoder, the rest unchanged.
+  NetworkConfig head;
+  head.arch = "lit-xs";
+  head.objectClasses = 4;
+  LitNetwork withHead(head);
+  withHead->eval();
+  {
+    torch::NoGradGuard g;
+    const NetworkOutput o = withHead->forward(torch::rand({2, 3, 25, 37, 45}));
+    EXPECT_EQ(o.classLogits.sizes().vec(), (std::vector<int64_t>{2, 4, 37, 45}));
+    EXPECT_EQ(o.offset.sizes().vec(), (std::vector<int64_t>{2, 2, 37, 45}));
+  }
+  head.objectClasses = 1001;
+  EXPECT_THROW(head.check("test"), Error);
+  head.objectClasses = -1;
+  EXPECT_THROW(head.check("test"), Error);
   // LIT-S has the spec's ~1.8 M parameters (spec 3.6 table).
   NetworkConfig s;
   LitNetwork litS(s);
@@ -189,6 +208,45 @@ TEST(Augmentation, CentreTargetsMoveWithThePixels) {
   }
 }
 
+TEST(Augmentation, ClassTargetsFollowThePixelsAndUnlistedClassesHaveNone) {
+  LightFieldExample ex = texturedPlane(40, 0);
+  ex.seg.assign(40 * 40, 0);
+  ex.centre.assign(40 * 40 * 2, std::nanf(""));
+  ex.classId.assign(40 * 40, 0);
+  // Two objects: class id 7 on the left block (one boundary row), class id 9 (not in the list) on the right.
+  for (int y = 5; y < 15; ++y)
+    for (int x = 4; x < 10; ++x) {
+      ex.seg[size_t(y * 40 + x)] = y == 5 ? kLabelBoundary : kLabelTransparent;
+      ex.classId[size_t(y * 40 + x)] = 7;
+      ex.seg[size_t(y * 40 + x + 20)] = kLabelTransparent;
+      ex.classId[size_t(y * 40 + x + 20)] = 9;
+    }
+  const std::vector<ObjectClass> classes{{"jar", 3}, {"cup", 7}};
+  for (int mode = 0; mode < 8; ++mode) {
+    Augmentation a = Augmentation::identity(ex);
+    a.cropX = 2;
+    a.cropY = 1;
+    a.cropWidth = a.cropHeight = 36;
+    a.flipX = mode & 1;
+    a.flipY = mode & 2;
+    a.transpose = mode & 4;
+    const Targets t = augmentedTargets(ex, a, 40, 40, classes);
+    ASSERT_TRUE(t.objectClass.defined());
+    int cup = 0;
+    for (int y = 0; y < 36; ++y)
+      for (int x = 0; x < 36; ++x) {
+        // The source pixel of output (x, y): undo the flips, the transpose, then the crop.
+        const int xf = a.flipX ? 35 - x : x, yf = a.flipY ? 35 - y : y;
+        const int sx = 2 + (a.transpose ? yf : xf), sy = 1 + (a.transpose ? xf : yf);
+        const int64_t want = ex.classId[size_t(sy * 40 + sx)] == 7 ? 1 : kNoClassTarget;
+        EXPECT_EQ(t.objectClass[y][x].item<int64_t>(), want) << mode << " " << x << " " << y;
+        cup += want == 1;
+      }
+    EXPECT_EQ(cup, 60) << mode;  // the whole left block, boundary row included
+  }
+  EXPECT_FALSE(augmentedTargets(ex, Augmentation::identity(ex), 40, 40).objectClass.defined());
+}
+
 TEST(Loss, MatchesTheSpecFormulasOnAHandCase) {
   // One image of 1x2 pixels: pixel 0 masked with offset error (0.1, -0.2), pixel 1 unmasked.
   NetworkOutput out;
@@ -208,6 +266,42 @@ TEST(Loss, MatchesTheSpecFormulasOnAHandCase) {
   EXPECT_NEAR(l.pos.item<double>(), (0.1 + 0.2) / 2, 1e-6);
   EXPECT_NEAR(l.conf.item<double>(), std::abs(0.5 - std::exp(-std::hypot(0.1, 0.2))), 1e-6);
   EXPECT_NEAR(l.total.item<double>(), ce + 8 * 0.15 + 2 * std::abs(0.5 - std::exp(-std::hypot(0.1, 0.2))), 1e-5);
+  EXPECT_EQ(l.objectClass.item<double>(), 0.0);  // no class head
+  // A class head of 2 classes: pixel 0 logits (1, 0) with target class 0, pixel 1 without a target.
+  out.classLogits = torch::tensor({1.0f, 7.0f, 0.0f, -7.0f}).reshape({1, 2, 1, 2});
+  t.objectClass = torch::tensor({int64_t(0), kNoClassTarget}).reshape({1, 1, 2});
+  w.objectClass = 0.5;
+  const LossTerms lc = litLoss(out, t, w);
+  const double cls = -std::log(std::exp(1.0) / (std::exp(1.0) + 1));
+  EXPECT_NEAR(lc.objectClass.item<double>(), cls, 1e-6);
+  EXPECT_NEAR(lc.total.item<double>(), l.total.item<double>() + 0.5 * cls, 1e-5);
+  // No pixel with a class target: the term is 0, not NaN.
+  t.objectClass = torch::full({1, 1, 2}, kNoClassTarget, torch::kInt64);
+  EXPECT_EQ(litLoss(out, t, w).objectClass.item<double>(), 0.0);
+}
+
+TEST(ClassHead, MaskProbabilitiesAreThePixelMeanAndTheSourceIsChosenOrRefused) {
+  Segmentation seg;
+  seg.width = 3;
+  seg.height = 1;
+  seg.labels = {1, 1, 0};
+  seg.objectClasses = 2;
+  seg.classProbability = {0.2f, 0.8f, 0.6f, 0.4f, 1.0f, 0.0f};
+  Mask m(3, 1);
+  m.pixels = {1, 1, 0};
+  const std::vector<double> p = maskClassProbabilities(seg, m);
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_NEAR(p[0], 0.4, 1e-7);
+  EXPECT_NEAR(p[1], 0.6, 1e-7);
+  EXPECT_THROW(maskClassProbabilities(seg, Mask(3, 1)), Error);   // empty mask
+  EXPECT_THROW(maskClassProbabilities(seg, Mask(2, 1)), Error);   // another size
+  seg.objectClasses = 0;
+  EXPECT_THROW(maskClassProbabilities(seg, m), Error);            // no head
+  EXPECT_EQ(parseClassSource("auto", true, "x"), ClassSource::Head);
+  EXPECT_EQ(parseClassSource("auto", false, "x"), ClassSource::Classifier);
+  EXPECT_EQ(parseClassSource("classifier", true, "x"), ClassSource::Classifier);
+  EXPECT_THROW(parseClassSource("head", false, "x"), Error);
+  EXPECT_THROW(parseClassSource("net", true, "x"), Error);
 }
 
 // The classifier's input: the mask in channel 0 and, with the colour, the centre view's RGB / 255
@@ -284,13 +378,23 @@ TEST(ClassWeights, AuthorsRuleAndNoTransparentPixels) {
   EXPECT_THROW(classWeights({1000, 0, 0}), Error);
 }
 
+// tests/generator/data/small.json with every frame a new scene (sequence of 1), so that 4 frames
+// hold objects of several classes (the class head needs more than one); written to `path`.
+std::string oneFrameSequences(const fs::path& path) {
+  auto j = nlohmann::json::parse(io::readFile(std::string(PROLIT_SOURCE_DIR) + "/tests/generator/data/small.json"));
+  j["sequence"]["frames"] = 1;
+  fs::create_directories(path.parent_path());
+  std::ofstream(path) << j.dump(2);
+  return path.string();
+}
+
 class NetworkOnFrames : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = fs::temp_directory_path() / ("prolit_network_test_" + std::to_string(::getpid()));
     fs::remove_all(root_);
     GenerateOptions o;
-    o.scenarioPath = std::string(PROLIT_SOURCE_DIR) + "/tests/generator/data/small.json";
+    o.scenarioPath = oneFrameSequences(root_ / "scenario.json");
     o.out = (root_ / "ds").string();
     o.frames = 4;
     o.seed = 21;
@@ -386,6 +490,100 @@ TEST_F(NetworkOnFrames, ModelFolderRoundTripAndBadFiles) {
   EXPECT_THROW(loadModel(other), Error);
   // Not a model folder at all.
   EXPECT_THROW(loadModel(root_ / "ds"), Error);
+}
+
+// --init copies a model's weights into a network with a class head: before training it gives the
+// source's segmentation, offsets and confidence bit for bit. Training with --class-head records
+// the datasets' labelled classes, whose per-pixel targets are the instance label's object class.
+TEST_F(NetworkOnFrames, ClassHeadStartsFromAModelAndNamesTheDatasetsClasses) {
+  trainModel(options("plain"));
+  LoadedModel plain = loadModel(root_ / "plain");
+  const io::FrameRecord rec = io::readFrameRecord(root_ / "ds" / "frames" / "000000");
+  const LightFieldExample ex = readExample(rec);
+  // The class targets: the labelled object's class at its glass pixels, from the label images.
+  const io::Image<uint16_t> inst = io::readImage<uint16_t>(rec.labelImage(rec.rig.centreView(), "instance"), 1);
+  int64_t glass = 0;
+  for (size_t i = 0; i < ex.seg.size(); ++i) {
+    int want = 0;
+    for (const io::FrameObject& o : rec.objects)
+      if (ex.seg[i] != kLabelBackground && o.instanceId == inst.pixels[i]) want = o.classId;
+    EXPECT_EQ(int(ex.classId[i]), want) << i;
+    glass += want != 0;
+  }
+  EXPECT_GT(glass, 0);
+
+  NetworkConfig c = plain.info.net;
+  c.objectClasses = 3;
+  torch::manual_seed(9);
+  LitNetwork net(c);
+  initialiseFrom(net, plain, "test");
+  net->eval();
+  {
+    torch::NoGradGuard g;
+    const torch::Tensor x = augmentedInput(ex, Augmentation::identity(ex)).unsqueeze(0);
+    const NetworkOutput a = plain.net->forward(x), b = net->forward(x);
+    EXPECT_TRUE(torch::equal(a.seg, b.seg));
+    EXPECT_TRUE(torch::equal(a.offset, b.offset));
+    EXPECT_TRUE(torch::equal(a.conf, b.conf));
+    EXPECT_EQ(b.classLogits.size(1), 3);
+  }
+  NetworkConfig other = c;
+  other.arch = "lit-s";
+  LitNetwork wrong(other);
+  EXPECT_THROW(initialiseFrom(wrong, plain, "test"), Error);
+
+  TrainOptions o = options("head");
+  o.classHead = true;
+  o.init = root_ / "plain";
+  o.epochs = 1;
+  const auto h = trainModel(o);
+  ASSERT_EQ(h.size(), 1u);
+  EXPECT_TRUE(std::isfinite(h[0].valClassAccuracy));
+  EXPECT_GT(h[0].classLoss, 0.0);
+  LoadedModel m = loadModel(root_ / "head");
+  std::set<std::pair<int, std::string>> truth, named;
+  const io::DatasetRecord ds = io::readDatasetRecord(root_ / "ds");
+  for (int64_t k : ds.frames)
+    for (const io::FrameObject& ob : io::readFrameRecord(ds.frameDir(k)).objects) truth.insert({ob.classId, ob.className});
+  for (const ObjectClass& oc : m.info.objectClasses) named.insert({oc.classId, oc.name});
+  EXPECT_EQ(named, truth);
+  EXPECT_EQ(m.info.net.objectClasses, int(truth.size()));
+  const Segmentation seg = segment(m, ex);
+  ASSERT_EQ(seg.objectClasses, int(truth.size()));
+  for (size_t i = 0; i < seg.labels.size(); i += 97) {
+    double sum = 0;
+    for (int k = 0; k < seg.objectClasses; ++k) sum += seg.classProbability[i * size_t(seg.objectClasses) + size_t(k)];
+    EXPECT_NEAR(sum, 1.0, 1e-5);
+  }
+  SegmentationScores scores;
+  scores.add(seg, ex, m.info.objectClasses);
+  EXPECT_EQ(scores.report()["object_class"]["pixels"].get<int64_t>(), glass);
+  // The training record names the start model; resuming with another start is refused.
+  const auto sidecar = nlohmann::json::parse(bytesOf(root_ / "head" / "model.json"));
+  EXPECT_EQ(sidecar["training"]["init"]["weights_sha256"], plain.info.weightsSha256);
+  TrainOptions again = o;
+  again.resume = true;
+  again.epochs = 2;
+  again.init.clear();
+  EXPECT_THROW(trainModel(again), Error);
+  // A sidecar whose class list repeats a class, or has an id below 1, is refused naming model.json.
+  for (int variant = 0; variant < 2; ++variant) {
+    const fs::path bad = root_ / ("badclasses" + std::to_string(variant));
+    fs::create_directories(bad);
+    fs::copy_file(root_ / "head" / "model.pt", bad / "model.pt", fs::copy_options::overwrite_existing);
+    auto j = sidecar;
+    if (variant == 0)
+      j["object_classes"].push_back(j["object_classes"][0]);
+    else
+      j["object_classes"][0]["class_id"] = 0;
+    std::ofstream(bad / "model.json", std::ios::trunc) << j.dump();
+    try {
+      loadModel(bad);
+      ADD_FAILURE() << "bad object_classes loaded (variant " << variant << ")";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("model.json"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST_F(NetworkOnFrames, EpochRecordsAndFilesOfTheModelFolder) {

@@ -55,6 +55,31 @@ check "train-classifier --input mask+colour is applied and recorded" python3 -c 
 check "train-classifier --input with another name is refused" bash -c "! '$prolit' train-classifier ds --model model_colour --input depth >log 2>&1 && grep -q 'input' log"
 "$prolit" estimate ds --stage1 model --out est1 --particles 40 --iterations 10 >log 2>&1
 check "estimate --stage1 MODEL_DIR runs stage 2 on the network's detections" bash -c "python3 -c \"import json,sys;j=json.load(open('est1/estimates.json'));sys.exit(0 if j['stage1']=='model' and len(j['frames'])==3 else 1)\""
+# The class head: trained from the model above (--init), it names detections without a classifier.
+"$prolit" train ds --out model_head --arch lit-xs --epochs 1 --batch 2 --crop 32 --val-fraction 0.34 --threads 1 --class-head --init model >log 2>&1
+check "train --class-head --init records the datasets' classes and the start model" python3 -c "
+import json,glob,sys
+j=json.load(open('model_head/model.json'))
+truth=sorted({(o['class_id'],o['class']) for f in glob.glob('ds/frames/*/frame.json') for o in json.load(open(f))['objects']})
+got=sorted((c['class_id'],c['name']) for c in j['object_classes'])
+base=json.load(open('model/model.json'))['weights']['sha256']
+sys.exit(0 if got==truth and j['training']['init']['weights_sha256']==base and j['training']['class_head'] else 1)"
+check "train --init from another architecture is refused before writing" bash -c "! '$prolit' train ds --out m3 --arch lit-s --epochs 1 --init model >log 2>&1 && grep -q 'cannot start' log && test ! -e m3"
+"$prolit" segment ds/frames/000000 --model model_head --out seg_head >/dev/null 2>&1
+oiiotool seg_head/segmentation.png -d uint16 -o seg_head_s.pgm && oiiotool seg_head/classes.png -d uint16 -o seg_head_c.pgm
+check "segment with a class head writes classes.png: 0 exactly where the segmentation is background" python3 -c "
+import json,sys
+def pgm(p):
+    d=open(p,'rb').read(); f=d.split(None,4); w,h,m=int(f[1]),int(f[2]),int(f[3]); px=d[len(d)-w*h*(2 if m>255 else 1):]
+    return [int.from_bytes(px[2*i:2*i+2],'big') for i in range(w*h)] if m>255 else list(px)
+s,c=pgm('seg_head_s.pgm'),pgm('seg_head_c.pgm')
+k=len(json.load(open('seg_head/segment.json'))['object_classes'])
+sys.exit(0 if len(s)==len(c)>0 and all((a==0)==(b==0) and 0<=b<=k for a,b in zip(s,c)) else 1)"
+"$prolit" estimate ds --stage1 model_head --out est_head --particles 20 --iterations 3 >log 2>&1
+check "estimate with a class head needs no classifier and records what named the objects" python3 -c "import json,sys;j=json.load(open('est_head/estimates.json'));sys.exit(0 if j['options']['classes']=='head' and len(j['frames'])==3 else 1)"
+check "--classes classifier on a model without classifier.json fails naming it" bash -c "! '$prolit' estimate ds --stage1 model_head --classes classifier --out est_h1 >log 2>&1 && grep -q 'classifier.json' log && test ! -e est_h1"
+check "--classes head on a model without a class head is refused" bash -c "! '$prolit' estimate ds --stage1 model --classes head --out est_h2 >log 2>&1 && grep -q 'no class head' log && test ! -e est_h2"
+check "--reject-above with the class head is refused, not ignored" bash -c "! '$prolit' estimate ds --stage1 model_head --reject-above 0.5 --out est_h3 >log 2>&1 && grep -q 'no reject class' log && test ! -e est_h3"
 # A capture: the same views as frame 0 under Lytro names, and a camera file with the frame's rig.
 # (This 2-epoch model usually detects nothing, and the bundled one detects few objects, so the
 # poses' equality rests on the unit test

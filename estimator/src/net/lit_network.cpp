@@ -62,6 +62,8 @@ void NetworkConfig::check(const std::string& where) const {
     throw Error("", fmt::format("{}: unknown front end '{}' (expected lf, af or 2d)", where, frontEnd));
   if (rigRows < 1 || rigCols < 1 || rigRows > 64 || rigCols > 64)
     throw Error("", fmt::format("{}: rig shape {}x{} is out of range (1..64 per side)", where, rigRows, rigCols));
+  if (objectClasses < 0 || objectClasses > 1000)
+    throw Error("", fmt::format("{}: {} object classes is out of range (0..1000)", where, objectClasses));
   if (frontEnd != "2d" && rigRows * rigCols < 2)
     throw Error("", fmt::format("{}: the '{}' front end needs more than one view", where, frontEnd));
 }
@@ -149,6 +151,15 @@ LitNetworkImpl::LitNetworkImpl(const NetworkConfig& config) : config_(config) {
   };
   makeDecoder(segDecoder_, "seg_decoder", 3);
   makeDecoder(voteDecoder_, "vote_decoder", 3);
+  if (config.objectClasses > 0) {
+    // On the bottleneck (1/16 of the input, the widest context): one 3x3 conv block, then one
+    // logit per class; upsampled bilinearly to the input size in forward().
+    const int deepest = w.stageWidths.back();
+    nn::Sequential head;
+    addConvBlock(head, deepest, deepest, 3);
+    head->push_back(nn::Conv2d(nn::Conv2dOptions(deepest, config.objectClasses, 1)));
+    classHead_ = register_module("class_head", head);
+  }
   initialise(*this);
 }
 
@@ -182,6 +193,10 @@ NetworkOutput LitNetworkImpl::forward(const torch::Tensor& x) {
     indices.push_back(idx);
   }
   NetworkOutput out;
+  if (classHead_)
+    out.classLogits = torch::nn::functional::interpolate(
+        classHead_->forward(y),
+        torch::nn::functional::InterpolateFuncOptions().size(std::vector<int64_t>{x.size(3), x.size(4)}).mode(torch::kBilinear).align_corners(false));
   out.seg = decode(segDecoder_, y, indices, sizes);
   torch::Tensor votes = decode(voteDecoder_, y, indices, sizes);
   out.offset = votes.narrow(1, 0, 2);

@@ -123,26 +123,14 @@ double trainMaskClassifier(const ClassifierTrainOptions& o) {
   else if (!fs::is_directory(o.modelDir)) throw Error(o.modelDir.string(), "is not a folder");
   if (o.threads > 0) torch::set_num_threads(o.threads);
   // Classes: every labelled class of the datasets, by class id.
-  std::map<int, std::string> classOf;
   std::vector<io::FrameRecord> frames;
   for (const fs::path& d : o.datasets) {
     const io::DatasetRecord ds = io::readDatasetRecord(d);
-    for (int64_t k : ds.frames) {
-      frames.push_back(io::readFrameRecord(ds.frameDir(k)));
-      for (const io::FrameObject& ob : frames.back().objects) {
-        auto [it, fresh] = classOf.emplace(ob.classId, ob.className);
-        if (!fresh && it->second != ob.className)
-          throw Error((frames.back().dir / "frame.json").string(), fmt::format("class id {} is '{}' here but '{}' elsewhere", ob.classId, ob.className, it->second));
-      }
-    }
+    for (int64_t k : ds.frames) frames.push_back(io::readFrameRecord(ds.frameDir(k)));
   }
-  if (classOf.empty()) throw Error("train-classifier", "the datasets have no labelled objects");
-  std::vector<ClassifierClass> classes;
+  const std::vector<ClassifierClass> classes = labelledClasses(frames, "train-classifier");
   std::map<std::string, int64_t> indexOf;
-  for (const auto& [id, name] : classOf) {
-    indexOf[name] = int64_t(classes.size());
-    classes.push_back({name, id});
-  }
+  for (size_t k = 0; k < classes.size(); ++k) indexOf[classes[k].name] = int64_t(k);
   const int64_t reject = int64_t(classes.size());
   std::vector<MaskSample> samples;
   int64_t fromTruth = 0, fromPredictions = 0, rejects = 0;

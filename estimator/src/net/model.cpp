@@ -59,7 +59,7 @@ void loadModuleBytes(torch::nn::Module& module, const std::string& bytes, const 
 namespace {
 
 json sidecarJson(const ModelInfo& info, int64_t parameters) {
-  return {{"format", "prolit-lit-model"},
+  json j = {{"format", "prolit-lit-model"},
           {"format_version", 1},
           {"prolit_version", PROLIT_VERSION},
           {"arch", info.net.arch},
@@ -71,6 +71,12 @@ json sidecarJson(const ModelInfo& info, int64_t parameters) {
           {"class_weights", info.classWeights},
           {"weights", {{"file", kModelWeightsFile}, {"sha256", info.weightsSha256}, {"parameters", parameters}}},
           {"training", info.training}};
+  if (!info.objectClasses.empty()) {
+    json classes = json::array();
+    for (const ObjectClass& c : info.objectClasses) classes.push_back({{"name", c.name}, {"class_id", c.classId}});
+    j["object_classes"] = classes;
+  }
+  return j;
 }
 
 // Strict reads of the sidecar: the error names the file and the key.
@@ -122,6 +128,22 @@ LoadedModel loadModel(const fs::path& dir) {
   info.classWeights = field<std::array<float, kSegClasses>>(j, "/class_weights"_json_pointer, sidecarPath);
   info.weightsSha256 = field<std::string>(j, "/weights/sha256"_json_pointer, sidecarPath);
   if (j.contains("training")) info.training = j["training"];
+  if (j.contains("object_classes")) {
+    const json& classes = j["object_classes"];
+    if (!classes.is_array() || classes.empty() || classes.size() > 1000)
+      throw Error("", fmt::format("{}: object_classes must be a list of 1..1000 classes", sidecarPath.string()));
+    for (size_t k = 0; k < classes.size(); ++k) {
+      const json::json_pointer at("/object_classes/" + std::to_string(k));
+      ObjectClass c{field<std::string>(j, at / "name", sidecarPath), field<int>(j, at / "class_id", sidecarPath)};
+      if (c.name.empty() || c.classId < 1)
+        throw Error("", fmt::format("{}: {} needs a name and a class_id >= 1", sidecarPath.string(), at.to_string()));
+      for (const ObjectClass& o : info.objectClasses)
+        if (o.name == c.name || o.classId == c.classId)
+          throw Error("", fmt::format("{}: {} repeats class '{}' (id {})", sidecarPath.string(), at.to_string(), c.name, c.classId));
+      info.objectClasses.push_back(std::move(c));
+    }
+    info.net.objectClasses = int(info.objectClasses.size());
+  }
   const std::string bytes = io::readFile(weightsPath, uint64_t(2) << 30);
   Sha256 h;
   h.update(bytes);
@@ -132,6 +154,29 @@ LoadedModel loadModel(const fs::path& dir) {
   loadModuleBytes(*m.net, bytes, weightsPath.string());
   m.net->eval();
   return m;
+}
+
+void initialiseFrom(LitNetwork& net, LoadedModel& source, const std::string& where) {
+  const NetworkConfig& a = net->config();
+  const NetworkConfig& b = source.net->config();
+  if (a.arch != b.arch || a.frontEnd != b.frontEnd || a.rigRows != b.rigRows || a.rigCols != b.rigCols)
+    throw Error("", fmt::format("{}: a {} model with the {} front end for {}x{} views cannot start a {} / {} / {}x{} one", where, b.arch,
+                                b.frontEnd, b.rigRows, b.rigCols, a.arch, a.frontEnd, a.rigRows, a.rigCols));
+  torch::NoGradGuard noGrad;
+  auto from = source.net->named_parameters();
+  auto fromBuffers = source.net->named_buffers();
+  auto copy = [&](const std::string& name, torch::Tensor& to, const torch::Tensor* src) {
+    if (src && src->sizes() == to.sizes()) {
+      to.copy_(*src);
+      return;
+    }
+    if (name.rfind("class_head.", 0) == 0) return;  // a new or resized class head starts fresh
+    if (!src) throw Error("", fmt::format("{}: has no tensor {}", where, name));
+    throw Error("", fmt::format("{}: tensor {} has shape [{}], the new network's is [{}]", where, name, fmt::join(src->sizes(), ", "),
+                                fmt::join(to.sizes(), ", ")));
+  };
+  for (auto& p : net->named_parameters()) copy(p.key(), p.value(), from.find(p.key()));
+  for (auto& p : net->named_buffers()) copy(p.key(), p.value(), fromBuffers.find(p.key()));
 }
 
 torch::Device parseDevice(const std::string& name) {
@@ -169,6 +214,12 @@ Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torc
   const torch::Tensor offset = out.offset[0].cpu().contiguous();
   const torch::Tensor conf = out.conf[0][0].cpu().contiguous();
   const size_t n = size_t(ex.width) * ex.height;
+  if (out.classLogits.defined()) {
+    // [K, H, W] -> [H, W, K], the Segmentation's pixel-major layout.
+    const torch::Tensor p = out.classLogits[0].softmax(0).permute({1, 2, 0}).cpu().contiguous();
+    s.objectClasses = int(p.size(2));
+    s.classProbability.assign(p.data_ptr<float>(), p.data_ptr<float>() + n * size_t(s.objectClasses));
+  }
   s.labels.assign(labels.data_ptr<uint8_t>(), labels.data_ptr<uint8_t>() + n);
   s.confidence.assign(conf.data_ptr<float>(), conf.data_ptr<float>() + n);
   s.centres.resize(2 * n);

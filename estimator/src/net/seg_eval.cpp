@@ -27,9 +27,19 @@ nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : 
 const char* kClassNames[kSegClasses] = {"background", "transparent", "boundary"};
 }  // namespace
 
-void SegmentationScores::add(const Segmentation& p, const LightFieldExample& t) {
+void SegmentationScores::add(const Segmentation& p, const LightFieldExample& t, const std::vector<ObjectClass>& classes) {
   if (p.width != t.width || p.height != t.height || t.seg.size() != p.labels.size())
     throw Error("", "segmentation scores: prediction and labels differ in size");
+  if (!classes.empty() && p.objectClasses == int(classes.size()) && t.classId.size() == t.seg.size()) {
+    const size_t k = classes.size();
+    for (size_t i = 0; i < t.classId.size(); ++i) {
+      if (t.classId[i] == 0) continue;
+      const float* prob = p.classProbability.data() + i * k;
+      const size_t best = size_t(std::max_element(prob, prob + k) - prob);
+      ++classPixels_;
+      classCorrect_ += classes[best].classId == int(t.classId[i]);
+    }
+  }
   const int w = t.width, h = t.height;
   for (size_t i = 0; i < t.seg.size(); ++i) {
     confusion_.add(t.seg[i], p.labels[i]);
@@ -73,6 +83,9 @@ void SegmentationScores::add(const Segmentation& p, const LightFieldExample& t) 
 }
 
 double SegmentationScores::meanBf() const { return meanOf(imageBf_); }
+double SegmentationScores::objectClassAccuracy() const {
+  return classPixels_ ? double(classCorrect_) / double(classPixels_) : std::nan("");
+}
 double SegmentationScores::classBf(int c) const { return meanOf(classBf_[size_t(c)]); }
 
 nlohmann::json SegmentationScores::report() const {
@@ -84,7 +97,7 @@ nlohmann::json SegmentationScores::report() const {
                                {"bf", number(classBf(c))},
                                {"pixels", truth}};
   }
-  return {{"images", images()},
+  nlohmann::json r = {{"images", images()},
           {"gacc", number(confusion_.globalAccuracy())},
           {"macc", number(confusion_.meanAccuracy())},
           {"miou", number(confusion_.meanIou())},
@@ -96,6 +109,8 @@ nlohmann::json SegmentationScores::report() const {
                          {"miou", number(twoClass_.meanIou())}, {"glass_iou", number(twoClass_.iou(1))}}},
           {"centre_error_px", {{"objects", objects_}, {"without_votes", objectsWithoutVotes_}, {"mean", number(meanOf(centreErrors_))},
                                {"median", number(medianOf(centreErrors_))}}}};
+  if (classPixels_ > 0) r["object_class"] = {{"pixels", classPixels_}, {"accuracy", number(objectClassAccuracy())}};
+  return r;
 }
 
 std::string SegmentationScores::table() const {
@@ -110,6 +125,8 @@ std::string SegmentationScores::table() const {
   s += fmt::format("2-class (boundary as glass): mIoU {:.4f}, glass IoU {:.4f}\n", twoClass_.meanIou(), twoClass_.iou(1));
   s += fmt::format("centre error: {} objects, {} without votes, mean {:.2f} px, median {:.2f} px\n", objects_, objectsWithoutVotes_,
                    meanOf(centreErrors_), medianOf(centreErrors_));
+  if (classPixels_ > 0)
+    s += fmt::format("class head: the most probable class is right at {:.4f} of {} labelled glass pixels\n", objectClassAccuracy(), classPixels_);
   return s;
 }
 

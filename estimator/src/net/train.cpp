@@ -37,6 +37,13 @@ LossTerms litLoss(const NetworkOutput& out, const Targets& t, const LossWeights&
     r.pos = r.conf = torch::zeros({}, out.seg.options());
   }
   r.total = w.seg * r.seg + w.pos * r.pos + w.conf * r.conf;
+  if (out.classLogits.defined() && t.objectClass.defined() && (t.objectClass != kNoClassTarget).any().item<bool>()) {
+    r.objectClass = torch::nn::functional::cross_entropy(out.classLogits, t.objectClass,
+                                                         torch::nn::functional::CrossEntropyFuncOptions().ignore_index(kNoClassTarget));
+    r.total = r.total + w.objectClass * r.objectClass;
+  } else {
+    r.objectClass = torch::zeros({}, out.seg.options());
+  }
   return r;
 }
 
@@ -60,6 +67,7 @@ struct TrainingSet {
   std::vector<size_t> training, validation;
   int rows = 0, cols = 0, width = 0, height = 0;
   json datasets = json::array();
+  std::vector<ObjectClass> classes;  ///< the class head's (empty without one)
 };
 
 TrainingSet openTrainingSet(const TrainOptions& o) {
@@ -90,6 +98,7 @@ TrainingSet openTrainingSet(const TrainOptions& o) {
                               sp.rows, sp.cols, sp.width, sp.height, records[0].dir.string(), s.rows, s.cols, s.width, s.height));
     if (!r.hasLabels(r.rig.centreView())) throw Error("", fmt::format("{}: the centre view has no labels to train on", r.dir.string()));
   }
+  if (o.classHead) s.classes = labelledClasses(records, "train --class-head");
   // Split: a seeded shuffle, the first part validates.
   std::vector<size_t> order(s.frames.size());
   std::iota(order.begin(), order.end(), 0);
@@ -102,7 +111,7 @@ TrainingSet openTrainingSet(const TrainOptions& o) {
   s.training.assign(order.begin() + ptrdiff_t(nVal), order.end());
   std::sort(s.validation.begin(), s.validation.end());
   // Cache decoded light fields up to the budget (frames in index order).
-  const int64_t bytesPerFrame = int64_t(s.width) * s.height * (3 * s.rows * s.cols + 1 + 8);
+  const int64_t bytesPerFrame = int64_t(s.width) * s.height * (3 * s.rows * s.cols + 1 + 8 + 2);
   const size_t cacheable = size_t(std::min<int64_t>(int64_t(s.frames.size()), o.cacheMegabytes * (1 << 20) / std::max<int64_t>(1, bytesPerFrame)));
   tbb::parallel_for(size_t(0), cacheable, [&](size_t i) { s.frames[i].cached = readExample(records[i]); });
   // Read every frame once, so that a bad label file fails now, not in epoch 7.
@@ -110,22 +119,29 @@ TrainingSet openTrainingSet(const TrainOptions& o) {
   return s;
 }
 
-json optionsJson(const TrainOptions& o, const TrainingSet& s) {
-  return {{"arch", o.net.arch},         {"front_end", o.net.frontEnd},       {"epochs", o.epochs},
+json optionsJson(const TrainOptions& o, const TrainingSet& s, const json& init) {
+  json j = {{"arch", o.net.arch},         {"front_end", o.net.frontEnd},       {"epochs", o.epochs},
           {"batch", o.batch},           {"crop", o.crop},                    {"val_fraction", o.valFraction},
           {"max_frames", o.maxFrames},  {"seed", o.seed},                    {"augment", o.augment},
           {"class_weights", o.classWeighting},
           {"learning_rate", o.learningRate}, {"final_learning_rate", o.finalLearningRate}, {"weight_decay", o.weightDecay},
           {"datasets", s.datasets},     {"frames", {{"training", s.training.size()}, {"validation", s.validation.size()}}}};
+  // Keys added after 2026-12-20 appear only when used, so that --resume accepts older folders.
+  if (o.classHead) j["class_head"] = true;
+  if (!init.is_null()) j["init"] = init;
+  return j;
 }
 
 const char* kTrainMarker = "train.json";
 
 std::string csvOf(const std::vector<EpochRecord>& h) {
-  std::string s = "epoch,learning_rate,loss,seg_loss,pos_loss,conf_loss,samples_per_s,seconds,val_miou,val_gacc,val_mean_bf,val_centre_error_px\n";
+  std::string s =
+      "epoch,learning_rate,loss,seg_loss,pos_loss,conf_loss,samples_per_s,seconds,val_miou,val_gacc,val_mean_bf,val_centre_error_px,"
+      "class_loss,val_class_accuracy\n";
   for (const EpochRecord& e : h)
-    s += fmt::format("{},{:.6g},{:.6f},{:.6f},{:.6f},{:.6f},{:.3f},{:.1f},{:.6f},{:.6f},{:.6f},{:.4f}\n", e.epoch, e.learningRate, e.loss,
-                     e.segLoss, e.posLoss, e.confLoss, e.samplesPerSecond, e.seconds, e.valMiou, e.valGacc, e.valMeanBf, e.valCentreErrorPx);
+    s += fmt::format("{},{:.6g},{:.6f},{:.6f},{:.6f},{:.6f},{:.3f},{:.1f},{:.6f},{:.6f},{:.6f},{:.4f},{:.6f},{:.6f}\n", e.epoch, e.learningRate,
+                     e.loss, e.segLoss, e.posLoss, e.confLoss, e.samplesPerSecond, e.seconds, e.valMiou, e.valGacc, e.valMeanBf,
+                     e.valCentreErrorPx, e.classLoss, e.valClassAccuracy);
   return s;
 }
 
@@ -135,18 +151,23 @@ json historyJson(const std::vector<EpochRecord>& h) {
   for (const EpochRecord& e : h)
     a.push_back({{"epoch", e.epoch}, {"learning_rate", e.learningRate}, {"loss", e.loss}, {"seg_loss", e.segLoss}, {"pos_loss", e.posLoss},
                  {"conf_loss", e.confLoss}, {"samples_per_s", e.samplesPerSecond}, {"seconds", e.seconds}, {"val_miou", num(e.valMiou)},
-                 {"val_gacc", num(e.valGacc)}, {"val_mean_bf", num(e.valMeanBf)}, {"val_centre_error_px", num(e.valCentreErrorPx)}});
+                 {"val_gacc", num(e.valGacc)}, {"val_mean_bf", num(e.valMeanBf)}, {"val_centre_error_px", num(e.valCentreErrorPx)},
+                 {"class_loss", e.classLoss}, {"val_class_accuracy", num(e.valClassAccuracy)}});
   return a;
 }
 
 std::vector<EpochRecord> historyFrom(const json& a) {
   std::vector<EpochRecord> h;
   auto num = [](const json& v) { return v.is_null() ? std::nan("") : v.get<double>(); };
-  for (const json& e : a)
+  for (const json& e : a) {
     h.push_back({e.at("epoch").get<int>(), e.at("learning_rate").get<double>(), e.at("loss").get<double>(), e.at("seg_loss").get<double>(),
                  e.at("pos_loss").get<double>(), e.at("conf_loss").get<double>(), e.at("samples_per_s").get<double>(),
                  e.at("seconds").get<double>(), num(e.at("val_miou")), num(e.at("val_gacc")), num(e.at("val_mean_bf")),
                  num(e.at("val_centre_error_px"))});
+    // Absent in a checkpoint written before the class head (2026-12-21).
+    h.back().classLoss = e.value("class_loss", 0.0);
+    h.back().valClassAccuracy = num(e.value("val_class_accuracy", json()));
+  }
   return h;
 }
 
@@ -188,8 +209,15 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
   TrainingSet set = openTrainingSet(o);
   netConfig.rigRows = set.rows;
   netConfig.rigCols = set.cols;
+  netConfig.objectClasses = int(set.classes.size());
   netConfig.check("train");
-  const json options = optionsJson(o, set);
+  std::optional<LoadedModel> initModel;
+  json initRecord;
+  if (!o.init.empty()) {
+    initModel = loadModel(o.init);
+    initRecord = {{"path", o.init.string()}, {"weights_sha256", initModel->info.weightsSha256}};
+  }
+  const json options = optionsJson(o, set, initRecord);
   std::vector<const LightFieldExample*> counted;
   std::vector<LightFieldExample> uncached;
   for (size_t i : set.training) {
@@ -210,7 +238,9 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
   info.imageWidth = set.width;
   info.imageHeight = set.height;
   info.classWeights = weights.classes;
+  info.objectClasses = set.classes;
   LitNetwork net(netConfig);
+  if (initModel) initialiseFrom(net, *initModel, "--init " + o.init.string());
   net->to(device);
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learningRate).weight_decay(o.weightDecay));
   std::vector<EpochRecord> history;
@@ -271,7 +301,7 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
     for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[shuffle() % i]);
     const auto start = Clock::now();
     auto lastPrint = start;
-    double sumLoss = 0, sumSeg = 0, sumPos = 0, sumConf = 0, lr = o.learningRate;
+    double sumLoss = 0, sumSeg = 0, sumPos = 0, sumConf = 0, sumClass = 0, lr = o.learningRate;
     int64_t samples = 0;
     for (int64_t step = 0; step < stepsPerEpoch; ++step) {
       const size_t begin = size_t(step) * size_t(o.batch), end = std::min(n, begin + size_t(o.batch));
@@ -284,15 +314,17 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
         std::mt19937_64 rng(mix(o.seed, uint64_t(epoch) + 1, frame));
         const Augmentation a = Augmentation::draw(ex, o.crop, o.augment, o.augment, rng);
         inputs[j] = augmentedInput(ex, a);
-        targets[j] = augmentedTargets(ex, a, set.width, set.height);
+        targets[j] = augmentedTargets(ex, a, set.width, set.height, set.classes);
       });
-      std::vector<torch::Tensor> segs, offs, masks;
+      std::vector<torch::Tensor> segs, offs, masks, objectClasses;
       for (const Targets& t : targets) {
         segs.push_back(t.seg);
         offs.push_back(t.offset);
         masks.push_back(t.mask);
+        if (t.objectClass.defined()) objectClasses.push_back(t.objectClass);
       }
-      const Targets batchTargets{torch::stack(segs).to(device), torch::stack(offs).to(device), torch::stack(masks).to(device)};
+      Targets batchTargets{torch::stack(segs).to(device), torch::stack(offs).to(device), torch::stack(masks).to(device), {}};
+      if (!objectClasses.empty()) batchTargets.objectClass = torch::stack(objectClasses).to(device);
       const int64_t globalStep = int64_t(epoch) * stepsPerEpoch + step;
       lr = o.finalLearningRate + 0.5 * (o.learningRate - o.finalLearningRate) * (1 + std::cos(M_PI * double(globalStep) / double(totalSteps)));
       for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
@@ -307,6 +339,7 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
       sumSeg += loss.seg.item<double>() * double(b);
       sumPos += loss.pos.item<double>() * double(b);
       sumConf += loss.conf.item<double>() * double(b);
+      sumClass += loss.objectClass.item<double>() * double(b);
       samples += int64_t(b);
       const auto now = Clock::now();
       if (!o.quiet && (now - lastPrint > std::chrono::seconds(tty ? 1 : 30) || step + 1 == stepsPerEpoch)) {
@@ -327,6 +360,7 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
     rec.segLoss = sumSeg / double(samples);
     rec.posLoss = sumPos / double(samples);
     rec.confLoss = sumConf / double(samples);
+    rec.classLoss = sumClass / double(samples);
     rec.seconds = std::chrono::duration<double>(Clock::now() - start).count();
     rec.samplesPerSecond = double(samples) / std::max(1e-9, rec.seconds);
     if (!set.validation.empty()) {
@@ -334,10 +368,11 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
       SegmentationScores scores;
       for (size_t i : set.validation) {
         const LightFieldExample ex = set.frames[i].load();
-        scores.add(segment(m, ex, device), ex);
+        scores.add(segment(m, ex, device), ex, info.objectClasses);
       }
       rec.valMiou = scores.confusion().meanIou();
       rec.valGacc = scores.confusion().globalAccuracy();
+      rec.valClassAccuracy = scores.objectClassAccuracy();
       rec.valMeanBf = scores.meanBf();
       const json r = scores.report();
       rec.valCentreErrorPx = r["centre_error_px"]["mean"].is_null() ? std::nan("") : r["centre_error_px"]["mean"].get<double>();
@@ -345,11 +380,14 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
     }
     history.push_back(rec);
     if (!o.quiet) {
-      const std::string val = set.validation.empty() ? std::string()
-                                                     : fmt::format(" val mIoU {:.4f} gAcc {:.4f} BF {:.4f} centre {:.2f} px,", rec.valMiou,
-                                                                   rec.valGacc, rec.valMeanBf, rec.valCentreErrorPx);
-      fmt::print(stderr, "{}train: epoch {}/{} loss {:.4f} (seg {:.4f} pos {:.4f} conf {:.4f}){} {:.1f} samples/s\n", tty ? "\n" : "",
-                 rec.epoch, o.epochs, rec.loss, rec.segLoss, rec.posLoss, rec.confLoss, val, rec.samplesPerSecond);
+      const bool head = !set.classes.empty();
+      std::string val = set.validation.empty() ? std::string()
+                                               : fmt::format(" val mIoU {:.4f} gAcc {:.4f} BF {:.4f} centre {:.2f} px,", rec.valMiou,
+                                                             rec.valGacc, rec.valMeanBf, rec.valCentreErrorPx);
+      if (head && !set.validation.empty()) val += fmt::format(" class {:.4f},", rec.valClassAccuracy);
+      fmt::print(stderr, "{}train: epoch {}/{} loss {:.4f} (seg {:.4f} pos {:.4f} conf {:.4f}{}){} {:.1f} samples/s\n", tty ? "\n" : "",
+                 rec.epoch, o.epochs, rec.loss, rec.segLoss, rec.posLoss, rec.confLoss,
+                 head ? fmt::format(" class {:.4f}", rec.classLoss) : std::string(), val, rec.samplesPerSecond);
     }
     // Checkpoint (weights + optimizer in one archive, then the state that names it), then the
     // usable model of this epoch, the curves and the CSV.

@@ -8,11 +8,26 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <unordered_map>
 
 namespace prolit::lit {
 
 namespace fs = std::filesystem;
+
+std::vector<ObjectClass> labelledClasses(const std::vector<io::FrameRecord>& frames, const std::string& where) {
+  std::map<int, std::string> classOf;
+  for (const io::FrameRecord& f : frames)
+    for (const io::FrameObject& ob : f.objects) {
+      auto [it, fresh] = classOf.emplace(ob.classId, ob.className);
+      if (!fresh && it->second != ob.className)
+        throw Error((f.dir / "frame.json").string(), fmt::format("class id {} is '{}' here but '{}' elsewhere", ob.classId, ob.className, it->second));
+    }
+  if (classOf.empty()) throw Error(where, "the datasets have no labelled objects");
+  std::vector<ObjectClass> classes;
+  for (const auto& [id, name] : classOf) classes.push_back({name, id});
+  return classes;
+}
 
 LightFieldExample readExample(const io::FrameRecord& frame, bool withTargets) {
   const RigSpec& spec = frame.rig.spec();
@@ -42,12 +57,19 @@ LightFieldExample readExample(const io::FrameRecord& frame, bool withTargets) {
   if (inst.width != ex.width || inst.height != ex.height)
     throw Error("", fmt::format("{}: labels are {}x{}, the views {}x{}", instPath.string(), inst.width, inst.height, ex.width, ex.height));
   std::unordered_map<int, Vec2d> centreOf;
-  for (const io::FrameObject& o : frame.objects)
+  std::unordered_map<int, uint16_t> classOf;
+  for (const io::FrameObject& o : frame.objects) {
     if (o.centrePerView[size_t(centre)]) centreOf[o.instanceId] = *o.centrePerView[size_t(centre)];
+    if (o.classId < 1 || o.classId > 65535) throw Error((frame.dir / "frame.json").string(), fmt::format("class id {} is out of range (1..65535)", o.classId));
+    classOf[o.instanceId] = uint16_t(o.classId);
+  }
   ex.seg = seg.pixels;
   ex.centre.assign(size_t(ex.width) * ex.height * 2, std::numeric_limits<float>::quiet_NaN());
+  ex.classId.assign(ex.seg.size(), 0);
   for (size_t i = 0; i < ex.seg.size(); ++i) {
     if (ex.seg[i] >= kSegClasses) throw Error("", fmt::format("{}: label {} is not 0, 1 or 2", segPath.string(), int(ex.seg[i])));
+    if (ex.seg[i] == kLabelBackground) continue;
+    if (auto c = classOf.find(inst.pixels[i]); c != classOf.end()) ex.classId[i] = c->second;
     if (ex.seg[i] != kLabelTransparent) continue;
     auto it = centreOf.find(inst.pixels[i]);
     if (it == centreOf.end()) continue;
@@ -175,7 +197,8 @@ torch::Tensor augmentedInput(const LightFieldExample& ex, const Augmentation& a)
   return t;
 }
 
-Targets augmentedTargets(const LightFieldExample& ex, const Augmentation& a, int imageWidth, int imageHeight) {
+Targets augmentedTargets(const LightFieldExample& ex, const Augmentation& a, int imageWidth, int imageHeight,
+                         const std::vector<ObjectClass>& classes) {
   if (ex.seg.empty()) throw Error("", "augmentedTargets: the example has no labels");
   const Mapping m(ex, a);
   Targets t;
@@ -185,6 +208,13 @@ Targets augmentedTargets(const LightFieldExample& ex, const Augmentation& a, int
   int64_t* seg = t.seg.data_ptr<int64_t>();
   float* off = t.offset.data_ptr<float>();
   bool* mask = t.mask.data_ptr<bool>();
+  int64_t* cls = nullptr;
+  std::unordered_map<uint16_t, int64_t> indexOf;
+  if (!classes.empty()) {
+    t.objectClass = torch::full({m.oh, m.ow}, kNoClassTarget, torch::kInt64);
+    cls = t.objectClass.data_ptr<int64_t>();
+    for (size_t k = 0; k < classes.size(); ++k) indexOf[uint16_t(classes[k].classId)] = int64_t(k);
+  }
   const size_t plane = size_t(m.oh) * m.ow;
   for (int y = 0; y < m.oh; ++y)
     for (int x = 0; x < m.ow; ++x) {
@@ -192,6 +222,8 @@ Targets augmentedTargets(const LightFieldExample& ex, const Augmentation& a, int
       m.pixel(x, y, sx, sy);
       const size_t s = size_t(sy) * ex.width + sx, o = size_t(y) * m.ow + x;
       seg[o] = ex.seg[s];
+      if (cls && ex.classId[s] != 0)
+        if (auto k = indexOf.find(ex.classId[s]); k != indexOf.end()) cls[o] = k->second;
       const float gx = ex.centre[2 * s], gy = ex.centre[2 * s + 1];
       if (std::isnan(gx)) continue;
       float dx = gx - float(sx), dy = gy - float(sy);

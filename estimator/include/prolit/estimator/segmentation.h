@@ -18,6 +18,10 @@ struct Segmentation {
   std::vector<uint8_t> labels;    ///< [y][x] class (0 background, 1 transparent, 2 boundary)
   std::vector<float> centres;     ///< [y][x][2] voted centre g = c + S * h (px)
   std::vector<float> confidence;  ///< [y][x] b in (0, 1)
+  /// With a class head (objectClasses > 0): [y][x][K] softmax over the model's object classes,
+  /// meaningful at glass pixels; empty otherwise.
+  int objectClasses = 0;
+  std::vector<float> classProbability;
   /// Votes of the pixels labelled transparent for which keep(x, y) is true.
   template <typename Keep>
   std::vector<CentreVote> votes(Keep keep) const {

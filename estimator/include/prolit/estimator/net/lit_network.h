@@ -11,6 +11,13 @@
 //   offset [B, 2, H, W] h = (g - c) / S: centre g minus pixel c, divided by the full image size
 //          S = (width, height) the model was trained for (the paper's sign g = c + h)
 //   conf   [B, 1, H, W] sigmoid confidence b in (0, 1)
+//   classLogits [B, K, H, W] logits over the model's K object classes (ModelInfo::objectClasses),
+//          meaningful at glass pixels; only when the network has a class head (K > 0; undefined
+//          otherwise). The head reads the encoder's bottleneck (1/16 of the input, the widest
+//          context: a class is a property of the whole object) through a 3x3 conv block and a 1x1
+//          conv to K logits, upsampled bilinearly to H x W. (A first version, K more channels on the
+//          vote decoder's last conv, sat at the class prior for hundreds of steps: those features
+//          are local and class-agnostic.)
 // Thread safety: a module is not safe for concurrent forward calls that train; inference from
 // several threads needs one module each (torch's own rule).
 #include <torch/torch.h>
@@ -25,7 +32,8 @@ struct NetworkConfig {
   std::string arch = "lit-s";   ///< "lit" (SegNet-VGG16), "lit-s" (spec 3.6), "lit-xs" (half widths)
   std::string frontEnd = "lf";  ///< "lf" (AF + sEPI + tEPI), "af" (angular filter only), "2d" (centre view)
   int rigRows = 5, rigCols = 5;
-  /// Throws prolit::Error naming `where` for an unknown arch or front end or a bad rig shape.
+  int objectClasses = 0;        ///< K of the class head (0: none; 1..1000)
+  /// Throws prolit::Error naming `where` for an unknown arch or front end, a bad rig shape or K.
   void check(const std::string& where) const;
   int viewCount() const { return rigRows * rigCols; }
   int centreView() const { return (rigRows / 2) * rigCols + rigCols / 2; }
@@ -60,6 +68,7 @@ TORCH_MODULE(LightFieldFrontEnd);
 
 struct NetworkOutput {
   torch::Tensor seg, offset, conf;
+  torch::Tensor classLogits;  ///< undefined without a class head
 };
 
 class LitNetworkImpl : public torch::nn::Module {
@@ -78,6 +87,7 @@ class LitNetworkImpl : public torch::nn::Module {
   LightFieldFrontEnd frontEnd_{nullptr};
   std::vector<torch::nn::Sequential> encoder_;  // stage 0 starts with the fusion conv
   Decoder segDecoder_, voteDecoder_;
+  torch::nn::Sequential classHead_{nullptr};  // only with config.objectClasses > 0
   torch::Tensor decode(Decoder& d, torch::Tensor x, const std::vector<torch::Tensor>& indices,
                        const std::vector<std::vector<int64_t>>& sizes);
 };

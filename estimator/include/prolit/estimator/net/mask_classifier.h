@@ -62,10 +62,7 @@ TORCH_MODULE(MaskNet);
 /// which must be the mask's size) and [2].
 std::pair<torch::Tensor, torch::Tensor> maskNetInput(const Mask& mask, const Box& box, const CentreViewRgb* colour = nullptr);
 
-struct ClassifierClass {
-  std::string name;
-  int classId = 0;
-};
+using ClassifierClass = ObjectClass;
 
 struct MaskClassifier {
   std::vector<ClassifierClass> classes;

@@ -26,6 +26,9 @@ inline constexpr const char* kModelSidecarFile = "model.json";
 
 struct ModelInfo {
   NetworkConfig net;
+  /// The class head's classes, logit k naming objectClasses[k] (sidecar "object_classes", absent
+  /// for a model without a head); its size is net.objectClasses.
+  std::vector<ObjectClass> objectClasses;
   int imageWidth = 224, imageHeight = 224;  ///< S of the offsets: the full image size trained on
   std::array<float, kSegClasses> classWeights{1, 1, 1};
   nlohmann::json training = nlohmann::json::object();  ///< datasets, seed, epochs, ... (free form)
@@ -49,6 +52,14 @@ void loadModuleBytes(torch::nn::Module& module, const std::string& bytes, const 
 void saveModel(const fs::path& dir, ModelInfo& info, LitNetwork& net);
 /// Reads and checks a model folder; the network is in eval mode on the CPU.
 LoadedModel loadModel(const fs::path& dir);
+
+/// `prolit train --init`: copies `source`'s parameters and buffers into `net` where name and shape
+/// agree. Every other tensor must belong to `net`'s class head ("class_head.*": absent from a
+/// source without one, or of another shape for another class list): it keeps its fresh
+/// initialisation. So a model started from `source` gives source's segmentation, offsets and
+/// confidence bit for bit before training.
+/// Throws prolit::Error naming `where` for another architecture, front end or rig shape.
+void initialiseFrom(LitNetwork& net, LoadedModel& source, const std::string& where);
 
 /// "cpu" or "cuda" (or "cuda:N"); refuses cuda when this libtorch has none.
 torch::Device parseDevice(const std::string& name);

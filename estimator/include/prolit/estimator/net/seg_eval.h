@@ -5,7 +5,9 @@
 // then the mean over images), the same confusion metrics with boundary merged into transparent,
 // and the centre-point error: per labelled object the distance (px)
 // between its true 2D centre and the mean-shift mode of the top-100 votes of the pixels the network
-// labels transparent inside the object's true mask.
+// labels transparent inside the object's true mask. With a class head, also the head's pixel
+// accuracy: over the glass pixels of labelled objects, how often its most probable class is the
+// object's.
 // Thread safety: an accumulator is used by one thread.
 #include <prolit/estimator/metrics.h>
 #include <prolit/estimator/net/model.h>
@@ -19,7 +21,8 @@ namespace prolit::lit {
 
 class SegmentationScores {
  public:
-  void add(const Segmentation& predicted, const LightFieldExample& truth);
+  /// `classes`: the model's class-head list (ModelInfo::objectClasses), empty without a head.
+  void add(const Segmentation& predicted, const LightFieldExample& truth, const std::vector<ObjectClass>& classes = {});
   const Confusion& confusion() const { return confusion_; }
   /// Background vs glass (transparent and boundary merged), the spec's extra 2-class reading.
   const Confusion& twoClassConfusion() const { return twoClass_; }
@@ -28,6 +31,8 @@ class SegmentationScores {
   const std::vector<double>& centreErrors() const { return centreErrors_; }
   int64_t objects() const { return objects_; }
   int64_t objectsWithoutVotes() const { return objectsWithoutVotes_; }
+  /// The class head's pixel accuracy (NaN without a head or labelled glass pixels).
+  double objectClassAccuracy() const;
   int64_t images() const { return int64_t(imageBf_.size()); }
   /// gacc, macc, miou, wiou, iou/bf per class, mean_bf, centre error mean/median, counts.
   nlohmann::json report() const;
@@ -40,6 +45,7 @@ class SegmentationScores {
   std::array<std::vector<double>, kSegClasses> classBf_;
   std::vector<double> centreErrors_;
   int64_t objects_ = 0, objectsWithoutVotes_ = 0;
+  int64_t classPixels_ = 0, classCorrect_ = 0;
 };
 
 }  // namespace prolit::lit

@@ -26,16 +26,19 @@ namespace fs = std::filesystem;
 /// Loss weights and confidence sharpness (spec 3.3: alpha 1, beta 8, gamma 2, tau 1).
 struct LossWeights {
   double seg = 1.0, pos = 8.0, conf = 2.0, tau = 1.0;
+  double objectClass = 1.0;  ///< the class head's cross-entropy (prolit's addition, docs/estimator.md)
   std::array<float, kSegClasses> classes{1, 1, 1};
 };
 
 struct LossTerms {
-  torch::Tensor total, seg, pos, conf;
+  torch::Tensor total, seg, pos, conf, objectClass;
 };
 
 /// L = seg * CE(weights = classes) + pos * mean_M |h - h*| + conf * mean_M |b - exp(-tau |h - h*|)|
-/// with the confidence target detached; M is targets.mask (both terms are 0 when M is empty).
-/// Batched: out.* [B, ...], targets stacked along a new first axis.
+///     + objectClass * CE(class logits, class targets)
+/// with the confidence target detached; M is targets.mask (both terms are 0 when M is empty). The
+/// class term is the unweighted cross-entropy over the pixels with a class target (0 when there are
+/// none, or without a class head). Batched: out.* [B, ...], targets stacked along a new first axis.
 LossTerms litLoss(const NetworkOutput& out, const Targets& targets, const LossWeights& weights);
 
 struct TrainOptions {
@@ -51,6 +54,8 @@ struct TrainOptions {
   uint64_t seed = 1;
   bool resume = false;
   bool augment = true;
+  bool classHead = false;        ///< add a class head over the datasets' labelled classes
+  fs::path init;                 ///< start from this model's weights (initialiseFrom); empty: He init
   std::string classWeighting = "sqrt";  ///< "authors", "sqrt" or "none" (training_data.h); see docs/estimator.md
   double learningRate = 1e-3, finalLearningRate = 1e-5, weightDecay = 1e-4;
   std::string device = "cpu";

@@ -7,7 +7,9 @@
 // Targets (spec 3.2, prolit's labels): segmentation 0 background, 1 transparent, 2 boundary from
 // labels/<centre view>_segmentation.png; the centre g of a transparent pixel is the projected
 // bounding-box centre (centre_2d_per_view of the centre view) of the labelled object whose
-// instance id the pixel carries; pixels of unlisted instances get no centre target.
+// instance id the pixel carries; pixels of unlisted instances get no centre target. The class
+// target of the optional class head is, at every glass pixel (transparent or boundary) of a
+// labelled object, that object's class; elsewhere there is none (the loss ignores the pixel).
 // Units: pixels (OpenCV: integer u is the centre of pixel column u). Thread safety: plain data;
 // the functions share no state.
 #include <prolit/estimator/segmentation.h>
@@ -23,6 +25,16 @@
 
 namespace prolit::lit {
 
+/// One object class a model or classifier names: the dataset's class name and id (>= 1).
+struct ObjectClass {
+  std::string name;
+  int classId = 0;
+};
+
+/// Every labelled class of the frames, by class id. Throws prolit::Error naming the frame when one
+/// id carries two names, or naming `where` when there is no labelled object.
+std::vector<ObjectClass> labelledClasses(const std::vector<io::FrameRecord>& frames, const std::string& where);
+
 
 /// One light field with its centre-view targets, kept as 8-bit pixels (a 5x5x224x224 example is
 /// 3.8 MB). Views are row-major (k = row * cols + col).
@@ -31,6 +43,7 @@ struct LightFieldExample {
   std::vector<uint8_t> rgb;          ///< [view][y][x][3]
   std::vector<uint8_t> seg;          ///< [y][x] label; empty for an unlabelled input
   std::vector<float> centre;         ///< [y][x][2] target centre g (px), NaN where there is none
+  std::vector<uint16_t> classId;     ///< [y][x] class id of a labelled object's glass pixel, 0 elsewhere
   int views() const { return rows * cols; }
 };
 
@@ -71,9 +84,14 @@ torch::Tensor augmentedInput(const LightFieldExample& ex, const Augmentation& a)
 /// Targets of one augmented example: seg [h, w] int64, offset [2, h, w] float = (g - c) / S with
 /// S = (imageWidth, imageHeight) of the model, and mask [h, w] bool (transparent pixels with a
 /// centre target). Offsets are transformed with the pixels (flips negate, transpose swaps).
+/// With `classes` (a class head's list), objectClass [h, w] int64 is the index k of the pixel's
+/// class in it, kNoClassTarget where there is none (or the class is not in the list).
+inline constexpr int64_t kNoClassTarget = -100;  ///< torch's cross-entropy ignore_index default
 struct Targets {
   torch::Tensor seg, offset, mask;
+  torch::Tensor objectClass;  ///< undefined without `classes`
 };
-Targets augmentedTargets(const LightFieldExample& ex, const Augmentation& a, int imageWidth, int imageHeight);
+Targets augmentedTargets(const LightFieldExample& ex, const Augmentation& a, int imageWidth, int imageHeight,
+                         const std::vector<ObjectClass>& classes = {});
 
 }  // namespace prolit::lit
