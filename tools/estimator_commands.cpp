@@ -38,7 +38,11 @@ struct EstimatorCliOptions {
   std::string stage1 = "oracle";
   std::string method = "lit";
   int threads = 0;
-  int fitClasses = 2;        ///< network stage 1: classes fitted per detection (NetworkStage1::fitClasses)
+  /// Network stage 1: classes fitted per detection (NetworkStage1::fitClasses); 0 until resolved by
+  /// what names the objects: 1 with the class head, 2 with the mask classifier (the better of each
+  /// on test48: the head's first class is right more often than the race's pick, the classifier's not).
+  int fitClasses = 0;
+  bool raceOptionGiven = false;     ///< --race-iterations or --min-fit-probability on the command line
   double rejectAbove = 1.0;  ///< network stage 1: NetworkStage1::rejectAbove
   double minFitProbability = 0.05;  ///< network stage 1: NetworkStage1::minFitProbability
   std::string classes = "auto";     ///< network stage 1: what names the objects (lit::parseClassSource)
@@ -54,10 +58,9 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
       ->capture_default_str();
   sub->add_option("--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")->check(CLI::Range(0, 1024));
   sub->add_option("--fit-classes", o.fitClasses,
-                  "with a network stage 1: fit the models of the classifier's K most probable classes to each detection and keep "
-                  "the best-scoring pose (1 = the classifier's class only)")
-      ->check(CLI::Range(1, 100))
-      ->capture_default_str();
+                  "with a network stage 1: fit the models of the K most probable classes to each detection and keep the "
+                  "best-scoring pose (1 = the most probable class only); default 1 with the class head, 2 with the mask classifier")
+      ->check(CLI::Range(1, 100));
   sub->add_option("--min-fit-probability", o.minFitProbability,
                   "with --fit-classes above 1: a class after the most probable is fitted only if the classifier gives it at least "
                   "this probability (0 = always)")
@@ -99,13 +102,14 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
 }
 
 // The options the results depend on, for estimates.json and report.json (network-only ones null
-// with the oracle); `classes` is what named the objects ("head" or "classifier"; empty: the oracle).
-json optionsJson(const EstimatorCliOptions& o, const std::string& classes) {
+// with the oracle); `classes` is what named the objects ("head" or "classifier"; empty: the oracle)
+// and `fitClasses` the classes fitted per detection as resolved.
+json optionsJson(const EstimatorCliOptions& o, const std::string& classes, int fitClasses) {
   const bool net = o.stage1 != "oracle";
   return {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
           {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
           {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware},
-          {"fit_classes", net ? json(o.fitClasses) : json(nullptr)},
+          {"fit_classes", net ? json(fitClasses) : json(nullptr)},
           {"race_iterations", net ? json(o.est.raceIterations) : json(nullptr)},
           {"reject_above", net ? json(o.rejectAbove) : json(nullptr)},
           {"min_fit_probability", net ? json(o.minFitProbability) : json(nullptr)},
@@ -124,8 +128,10 @@ void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
   if (o.method == "pmcl") o.pmcl.check();
   if (o.method == "pmcl" && !app.count("--particles")) o.est.filter.particles = o.pmcl.particles;
   if (o.method == "pmcl" && !app.count("--stop-score")) o.est.filter.stopScore = o.pmcl.stopScore;
-  for (const char* name : {"--race-iterations", "--min-fit-probability"})
+  for (const char* name : {"--race-iterations", "--min-fit-probability"}) {
     if (o.fitClasses == 1 && app.count(name)) fail(name, "applies to --fit-classes above 1 only (one class has no race)");
+    if (app.count(name)) o.raceOptionGiven = true;
+  }
   o.rejectAboveGiven = app.count("--reject-above") > 0;
   for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability", "--classes"})
     if (o.stage1 == "oracle" && app.count(name)) fail(name, "applies to a network stage 1 only (the oracle's detections are the labelled objects)");
@@ -150,7 +156,11 @@ class Stage1 {
     net_.emplace(lit::loadNetworkStage1(source_, o.classes));
     if (net_->classSource == lit::ClassSource::Head && o.rejectAboveGiven)
       fail("--reject-above", "applies to the mask classifier only (the class head of '{}' has no reject class; add --classes classifier)", source_);
-    net_->fitClasses = o.fitClasses;
+    fitClasses_ = o.fitClasses > 0 ? o.fitClasses : net_->classSource == lit::ClassSource::Head ? 1 : 2;
+    if (fitClasses_ == 1 && o.raceOptionGiven)
+      fail("--race-iterations / --min-fit-probability", "apply to --fit-classes above 1 only, and with the class head of '{}' the default is 1",
+           source_);
+    net_->fitClasses = fitClasses_;
     net_->rejectAbove = o.rejectAbove;
     net_->minFitProbability = o.minFitProbability;
 #else
@@ -188,6 +198,8 @@ class Stage1 {
     return {};
   }
   std::vector<fs::path> inputs() const { return source_ == "oracle" ? std::vector<fs::path>{} : std::vector<fs::path>{source_}; }
+  /// Classes fitted per detection as resolved (0 for the oracle).
+  int fitClasses() const { return fitClasses_; }
   /// What names the objects: "head" or "classifier"; empty for the oracle.
   std::string classes() const {
 #ifdef PROLIT_WITH_TORCH
@@ -198,6 +210,7 @@ class Stage1 {
 
  private:
   std::string source_;
+  int fitClasses_ = 0;
 #ifdef PROLIT_WITH_TORCH
   std::optional<lit::NetworkStage1> net_;
   lit::SegmentationScores scores_;
@@ -296,7 +309,7 @@ struct EstimateCommand {
       fmt::print("estimate: frame {}: {} objects\n", k, estimates.size());
     }
     const json doc = {{"format", "prolit-estimates"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
-                      {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o, stage1.classes())},
+                      {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o, stage1.classes(), stage1.fitClasses())},
                       {"frames", frames}};
     io::writeFileAtomic(folder.staging() / "estimates.json", doc.dump(2) + "\n");
     io::writeFileAtomic(folder.staging() / "bop_results.csv", csv);
@@ -383,7 +396,7 @@ struct EvalCommand {
     const json segmentation = stage1.segmentationReport();
     json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
                    {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
-                   {"options", optionsJson(o, stage1.classes())},
+                   {"options", optionsJson(o, stage1.classes(), stage1.fitClasses())},
                    {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
                    {"pose", pose},
                    {"segmentation", segmentation},

@@ -66,13 +66,32 @@ base=json.load(open('model/model.json'))['weights']['sha256']
 sys.exit(0 if got==truth and j['training']['init']['weights_sha256']==base and j['training']['class_head'] else 1)"
 check "train --init from another architecture is refused before writing" bash -c "! '$prolit' train ds --out m3 --arch lit-s --epochs 1 --init model >log 2>&1 && grep -q 'cannot start' log && test ! -e m3"
 "$prolit" segment ds/frames/000000 --model model_head --out seg_head >/dev/null 2>&1
-oiiotool seg_head/segmentation.png -d uint16 -o seg_head_s.pgm && oiiotool seg_head/classes.png -d uint16 -o seg_head_c.pgm
-check "segment with a class head writes classes.png: 0 exactly where the segmentation is background" python3 -c "
-import json,sys
-def pgm(p):
-    d=open(p,'rb').read(); f=d.split(None,4); w,h,m=int(f[1]),int(f[2]),int(f[3]); px=d[len(d)-w*h*(2 if m>255 else 1):]
-    return [int.from_bytes(px[2*i:2*i+2],'big') for i in range(w*h)] if m>255 else list(px)
-s,c=pgm('seg_head_s.pgm'),pgm('seg_head_c.pgm')
+# A grey, non-interlaced PNG's samples (8 or 16 bit), decoded here so that no library's colour
+# conversion is in the way.
+png_py='import zlib,struct,sys
+def png(p):
+    d=open(p,"rb").read(); i=8; idat=b""; 
+    while i<len(d):
+        n,t=struct.unpack(">I4s",d[i:i+8]); c=d[i+8:i+8+n]; i+=12+n
+        if t==b"IHDR": w,h,bd,ct,_,_,il=struct.unpack(">IIBBBBB",c)
+        elif t==b"IDAT": idat+=c
+    assert ct==0 and il==0, "grey, not interlaced"
+    bpp=bd//8; raw=zlib.decompress(idat); stride=w*bpp; out=[]; prev=bytearray(stride); k=0
+    for y in range(h):
+        f=raw[k]; row=bytearray(raw[k+1:k+1+stride]); k+=1+stride
+        for x in range(stride):
+            a=row[x-bpp] if x>=bpp else 0; b=prev[x]; c=prev[x-bpp] if x>=bpp else 0
+            if f==1: row[x]=(row[x]+a)&255
+            elif f==2: row[x]=(row[x]+b)&255
+            elif f==3: row[x]=(row[x]+(a+b)//2)&255
+            elif f==4:
+                pa,pb,pc=abs(b-c),abs(a-c),abs(a+b-2*c); row[x]=(row[x]+(a if pa<=pb and pa<=pc else b if pb<=pc else c))&255
+        out+= [int.from_bytes(row[j:j+bpp],"big") for j in range(0,stride,bpp)]; prev=row
+    return out
+'
+check "segment with a class head writes classes.png: 0 exactly where the segmentation is background" python3 -c "$png_py
+import json
+s,c=png('seg_head/segmentation.png'),png('seg_head/classes.png')
 k=len(json.load(open('seg_head/segment.json'))['object_classes'])
 sys.exit(0 if len(s)==len(c)>0 and all((a==0)==(b==0) and 0<=b<=k for a,b in zip(s,c)) else 1)"
 "$prolit" estimate ds --stage1 model_head --out est_head --particles 20 --iterations 3 >log 2>&1
@@ -126,12 +145,12 @@ import json,sys
 j=json.load(open('bundled.json'))
 sys.exit(0 if j['miou']>0.6 and j['gacc']>0.9 and j['two_class']['glass_iou']>0.65 else 1)"
 # The classifier's reject threshold is applied: at 0 every mask is dropped, at 1 none is.
-for r in 0 1; do "$prolit" eval --dataset bundled --stage1 "$src/assets/models/lit-s" --reject-above $r --fit-classes 1 --out rej$r --particles 20 --iterations 3 >/dev/null 2>&1; done
+for r in 0 1; do "$prolit" eval --dataset bundled --stage1 "$src/assets/models/lit-s" --classes classifier --reject-above $r --fit-classes 1 --out rej$r --particles 20 --iterations 3 >/dev/null 2>&1; done
 check "--reject-above is applied (fewer estimates at 0 than at 1; the report records it)" python3 -c "
 import json,sys
 n=[json.load(open('rej%s/report.json'%r))['detection']['estimates'] for r in ('0','1')]
 o=json.load(open('rej1/report.json'))['options']
-sys.exit(0 if n[0]<n[1] and o['reject_above']==1 and o['fit_classes']==1 else 1)"
+sys.exit(0 if n[0]<n[1] and o['reject_above']==1 and o['fit_classes']==1 and o['classes']=='classifier' else 1)"
 check "--race-iterations or --min-fit-probability with --fit-classes 1 is refused, not ignored" bash -c "! '$prolit' estimate bundled --stage1 '$src/assets/models/lit-s' --fit-classes 1 --race-iterations 5 --out rej_bad >log 2>&1 && grep -q 'fit-classes above 1' log && ! '$prolit' estimate bundled --stage1 '$src/assets/models/lit-s' --fit-classes 1 --min-fit-probability 0 --out rej_bad >log 2>&1 && grep -q 'fit-classes above 1' log && test ! -e rej_bad"
 # Byte-identical for any thread count: libtorch's kernels split their sums by thread count, so
 # inference runs on one intra-op thread (OneIntraOpThread); before, the votes differed in the last bits.
@@ -159,7 +178,7 @@ sys.exit(0 if a==b and o['min_fit_probability']==1 and o['fit_classes']==5 and s
 # A classifier that sees the colour, over the bundled network's detections, in stage 2.
 cp -r "$src/assets/models/lit-s" colour_lits && rm colour_lits/classifier.*
 "$prolit" train-classifier bundled --model colour_lits --epochs 1 --threads 1 --input mask+colour >/dev/null 2>&1
-"$prolit" estimate bundled --stage1 colour_lits --out estcol --particles 20 --iterations 4 >/dev/null 2>&1
+"$prolit" estimate bundled --stage1 colour_lits --classes classifier --out estcol --particles 20 --iterations 4 >/dev/null 2>&1
 check "a mask+colour classifier names the bundled network's detections in stage 2" python3 -c "
 import json,sys
 j=json.load(open('estcol/estimates.json'));names={'wine_cup','tall_cup','glass_jar','champagne_flute','bottle'}
