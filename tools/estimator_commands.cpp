@@ -25,6 +25,7 @@
 #include <filesystem>
 #include <map>
 #include <algorithm>
+#include <chrono>
 #include <memory>
 #include <optional>
 
@@ -46,6 +47,7 @@ struct EstimatorCliOptions {
   double rejectAbove = 1.0;  ///< network stage 1: NetworkStage1::rejectAbove
   double minFitProbability = 0.05;  ///< network stage 1: NetworkStage1::minFitProbability
   std::string classes = "auto";     ///< network stage 1: what names the objects (lit::parseClassSource)
+  std::string tta = "off";          ///< network stage 1: test-time augmentation of the segmentation (lit::parseTestTimeAugmentation)
   bool rejectAboveGiven = false;    ///< --reject-above was on the command line (refused with the class head)
   lit::EstimatorOptions est;
   lit::PmclOptions pmcl;
@@ -75,6 +77,11 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
                   "with a network stage 1: what names each detection: 'head' (the network's class head), 'classifier' (the mask "
                   "classifier of `prolit train-classifier`), or 'auto' (the head if the model has one)")
       ->check(CLI::IsMember({"auto", "head", "classifier"}))
+      ->capture_default_str();
+  sub->add_option("--tta", o.tta,
+                  "with a network stage 1: test-time augmentation of the segmentation: off, flips (4 passes: the "
+                  "light-field-consistent flips, outputs averaged) or dihedral (8: with the transpose; square light fields)")
+      ->check(CLI::IsMember({"off", "flips", "dihedral"}))
       ->capture_default_str();
   sub->add_option("--reject-above", o.rejectAbove,
                   "with a network stage 1: drop a detection when the mask classifier's probability of 'reject' exceeds this "
@@ -113,7 +120,8 @@ json optionsJson(const EstimatorCliOptions& o, const std::string& classes, int f
           {"race_iterations", net ? json(o.est.raceIterations) : json(nullptr)},
           {"reject_above", net ? json(o.rejectAbove) : json(nullptr)},
           {"min_fit_probability", net ? json(o.minFitProbability) : json(nullptr)},
-          {"classes", net ? json(classes) : json(nullptr)}};
+          {"classes", net ? json(classes) : json(nullptr)},
+          {"tta", net ? json(o.tta) : json(nullptr)}};
 }
 
 // Stage 2 of the chosen method on one frame's detections.
@@ -133,7 +141,7 @@ void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
     if (app.count(name)) o.raceOptionGiven = true;
   }
   o.rejectAboveGiven = app.count("--reject-above") > 0;
-  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability", "--classes"})
+  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability", "--classes", "--tta"})
     if (o.stage1 == "oracle" && app.count(name)) fail(name, "applies to a network stage 1 only (the oracle's detections are the labelled objects)");
   if (o.method == "pmcl" && o.stage1 != "oracle")
     fail("--method pmcl", "PMCL is given the ground-truth labels and locations: use it with --stage1 oracle, not '{}'", o.stage1);
@@ -163,6 +171,7 @@ class Stage1 {
     net_->fitClasses = fitClasses_;
     net_->rejectAbove = o.rejectAbove;
     net_->minFitProbability = o.minFitProbability;
+    net_->tta = lit::parseTestTimeAugmentation(o.tta, "--tta");
 #else
     fail("--stage1", "'{}': only 'oracle' is available (this prolit was built without libtorch)", source_);
 #endif
@@ -198,6 +207,16 @@ class Stage1 {
     return {};
   }
   std::vector<fs::path> inputs() const { return source_ == "oracle" ? std::vector<fs::path>{} : std::vector<fs::path>{source_}; }
+  /// The SHA-256 of the weights stage 1 ran with (checked against their sidecars when loaded), so
+  /// that a report names the exact network, not only its folder; null for the oracle.
+  json weights() const {
+#ifdef PROLIT_WITH_TORCH
+    if (net_)
+      return {{"model_sha256", net_->model.info.weightsSha256},
+              {"classifier_sha256", net_->classSource == lit::ClassSource::Classifier ? json(net_->classifier.weightsSha256) : json(nullptr)}};
+#endif
+    return nullptr;
+  }
   /// Classes fitted per detection as resolved (0 for the oracle).
   int fitClasses() const { return fitClasses_; }
   /// What names the objects: "head" or "classifier"; empty for the oracle.
@@ -309,7 +328,7 @@ struct EstimateCommand {
       fmt::print("estimate: frame {}: {} objects\n", k, estimates.size());
     }
     const json doc = {{"format", "prolit-estimates"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
-                      {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o, stage1.classes(), stage1.fitClasses())},
+                      {"stage1_weights", stage1.weights()}, {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o, stage1.classes(), stage1.fitClasses())},
                       {"frames", frames}};
     io::writeFileAtomic(folder.staging() / "estimates.json", doc.dump(2) + "\n");
     io::writeFileAtomic(folder.staging() / "bop_results.csv", csv);
@@ -374,10 +393,14 @@ struct EvalCommand {
     lit::VocDetectionAp detectionAp;
     std::vector<lit::ClassDecision> classDecisions;
     std::map<int64_t, fs::path> frameDirs;
+    double stage1Seconds = 0.0;  // wall time of stage 1 (network inference and detection, or the oracle's label reading)
     for (const auto& [k, dir] : in.frames) {
       frameDirs[k] = dir;
       const io::FrameRecord frame = io::readFrameRecord(dir);
-      const auto estimates = runMethod(o, frame, k, stage1.detections(frame, in.models, o.est, true), in.models);
+      const auto stage1Start = std::chrono::steady_clock::now();
+      const auto detections = stage1.detections(frame, in.models, o.est, true);
+      stage1Seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - stage1Start).count();
+      const auto estimates = runMethod(o, frame, k, detections, in.models);
       estimateCount += int64_t(estimates.size());
       detectionAp.addImage(lit::truthBoxes(frame, o.est.minAreaFraction), lit::estimateBoxes(estimates));
       for (lit::ClassDecision& d : lit::classDecisions(frame, estimates, o.est.minAreaFraction)) classDecisions.push_back(std::move(d));
@@ -395,11 +418,12 @@ struct EvalCommand {
     const json pose = lit::poseSummary(results);
     const json segmentation = stage1.segmentationReport();
     json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
-                   {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
+                   {"stage1_weights", stage1.weights()}, {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
                    {"options", optionsJson(o, stage1.classes(), stage1.fitClasses())},
                    {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
                    {"pose", pose},
                    {"segmentation", segmentation},
+                   {"stage1_seconds_per_frame", in.frames.empty() ? json(nullptr) : json(stage1Seconds / double(in.frames.size()))},
                    {"detection", {{"estimates", estimateCount}, {"matched", matched},
                                   {"recall", results.empty() ? json(nullptr) : json(double(matched) / double(results.size()))},
                                   {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)},
@@ -417,6 +441,7 @@ struct EvalCommand {
     row("all (pooled)", pose["all"]);
     const json& ap = report["detection"]["voc_ap"]["map"];
     fmt::print("detection: {} estimates, {} matched; VOC mAP@0.5 {}\n", estimateCount, matched, ap.is_null() ? std::string("-") : fmt::format("{:.3f}", ap.get<double>()));
+    if (!in.frames.empty()) fmt::print("stage 1: {:.2f} s per frame\n", stage1Seconds / double(in.frames.size()));
     const json& cls = report["detection"]["classes"];
     auto percent = [](const json& v) { return v.is_null() ? std::string("-") : fmt::format("{:.0f} %", 100.0 * v.get<double>()); };
     fmt::print("classes: {} of {} instances segmented as one object (mask IoU >= 0.5); of those, stage 1's class right {}, after the race {}\n",

@@ -33,6 +33,14 @@ TEST(Sha256, IncrementalUpdatesEqualOneShot) {
   EXPECT_EQ(h.hexDigest(), digest(text));
 }
 
+TEST(Sha256, ASecondDigestIsTheFirst) {
+  Sha256 h;
+  h.update("abc");
+  const std::string first = h.hexDigest();
+  EXPECT_EQ(first, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(h.hexDigest(), first);
+}
+
 TEST(Sha256, FileDigestEqualsSha256sum) {
   const auto path = std::filesystem::temp_directory_path() / ("prolit_sha_test_" + std::to_string(::getpid()) + ".bin");
   {

@@ -586,6 +586,82 @@ TEST_F(NetworkOnFrames, ClassHeadStartsFromAModelAndNamesTheDatasetsClasses) {
   }
 }
 
+// The light field under one light-field-consistent flip or transpose, built here from the
+// definition rather than with training_data.cpp's map: a flip mirrors every view and reverses the
+// view grid along that axis; a transpose swaps x with y and rows with columns.
+LightFieldExample mirrored(const LightFieldExample& ex, bool flipX, bool transpose) {
+  LightFieldExample out = ex;
+  const int w = ex.width, h = ex.height;
+  for (int r = 0; r < ex.rows; ++r)
+    for (int c = 0; c < ex.cols; ++c)
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const int sr = transpose ? c : r, sc = transpose ? r : (flipX ? ex.cols - 1 - c : c);
+          const int sx = transpose ? y : (flipX ? w - 1 - x : x), sy = transpose ? x : y;
+          for (int k = 0; k < 3; ++k)
+            out.rgb[((size_t(r * ex.cols + c) * h + y) * w + x) * 3 + k] = ex.rgb[((size_t(sr * ex.cols + sc) * h + sy) * w + sx) * 3 + k];
+        }
+  out.seg.clear();
+  out.centre.clear();
+  out.classId.clear();
+  return out;
+}
+
+TEST_F(NetworkOnFrames, TestTimeAugmentationAveragesOverTheFlipGroupSoItsOutputsMoveWithTheLightField) {
+  TrainOptions o = options("tta");
+  o.classHead = true;
+  o.epochs = 1;
+  trainModel(o);
+  LoadedModel m = loadModel(root_ / "tta");
+  const LightFieldExample ex = readExample(io::readFrameRecord(root_ / "ds" / "frames" / "000000"), false);
+  const int w = ex.width, h = ex.height, k = m.info.net.objectClasses;
+  ASSERT_EQ(w, h);
+  // Off is one plain pass; dihedral is 8 passes over a group, so mirroring the input mirrors the
+  // output: labels move with the pixels, a voted centre's x becomes w - 1 - x (a wrong sign of the
+  // mapped-back offsets breaks this), a transpose swaps x and y.
+  struct Case {
+    bool flipX, transpose;
+  };
+  for (const Case cs : {Case{true, false}, Case{false, true}}) {
+    const LightFieldExample mx = mirrored(ex, cs.flipX, cs.transpose);
+    auto source = [&](int x, int y) { return cs.transpose ? size_t(x) * w + y : size_t(y) * w + (w - 1 - x); };
+    auto maxCentreError = [&](const Segmentation& a, const Segmentation& b) {
+      double e = 0;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const size_t i = size_t(y) * w + x, j = source(x, y);
+          const double tx = cs.transpose ? a.centres[2 * j + 1] : w - 1 - a.centres[2 * j], ty = cs.transpose ? a.centres[2 * j] : a.centres[2 * j + 1];
+          e = std::max({e, std::abs(b.centres[2 * i] - tx), std::abs(b.centres[2 * i + 1] - ty)});
+        }
+      return e;
+    };
+    const Segmentation a = segment(m, ex, torch::kCPU, TestTimeAugmentation::Dihedral), b = segment(m, mx, torch::kCPU, TestTimeAugmentation::Dihedral);
+    int64_t sameLabel = 0;
+    double classError = 0, confidenceError = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t i = size_t(y) * w + x, j = source(x, y);
+        sameLabel += a.labels[j] == b.labels[i];
+        confidenceError = std::max(confidenceError, double(std::abs(a.confidence[j] - b.confidence[i])));
+        for (int c = 0; c < k; ++c)
+          classError = std::max(classError, double(std::abs(a.classProbability[j * k + c] - b.classProbability[i * k + c])));
+      }
+    EXPECT_GE(double(sameLabel), 0.999 * w * h) << "flipX " << cs.flipX;
+    EXPECT_LT(maxCentreError(a, b), 1e-3) << "flipX " << cs.flipX;
+    EXPECT_LT(confidenceError, 1e-5);
+    EXPECT_LT(classError, 1e-5);
+    // The check has teeth: one pass of this one-epoch network is not itself equivariant.
+    EXPECT_GT(maxCentreError(segment(m, ex), segment(m, mx)), 1e-2) << "flipX " << cs.flipX;
+  }
+  // Flips work on any grid; dihedral needs a square one.
+  EXPECT_EQ(testTimeAugmentations(ex, TestTimeAugmentation::Flips).size(), 4u);
+  LightFieldExample wide = ex;
+  wide.width = ex.width / 2;
+  EXPECT_THROW(testTimeAugmentations(wide, TestTimeAugmentation::Dihedral), Error);
+  EXPECT_EQ(parseTestTimeAugmentation("flips", "--tta"), TestTimeAugmentation::Flips);
+  EXPECT_THROW(parseTestTimeAugmentation("rotate", "--tta"), Error);
+}
+
 TEST_F(NetworkOnFrames, EpochRecordsAndFilesOfTheModelFolder) {
   TrainOptions o = options("f");
   const auto h = trainModel(o);

@@ -95,7 +95,7 @@ s,c=png('seg_head/segmentation.png'),png('seg_head/classes.png')
 k=len(json.load(open('seg_head/segment.json'))['object_classes'])
 sys.exit(0 if len(s)==len(c)>0 and all((a==0)==(b==0) and 0<=b<=k for a,b in zip(s,c)) else 1)"
 "$prolit" estimate ds --stage1 model_head --out est_head --particles 20 --iterations 3 >log 2>&1
-check "estimate with a class head needs no classifier and records what named the objects" python3 -c "import json,sys;j=json.load(open('est_head/estimates.json'));sys.exit(0 if j['options']['classes']=='head' and len(j['frames'])==3 else 1)"
+check "estimate with a class head needs no classifier and records what named the objects and the weights" python3 -c "import json,sys;j=json.load(open('est_head/estimates.json'));m=json.load(open('model_head/model.json'))['weights']['sha256'];sys.exit(0 if j['options']['classes']=='head' and len(j['frames'])==3 and j['stage1_weights']=={'model_sha256':m,'classifier_sha256':None} else 1)"
 check "--classes classifier on a model without classifier.json fails naming it" bash -c "! '$prolit' estimate ds --stage1 model_head --classes classifier --out est_h1 >log 2>&1 && grep -q 'classifier.json' log && test ! -e est_h1"
 check "--classes head on a model without a class head is refused" bash -c "! '$prolit' estimate ds --stage1 model --classes head --out est_h2 >log 2>&1 && grep -q 'no class head' log && test ! -e est_h2"
 check "--reject-above with the class head is refused, not ignored" bash -c "! '$prolit' estimate ds --stage1 model_head --reject-above 0.5 --out est_h3 >log 2>&1 && grep -q 'no reject class' log && test ! -e est_h3"
@@ -128,6 +128,12 @@ import json,sys
 e=json.load(open('ev1/report.json'))['segmentation']; s=json.load(open('report.json'))
 sys.exit(0 if e is not None and all(e[k]==s[k] for k in ('gacc','macc','miou','wiou','mean_bf','classes')) else 1)"
 check "eval's report.html has the segmentation table" grep -q 'Stage 1: segmentation' ev1/report.html
+check "eval's report names the weights that ran (the SHA-256s of model.json and classifier.json)" python3 -c "
+import json,sys
+r=json.load(open('ev1/report.json'))['stage1_weights']; m=json.load(open('model/model.json'))['weights']['sha256']
+c=json.load(open('model/classifier.json'))['weights']['sha256']
+sys.exit(0 if r['model_sha256']==m and r['classifier_sha256']==c else 1)"
+check "eval's report gives stage 1's own time per frame" python3 -c "import json,sys;sys.exit(0 if json.load(open('ev1/report.json'))['stage1_seconds_per_frame']>0 else 1)"
 python3 -c "
 import json
 j=json.load(open('ev1/report.json')); j['segmentation']['miou']=1.0; j['pose']['all']['adds_auc']=0.0
@@ -156,6 +162,11 @@ check "--race-iterations or --min-fit-probability with --fit-classes 1 is refuse
 # inference runs on one intra-op thread (OneIntraOpThread); before, the votes differed in the last bits.
 for t in 1 2; do "$prolit" segment bundled/frames/000000 --threads $t --out segt$t >/dev/null 2>&1; done
 check "segment's votes and labels are byte-identical for --threads 1 and 2" bash -c "cmp segt1/centre_votes.exr segt2/centre_votes.exr && cmp segt1/segmentation.png segt2/segmentation.png"
+# Test-time augmentation is applied (other votes than one pass), recorded, and as deterministic.
+for t in 1 2; do "$prolit" segment bundled/frames/000000 --threads $t --tta flips --out segf$t >/dev/null 2>&1; done
+check "segment --tta flips is byte-identical for --threads 1 and 2, differs from one pass and is recorded" bash -c "cmp segf1/centre_votes.exr segf2/centre_votes.exr && cmp segf1/segmentation.png segf2/segmentation.png && ! cmp -s segf1/centre_votes.exr segt1/centre_votes.exr && python3 -c \"import json,sys;sys.exit(0 if json.load(open('segf1/segment.json'))['tta']=='flips' else 1)\""
+check "--tta with another name is refused" bash -c "! '$prolit' segment bundled/frames/000000 --tta rotate --out segf3 >log 2>&1 && grep -q 'tta' log && test ! -e segf3"
+check "--tta with the oracle is refused, not ignored" bash -c "! '$prolit' estimate bundled --tta flips --out estf_o >log 2>&1 && grep -q 'network stage 1 only' log && test ! -e estf_o"
 for t in 1 2; do "$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --threads $t --out estt$t --particles 30 --iterations 6 >/dev/null 2>&1; done
 # estimates.json's frames without their timings, for comparing two runs.
 frames_py="import json,sys

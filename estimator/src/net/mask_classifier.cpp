@@ -257,7 +257,8 @@ MaskClassifier loadMaskClassifier(const fs::path& modelDir) {
   const std::string bytes = io::readFile(weights, uint64_t(1) << 30);
   Sha256 h;
   h.update(bytes);
-  if (h.hexDigest() != j["weights"].value("sha256", ""))
+  c.weightsSha256 = h.hexDigest();  // once: the digest finalises the hash
+  if (c.weightsSha256 != j["weights"].value("sha256", ""))
     throw Error(weights.string(), "SHA-256 does not match classifier.json (truncated, corrupted or from another classifier)");
   c.net = MaskNet(int(c.classes.size()), inputChannels(c.input));
   loadModuleBytes(*c.net, bytes, weights.string());

@@ -199,24 +199,89 @@ OneIntraOpThread::~OneIntraOpThread() {
   if (previous_ != 1) torch::set_num_threads(previous_);
 }
 
-Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device) {
+std::string testTimeAugmentationName(TestTimeAugmentation t) {
+  switch (t) {
+    case TestTimeAugmentation::Off: return "off";
+    case TestTimeAugmentation::Flips: return "flips";
+    case TestTimeAugmentation::Dihedral: return "dihedral";
+  }
+  return "?";
+}
+
+TestTimeAugmentation parseTestTimeAugmentation(const std::string& name, const std::string& where) {
+  for (const TestTimeAugmentation t : {TestTimeAugmentation::Off, TestTimeAugmentation::Flips, TestTimeAugmentation::Dihedral})
+    if (name == testTimeAugmentationName(t)) return t;
+  throw Error(where, fmt::format("'{}': expected off, flips or dihedral", name));
+}
+
+std::vector<Augmentation> testTimeAugmentations(const LightFieldExample& ex, TestTimeAugmentation t) {
+  const int n = t == TestTimeAugmentation::Off ? 1 : t == TestTimeAugmentation::Flips ? 4 : 8;
+  if (t == TestTimeAugmentation::Dihedral && !(ex.rows == ex.cols && ex.width == ex.height))
+    throw Error("--tta", fmt::format("dihedral transposes the light field: it needs a square view grid and square views ({}x{} views of {}x{} px); "
+                                     "use flips", ex.rows, ex.cols, ex.width, ex.height));
+  std::vector<Augmentation> out;
+  for (int k = 0; k < n; ++k) {
+    Augmentation a = Augmentation::identity(ex);
+    a.flipX = k & 1;
+    a.flipY = k & 2;
+    a.transpose = k & 4;
+    out.push_back(a);
+  }
+  return out;
+}
+
+namespace {
+// One [C, h, w] output of the augmented light field in the source's pixel grid: the inverse of
+// augmentedInput's map (training_data.cpp: undo the flips, then the transpose).
+torch::Tensor toSourceGrid(torch::Tensor t, const Augmentation& a) {
+  std::vector<int64_t> dims;
+  if (a.flipY) dims.push_back(1);
+  if (a.flipX) dims.push_back(2);
+  if (!dims.empty()) t = t.flip(dims);
+  return a.transpose ? t.transpose(1, 2) : t;
+}
+}  // namespace
+
+Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device, TestTimeAugmentation tta) {
   model.info.checkInput(ex.rows, ex.cols, "segment");
+  const std::vector<Augmentation> variants = testTimeAugmentations(ex, tta);
   const OneIntraOpThread oneThread;
   torch::NoGradGuard noGrad;
   model.net->eval();
   model.net->to(device);
-  const torch::Tensor input = augmentedInput(ex, Augmentation::identity(ex)).unsqueeze(0).to(device);
-  const NetworkOutput out = model.net->forward(input);
+  // Means over the variants, in their fixed order (so the sums are deterministic): class
+  // probabilities of the segmentation and of the class head, offsets (back in the source's axes:
+  // a flip negated one component, a transpose swapped them), confidence.
+  torch::Tensor segProbability, offsetSum, confidenceSum, classProbability;
+  for (size_t k = 0; k < variants.size(); ++k) {
+    const Augmentation& a = variants[k];
+    const NetworkOutput o = model.net->forward(augmentedInput(ex, a).unsqueeze(0).to(device));
+    torch::Tensor offset = o.offset[0].clone();
+    if (a.flipX) offset[0] = -offset[0];
+    if (a.flipY) offset[1] = -offset[1];
+    offset = toSourceGrid(offset, a);
+    if (a.transpose) offset = offset.flip({0});
+    // One pass keeps the logits' own argmax (bit-identical labels to an unaugmented run).
+    const torch::Tensor seg = toSourceGrid(variants.size() == 1 ? o.seg[0] : o.seg[0].softmax(0), a), confidence = toSourceGrid(o.conf[0], a);
+    segProbability = k == 0 ? seg : segProbability + seg;
+    offsetSum = k == 0 ? offset : offsetSum + offset;
+    confidenceSum = k == 0 ? confidence : confidenceSum + confidence;
+    if (o.classLogits.defined()) {
+      const torch::Tensor p = toSourceGrid(o.classLogits[0].softmax(0), a);
+      classProbability = k == 0 ? p : classProbability + p;
+    }
+  }
+  const double count = double(variants.size());
   Segmentation s;
   s.width = ex.width;
   s.height = ex.height;
-  const torch::Tensor labels = out.seg[0].argmax(0).to(torch::kUInt8).cpu().contiguous();
-  const torch::Tensor offset = out.offset[0].cpu().contiguous();
-  const torch::Tensor conf = out.conf[0][0].cpu().contiguous();
+  const torch::Tensor labels = segProbability.argmax(0).to(torch::kUInt8).cpu().contiguous();
+  const torch::Tensor offset = (offsetSum / count).cpu().contiguous();
+  const torch::Tensor conf = (confidenceSum[0] / count).cpu().contiguous();
   const size_t n = size_t(ex.width) * ex.height;
-  if (out.classLogits.defined()) {
+  if (classProbability.defined()) {
     // [K, H, W] -> [H, W, K], the Segmentation's pixel-major layout.
-    const torch::Tensor p = out.classLogits[0].softmax(0).permute({1, 2, 0}).cpu().contiguous();
+    const torch::Tensor p = (classProbability / count).permute({1, 2, 0}).cpu().contiguous();
     s.objectClasses = int(p.size(2));
     s.classProbability.assign(p.data_ptr<float>(), p.data_ptr<float>() + n * size_t(s.objectClasses));
   }

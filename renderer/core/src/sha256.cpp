@@ -70,6 +70,7 @@ void Sha256::update(const void* data, size_t size) {
 }
 
 std::string Sha256::hexDigest() {
+  if (!digest_.empty()) return digest_;
   const uint64_t bits = length_ * 8;
   const uint8_t one = 0x80, zero = 0;
   update(&one, 1);
@@ -81,6 +82,7 @@ std::string Sha256::hexDigest() {
   std::string out;
   for (uint32_t v : h_)
     for (int i = 28; i >= 0; i -= 4) out += hex[(v >> i) & 0xf];
+  digest_ = out;
   return out;
 }
 

@@ -68,6 +68,7 @@ struct MaskClassifier {
   std::vector<ClassifierClass> classes;
   ClassifierInput input = ClassifierInput::Mask;
   MaskNet net{nullptr};
+  std::string weightsSha256;  ///< of classifier.pt, checked against classifier.json by loadMaskClassifier
   struct Result {
     int classIndex = -1;  ///< into classes; -1 = rejected
     double score = 0.0;   ///< softmax probability of the winning class

@@ -64,8 +64,25 @@ void initialiseFrom(LitNetwork& net, LoadedModel& source, const std::string& whe
 /// "cpu" or "cuda" (or "cuda:N"); refuses cuda when this libtorch has none.
 torch::Device parseDevice(const std::string& name);
 
-/// Runs the network on the whole light field (no crop, no augmentation).
-Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device = torch::kCPU);
+/// Test-time augmentation (`--tta`): the network also sees the light field under the
+/// light-field-consistent flips of training (training_data.h: a flip mirrors every view and
+/// reverses the view grid along that axis, so parallax keeps its sign), and its outputs, mapped
+/// back, are averaged. Off: one pass; Flips: the 4 of {x flip} x {y flip}; Dihedral: those 8 with
+/// the transpose too (a square view grid and square views only). Costs one forward pass each.
+enum class TestTimeAugmentation { Off, Flips, Dihedral };
+std::string testTimeAugmentationName(TestTimeAugmentation t);
+/// "off", "flips" or "dihedral"; throws prolit::Error naming `where` otherwise.
+TestTimeAugmentation parseTestTimeAugmentation(const std::string& name, const std::string& where);
+/// The variants in their fixed order (the identity first); Dihedral on a non-square light field
+/// throws prolit::Error.
+std::vector<Augmentation> testTimeAugmentations(const LightFieldExample& ex, TestTimeAugmentation t);
+
+/// Runs the network on the whole light field (no crop, no photometric change). With test-time
+/// augmentation, labels are the argmax of the mean segmentation probabilities, centres and
+/// confidence the means of the variants' (in the source's pixel grid), class probabilities the
+/// means of the head's. Deterministic: one intra-op thread, a fixed order of the sums.
+Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device = torch::kCPU,
+                     TestTimeAugmentation tta = TestTimeAugmentation::Off);
 
 /// For its lifetime, libtorch computes on one intra-op thread; the previous count comes back after.
 /// Inference (segment, MaskClassifier::classify) runs under it because libtorch's CPU kernels split

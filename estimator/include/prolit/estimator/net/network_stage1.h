@@ -25,6 +25,7 @@ struct NetworkStage1 {
   MaskClassifier classifier;  ///< loaded only for ClassSource::Classifier
   torch::Device device = torch::kCPU;
   DetectionOptions detection;
+  TestTimeAugmentation tta = TestTimeAugmentation::Off;  ///< of the segmentation (model.h)
   /// A mask is dropped when the classifier's probability of "reject" exceeds rejectAbove (1: never;
   /// the class head has no reject class).
   /// Otherwise stage 2 fits the models of the fitClasses most probable object classes (those of

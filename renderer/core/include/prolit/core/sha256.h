@@ -16,6 +16,7 @@ class Sha256 {
   void update(const void* data, size_t size);
   void update(std::string_view s) { update(s.data(), s.size()); }
   /// Finishes and returns the lowercase hex digest; the object must not be updated afterwards.
+  /// A second call returns the same digest (it used to hash the padding again and give another).
   std::string hexDigest();
 
  private:
@@ -23,6 +24,7 @@ class Sha256 {
   std::array<uint32_t, 8> h_;
   std::array<uint8_t, 64> buffer_{};
   size_t buffered_ = 0;
+  std::string digest_;  ///< set by the first hexDigest
   uint64_t length_ = 0;
 };
 
