@@ -136,10 +136,10 @@ void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
   if (o.method == "pmcl") o.pmcl.check();
   if (o.method == "pmcl" && !app.count("--particles")) o.est.filter.particles = o.pmcl.particles;
   if (o.method == "pmcl" && !app.count("--stop-score")) o.est.filter.stopScore = o.pmcl.stopScore;
-  for (const char* name : {"--race-iterations", "--min-fit-probability"}) {
-    if (o.fitClasses == 1 && app.count(name)) fail(name, "applies to --fit-classes above 1 only (one class has no race)");
+  // Refused with one class fitted once that number is resolved (Stage1: the default depends on
+  // what names the objects), whether --fit-classes 1 was given or is the default.
+  for (const char* name : {"--race-iterations", "--min-fit-probability"})
     if (app.count(name)) o.raceOptionGiven = true;
-  }
   o.rejectAboveGiven = app.count("--reject-above") > 0;
   for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability", "--classes", "--tta"})
     if (o.stage1 == "oracle" && app.count(name)) fail(name, "applies to a network stage 1 only (the oracle's detections are the labelled objects)");
@@ -166,8 +166,8 @@ class Stage1 {
       fail("--reject-above", "applies to the mask classifier only (the class head of '{}' has no reject class; add --classes classifier)", source_);
     fitClasses_ = o.fitClasses > 0 ? o.fitClasses : net_->classSource == lit::ClassSource::Head ? 1 : 2;
     if (fitClasses_ == 1 && o.raceOptionGiven)
-      fail("--race-iterations / --min-fit-probability", "apply to --fit-classes above 1 only, and with the class head of '{}' the default is 1",
-           source_);
+      fail("--race-iterations / --min-fit-probability", "apply to --fit-classes above 1 only (one class has no race){}",
+           o.fitClasses > 0 ? std::string() : fmt::format("; with the class head of '{}' the default is 1", source_));
     net_->fitClasses = fitClasses_;
     net_->rejectAbove = o.rejectAbove;
     net_->minFitProbability = o.minFitProbability;
