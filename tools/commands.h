@@ -51,6 +51,9 @@ void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, c
 /// addRenderOptions' rig options (--width ... --target) and render-setting options (--integrator ...).
 const std::vector<std::string>& rigOptionNames();
 const std::vector<std::string>& renderSettingOptionNames();
+/// `--tta off|flips|dihedral` (lit::TestTimeAugmentation, estimator/net/model.h) on `sub`, into
+/// `value`; `scope` prefixes the help ("with a network stage 1: " where the oracle refuses it).
+void addTtaOption(CLI::App* sub, std::string& value, const std::string& scope = "");
 /// A file or folder of the bundled data, by its path relative to the data folder (the source tree's
 /// layout: scenes/..., assets/...). Looked up in $PROLIT_DATA_DIR when set, else next to the
 /// executable (PREFIX/share/prolit after `cmake --install`), else in the source tree of a build

@@ -53,6 +53,18 @@ struct EstimatorCliOptions {
   lit::PmclOptions pmcl;
 };
 
+}  // namespace
+
+void addTtaOption(CLI::App* sub, std::string& value, const std::string& scope) {
+  sub->add_option("--tta", value,
+                  scope + "test-time augmentation of the segmentation: off, flips (4 passes: the light-field-consistent flips, "
+                          "outputs averaged) or dihedral (8: with the transpose; square light fields)")
+      ->check(CLI::IsMember({"off", "flips", "dihedral"}))
+      ->capture_default_str();
+}
+
+namespace {
+
 void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::string& seedOption) {
   sub->add_option("--stage1", o.stage1,
                   "where segmentation and centres come from: 'oracle' (the frame's ground-truth labels) or a model folder of "
@@ -78,11 +90,7 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
                   "classifier of `prolit train-classifier`), or 'auto' (the head if the model has one)")
       ->check(CLI::IsMember({"auto", "head", "classifier"}))
       ->capture_default_str();
-  sub->add_option("--tta", o.tta,
-                  "with a network stage 1: test-time augmentation of the segmentation: off, flips (4 passes: the "
-                  "light-field-consistent flips, outputs averaged) or dihedral (8: with the transpose; square light fields)")
-      ->check(CLI::IsMember({"off", "flips", "dihedral"}))
-      ->capture_default_str();
+  addTtaOption(sub, o.tta, "with a network stage 1: ");
   sub->add_option("--reject-above", o.rejectAbove,
                   "with a network stage 1: drop a detection when the mask classifier's probability of 'reject' exceeds this "
                   "(1 = keep every detection)")

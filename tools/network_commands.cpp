@@ -357,9 +357,7 @@ void registerNetwork(CLI::App& app) {
   s->add_option("--out", sg->out, "output folder")->required();
   s->add_flag("--overwrite", sg->overwrite, "replace an existing segmentation folder (one holding segment.json)");
   s->add_option("--device", sg->device, "cpu or cuda[:N]")->capture_default_str();
-  s->add_option("--tta", sg->tta, "test-time augmentation: off, flips (4 passes: the light-field-consistent flips, outputs averaged) or dihedral (8: with the transpose; square light fields)")
-      ->check(CLI::IsMember({"off", "flips", "dihedral"}))
-      ->capture_default_str();
+  addTtaOption(s, sg->tta);
   s->add_option("--threads", sg->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
   s->callback([sg] {
     if (sg->model.empty()) sg->model = bundledModelPath();
@@ -374,9 +372,7 @@ void registerNetwork(CLI::App& app) {
   e->add_option("--out", es->out, "write the report JSON here");
   e->add_flag("--overwrite", es->overwrite, "replace an existing report file");
   e->add_option("--device", es->device, "cpu or cuda[:N]")->capture_default_str();
-  e->add_option("--tta", es->tta, "test-time augmentation: off, flips (4 passes: the light-field-consistent flips, outputs averaged) or dihedral (8: with the transpose; square light fields)")
-      ->check(CLI::IsMember({"off", "flips", "dihedral"}))
-      ->capture_default_str();
+  addTtaOption(e, es->tta);
   e->add_option("--threads", es->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
   e->callback([es] {
     if (es->model.empty()) es->model = bundledModelPath();
