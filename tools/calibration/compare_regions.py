@@ -5,12 +5,13 @@
 
 CASE_DIR holds what tools/calibration/cycles_case.py wrote for CASE (CASE.json and the Cycles EXRs);
 PROLIT_EXR is prolit's linear EXR of the same camera. Needs Debian's python3-numpy and
-python3-openimageio. Regions come from Cycles' object-index pass (floor 1, wall 2, cup 3), each
+python3-openimageio. Regions come from Cycles' object-index pass (floor 1, wall 2, cup 3, jar 4, box 5), each
 eroded by one pixel so that no pixel straddling two regions counts. For each region and each Cycles
 variant it prints the mean linear radiance of both renderers and prolit's excess in percent, per
 channel and on the channel mean, with a 3-sigma noise bound of that excess (from the per-pixel spread
 of the difference image, which the scene's own variation cancels out of); for the plain cases it adds
-the analytic value. Prints one JSON line starting
+the analytic value (glass_world: the world's radiance, the furnace's exact answer for a lossless
+dielectric). Prints one JSON line starting
 with "CALRESULT" and exits 0 (the verdict is the reader's: the script measures, it does not judge).
 """
 import json
@@ -21,7 +22,7 @@ import sys
 import numpy as np
 import OpenImageIO as oiio
 
-REGIONS = {1: "floor", 2: "wall", 3: "cup"}
+REGIONS = {1: "floor", 2: "wall", 3: "cup", 4: "jar", 5: "box"}
 
 
 def read_channels(path, names):
@@ -89,7 +90,11 @@ def main():
     index = read_channels(os.path.join(case_dir, next(iter(variants.values()))), ["X"])[..., 0]
     regions = eroded_regions(index)
     h, w = index.shape
-    exact = analytic_floor(info, h, w) if info["constant_albedo"] is not None and info["objects"] == ["floor"] else None
+    exact, exact_region = None, None
+    if info["constant_albedo"] is not None and info["objects"] == ["floor"]:
+        exact, exact_region = analytic_floor(info, h, w), "floor"
+    elif info["case"] == "glass_world":
+        exact, exact_region = np.broadcast_to(np.array(info["world_rgb"]), (h, w, 3)), "cup"
     print("%s (%d spp Cycles, %s diffuse bounces)" % (case, info["spp"], info["diffuse_bounces"]))
     for region, mask in regions.items():
         mp = prolit[mask].mean(axis=0)
@@ -105,7 +110,7 @@ def main():
             print("  %-6s %6d px  Cycles %-6s %s  prolit %s  prolit excess %s %%  (mean %+.2f %%, noise +-%.2f %%)" % (
                 region, mask.sum(), name, np.array2string(mc, precision=4), np.array2string(mp, precision=4),
                 np.array2string(excess, precision=2, sign="+"), row[name]["excess_mean_pct"], float(bound.max())))
-        if exact is not None and region == "floor":
+        if exact is not None and region == exact_region:
             me = exact[mask].mean(axis=0)
             row["analytic"] = me.tolist()
             row["prolit_vs_analytic_pct"] = ((mp / me - 1) * 100).tolist()
