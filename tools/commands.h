@@ -19,6 +19,7 @@ struct RenderOptions {
   std::string quality;  // a preset (qualityPreset) or empty
   std::string integrator = "specular";
   int spp = 2;
+  int glassSpp = 0;
   int maxDepth = 16;
   int splitDepth = 2;
   int maxDiffuseBounces = 1 << 20;

@@ -18,12 +18,17 @@ namespace prolit::cli {
 void addRenderOptions(CLI::App& app, RenderOptions& o) {
   app.add_option("--quality", o.quality,
                  "render preset: draft (direct light, 1 spp), default (irradiance cache, 2 spp: the bundled scenarios) or high "
-                 "(cache, 8 spp); options given with it override its values (docs/rendering.md)")
+                 "(cache, 8 spp, 32 where a pixel sees glass); options given with it override its values (docs/rendering.md)")
       ->check(CLI::IsMember(qualityPresetNames()));
   app.add_option("--integrator", o.integrator, "specular (dataset default: deterministic R/T splitting, direct light) or path (unbiased path tracer)")
       ->check(CLI::IsMember({"specular", "path"}))
       ->capture_default_str();
   app.add_option("--spp", o.spp, "samples per pixel (stratified)")->check(CLI::Range(1, 1 << 16))->capture_default_str();
+  app.add_option("--glass-spp", o.glassSpp,
+                 "samples of a pixel that sees glass (one of its samples or corner rays first hits a dielectric): max(spp, this); "
+                 "0 = spp everywhere (docs/rendering.md)")
+      ->check(CLI::Range(0, 1 << 16))
+      ->capture_default_str();
   app.add_option("--max-depth", o.maxDepth, "maximum scattering events per path")->check(CLI::Range(1, 1024))->capture_default_str();
   app.add_option("--max-diffuse-bounces", o.maxDiffuseBounces,
                  "path integrator: bounces continued from diffuse/glossy surfaces (Cycles' 'diffuse bounces'; default unlimited)")
@@ -112,6 +117,7 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
   RenderSettingsOverride r;
   if (app.count("--integrator")) r.integrator = o.integrator == "path" ? IntegratorType::Path : IntegratorType::Specular;
   if (app.count("--spp")) r.spp = o.spp;
+  if (app.count("--glass-spp")) r.glassSpp = o.glassSpp;
   if (app.count("--max-depth")) r.maxDepth = o.maxDepth;
   if (app.count("--max-diffuse-bounces")) r.maxDiffuseBounces = o.maxDiffuseBounces;
   if (app.count("--split-depth")) r.splitDepth = o.splitDepth;
@@ -141,7 +147,7 @@ const std::vector<std::string>& rigOptionNames() {
 }
 
 const std::vector<std::string>& renderSettingOptionNames() {
-  static const std::vector<std::string> names{"--integrator",  "--spp",           "--max-depth",          "--max-diffuse-bounces",
+  static const std::vector<std::string> names{"--integrator",  "--spp",  "--glass-spp",  "--max-depth",          "--max-diffuse-bounces",
                                               "--split-depth", "--boundary-width", "--transparent-shadows",
                                               "--indirect",    "--cache-spacing", "--cache-samples",        "--texture-filter",
                                               "--quality"};
@@ -152,6 +158,7 @@ RenderSettings makeSettings(const CLI::App& app, const RenderOptions& o) {
   RenderSettings s;
   s.integrator = o.integrator == "path" ? IntegratorType::Path : IntegratorType::Specular;
   s.spp = o.spp;
+  s.glassSpp = o.glassSpp;
   s.maxDepth = o.maxDepth;
   s.splitDepth = o.splitDepth;
   s.maxDiffuseBounces = o.maxDiffuseBounces;

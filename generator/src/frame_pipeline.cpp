@@ -11,6 +11,7 @@ std::vector<std::string> RenderSettingsOverride::keys() const {
   if (quality) k.push_back("quality");
   if (integrator) k.push_back("integrator");
   if (spp) k.push_back("spp");
+  if (glassSpp) k.push_back("glass_spp");
   if (maxDepth) k.push_back("max_depth");
   if (maxDiffuseBounces) k.push_back("max_diffuse_bounces");
   if (splitDepth) k.push_back("split_depth");
@@ -26,6 +27,7 @@ std::vector<std::string> RenderSettingsOverride::keys() const {
 void RenderSettingsOverride::applyTo(RenderSettings& s) const {
   if (integrator) s.integrator = *integrator;
   if (spp) s.spp = *spp;
+  if (glassSpp) s.glassSpp = *glassSpp;
   if (maxDepth) s.maxDepth = *maxDepth;
   if (maxDiffuseBounces) s.maxDiffuseBounces = *maxDiffuseBounces;
   if (splitDepth) s.splitDepth = *splitDepth;
@@ -45,6 +47,7 @@ RenderSettingsOverride RenderSettingsOverride::over(const RenderSettingsOverride
   take(r.quality, quality);
   take(r.integrator, integrator);
   take(r.spp, spp);
+  take(r.glassSpp, glassSpp);
   take(r.maxDepth, maxDepth);
   take(r.maxDiffuseBounces, maxDiffuseBounces);
   take(r.splitDepth, splitDepth);
@@ -68,6 +71,7 @@ RenderSettingsOverride qualityPreset(const std::string& name, const std::string&
   p.integrator = IntegratorType::Specular;
   p.textureFilter = TextureFilter::Cone;
   p.transparentShadows = false;
+  p.glassSpp = 0;
   if (name == "draft") {
     p.indirect = IndirectLight::None;
     p.spp = 1;
@@ -83,6 +87,7 @@ RenderSettingsOverride qualityPreset(const std::string& name, const std::string&
     p.cacheSpacing = 3;
     p.cacheSamples = 256;
     p.spp = 8;
+    p.glassSpp = 32;
     p.splitDepth = 2;
   } else {
     fail(where, "unknown quality '{}' (draft, default or high)", name);

@@ -99,7 +99,7 @@ class ScenarioReader {
   }
 
   void readRender(const json& j, const Ctx& c) {
-    checkKeys(j, c, {"integrator", "spp", "max_depth", "split_depth", "boundary_width", "transparent_shadows", "indirect", "cache_spacing",
+    checkKeys(j, c, {"integrator", "spp", "glass_spp", "max_depth", "split_depth", "boundary_width", "transparent_shadows", "indirect", "cache_spacing",
                      "cache_samples", "texture_filter", "quality"});
     RenderSettings& r = s_.render;
     // A preset first; the block's own keys then change it.
@@ -115,6 +115,7 @@ class ScenarioReader {
       if (out < lo || out > hi) fail(c.at(key).where(), "{} outside [{}, {}]", out, lo, hi);
     };
     count("spp", r.spp, 1, 1 << 16);
+    count("glass_spp", r.glassSpp, 0, 1 << 16);
     count("max_depth", r.maxDepth, 1, 1024);
     count("split_depth", r.splitDepth, 0, 8);
     count("boundary_width", r.boundaryWidth, 0, 64);

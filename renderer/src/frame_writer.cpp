@@ -74,6 +74,7 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
               {"view_index", "k = row * cols + col, row 0 top, col 0 left"}};
   j["render"] = {{"integrator", settings.integrator == IntegratorType::Path ? "path" : "specular"},
                  {"spp", settings.spp},
+                 {"glass_spp", std::max(settings.spp, settings.glassSpp)},
                  {"max_depth", settings.maxDepth},
                  {"max_diffuse_bounces", settings.maxDiffuseBounces},
                  {"split_depth", settings.splitDepth},

@@ -114,6 +114,28 @@ void renderLabels(const CompiledScene& scene, const LightFieldRig& rig, const Re
   out.segmentation = segmentationFromIds(out.instanceId, dielectric, w, h, settings.boundaryWidth);
 }
 
+bool seesDielectric(const CompiledScene& scene, const SurfaceHit& hit) {
+  return hit.object >= 0 && scene.materialOf(hit.object).type == MaterialType::Dielectric;
+}
+
+// Whether the ray through each pixel corner of a view first hits a dielectric: (w + 1) x (h + 1)
+// corners, row-major, corner (i, j) at pixel coordinate (i - 0.5, j - 0.5), the corner shared by
+// pixels (i-1, j-1) .. (i, j). Together with a pixel's own samples this decides whether the pixel
+// sees glass (RenderSettings::glassSpp): the corners catch a glass edge that the few samples missed.
+std::vector<uint8_t> glassCorners(const CompiledScene& scene, const ViewCamera& cam, int w, int h, std::atomic<uint64_t>& rays) {
+  std::vector<uint8_t> corners(size_t(w + 1) * (h + 1), 0);
+  tbb::parallel_for(0, h + 1, [&](int j) {
+    ScopedFlushDenormals ftz;
+    std::vector<Vec3f> origins(size_t(w) + 1, cam.origin), dirs(size_t(w) + 1);
+    std::vector<SurfaceHit> hits(size_t(w) + 1);
+    for (int i = 0; i <= w; ++i) dirs[size_t(i)] = cam.direction(float(i) - 0.5f, float(j) - 0.5f);
+    scene.intersectCoherent(origins.data(), dirs.data(), w + 1, kMaskAll, hits.data());
+    for (int i = 0; i <= w; ++i) corners[size_t(j) * (w + 1) + i] = seesDielectric(scene, hits[size_t(i)]) ? 1 : 0;
+  });
+  rays += uint64_t(w + 1) * (h + 1);
+  return corners;
+}
+
 }  // namespace
 
 void validateRenderSettings(const RenderSettings& settings, const std::string& where) {
@@ -128,6 +150,7 @@ void validateRenderSettings(const RenderSettings& settings, const std::string& w
   if (settings.cacheSamples < 1 || settings.cacheSamples > 65536)
     fail(where, "cache samples must be in 1..65536 (got {})", settings.cacheSamples);
   if (settings.spp < 1) fail(where, "spp must be at least 1 (got {})", settings.spp);
+  if (settings.glassSpp < 0 || settings.glassSpp > 65536) fail(where, "glass_spp must be in 0..65536 (got {})", settings.glassSpp);
   if (settings.maxDepth < 1) fail(where, "max_depth must be at least 1 (got {})", settings.maxDepth);
   if (settings.splitDepth < 0 || settings.splitDepth > 8) fail(where, "split_depth must be in 0..8 (got {})", settings.splitDepth);
 }
@@ -157,6 +180,11 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     out.stats.cacheRecords = cache.records().size();
   }
   const detail::IrradianceCache* cachePtr = settings.indirect == IndirectLight::Cache ? &cache : nullptr;
+  const int glassSpp = settings.glassSpp > spp ? settings.glassSpp : 0;
+  std::vector<std::vector<uint8_t>> corners(static_cast<size_t>(views));
+  if (glassSpp > 0)
+    for (int v = 0; v < views; ++v) corners[size_t(v)] = glassCorners(scene, cams[size_t(v)], w, h, rays);
+  std::atomic<uint64_t> cameraSamples{0};
   tbb::enumerable_thread_specific<Scratch> scratch;
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
   // Work item: one 8x8 tile of one view; primaries of a tile are traced as one coherent stream.
@@ -164,51 +192,74 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     ScopedFlushDenormals ftzTask;
     Scratch& s = scratch.local();
     detail::PathCounters counters;
-    uint64_t invalidLocal = 0;
+    uint64_t invalidLocal = 0, samplesLocal = 0;
+    // Traces and shades `n` samples of each pixel in `pixels` (tile-local (x, y)) into the image:
+    // the primaries as one coherent stream, then each sample's path. With `keepGlass`, a pixel one
+    // of whose primaries (or whose corner rays, see glassCorners) sees glass is left unshaded and
+    // returned, for the second pass at glassSpp.
+    auto renderPixels = [&](int v, const std::vector<std::pair<int, int>>& pixels, int n, bool keepGlass) {
+      std::vector<std::pair<int, int>> glassPixels;
+      const ViewCamera& cam = cams[size_t(v)];
+      const float spread = settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(n) : 0.0f;
+      const size_t count = pixels.size() * size_t(n);
+      s.origins.assign(count, cam.origin);
+      s.dirs.resize(count);
+      s.hits.resize(count);
+      s.samplers.clear();  // keeps its capacity: no allocation after the first tiles
+      size_t k = 0;
+      for (const auto& [x, y] : pixels)
+        for (int i = 0; i < n; ++i, ++k) {
+          // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
+          SobolSampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(i));
+          const Vec2f sub = rng.next2D();
+          s.dirs[k] = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
+        }
+      scene.intersectCoherent(s.origins.data(), s.dirs.data(), int(count), kMaskAll, s.hits.data());
+      counters.rays += count;
+      k = 0;
+      float* img = out.views[size_t(v)].data();
+      const uint8_t* corner = keepGlass ? corners[size_t(v)].data() : nullptr;
+      for (const auto& [x, y] : pixels) {
+        if (corner) {
+          const size_t c = size_t(y) * (w + 1) + x;
+          bool glass = corner[c] || corner[c + 1] || corner[c + w + 1] || corner[c + w + 2];
+          for (int i = 0; i < n && !glass; ++i) glass = seesDielectric(scene, s.hits[k + size_t(i)]);
+          if (glass) {
+            glassPixels.emplace_back(x, y);
+            k += size_t(n);
+            continue;
+          }
+        }
+        Rgb sum = Rgb::Zero();
+        for (int i = 0; i < n; ++i, ++k) {
+          const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &s.hits[k], spread, s.samplers[k], counters);
+          if (allFinite(L) && (L >= 0.0f).all())
+            sum += L;
+          else
+            ++invalidLocal;
+        }
+        samplesLocal += uint64_t(n);
+        const Rgb mean = sum / float(n);
+        float* p = img + (size_t(y) * w + x) * 3;
+        p[0] = mean.x();
+        p[1] = mean.y();
+        p[2] = mean.z();
+      }
+      return glassPixels;
+    };
+    std::vector<std::pair<int, int>> pixels;
     for (int v = r.pages().begin(); v < r.pages().end(); ++v)
       for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty)
         for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
-          const ViewCamera& cam = cams[v];
-          const float spread = settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(spp) : 0.0f;
           const int x0 = tx * kTile, y0 = ty * kTile;
           const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
-          const size_t count = size_t(x1 - x0) * (y1 - y0) * spp;
-          s.origins.assign(count, cam.origin);
-          s.dirs.resize(count);
-          s.hits.resize(count);
-          s.samplers.clear();  // keeps its capacity: no allocation after the first tiles
-          size_t k = 0;
+          pixels.clear();
           for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-              for (int i = 0; i < spp; ++i, ++k) {
-                // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
-                SobolSampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(i));
-                const Vec2f sub = rng.next2D();
-                s.dirs[k] = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
-              }
-            }
-          scene.intersectCoherent(s.origins.data(), s.dirs.data(), int(count), kMaskAll, s.hits.data());
-          counters.rays += count;
-          k = 0;
-          float* img = out.views[v].data();
-          for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-              Rgb sum = Rgb::Zero();
-              for (int i = 0; i < spp; ++i, ++k) {
-                const Rgb L =
-                    detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &s.hits[k], spread, s.samplers[k], counters);
-                if (allFinite(L) && (L >= 0.0f).all())
-                  sum += L;
-                else
-                  ++invalidLocal;
-              }
-              const Rgb mean = sum / float(spp);
-              float* p = img + (size_t(y) * w + x) * 3;
-              p[0] = mean.x();
-              p[1] = mean.y();
-              p[2] = mean.z();
-            }
+            for (int x = x0; x < x1; ++x) pixels.emplace_back(x, y);
+          const std::vector<std::pair<int, int>> glassPixels = renderPixels(v, pixels, spp, glassSpp > 0);
+          if (!glassPixels.empty()) renderPixels(v, glassPixels, glassSpp, false);
         }
+    cameraSamples += samplesLocal;
     rays += counters.rays;
     truncated += counters.truncated;
     mediumOverflows += counters.mediumOverflows;
@@ -227,7 +278,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
       out.labels.push_back(std::move(lab));
     }
   }
-  out.stats.cameraSamples = uint64_t(views) * w * h * spp;
+  out.stats.cameraSamples = cameraSamples;
   out.stats.rays = rays;
   out.stats.truncatedPaths = truncated;
   out.stats.invalidSamples = invalid;

@@ -87,6 +87,7 @@ TEST(Scenario, InvalidScenariosNameTheKeyAndTheFile) {
 TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   const Scenario high = loadScenario(writeTemp("quality_high", minimal(R"(, "render": {"quality": "high", "max_depth": 12})")));
   EXPECT_EQ(high.render.spp, 8);
+  EXPECT_EQ(high.render.glassSpp, 32);
   EXPECT_EQ(high.render.indirect, IndirectLight::Cache);
   EXPECT_EQ(high.render.cacheSpacing, 3);
   EXPECT_EQ(high.render.cacheSamples, 256);
@@ -96,6 +97,10 @@ TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   EXPECT_EQ(draft.render.spp, 3);
   EXPECT_EQ(draft.render.indirect, IndirectLight::None);
   EXPECT_EQ(draft.render.splitDepth, 1);
+  EXPECT_EQ(draft.render.glassSpp, 0);
+  const Scenario glass = loadScenario(writeTemp("quality_glass", minimal(R"(, "render": {"quality": "default", "glass_spp": 16})")));
+  EXPECT_EQ(glass.render.glassSpp, 16);
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"glass_spp": 70000})")).find("/render/glass_spp: 70000 outside [0, 65536]"), std::string::npos);
   EXPECT_NE(errorOf(minimal(R"(, "render": {"quality": "ultra"})")).find("/render/quality: unknown quality 'ultra'"), std::string::npos);
   // The preset "default" is what the bundled scenario spells out key by key.
   const Scenario bundled = loadScenario(std::string(PROLIT_TEST_DATA_DIR) + "/../../../scenes/scenarios/prolit.json");
@@ -106,6 +111,7 @@ TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   EXPECT_EQ(preset.cacheSpacing, bundled.render.cacheSpacing);
   EXPECT_EQ(preset.cacheSamples, bundled.render.cacheSamples);
   EXPECT_EQ(preset.splitDepth, bundled.render.splitDepth);
+  EXPECT_EQ(preset.glassSpp, bundled.render.glassSpp);
 }
 
 TEST(Color, BlackbodyChromaticityFollowsThePlanckianLocus) {

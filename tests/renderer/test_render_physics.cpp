@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
 namespace prolit {
 namespace {
@@ -268,12 +269,14 @@ TEST(Determinism, OneAndTwoThreadsGiveIdenticalBytes) {
   spec.width = spec.height = 40;
   spec.resolve("test");
   const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0, 0.25, 0.4), Vec3d(0, 0.08, 0), Vec3d(0, 1, 0)));
-  for (const auto& [integrator, indirect] : {std::pair{IntegratorType::Specular, IndirectLight::None},
-                                             std::pair{IntegratorType::Specular, IndirectLight::Cache},
-                                             std::pair{IntegratorType::Path, IndirectLight::None}}) {
+  for (const auto& [integrator, indirect, glassSpp] : {std::tuple{IntegratorType::Specular, IndirectLight::None, 0},
+                                                       std::tuple{IntegratorType::Specular, IndirectLight::Cache, 0},
+                                                       std::tuple{IntegratorType::Specular, IndirectLight::Cache, 7},
+                                                       std::tuple{IntegratorType::Path, IndirectLight::None, 0}}) {
     RenderSettings st;
     st.integrator = integrator;
     st.indirect = indirect;
+    st.glassSpp = glassSpp;
     st.cacheSpacing = 3;
     st.cacheSamples = 16;
     st.spp = 3;  // not a square: exercises the R2 stratification too
@@ -289,6 +292,91 @@ TEST(Determinism, OneAndTwoThreadsGiveIdenticalBytes) {
     const LightFieldImage c = renderLightField(scene, rig, st);
     EXPECT_NE(0, std::memcmp(a.views[0].data(), c.views[0].data(), a.views[0].size() * sizeof(float)));
   }
+}
+
+TEST(GlassSamples, PixelsThatSeeGlassAreRenderedAsAtGlassSppAndTheRestAsAtSpp) {
+  // A solid glass sphere (radius 4 cm) on a textured Lambertian floor, a point light and a sky. With
+  // spp 2 and glassSpp 8, every pixel must be bit-identical either to the spp-8 render (it saw
+  // glass) or to the spp-2 render (it did not): the same samples, the same cone footprints. Pixels
+  // whose centre ray meets the sphere (label segmentation > 0) must be the spp-8 ones; pixels with
+  // no glass within 2 px of their centre must be the spp-2 ones. And the two renders really differ
+  // there, so the identity is not a coincidence of noise-free pixels.
+  SceneDesc s;
+  s.textures.push_back(smoothTexture(256));
+  addObject(s, makeSphere(0.04f, 24), addMaterial(s, glass(1.5f)), translation(0, 0.0405f, 0), 1);
+  addObject(s, makeQuad(Vec2f(1, 1), 2.0f), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
+  LightDesc l;
+  l.position = Vec3f(0.3f, 0.5f, 0.3f);
+  l.intensity = Rgb::Constant(0.5f);
+  s.lights.push_back(l);
+  s.environment.color = Rgb(0.3f, 0.35f, 0.4f);
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  RigSpec spec;
+  spec.rows = spec.cols = 3;
+  spec.width = spec.height = 48;
+  spec.resolve("test");
+  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0, 0.2, 0.35), Vec3d(0, 0.04, 0), Vec3d(0, 1, 0)));
+  RenderSettings st;
+  st.spp = 2;
+  st.glassSpp = 8;
+  st.threads = 2;
+  const LightFieldImage adaptive = renderLightField(scene, rig, st);
+  st.glassSpp = 0;
+  const LightFieldImage low = renderLightField(scene, rig, st);
+  st.spp = 8;
+  const LightFieldImage high = renderLightField(scene, rig, st);
+  const int w = spec.width, h = spec.height;
+  const size_t n = size_t(w) * h;
+  auto samePixel = [](const std::vector<float>& a, const std::vector<float>& b, size_t i) {
+    return std::memcmp(&a[3 * i], &b[3 * i], 3 * sizeof(float)) == 0;
+  };
+  size_t asHigh = 0, asLow = 0, differing = 0;
+  for (int v = 0; v < rig.viewCount(); ++v)
+    for (size_t i = 0; i < n; ++i) {
+      const bool isHigh = samePixel(adaptive.views[v], high.views[v], i), isLow = samePixel(adaptive.views[v], low.views[v], i);
+      ASSERT_TRUE(isHigh || isLow) << "view " << v << " pixel " << i << " is neither the spp-2 nor the spp-8 render's";
+      asHigh += isHigh && !isLow;
+      asLow += isLow && !isHigh;
+    }
+  const std::vector<uint8_t>& seg = adaptive.labels[0].segmentation;
+  const int centre = rig.centreView();
+  size_t glassPixels = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      bool glassNear = false;
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int xx = std::clamp(x + dx, 0, w - 1), yy = std::clamp(y + dy, 0, h - 1);
+          glassNear = glassNear || seg[size_t(yy) * w + xx] > 0;
+        }
+      if (seg[i] > 0) {
+        ++glassPixels;
+        EXPECT_TRUE(samePixel(adaptive.views[centre], high.views[centre], i)) << "glass pixel (" << x << ", " << y << ") not at 8 spp";
+        differing += !samePixel(high.views[centre], low.views[centre], i);
+      } else if (!glassNear) {
+        EXPECT_TRUE(samePixel(adaptive.views[centre], low.views[centre], i)) << "pixel (" << x << ", " << y << ") far from glass not at 2 spp";
+      }
+    }
+  EXPECT_GT(glassPixels, 100u);
+  EXPECT_GT(differing, glassPixels * 9 / 10);
+  EXPECT_GT(asHigh, 0u);
+  EXPECT_GT(asLow, asHigh);
+  // The record: each pixel counted at the samples it got (a pixel equal in both renders is either).
+  const uint64_t all = uint64_t(rig.viewCount()) * n;
+  EXPECT_GE(adaptive.stats.cameraSamples, 2 * all + 6 * asHigh);
+  EXPECT_LE(adaptive.stats.cameraSamples, 2 * all + 6 * (all - asLow));
+  // Below spp it changes nothing.
+  st.spp = 2;
+  st.glassSpp = 1;
+  const LightFieldImage below = renderLightField(scene, rig, st);
+  for (int v = 0; v < rig.viewCount(); ++v)
+    ASSERT_EQ(0, std::memcmp(below.views[v].data(), low.views[v].data(), low.views[v].size() * sizeof(float))) << "view " << v;
+  st.glassSpp = -1;
+  EXPECT_THROW(validateRenderSettings(st, "test"), Error);
+  st.glassSpp = 65537;
+  EXPECT_THROW(validateRenderSettings(st, "test"), Error);
 }
 
 TEST(Labels, OpaqueDepthSeesThroughGlassAndIdsMatchObjects) {

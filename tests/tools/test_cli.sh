@@ -102,6 +102,15 @@ import json, sys
 j = json.load(open('$tmp/s5/frame.json'))
 r = j['render']
 sys.exit(not (r['spp'] == 2 and r['indirect'] == 'none' and r['split_depth'] == 1 and 'quality' in j['sample']['render_overrides']))"
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --glass-spp 6 --centre-view-only --out "$tmp/s6" >/dev/null
+check "--glass-spp applies over a scenario, is recorded, and the glass pixels got their samples" python3 -c "
+import json, sys
+j = json.load(open('$tmp/s6/frame.json'))
+r = j['render']
+pixels = j['rig']['width'] * j['rig']['height']
+sys.exit(not (r['glass_spp'] == 6 and j['sample']['render_overrides'] == ['glass_spp']
+              and r['spp'] * pixels < r['stats']['camera_samples'] < 6 * pixels))"
+expect_error "a negative --glass-spp" "--glass-spp" render "$src/scenes/demo/wine_cup.json" --glass-spp -1
 expect_error "the irradiance cache with the path integrator" "irradiance cache is for the specular integrator" render "$src/scenes/demo/wine_cup.json" --integrator path --indirect cache
 "$prolit" render --scenario "$scn" --seed 3 --frame 1 --indirect cache --cache-samples 16 --centre-view-only --out "$tmp/s4" >/dev/null
 check "--indirect cache renders the centre view alone and records the cache" python3 -c "

@@ -60,6 +60,14 @@ struct RenderSettings {
   int cacheSpacing = 4;    ///< px of the centre view between irradiance records (indirect = Cache)
   int cacheSamples = 128;  ///< path-traced samples per irradiance record
   int spp = 2;
+  /// Samples of a pixel that sees glass: max(spp, glassSpp) (0 = spp everywhere). A pixel sees glass
+  /// when one of its spp primary samples, or one of the rays through its four corners, first hits
+  /// a dielectric; with glassSpp > spp it is then rendered exactly as a render at spp = glassSpp renders it
+  /// (the same samples, cone footprints 1/sqrt(glassSpp) pixel wide), its spp first samples traced
+  /// again rather than reused. Glass pixels are a few percent of an image and carry most of its
+  /// error at low spp (refraction of textures, thin walls: docs/performance.md), so this buys their
+  /// noise down at a fraction of the cost of raising spp. Deterministic like the rest.
+  int glassSpp = 0;
   int maxDepth = 16;     ///< maximum scattering events per path (>= 16 recommended for glass)
   /// path: diffuse/glossy scatterings whose continuation gathers indirect light (Cycles' "diffuse
   /// bounces"); direct light is complete at every one of them, 0 = direct light only.
@@ -104,8 +112,8 @@ struct LightFieldImage {
 /// Throws prolit::Error naming `where` (a file, "command line") for settings that cannot be
 /// rendered as asked: transparent shadows with the path integrator (light through glass would be
 /// counted twice), the irradiance cache with the path integrator (which is complete without it),
-/// spp or max depth below 1, split depth outside 0..8, cache spacing outside 1..64 or cache samples
-/// outside 1..65536.
+/// spp or max depth below 1, glass spp outside 0..65536, split depth outside 0..8, cache spacing
+/// outside 1..64 or cache samples outside 1..65536.
 void validateRenderSettings(const RenderSettings& settings, const std::string& where);
 
 /// Renders the light field (validateRenderSettings first). `scene` must be committed. Thread-safe with respect to other renders
