@@ -193,7 +193,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     Scratch& s = scratch.local();
     detail::PathCounters counters;
     uint64_t invalidLocal = 0, samplesLocal = 0;
-    // Traces and shades `n` samples of each pixel in `pixels` (tile-local (x, y)) into the image:
+    // Traces and shades `n` samples of each pixel in `pixels` (pixel coordinates of view v) into the image:
     // the primaries as one coherent stream, then each sample's path. With `keepGlass`, a pixel one
     // of whose primaries (or whose corner rays, see glassCorners) sees glass is left unshaded and
     // returned, for the second pass at glassSpp.

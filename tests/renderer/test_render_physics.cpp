@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstring>
 #include <tuple>
+#include <utility>
 
 namespace prolit {
 namespace {
@@ -248,10 +249,11 @@ TEST(Segmentation, BoundaryIsTheBandOfWidthWInsideTheSilhouette) {
   }
 }
 
-SceneDesc demoLikeScene() {
+// A glass object `lift` m above a 1 m textured Lambertian floor (y up), a point light and a sky.
+SceneDesc glassOnTexturedFloor(MeshData glassMesh, float lift) {
   SceneDesc s;
   s.textures.push_back(smoothTexture(256));
-  addObject(s, makeGlassware("wine_cup", 48), addMaterial(s, glass(1.5f)), translation(0, 0.0005f, 0), 1);
+  addObject(s, std::move(glassMesh), addMaterial(s, glass(1.5f)), translation(0, lift, 0), 1);
   addObject(s, makeQuad(Vec2f(1, 1), 2.0f), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
   LightDesc l;
   l.position = Vec3f(0.3f, 0.5f, 0.3f);
@@ -261,6 +263,8 @@ SceneDesc demoLikeScene() {
   finalizeScene(s);
   return s;
 }
+
+SceneDesc demoLikeScene() { return glassOnTexturedFloor(makeGlassware("wine_cup", 48), 0.0005f); }
 
 TEST(Determinism, OneAndTwoThreadsGiveIdenticalBytes) {
   const SceneDesc s = demoLikeScene();
@@ -301,16 +305,7 @@ TEST(GlassSamples, PixelsThatSeeGlassAreRenderedAsAtGlassSppAndTheRestAsAtSpp) {
   // whose centre ray meets the sphere (label segmentation > 0) must be the spp-8 ones; pixels with
   // no glass within 2 px of their centre must be the spp-2 ones. And the two renders really differ
   // there, so the identity is not a coincidence of noise-free pixels.
-  SceneDesc s;
-  s.textures.push_back(smoothTexture(256));
-  addObject(s, makeSphere(0.04f, 24), addMaterial(s, glass(1.5f)), translation(0, 0.0405f, 0), 1);
-  addObject(s, makeQuad(Vec2f(1, 1), 2.0f), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
-  LightDesc l;
-  l.position = Vec3f(0.3f, 0.5f, 0.3f);
-  l.intensity = Rgb::Constant(0.5f);
-  s.lights.push_back(l);
-  s.environment.color = Rgb(0.3f, 0.35f, 0.4f);
-  finalizeScene(s);
+  const SceneDesc s = glassOnTexturedFloor(makeSphere(0.04f, 24), 0.0405f);
   const CompiledScene scene(s, 0);
   RigSpec spec;
   spec.rows = spec.cols = 3;
