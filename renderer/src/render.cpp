@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <utility>
 
 namespace prolit {
 namespace {
@@ -57,6 +58,7 @@ struct Scratch {
   std::vector<Vec3f> origins, dirs;
   std::vector<SurfaceHit> hits;
   std::vector<SobolSampler> samplers;  // each sample's sampler, past its sub-pixel dimension
+  std::vector<std::pair<int, int>> pixels, glassPixels;  // a tile's pixels; those left for the glass pass
 };
 
 struct ScopedFlushDenormals {
@@ -70,6 +72,10 @@ struct ScopedFlushDenormals {
     _MM_SET_DENORMALS_ZERO_MODE(daz);
   }
 };
+
+bool seesDielectric(const CompiledScene& scene, const SurfaceHit& hit) {
+  return hit.object >= 0 && scene.materialOf(hit.object).type == MaterialType::Dielectric;
+}
 
 void renderLabels(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings, ViewLabels& out,
                   std::atomic<uint64_t>& rays) {
@@ -98,7 +104,7 @@ void renderLabels(const CompiledScene& scene, const LightFieldRig& rig, const Re
         out.depthFirst[i] = hit.t * dirs[x].dot(cam.forward);
         out.instanceId[i] = uint16_t(scene.instanceIdOf(hit.object));
         out.classId[i] = uint16_t(scene.classIdOf(hit.object));
-        dielectric[i] = scene.materialOf(hit.object).type == MaterialType::Dielectric;
+        dielectric[i] = seesDielectric(scene, hit);
         // The shading normal on the side the ray arrived from, in the view's OpenCV frame. The
         // geometric normal decides the side: near a silhouette the interpolated normal can lean
         // away from the camera, and flipping it by its own sign would turn it by up to 180 degrees.
@@ -112,10 +118,6 @@ void renderLabels(const CompiledScene& scene, const LightFieldRig& rig, const Re
     rays += 2 * uint64_t(w);
   });
   out.segmentation = segmentationFromIds(out.instanceId, dielectric, w, h, settings.boundaryWidth);
-}
-
-bool seesDielectric(const CompiledScene& scene, const SurfaceHit& hit) {
-  return hit.object >= 0 && scene.materialOf(hit.object).type == MaterialType::Dielectric;
 }
 
 // Whether the ray through each pixel corner of a view first hits a dielectric: (w + 1) x (h + 1)
@@ -196,9 +198,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     // Traces and shades `n` samples of each pixel in `pixels` (pixel coordinates of view v) into the image:
     // the primaries as one coherent stream, then each sample's path. With `keepGlass`, a pixel one
     // of whose primaries (or whose corner rays, see glassCorners) sees glass is left unshaded and
-    // returned, for the second pass at glassSpp.
+    // appended to s.glassPixels, for the second pass at glassSpp.
     auto renderPixels = [&](int v, const std::vector<std::pair<int, int>>& pixels, int n, bool keepGlass) {
-      std::vector<std::pair<int, int>> glassPixels;
       const ViewCamera& cam = cams[size_t(v)];
       const float spread = settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(n) : 0.0f;
       const size_t count = pixels.size() * size_t(n);
@@ -225,7 +226,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           bool glass = corner[c] || corner[c + 1] || corner[c + w + 1] || corner[c + w + 2];
           for (int i = 0; i < n && !glass; ++i) glass = seesDielectric(scene, s.hits[k + size_t(i)]);
           if (glass) {
-            glassPixels.emplace_back(x, y);
+            s.glassPixels.emplace_back(x, y);
             k += size_t(n);
             continue;
           }
@@ -245,19 +246,18 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
         p[1] = mean.y();
         p[2] = mean.z();
       }
-      return glassPixels;
     };
-    std::vector<std::pair<int, int>> pixels;
     for (int v = r.pages().begin(); v < r.pages().end(); ++v)
       for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty)
         for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
           const int x0 = tx * kTile, y0 = ty * kTile;
           const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
-          pixels.clear();
+          s.pixels.clear();  // both keep their capacity: no allocation after the first tiles
+          s.glassPixels.clear();
           for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) pixels.emplace_back(x, y);
-          const std::vector<std::pair<int, int>> glassPixels = renderPixels(v, pixels, spp, glassSpp > 0);
-          if (!glassPixels.empty()) renderPixels(v, glassPixels, glassSpp, false);
+            for (int x = x0; x < x1; ++x) s.pixels.emplace_back(x, y);
+          renderPixels(v, s.pixels, spp, glassSpp > 0);
+          if (!s.glassPixels.empty()) renderPixels(v, s.glassPixels, glassSpp, false);
         }
     cameraSamples += samplesLocal;
     rays += counters.rays;
