@@ -102,14 +102,24 @@ void placeRecords(const CompiledScene& scene, const RenderSettings& settings, Ve
 // Records by cell of a multi-level hash grid (level of detail by record size, and so by distance
 // from the rig): a record of reach r = reachScale * radius lives on the level whose cells are the first
 // at least r wide, in every cell its reach box overlaps (at most 8), so a lookup visits one cell per
-// level. Cell lists keep record order, so sums run in a fixed order (determinism).
+// level. Each level keeps the bounds of its records' reach boxes: a lookup skips a level whose bounds
+// do not hold the point without hashing (a scene's levels span near and far surfaces, about 9 of them
+// in the bundled scenario, and a point is inside the bounds of a few). Cell widths are 1 / invCell on
+// both sides (insertion and lookup compute the same floor). Narrower cells (half or a quarter of the
+// reach) test fewer records per lookup but were no faster (docs/performance.md). Cell lists keep record
+// order, so sums run in a fixed order (determinism).
 struct IrradianceCache::Index {
   struct Slot {
     uint64_t key = 0;  // 0 = empty
     uint32_t begin = 0, end = 0;
   };
+  struct Level {
+    int level;
+    float invCell;  // 1 / cell width, metres^-1: insertion and lookup both use it (the same floor)
+    Vec3f lo, hi;   // bounds of its records' reach boxes: a point outside has no record of this level
+  };
   float baseCell = 1.0f;
-  std::vector<int> levels;          // the levels that hold records, ascending
+  std::vector<Level> levels;        // the levels that hold records, ascending
   std::vector<Slot> table;          // open addressing, linear probing, power-of-two size
   std::vector<uint32_t> recordIds;  // cell lists, concatenated
 
@@ -119,7 +129,8 @@ struct IrradianceCache::Index {
     h = mix64(h ^ uint64_t(z) * 0x165667B19E3779F9ULL);
     return h | 1;  // never 0 (the empty mark)
   }
-  float cellSize(int level) const { return std::ldexp(baseCell, level); }
+  int levelOf(float reach) const { return std::max(0, int(std::ceil(std::log2(reach / baseCell)))); }
+  float invCellSize(int level) const { return 1.0f / std::ldexp(baseCell, level); }
   const Slot* find(uint64_t key) const {
     const size_t mask = table.size() - 1;
     for (size_t i = key & mask;; i = (i + 1) & mask) {
@@ -132,19 +143,30 @@ struct IrradianceCache::Index {
     float smallest = std::numeric_limits<float>::infinity();
     for (const IrradianceRecord& r : records) smallest = std::min(smallest, reachScale * r.radius);
     baseCell = std::max(smallest, 1e-6f);
+    std::vector<int> levelList;
     std::vector<std::pair<uint64_t, uint32_t>> entries;
     for (uint32_t i = 0; i < records.size(); ++i) {
       const IrradianceRecord& r = records[i];
       const float reach = reachScale * r.radius;
-      const int level = std::max(0, int(std::ceil(std::log2(reach / baseCell))));
-      if (std::find(levels.begin(), levels.end(), level) == levels.end()) levels.push_back(level);
-      const float c = cellSize(level);
-      const Vec3f lo = (r.p.array() - reach) / c, hi = (r.p.array() + reach) / c;
+      const int level = levelOf(reach);
+      if (std::find(levelList.begin(), levelList.end(), level) == levelList.end()) levelList.push_back(level);
+      const float inv = invCellSize(level);
+      const Vec3f lo = (r.p.array() - reach) * inv, hi = (r.p.array() + reach) * inv;
       for (int64_t x = int64_t(std::floor(lo.x())); x <= int64_t(std::floor(hi.x())); ++x)
         for (int64_t y = int64_t(std::floor(lo.y())); y <= int64_t(std::floor(hi.y())); ++y)
           for (int64_t z = int64_t(std::floor(lo.z())); z <= int64_t(std::floor(hi.z())); ++z) entries.emplace_back(cellKey(level, x, y, z), i);
     }
-    std::sort(levels.begin(), levels.end());
+    std::sort(levelList.begin(), levelList.end());
+    for (const int level : levelList) {
+      Level lv{level, invCellSize(level), Vec3f::Constant(std::numeric_limits<float>::infinity()),
+               Vec3f::Constant(-std::numeric_limits<float>::infinity())};
+      for (const IrradianceRecord& r : records)
+        if (levelOf(reachScale * r.radius) == level) {
+          lv.lo = lv.lo.cwiseMin((r.p.array() - reachScale * r.radius).matrix());
+          lv.hi = lv.hi.cwiseMax((r.p.array() + reachScale * r.radius).matrix());
+        }
+      levels.push_back(lv);
+    }
     std::sort(entries.begin(), entries.end());
     size_t cells = 0;
     for (size_t i = 0; i < entries.size(); ++i) cells += i == 0 || entries[i].first != entries[i - 1].first;
@@ -237,10 +259,11 @@ bool IrradianceCache::lookup(const Vec3f& p, const Vec3f& n, Rgb& E) const {
     const Index& index = reach == 1.0f ? *index_ : *wideIndex_;
     Rgb sum = Rgb::Zero();
     float wsum = 0.0f;
-    for (const int level : index.levels) {
-      const float c = index.cellSize(level);
-      const Index::Slot* cell = index.find(Index::cellKey(level, int64_t(std::floor(p.x() / c)), int64_t(std::floor(p.y() / c)),
-                                                            int64_t(std::floor(p.z() / c))));
+    for (const Index::Level& lv : index.levels) {
+      if ((p.array() < lv.lo.array()).any() || (p.array() > lv.hi.array()).any()) continue;
+      const Vec3f q = p * lv.invCell;
+      const Index::Slot* cell =
+          index.find(Index::cellKey(lv.level, int64_t(std::floor(q.x())), int64_t(std::floor(q.y())), int64_t(std::floor(q.z()))));
       if (!cell) continue;
       for (uint32_t k = cell->begin; k < cell->end; ++k) {
         const IrradianceRecord& r = records_[index.recordIds[k]];
