@@ -22,7 +22,9 @@ Environment:
              light, the Cycles settings)
   CAL_SPP    Cycles samples per pixel (default 1024)
   CAL_VIEW   the camera to render (default view_r2_c2, the centre view); the EXR names carry it when
-             it is another view (CASE_byte_view_r0_c0.exr)
+             it is another view (CASE_byte_view_r0_c0.exr); "all" renders the 25 views one after the
+             other in this process (a light field as Cycles renders one: its data kept between the
+             renders), each into its own EXR and PNG, and render_seconds is their sum
   CAL_TEXTURES  byte | float | both (default both): which of the two renders of a textured case to make
              (see below); CASE.json's "render_seconds" holds each render's wall time
 
@@ -192,9 +194,11 @@ def main():
     scene.cycles.diffuse_bounces = bounces
     scene.cycles.samples = spp
     view = os.environ.get("CAL_VIEW", "view_r2_c2")
-    if view not in bpy.data.objects or bpy.data.objects[view].type != "CAMERA":
-        raise SystemExit("cycles_case.py: CAL_VIEW %r is not a camera of the scene" % view)
-    scene.camera = bpy.data.objects[view]
+    cameras = ["view_r%d_c%d" % (r, c) for r in range(5) for c in range(5)] if view == "all" else [view]
+    for cam in cameras:
+        if cam not in bpy.data.objects or bpy.data.objects[cam].type != "CAMERA":
+            raise SystemExit("cycles_case.py: CAL_VIEW %r is not a camera of the scene" % cam)
+    scene.camera = bpy.data.objects[cameras[0]]
     tag = "" if view == "view_r2_c2" else "_" + view
 
     for m in textured:
@@ -211,17 +215,28 @@ def main():
     renders, seconds = {}, {}
     has_texture = any(n.type == "TEX_IMAGE" for m in textured for n in m.node_tree.nodes
                       if any(link.from_node == n for link in m.node_tree.links))
+    def render_cameras(variant):
+        """Renders each camera in turn in this one process (Cycles keeps its data between them, as
+        lf_scene.py's 25-view render does); returns the EXR's name (a list of 25 for "all") and the summed
+        render seconds."""
+        names, total = [], 0.0
+        for cam in cameras:
+            scene.camera = bpy.data.objects[cam]
+            names.append("%s_%s%s.exr" % (case, variant, "" if cam == "view_r2_c2" else "_" + cam))
+            total += save_multilayer_exr(os.path.join(out, names[-1]))
+        return names[0] if len(names) == 1 else names, total
+
     if not has_texture or variants != "float":
         first = "byte" if has_texture else "cycles"
-        renders[first] = "%s_%s%s.exr" % (case, first, tag)
-        seconds[first] = save_multilayer_exr(os.path.join(out, renders[first]))
+        renders[first], seconds[first] = render_cameras(first)
     if has_texture and variants != "byte":
         for m in textured:
             node = [n for n in m.node_tree.nodes if n.type == "TEX_IMAGE"][0]
             node.image = linear_float_copy(node.image)
-        renders["float"] = "%s_float%s.exr" % (case, tag)
-        seconds["float"] = save_multilayer_exr(os.path.join(out, renders["float"]))
+        renders["float"], seconds["float"] = render_cameras("float")
 
+    # The JSON's camera frame is the centre view's when all 25 were rendered.
+    scene.camera = bpy.data.objects["view_r2_c2" if view == "all" else view]
     world = scene.world.node_tree.nodes["Background"]
     info = {
         "case": case, "objects": list(keep), "constant_albedo": albedo, "light": light_on,
