@@ -108,6 +108,7 @@ configs=(
   "path 96 spp|--integrator path --spp 96"
   "cache default (2 spp)|--quality default"
   "cache default 4 spp glass 16|--quality default --spp 4 --glass-spp 16"
+  "cache default 8 spp|--quality default --spp 8"
   "cache default 8 spp glass 16|--quality default --spp 8 --glass-spp 16"
   "cache high (8 spp glass 32)|--quality high"
 )
