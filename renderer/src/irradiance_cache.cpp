@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <utility>
 
 namespace prolit::detail {
@@ -143,30 +144,24 @@ struct IrradianceCache::Index {
     float smallest = std::numeric_limits<float>::infinity();
     for (const IrradianceRecord& r : records) smallest = std::min(smallest, reachScale * r.radius);
     baseCell = std::max(smallest, 1e-6f);
-    std::vector<int> levelList;
+    std::map<int, Level> byLevel;  // ascending level; each level's bounds grow with its records
     std::vector<std::pair<uint64_t, uint32_t>> entries;
     for (uint32_t i = 0; i < records.size(); ++i) {
       const IrradianceRecord& r = records[i];
       const float reach = reachScale * r.radius;
       const int level = levelOf(reach);
-      if (std::find(levelList.begin(), levelList.end(), level) == levelList.end()) levelList.push_back(level);
       const float inv = invCellSize(level);
+      Level& lv = byLevel.try_emplace(level, Level{level, inv, Vec3f::Constant(std::numeric_limits<float>::infinity()),
+                                                   Vec3f::Constant(-std::numeric_limits<float>::infinity())})
+                      .first->second;
+      lv.lo = lv.lo.cwiseMin((r.p.array() - reach).matrix());
+      lv.hi = lv.hi.cwiseMax((r.p.array() + reach).matrix());
       const Vec3f lo = (r.p.array() - reach) * inv, hi = (r.p.array() + reach) * inv;
       for (int64_t x = int64_t(std::floor(lo.x())); x <= int64_t(std::floor(hi.x())); ++x)
         for (int64_t y = int64_t(std::floor(lo.y())); y <= int64_t(std::floor(hi.y())); ++y)
           for (int64_t z = int64_t(std::floor(lo.z())); z <= int64_t(std::floor(hi.z())); ++z) entries.emplace_back(cellKey(level, x, y, z), i);
     }
-    std::sort(levelList.begin(), levelList.end());
-    for (const int level : levelList) {
-      Level lv{level, invCellSize(level), Vec3f::Constant(std::numeric_limits<float>::infinity()),
-               Vec3f::Constant(-std::numeric_limits<float>::infinity())};
-      for (const IrradianceRecord& r : records)
-        if (levelOf(reachScale * r.radius) == level) {
-          lv.lo = lv.lo.cwiseMin((r.p.array() - reachScale * r.radius).matrix());
-          lv.hi = lv.hi.cwiseMax((r.p.array() + reachScale * r.radius).matrix());
-        }
-      levels.push_back(lv);
-    }
+    for (const auto& [level, lv] : byLevel) levels.push_back(lv);
     std::sort(entries.begin(), entries.end());
     size_t cells = 0;
     for (size_t i = 0; i < entries.size(); ++i) cells += i == 0 || entries[i].first != entries[i - 1].first;
