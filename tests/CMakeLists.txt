@@ -22,6 +22,8 @@ if(PROLIT_WITH_TORCH)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_network.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.train_segment_eval_seg PROPERTIES LABELS torch)
 endif()
+add_test(NAME cli.comparison_scripts_refuse_a_hostile_out
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_comparison_out_dir.sh ${PROJECT_SOURCE_DIR})
 # Byte-identical outputs against tests/golden/outputs.sha256 (renders, a dataset, all five exports).
 add_test(NAME cli.outputs_match_golden_bytes
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_golden.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})

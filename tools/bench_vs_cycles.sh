@@ -5,8 +5,11 @@
 # /tmp/prolit-vs-cycles) and prints the time/PSNR tables that docs/performance.md quotes.
 #   bash tools/bench_vs_cycles.sh [OUT] [LF_SCENE_PY]
 set -euo pipefail
-cd "$(dirname "$0")/.."
-out=${1:-/tmp/prolit-vs-cycles}
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=tools/calibration/common.sh
+. "$here/calibration/common.sh"
+out=$(cmp_out_dir "${1:-}" /tmp/prolit-vs-cycles .bench_vs_cycles) || exit 2
+cd "$here/.."
 script=${2:-../shared/bench/blender/lf_scene.py}
 [ -f "$script" ] || { echo "lf_scene.py not found at $script" >&2; exit 2; }
 for p in blender python3-numpy; do

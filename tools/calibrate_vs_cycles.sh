@@ -15,8 +15,11 @@
 # why this matters: the cup's solid stem and foot hold long total-internal-reflection chains.
 # Needs the Debian packages blender, python3-numpy and python3-openimageio (installed when missing).
 set -euo pipefail
-cd "$(dirname "$0")/.."
-out=${1:-/tmp/prolit-calibration}
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=tools/calibration/common.sh
+. "$here/calibration/common.sh"
+out=$(cmp_out_dir "${1:-}" /tmp/prolit-calibration .calibrate_vs_cycles) || exit 2
+cd "$here/.."
 spp=${2:-1024}
 shift $(($# < 2 ? $# : 2))
 cases=("$@")

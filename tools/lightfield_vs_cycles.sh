@@ -23,8 +23,11 @@
 # kept and reused by a second run (delete them to render them again). Outside the default suite (needs Blender; ~25 min per scene).
 #   bash tools/lightfield_vs_cycles.sh [OUT] [lf_scene|second_scene]
 set -euo pipefail
-cd "$(dirname "$0")/.."
-out=${1:-/tmp/prolit-lightfield-vs-cycles}
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=tools/calibration/common.sh
+. "$here/calibration/common.sh"
+out=$(cmp_out_dir "${1:-}" /tmp/prolit-lightfield-vs-cycles .lightfield_vs_cycles) || exit 2
+cd "$here/.."
 scene=${2:-lf_scene}
 case "$scene" in
   lf_scene) cal_case=full_scene textures=byte ;;
@@ -41,8 +44,6 @@ mkdir -p "$out/ref"
 views="view_r2_c2 view_r0_c0 view_r0_c4 view_r4_c0 view_r4_c4"
 jar=()
 [ "$scene" = second_scene ] && jar=(--jar)
-# json_of FILE KEY...: the value at that key path of a JSON file, as JSON.
-json_of() { /usr/bin/python3 -c 'import functools,json,sys; print(json.dumps(functools.reduce(lambda v, k: v[k], sys.argv[2:], json.load(open(sys.argv[1])))))' "$@"; }
 # cycles SPP SEED VIEW DIR: Cycles' render of VIEW into DIR/CASE_TEXTURES[_VIEW].png; prints its seconds.
 cycles() {
   CAL_CASE=$cal_case CAL_OUT="$4" CAL_SPP="$1" CAL_TEXTURES=$textures CAL_VIEW="$3" blender -b --factory-startup -noaudio \
@@ -60,15 +61,7 @@ for v in $views; do
 done
 glb=$out/ref/view_r2_c2/$cal_case.glb
 world=$(json_of "$out/ref/view_r2_c2/$cal_case.json" world_rgb)
-cat >"$out/prolit_scene.json" <<JSON
-{
-  "prolit_scene": 1,
-  "gltf": [{"file": "$glb", "light_units": "radiometric"}],
-  "environment": {"color": $world},
-  "rig": {"rows": 5, "cols": 5, "baseline": 0.001, "width": 224, "height": 224, "hfov_deg": 40, "camera": "view_r2_c2"}
-}
-JSON
-psnr() { oiiotool "$1" "$2" --diff 2>&1 | awk '/Peak SNR/{print $NF; exit}'; }
+write_prolit_scene "$out/prolit_scene.json" "$glb" "$world"
 csv=$out/lightfield_vs_cycles.csv
 echo "renderer,setting,seconds_per_light_field,view,psnr_db,psnr_glass_db" >"$csv"
 # Cycles: the centre view at each spp (seed 1: a low-spp render is not a prefix of the reference's samples).

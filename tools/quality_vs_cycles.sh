@@ -18,8 +18,11 @@
 #   bash tools/quality_vs_cycles.sh [OUT] [lf_scene|second_scene]
 # Needs the Debian packages blender, python3-numpy, python3-matplotlib (installed when missing).
 set -euo pipefail
-cd "$(dirname "$0")/.."
-out=${1:-/tmp/prolit-quality-vs-cycles}
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=tools/calibration/common.sh
+. "$here/calibration/common.sh"
+out=$(cmp_out_dir "${1:-}" /tmp/prolit-quality-vs-cycles .quality_vs_cycles) || exit 2
+cd "$here/.."
 scene=${2:-lf_scene}
 case "$scene" in lf_scene | second_scene) ;; *) echo "quality_vs_cycles: the scene must be lf_scene or second_scene, not '$scene'" >&2; exit 2 ;; esac
 peer=../shared/bench/blender/lf_scene.py
@@ -31,9 +34,6 @@ done
 mkdir -p "$out"
 blend() { blender -b --factory-startup -noaudio --python-exit-code 1 --python "$peer" -- "$@"; }
 timing() { grep '^TIMING ' | sed 's/^TIMING //' | /usr/bin/python3 -c 'import json,sys; print(json.load(sys.stdin)["render_views_only_s"])'; }
-psnr() { oiiotool "$1" "$2" --diff 2>&1 | awk '/Peak SNR/{print $NF; exit}'; }
-# json_of FILE KEY...: the value at that key path of a JSON file, as JSON.
-json_of() { /usr/bin/python3 -c 'import functools,json,sys; print(json.dumps(functools.reduce(lambda v, k: v[k], sys.argv[2:], json.load(open(sys.argv[1])))))' "$@"; }
 # second_scene's Cycles centre view at SPP with Cycles seed SEED into DIR/second_scene_float.png; prints
 # the render's seconds. The reference and the curve use different seeds, as for lf_scene, so that a
 # low-spp render is not a prefix of the reference's own sample sequence.
@@ -51,14 +51,7 @@ else
   second 1024 0 "$out/export" >/dev/null
   ref=$out/export/second_scene_float.png glb=second_scene.glb world=$(json_of "$out/export/second_scene.json" world_rgb)
 fi
-cat >"$out/export/prolit_scene.json" <<JSON
-{
-  "prolit_scene": 1,
-  "gltf": [{"file": "$glb", "light_units": "radiometric"}],
-  "environment": {"color": $world},
-  "rig": {"rows": 5, "cols": 5, "baseline": 0.001, "width": 224, "height": 224, "hfov_deg": 40, "camera": "view_r2_c2"}
-}
-JSON
+write_prolit_scene "$out/export/prolit_scene.json" "$glb" "$world"
 csv=$out/quality_vs_cycles.csv
 echo "renderer,setting,seconds_per_light_field,psnr_db,psnr_glass_db,psnr_off_glass_db" >"$csv"
 # PSNR over the glass and the other pixels ("GLASS,OFF"), split by prolit's exact segmentation of the

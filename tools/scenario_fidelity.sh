@@ -6,8 +6,11 @@
 # table in docs/performance.md. Outside the default suite (minutes).
 #   bash tools/scenario_fidelity.sh [OUT] [REF_SPP]     (defaults /tmp/prolit-scenario-fidelity, 1024)
 set -euo pipefail
-cd "$(dirname "$0")/.."
-out=${1:-/tmp/prolit-scenario-fidelity}
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=tools/calibration/common.sh
+. "$here/calibration/common.sh"
+out=$(cmp_out_dir "${1:-}" /tmp/prolit-scenario-fidelity .scenario_fidelity) || exit 2
+cd "$here/.."
 ref_spp=${2:-1024}
 case "$ref_spp" in '' | *[!0-9]*) echo "scenario_fidelity: REF_SPP must be a positive integer, not '$ref_spp'" >&2; exit 2 ;; esac
 [ -x build/tools/prolit ] || bash tools/setup.sh demo
