@@ -264,7 +264,7 @@ void benchNetwork(const std::string& arch, const std::string& frontEnd, int widt
   net->train();
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(1e-3));
   const torch::Tensor x = torch::rand({8, 3, 25, 112, 112});
-  lit::Targets t{torch::randint(0, 3, {8, 112, 112}, torch::kInt64), torch::zeros({8, 2, 112, 112}), torch::rand({8, 112, 112}) > 0.7};
+  lit::Targets t{torch::randint(0, 3, {8, 112, 112}, torch::kInt64), torch::zeros({8, 2, 112, 112}), torch::rand({8, 112, 112}) > 0.7, torch::Tensor()};
   std::vector<double> steps;
   for (int i = 0; i <= frames; ++i) {
     const auto t0 = Clock::now();

@@ -46,6 +46,20 @@ EnvironmentLight::EnvironmentLight(const EnvironmentDesc& desc, const TextureDat
     rowCdf_[y + 1] = float(accRows / total);
   }
   rowCdf_[height_] = 1.0f;
+  // About one bucket per cell, at most 4,096 for the rows and 256 per row's columns (the column
+  // guides cost height * 257 ints, a fraction of the map itself, even for an 8k map).
+  auto bucketsFor = [](int cells, int cap) {
+    int b = 1;
+    while (b < cells && b < cap) b *= 2;
+    return b;
+  };
+  rowBuckets_ = bucketsFor(height_, 4096);
+  rowGuide_.resize(size_t(rowBuckets_) + 1);
+  buildCdfGuide(rowCdf_.data(), height_ + 1, rowBuckets_, rowGuide_.data());
+  colBuckets_ = bucketsFor(width_, 256);
+  colGuide_.resize(size_t(height_) * (colBuckets_ + 1));
+  for (int y = 0; y < height_; ++y)
+    buildCdfGuide(&colCdf_[size_t(y) * (width_ + 1)], width_ + 1, colBuckets_, &colGuide_[size_t(y) * (colBuckets_ + 1)]);
   cellPdf_.resize(w.size());
   for (size_t i = 0; i < w.size(); ++i) cellPdf_[i] = float(w[i] / total * double(width_) * height_);
 }
@@ -82,9 +96,9 @@ Rgb EnvironmentLight::sample(float u1, float u2, Vec3f& d, float& pdfOut) const 
     pdfOut = 1.0f / (4.0f * kPi);
     return eval(d);
   }
-  const int y = std::clamp(int(std::upper_bound(rowCdf_.begin(), rowCdf_.end(), u2) - rowCdf_.begin()) - 1, 0, height_ - 1);
+  const int y = std::clamp(guidedUpperBound(rowCdf_.data(), height_ + 1, rowGuide_.data(), rowBuckets_, u2) - 1, 0, height_ - 1);
   const float* cdf = &colCdf_[size_t(y) * (width_ + 1)];
-  const int x = std::clamp(int(std::upper_bound(cdf, cdf + width_ + 1, u1) - cdf) - 1, 0, width_ - 1);
+  const int x = std::clamp(guidedUpperBound(cdf, width_ + 1, &colGuide_[size_t(y) * (colBuckets_ + 1)], colBuckets_, u1) - 1, 0, width_ - 1);
   const float du = (cdf[x + 1] > cdf[x]) ? (u1 - cdf[x]) / (cdf[x + 1] - cdf[x]) : 0.5f;
   const float dv = (rowCdf_[y + 1] > rowCdf_[y]) ? (u2 - rowCdf_[y]) / (rowCdf_[y + 1] - rowCdf_[y]) : 0.5f;
   const float u = (x + std::clamp(du, 0.0f, 1.0f)) / width_, v = (y + std::clamp(dv, 0.0f, 1.0f)) / height_;

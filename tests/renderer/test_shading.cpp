@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -140,6 +141,58 @@ TEST(Sampling, GgxNormalSamplingPassesChiSquare) {
   const float alpha = 0.3f;
   hemisphereChiSquare([&](float a, float b) { return ggxSampleH(a, b, alpha); },
                       [&](const Vec3f& h) { return ggxD(h, alpha) * h.z(); }, 200000);
+}
+
+// Independent truth: std::upper_bound, on sorted arrays of every length up to 70 with runs of equal
+// values (a CDF's empty cells), queried at each element, just below and above it, and at random.
+TEST(Sampling, BranchlessUpperBoundIsStdUpperBound) {
+  Pcg32 rng(7);
+  for (int n = 1; n <= 70; ++n) {
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<float> a(n);
+      float v = 0.0f;
+      for (float& e : a) {
+        if (rng.uniform() < 0.6f) v += rng.uniform();
+        e = v;
+      }
+      std::vector<float> queries = {-1.0f, 0.0f, v, v + 1.0f};
+      for (float e : a) queries.insert(queries.end(), {e, std::nextafter(e, -1e9f), std::nextafter(e, 1e9f)});
+      for (int q = 0; q < 20; ++q) queries.push_back(rng.uniform() * (v + 0.5f) - 0.25f);
+      for (float x : queries)
+        ASSERT_EQ(upperBoundIndex(a.data(), n, x), int(std::upper_bound(a.begin(), a.end(), x) - a.begin())) << "n=" << n << " x=" << x;
+    }
+  }
+}
+
+// The guide table's search against std::upper_bound on CDFs (0 first, 1 last, runs of equal values)
+// of every length up to 70, with fewer, as many and more buckets than cells, queried at every
+// bucket edge and next to it, at every CDF value and next to it, at random, and outside [0, 1).
+TEST(Sampling, GuidedCdfInversionIsStdUpperBound) {
+  Pcg32 rng(11);
+  for (int n = 2; n <= 70; ++n) {
+    for (int buckets : {1, 4, 64, 256}) {
+      std::vector<float> cdf(n);
+      double acc = 0.0;
+      std::vector<double> w(n - 1);
+      for (double& e : w) acc += e = rng.uniform() < 0.3f ? 0.0 : rng.uniform();
+      if (acc == 0.0) w[0] = acc = 1.0;
+      double run = 0.0;
+      for (int i = 1; i < n; ++i) cdf[i] = float((run += w[i - 1]) / acc);
+      cdf[n - 1] = 1.0f;
+      std::vector<int> guide(buckets + 1);
+      buildCdfGuide(cdf.data(), n, buckets, guide.data());
+      std::vector<float> queries = {-0.5f, 1.0f, 2.0f, std::nextafter(1.0f, 0.0f), 1e-40f};
+      for (int j = 0; j <= buckets; ++j) {
+        const float e = float(j) / float(buckets);
+        queries.insert(queries.end(), {e, std::nextafter(e, -1.0f), std::nextafter(e, 2.0f)});
+      }
+      for (float e : cdf) queries.insert(queries.end(), {e, std::nextafter(e, -1.0f), std::nextafter(e, 2.0f)});
+      for (int q = 0; q < 50; ++q) queries.push_back(rng.uniform());
+      for (float u : queries)
+        ASSERT_EQ(guidedUpperBound(cdf.data(), n, guide.data(), buckets, u), int(std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin()))
+            << "n=" << n << " buckets=" << buckets << " u=" << u;
+    }
+  }
 }
 
 TEST(Srgb, EncodingRoundTripsAndMatchesTheStandardKnots) {

@@ -41,6 +41,10 @@ class EnvironmentLight {
   std::vector<float> rowCdf_;   // (height+1): marginal over rows
   std::vector<float> colCdf_;   // height * (width+1): conditional per row
   std::vector<float> cellPdf_;  // width*height: pdf in (u,v) space
+  // Guide tables of the two CDFs (shading.h, guidedUpperBound): rowBuckets_ + 1 entries for
+  // rowCdf_, height * (colBuckets_ + 1) for colCdf_'s rows.
+  int rowBuckets_ = 0, colBuckets_ = 0;
+  std::vector<int> rowGuide_, colGuide_;
 };
 
 }  // namespace prolit
