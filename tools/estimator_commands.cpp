@@ -419,7 +419,8 @@ struct EvalCommand {
                                {"adds_m", std::isfinite(r.addS) ? json(r.addS) : json(nullptr)},
                                {"add_m", std::isfinite(r.add) ? json(r.add) : json(nullptr)},
                                {"mssd_m", std::isfinite(r.mssd) ? json(r.mssd) : json(nullptr)},
-                               {"mspd_px", std::isfinite(r.mspd) ? json(r.mspd) : json(nullptr)}, {"score", r.score}, {"seconds", r.seconds}});
+                               {"mspd_px", std::isfinite(r.mspd) ? json(r.mspd) : json(nullptr)},
+                               {"vsd", r.vsd.empty() ? json(nullptr) : json(r.vsd)}, {"score", r.score}, {"seconds", r.seconds}});
       }
       fmt::print(stderr, "eval: frame {} done ({} instances so far)\n", k, results.size());
     }
@@ -438,10 +439,12 @@ struct EvalCommand {
                                   {"voc_ap", detectionAp.report()},
                                   {"classes", lit::classDecisionSummary(classDecisions)}}},
                    {"instances", perInstance}};
-    fmt::print("{:<18} {:>9} {:>9} {:>11} {:>9} {:>9} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "AR MSSD", "AR MSPD", "s/object");
+    fmt::print("{:<18} {:>9} {:>9} {:>11} {:>8} {:>8} {:>8} {:>8} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "AR VSD", "AR MSSD",
+               "AR MSPD", "BOP AR", "s/object");
     auto row = [](const std::string& name, const json& s) {
-      fmt::print("{:<18} {:>9} {:>9.3f} {:>11.3f} {:>9.3f} {:>9.3f} {:>9.2f}\n", name, s["instances"].get<int>(), s["adds_auc"].get<double>(),
-                 s["adds_below_2cm"].get<double>(), s["bop"]["ar_mssd"].get<double>(), s["bop"]["ar_mspd"].get<double>(),
+      fmt::print("{:<18} {:>9} {:>9.3f} {:>11.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>9.2f}\n", name, s["instances"].get<int>(),
+                 s["adds_auc"].get<double>(), s["adds_below_2cm"].get<double>(), s["bop"]["ar_vsd"].get<double>(),
+                 s["bop"]["ar_mssd"].get<double>(), s["bop"]["ar_mspd"].get<double>(), s["bop"]["ar"].get<double>(),
                  s["seconds_per_object"].get<double>());
     };
     if (pose.contains("per_class"))

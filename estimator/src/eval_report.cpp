@@ -115,13 +115,14 @@ std::string reportHtml(const nlohmann::json& report, const std::string& plotImag
                    escapeHtml(report.value("method", "")), escapeHtml(report.value("stage1", "")), escapeHtml(report.value("prolit_version", "")),
                    escapeHtml(report.contains("input") ? report["input"].dump() : ""));
   h += "<h2>Pose: ADD-S</h2>\n<table><tr><th>class</th><th>instances</th><th>estimated</th><th>ADD-S AUC</th><th>ADD-S &lt; 2 cm</th>"
-       "<th>BOP AR<sub>MSSD</sub></th><th>BOP AR<sub>MSPD</sub></th><th>s / object</th></tr>\n";
+       "<th>BOP AR<sub>VSD</sub></th><th>BOP AR<sub>MSSD</sub></th><th>BOP AR<sub>MSPD</sub></th><th>BOP AR</th><th>s / object</th></tr>\n";
   auto row = [&](const std::string& name, const nlohmann::json& s, const std::string& swatch) {
     const nlohmann::json bop = s.value("bop", nlohmann::json::object());
-    h += fmt::format("<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", swatch, escapeHtml(name),
-                     s.value("instances", 0), s.value("estimated", 0), number(s.value("adds_auc", nlohmann::json()), 3),
-                     number(s.value("adds_below_2cm", nlohmann::json()), 3), number(bop.value("ar_mssd", nlohmann::json()), 3),
-                     number(bop.value("ar_mspd", nlohmann::json()), 3), number(s.value("seconds_per_object", nlohmann::json()), 2));
+    h += fmt::format("<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", swatch,
+                     escapeHtml(name), s.value("instances", 0), s.value("estimated", 0), number(s.value("adds_auc", nlohmann::json()), 3),
+                     number(s.value("adds_below_2cm", nlohmann::json()), 3), number(bop.value("ar_vsd", nlohmann::json()), 3),
+                     number(bop.value("ar_mssd", nlohmann::json()), 3), number(bop.value("ar_mspd", nlohmann::json()), 3),
+                     number(bop.value("ar", nlohmann::json()), 3), number(s.value("seconds_per_object", nlohmann::json()), 2));
   };
   for (size_t c = 0; c < classes.size(); ++c)
     row(classes[c], pose["per_class"][classes[c]], fmt::format("<span class=\"swatch\" style=\"background:{}\"></span> ", hex(classColour(c))));

@@ -37,6 +37,7 @@ ObjectModel fromMeshes(const std::string& name, int classId, const MeshData& ful
     m.bboxMax = m.bboxMax.cwiseMax(p.cast<double>());
   }
   if (m.points.empty()) fail(name, "model has no vertices");
+  m.pointTriangles = full.indices;
   // The exact largest vertex distance; built-in models replace it by the exact profileDiameter below.
   m.diameter = pointSetDiameter(full.positions);
   m.symmetricAboutY = symmetric;

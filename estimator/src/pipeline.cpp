@@ -2,6 +2,8 @@
 #include <prolit/core/rng.h>
 #include <prolit/estimator/metrics.h>
 #include <prolit/estimator/pipeline.h>
+#include <prolit/estimator/vsd.h>
+#include <prolit/io/bop_depth.h>
 #include <prolit/io/image_io.h>
 
 #include <algorithm>
@@ -306,6 +308,24 @@ std::vector<ClassBox> estimateBoxes(const std::vector<ObjectEstimate>& estimates
   return out;
 }
 
+namespace {
+// BOP19's thresholds (eval_bop19_pose.py): MSSD np.arange(0.05, 0.51, 0.05) of the diameter, MSPD
+// np.arange(5, 51, 5) px at a 640-px-wide image, VSD's taus and its correctness thresholds both
+// np.arange(0.05, 0.51, 0.05), its delta 15 mm (vsd_deltas of the BOP datasets but ITODD);
+// computed as numpy's arange does (start + i * step), so that an error on a threshold falls on the
+// same side as in bop_toolkit.
+std::vector<double> arange(double start, double step, int count) {
+  std::vector<double> v;
+  for (int i = 0; i < count; ++i) v.push_back(start + i * step);
+  return v;
+}
+const std::vector<double> kBopMssdThresholds = arange(0.05, 0.05, 10);
+const std::vector<double> kBopMspdThresholds = arange(5.0, 5.0, 10);
+const std::vector<double> kBopVsdTaus = arange(0.05, 0.05, 10);
+const std::vector<double> kBopVsdThresholds = arange(0.05, 0.05, 10);
+constexpr double kBopVsdDelta = 0.015;  // metres
+}  // namespace
+
 std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,
                                        const ModelSet& models, double minAreaFraction) {
   std::vector<InstanceResult> out;
@@ -335,6 +355,18 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
         used[k] = true;
       }
   }
+  // VSD's test depth: the centre view's first-surface depth (the glass itself where it is seen) as
+  // the BOP export stores it, read once and only when some estimate is scored.
+  std::vector<float> testDepth;
+  auto sceneDepth = [&]() -> const std::vector<float>& {
+    if (testDepth.empty()) {
+      const io::Image<float> d = io::readImage<float>(frame.labelImage(c, "depth"), 1);
+      if (d.width != w || d.height != h) fail(frame.labelImage(c, "depth").string(), "is {}x{}, the view {}x{}", d.width, d.height, w, h);
+      testDepth.resize(d.pixels.size());
+      for (size_t i = 0; i < d.pixels.size(); ++i) testDepth[i] = float(io::bopDepthMetres(io::bopDepthUnits(d.pixels[i])));
+    }
+    return testDepth;
+  };
   for (const io::FrameObject& o : frame.objects) {
     // The ground truth: every labelled instance visible enough in the centre view, whatever stage 1 found.
     if (double(o.visiblePixelsIn(c)) < minPixels) continue;
@@ -355,6 +387,9 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
         const std::vector<Mat4d> symmetries = bopSymmetries(model.symmetricAboutY);
         r.mssd = mssdError(model.points, o.cameraFromObject(), e.pose.cameraFromObject, symmetries);
         r.mspd = mspdError(model.points, K, o.cameraFromObject(), e.pose.cameraFromObject, symmetries);
+        r.vsd = vsdErrors(renderModelDepth(model.points, model.pointTriangles, e.pose.cameraFromObject, K, w, h),
+                          renderModelDepth(model.points, model.pointTriangles, o.cameraFromObject(), K, w, h), sceneDepth(), w, h, K,
+                          kBopVsdDelta, kBopVsdTaus, model.diameter);
         r.seconds = e.seconds;
         r.score = e.pose.score;
         r.estimate = e.pose.cameraFromObject;
@@ -365,24 +400,12 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
   return out;
 }
 
-namespace {
-// BOP19's thresholds (eval_bop19_pose.py): MSSD np.arange(0.05, 0.51, 0.05) of the diameter, MSPD
-// np.arange(5, 51, 5) px at a 640-px-wide image; computed as numpy's arange does (start + i * step),
-// so that an error on a threshold falls on the same side as in bop_toolkit.
-std::vector<double> arange(double start, double step, int count) {
-  std::vector<double> v;
-  for (int i = 0; i < count; ++i) v.push_back(start + i * step);
-  return v;
-}
-const std::vector<double> kBopMssdThresholds = arange(0.05, 0.05, 10);
-const std::vector<double> kBopMspdThresholds = arange(5.0, 5.0, 10);
-}  // namespace
-
 nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
   std::map<std::string, std::vector<const InstanceResult*>> byClass;
   for (const InstanceResult& r : results) byClass[r.className].push_back(&r);
   auto summary = [](const std::vector<const InstanceResult*>& rs) {
     std::vector<double> errors, mssd, mspd;
+    std::vector<std::vector<double>> vsdByTau(kBopVsdTaus.size());
     double seconds = 0.0;
     int detected = 0;
     for (const InstanceResult* r : rs) {
@@ -390,15 +413,20 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
       // bop_toolkit normalises before thresholding: MSSD by the diameter, MSPD by 640 / width.
       mssd.push_back(r->diameter > 0 ? r->mssd / r->diameter : kMissing);
       mspd.push_back(r->imageWidth > 0 ? (640.0 / r->imageWidth) * r->mspd : kMissing);  // bop_toolkit's factor * e
+      for (size_t t = 0; t < kBopVsdTaus.size(); ++t) vsdByTau[t].push_back(r->vsd.size() == kBopVsdTaus.size() ? r->vsd[t] : kMissing);
       if (std::isfinite(r->addS)) {
         seconds += r->seconds;
         ++detected;
       }
     }
+    // BOP19: VSD's recall is averaged over its taus and its thresholds; AR is the mean of the three.
+    double arVsd = 0.0;
+    for (const std::vector<double>& e : vsdByTau) arVsd += averageRecall(e, kBopVsdThresholds) / double(vsdByTau.size());
+    const double arMssd = averageRecall(mssd, kBopMssdThresholds), arMspd = averageRecall(mspd, kBopMspdThresholds);
     return nlohmann::json{{"instances", rs.size()},     {"estimated", detected},
                           {"adds_auc", vocapAuc(errors)}, {"adds_below_2cm", accuracyBelow(errors, 0.02)},
                           {"seconds_per_object", detected ? seconds / detected : 0.0},
-                          {"bop", {{"ar_mssd", averageRecall(mssd, kBopMssdThresholds)}, {"ar_mspd", averageRecall(mspd, kBopMspdThresholds)}}}};
+                          {"bop", {{"ar_vsd", arVsd}, {"ar_mssd", arMssd}, {"ar_mspd", arMspd}, {"ar", (arVsd + arMssd + arMspd) / 3.0}}}};
   };
   nlohmann::json j;
   std::vector<const InstanceResult*> all;

@@ -146,6 +146,21 @@ TEST(PoseSummary, BopRecallsThresholdNormalisedErrors) {
   const nlohmann::json s = poseSummary(r);
   EXPECT_NEAR(s["all"]["bop"]["ar_mssd"].get<double>(), (9 + 8) / 20.0, 1e-12);
   EXPECT_NEAR(s["all"]["bop"]["ar_mspd"].get<double>(), (6 + 10) / 20.0, 1e-12);
+  EXPECT_EQ(s["all"]["bop"]["ar_vsd"].get<double>(), 0.0);  // no VSD errors: never correct
+}
+
+TEST(PoseSummary, VsdRecallIsAveragedOverTausAndThresholdsAndArIsTheMeanOfThree) {
+  // One instance whose VSD is 0.12 at the five smallest taus and 0.02 at the five largest: below
+  // 8 and 10 of the ten thresholds 0.05 .. 0.5, so AR_VSD = (5 * 8 + 5 * 10) / 100 = 0.9; a second,
+  // undetected instance halves it.
+  std::vector<InstanceResult> r(2);
+  for (InstanceResult& x : r) x.className = "a", x.diameter = 0.1, x.imageWidth = 640;
+  r[0].addS = 0.01, r[0].mssd = 0.001, r[0].mspd = 1.0;
+  r[0].vsd = {0.12, 0.12, 0.12, 0.12, 0.12, 0.02, 0.02, 0.02, 0.02, 0.02};
+  const nlohmann::json one = poseSummary({r[0]})["all"]["bop"];
+  EXPECT_NEAR(one["ar_vsd"].get<double>(), 0.9, 1e-12);
+  EXPECT_NEAR(one["ar"].get<double>(), (0.9 + 1.0 + 1.0) / 3.0, 1e-12);
+  EXPECT_NEAR(poseSummary(r)["all"]["bop"]["ar_vsd"].get<double>(), 0.45, 1e-12);
 }
 
 TEST(Confusion, MetricsOfAHandComputedMatrix) {

@@ -8,6 +8,7 @@
 #include <prolit/estimator/pmcl.h>
 #include <prolit/estimator/pose_filter.h>
 #include <prolit/estimator/silhouette.h>
+#include <prolit/estimator/vsd.h>
 #include <prolit/io/frame_record.h>
 #include <prolit/io/image_io.h>
 #include <prolit/renderer/compiled_scene.h>
@@ -659,6 +660,39 @@ TEST_F(DemoFixture, DetectionsWithoutInstanceIdAreMatchedByMaskIouAndClass) {
   elsewhere.detection.mask = Mask(e.detection.mask.width, e.detection.mask.height);
   elsewhere.detection.mask.at(0, 0) = 1;
   EXPECT_FALSE(std::isfinite(scoreFrame(0, frame, {elsewhere}, models)[0].addS));
+}
+
+// VSD's depth rendering against the renderer's own depth label (Embree's first hits) of the same
+// labelled mesh at the true pose, on the glass's pixels; then VSD through scoreFrame: 0 at every tau
+// for the true pose, and a pose 3 cm further away fails the small taus.
+TEST_F(DemoFixture, ModelDepthAtTheTruePoseIsTheRenderedDepthAndItsVsdIsZero) {
+  const io::FrameObject& o = frame.objects[0];
+  const int c = frame.rig.centreView(), w = frame.rig.spec().width, h = frame.rig.spec().height;
+  const ObjectModel& m = models.get(o.className);
+  const std::vector<float> depth = renderModelDepth(m.points, m.pointTriangles, o.cameraFromObject(), frame.rig.intrinsics(c), w, h);
+  const io::Image<float> label = io::readImage<float>(frame.labelImage(c, "depth"), 1);
+  const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
+  int pixels = 0, agree = 0;
+  for (size_t i = 0; i < depth.size(); ++i) {
+    if (instance.pixels[i] != o.instanceId) continue;
+    ++pixels;
+    agree += std::abs(depth[i] - label.pixels[i]) < 1e-4f;
+  }
+  EXPECT_GT(pixels, 500);
+  EXPECT_GT(agree, 0.98 * pixels) << agree << " of " << pixels;
+  const auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  ObjectEstimate e;
+  e.detection = det[0];
+  e.pose.cameraFromObject = o.cameraFromObject();
+  const auto exact = scoreFrame(0, frame, {e}, models);
+  ASSERT_EQ(exact.size(), 1u);
+  ASSERT_EQ(exact[0].vsd.size(), 10u);
+  for (double x : exact[0].vsd) EXPECT_EQ(x, 0.0);
+  e.pose.cameraFromObject(2, 3) += 0.03;
+  const auto far = scoreFrame(0, frame, {e}, models);
+  EXPECT_GT(far[0].vsd[0], 0.9);
+  EXPECT_LT(far[0].vsd[9], far[0].vsd[0]);
 }
 
 // The class decisions behind report.json's confusion matrix: the estimate whose mask overlaps the

@@ -1,5 +1,6 @@
 #include "export_dataset.h"
 
+#include <prolit/io/bop_depth.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/mesh_export.h>
 #include <prolit/scenes/mesh_measure.h>
@@ -18,7 +19,7 @@ json bopBbox(int x0, int y0, int x1, int y1) { return json{x0, y0, x1 - x0, y1 -
 
 // BOP (scenewise; the 25 views flattened into the images of a scene, image_map.json maps back).
 void writeBop(const ExportDataset& ds, const fs::path& out, const ExportOptions& opt) {
-  const double depthScale = 0.1;  // uint16 depth * 0.1 = mm (max 6.55 m)
+  const double depthScale = io::kBopDepthScaleMm;  // uint16 depth * 0.1 = mm (max 6.55 m; io/bop_depth.h)
   std::map<std::string, int> classIds;
   std::map<std::string, MeshData> meshes;  // metres, object frame
   std::map<std::string, bool> closedMesh;
@@ -75,10 +76,7 @@ void writeBop(const ExportDataset& ds, const fs::path& out, const ExportOptions&
         linkOrCopy(f.viewImage(v), sd / "rgb" / (imName + ".png"));
         const auto depth = readLabel<float>(f.labelImage(v, "depth"), w, h);
         std::vector<uint16_t> d16(depth.size());
-        for (size_t i = 0; i < depth.size(); ++i) {
-          const double units = depth[i] * 1000.0 / depthScale;
-          d16[i] = std::isfinite(units) && units < 65535.0 ? uint16_t(std::lround(units)) : 0;
-        }
+        for (size_t i = 0; i < depth.size(); ++i) d16[i] = io::bopDepthUnits(depth[i]);
         writeGreyPng(sd / "depth" / (imName + ".png"), w, h, d16);
         const Mat4d viewFromWorld = f.rig.worldFromView(v).inverse();
         sceneCamera[std::to_string(im)] = {{"cam_K", flat9(K)}, {"cam_R_w2c", flat9(viewFromWorld.topLeftCorner<3, 3>())},

@@ -21,6 +21,7 @@ struct ObjectModel {
   std::vector<Vec3f> surfaceVertices;    ///< coarse mesh of the real surfaces (PMCL's points): no silhouette lids
   std::vector<uint32_t> surfaceIndices;  ///< 3 per triangle
   std::vector<Vec3d> points;             ///< ADD-S / ADD model points
+  std::vector<uint32_t> pointTriangles;  ///< the full mesh's triangles over `points`, 3 per triangle (VSD's depth renderings)
   Vec3d bboxMin = Vec3d::Zero(), bboxMax = Vec3d::Zero();
   Vec3d centre() const { return 0.5 * (bboxMin + bboxMax); }
   double diameter = 0.0;                 ///< largest distance between two model points (metres)

@@ -88,6 +88,9 @@ struct InstanceResult {
   double addS = kMissing, add = kMissing;  ///< metres; infinite when not detected
   double mssd = kMissing;                  ///< BOP MSSD (metres; metrics.h); infinite when not detected
   double mspd = kMissing;                  ///< BOP MSPD (centre-view pixels); infinite when not detected
+  /// BOP VSD (vsd.h) at bop19's taus 0.05, 0.10 .. 0.50 of the diameter, delta 15 mm, against the
+  /// centre view's depth label as the BOP export writes it; empty when not detected.
+  std::vector<double> vsd;
   double diameter = 0.0;                   ///< the model's (metres): MSSD's thresholds scale with it
   int imageWidth = 0;                      ///< centre view (px): MSPD's thresholds scale with width / 640
   double seconds = 0.0;
@@ -129,7 +132,7 @@ std::vector<ClassDecision> classDecisions(const io::FrameRecord& frame, const st
 nlohmann::json classDecisionSummary(const std::vector<ClassDecision>& decisions);
 
 /// report.json's "pose" block: per class and "all" (pooled) AUC, ADD-S < 2 cm, mean time, counts,
-/// and BOP19's average recalls of MSSD and MSPD ("bop": ar_mssd, ar_mspd; no VSD, see docs).
+/// and BOP19's average recalls ("bop": ar_vsd, ar_mssd, ar_mspd and ar, their mean; docs/estimator.md).
 nlohmann::json poseSummary(const std::vector<InstanceResult>& results);
 
 }  // namespace prolit::lit
