@@ -319,10 +319,8 @@ std::vector<double> arange(double start, double step, int count) {
   for (int i = 0; i < count; ++i) v.push_back(start + i * step);
   return v;
 }
-const std::vector<double> kBopMssdThresholds = arange(0.05, 0.05, 10);
+const std::vector<double> kBopFractions = arange(0.05, 0.05, 10);  // MSSD's thresholds, VSD's taus and thresholds
 const std::vector<double> kBopMspdThresholds = arange(5.0, 5.0, 10);
-const std::vector<double> kBopVsdTaus = arange(0.05, 0.05, 10);
-const std::vector<double> kBopVsdThresholds = arange(0.05, 0.05, 10);
 constexpr double kBopVsdDelta = 0.015;  // metres
 }  // namespace
 
@@ -389,7 +387,7 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
         r.mspd = mspdError(model.points, K, o.cameraFromObject(), e.pose.cameraFromObject, symmetries);
         r.vsd = vsdErrors(renderModelDepth(model.points, model.pointTriangles, e.pose.cameraFromObject, K, w, h),
                           renderModelDepth(model.points, model.pointTriangles, o.cameraFromObject(), K, w, h), sceneDepth(), w, h, K,
-                          kBopVsdDelta, kBopVsdTaus, model.diameter);
+                          kBopVsdDelta, kBopFractions, model.diameter);
         r.seconds = e.seconds;
         r.score = e.pose.score;
         r.estimate = e.pose.cameraFromObject;
@@ -405,7 +403,7 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
   for (const InstanceResult& r : results) byClass[r.className].push_back(&r);
   auto summary = [](const std::vector<const InstanceResult*>& rs) {
     std::vector<double> errors, mssd, mspd;
-    std::vector<std::vector<double>> vsdByTau(kBopVsdTaus.size());
+    std::vector<std::vector<double>> vsdByTau(kBopFractions.size());
     double seconds = 0.0;
     int detected = 0;
     for (const InstanceResult* r : rs) {
@@ -413,7 +411,7 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
       // bop_toolkit normalises before thresholding: MSSD by the diameter, MSPD by 640 / width.
       mssd.push_back(r->diameter > 0 ? r->mssd / r->diameter : kMissing);
       mspd.push_back(r->imageWidth > 0 ? (640.0 / r->imageWidth) * r->mspd : kMissing);  // bop_toolkit's factor * e
-      for (size_t t = 0; t < kBopVsdTaus.size(); ++t) vsdByTau[t].push_back(r->vsd.size() == kBopVsdTaus.size() ? r->vsd[t] : kMissing);
+      for (size_t t = 0; t < kBopFractions.size(); ++t) vsdByTau[t].push_back(r->vsd.size() == kBopFractions.size() ? r->vsd[t] : kMissing);
       if (std::isfinite(r->addS)) {
         seconds += r->seconds;
         ++detected;
@@ -421,8 +419,8 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
     }
     // BOP19: VSD's recall is averaged over its taus and its thresholds; AR is the mean of the three.
     double arVsd = 0.0;
-    for (const std::vector<double>& e : vsdByTau) arVsd += averageRecall(e, kBopVsdThresholds) / double(vsdByTau.size());
-    const double arMssd = averageRecall(mssd, kBopMssdThresholds), arMspd = averageRecall(mspd, kBopMspdThresholds);
+    for (const std::vector<double>& e : vsdByTau) arVsd += averageRecall(e, kBopFractions) / double(vsdByTau.size());
+    const double arMssd = averageRecall(mssd, kBopFractions), arMspd = averageRecall(mspd, kBopMspdThresholds);
     return nlohmann::json{{"instances", rs.size()},     {"estimated", detected},
                           {"adds_auc", vocapAuc(errors)}, {"adds_below_2cm", accuracyBelow(errors, 0.02)},
                           {"seconds_per_object", detected ? seconds / detected : 0.0},

@@ -33,6 +33,14 @@ Mat4d translation(double x, double y, double z) {
   return T;
 }
 
+// renderModelDepth of square(side) posed by cameraFromObject, seen through intrinsics().
+std::vector<float> squareDepth(double side, const Mat4d& cameraFromObject) {
+  std::vector<Vec3d> v;
+  std::vector<uint32_t> idx;
+  square(side, v, idx);
+  return renderModelDepth(v, idx, cameraFromObject, intrinsics(), kW, kH);
+}
+
 int countNonZero(const std::vector<float>& d) {
   int n = 0;
   for (float x : d) n += x > 0.0f;
@@ -43,10 +51,7 @@ int countNonZero(const std::vector<float>& d) {
 // spans 20 px, from 21.5 to 41.5 and 13.5 to 33.5, so exactly the centres 22..41 x 14..33 (20 x 20)
 // are inside, each at depth 1 m.
 TEST(Vsd, DepthRenderingCoversThePixelCentresInsideAtTheirDepth) {
-  std::vector<Vec3d> v;
-  std::vector<uint32_t> idx;
-  square(0.2, v, idx);
-  const std::vector<float> d = renderModelDepth(v, idx, translation(0, 0, 1), intrinsics(), kW, kH);
+  const std::vector<float> d = squareDepth(0.2, translation(0, 0, 1));
   EXPECT_EQ(countNonZero(d), 400);
   for (int y = 0; y < kH; ++y)
     for (int x = 0; x < kW; ++x) {
@@ -91,13 +96,10 @@ TEST(Vsd, DepthRenderingIsTheRayPlaneDepthAndTheNearestSurface) {
 std::vector<double> taus() { return {0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5}; }
 
 TEST(Vsd, ErrorOfALateralShiftIsTheMasksComplementOverUnion) {
-  std::vector<Vec3d> v;
-  std::vector<uint32_t> idx;
-  square(0.2, v, idx);
   const Mat3d K = intrinsics();
-  const std::vector<float> gt = renderModelDepth(v, idx, translation(0, 0, 1), K, kW, kH);
+  const std::vector<float> gt = squareDepth(0.2, translation(0, 0, 1));
   // 5 px to the right (0.05 m at 1 m): intersection 15 x 20, union 25 x 20, same depths where both are.
-  const std::vector<float> est = renderModelDepth(v, idx, translation(0.05, 0, 1), K, kW, kH);
+  const std::vector<float> est = squareDepth(0.2, translation(0.05, 0, 1));
   const std::vector<float> test = gt;  // the scene is the object in its true pose on nothing
   for (double e : vsdErrors(est, gt, test, kW, kH, K, 0.015, taus(), 0.2)) EXPECT_NEAR(e, 200.0 / 500.0, 1e-12);
   for (double e : vsdErrors(gt, gt, test, kW, kH, K, 0.015, taus(), 0.2)) EXPECT_EQ(e, 0.0);
@@ -107,12 +109,9 @@ TEST(Vsd, ErrorOfADepthShiftCountsThePixelsWhoseDistancesDifferByTau) {
   // A plane larger than the view in both poses, 1 m and 1.03 m away: every pixel is in both masks
   // (the truth is visible: it is the scene; the estimate behind it is visible where the truth is),
   // and the distances differ by 0.03 * r(x, y), r the ray's length per unit depth.
-  std::vector<Vec3d> v;
-  std::vector<uint32_t> idx;
-  square(10.0, v, idx);
   const Mat3d K = intrinsics();
-  const std::vector<float> gt = renderModelDepth(v, idx, translation(0, 0, 1), K, kW, kH);
-  const std::vector<float> est = renderModelDepth(v, idx, translation(0, 0, 1.03), K, kW, kH);
+  const std::vector<float> gt = squareDepth(10.0, translation(0, 0, 1));
+  const std::vector<float> est = squareDepth(10.0, translation(0, 0, 1.03));
   const double diameter = 0.2;
   const std::vector<double> t = {0.1, 0.15, 0.152, 0.2};
   const std::vector<double> e = vsdErrors(est, gt, gt, kW, kH, K, 0.015, t, diameter);
@@ -130,12 +129,9 @@ TEST(Vsd, ErrorOfADepthShiftCountsThePixelsWhoseDistancesDifferByTau) {
 }
 
 TEST(Vsd, Bop19VisibilityIgnoresOccludedTruthAndCountsMissingDepthVisible) {
-  std::vector<Vec3d> v;
-  std::vector<uint32_t> idx;
-  square(0.2, v, idx);
   const Mat3d K = intrinsics();
-  const std::vector<float> gt = renderModelDepth(v, idx, translation(0, 0, 1), K, kW, kH);
-  const std::vector<float> est = renderModelDepth(v, idx, translation(0.05, 0, 1), K, kW, kH);
+  const std::vector<float> gt = squareDepth(0.2, translation(0, 0, 1));
+  const std::vector<float> est = squareDepth(0.2, translation(0.05, 0, 1));
   // An occluder 0.5 m away over columns >= 32: the truth's columns 32..41 are hidden, and so are
   // the estimate's there (32..46); what is left is the truth's 22..31 and the estimate's 27..31.
   std::vector<float> test = gt;
