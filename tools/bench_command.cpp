@@ -43,6 +43,7 @@ struct BenchCommand {
 
   std::string scenario;
   int generateFrames = 0;
+  int pngLevel = io::kDefaultPngLevel;  // --generate's PNG level (GenerateOptions::pngLevel)
   std::string network;  // --network ARCH: stage-1 inference and training-step timings
   std::string frontEnd = "lf";
 
@@ -71,13 +72,14 @@ struct BenchCommand {
     o.frames = generateFrames;
     o.seed = render.seed;
     o.threads = render.threads;
+    o.pngLevel = pngLevel;
     const GenerateReport r = generateDataset(o);
     uintmax_t bytes = 0;
     for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
       if (e.is_regular_file()) bytes += e.file_size();
     std::filesystem::remove_all(dir);
     const double fpsRender = generateFrames / renderOnly, fpsGenerate = generateFrames / r.seconds;
-    fmt::print("scenario {}: {} frames, {} threads\n", path, generateFrames, threads);
+    fmt::print("scenario {}: {} frames, {} threads, PNG level {}\n", path, generateFrames, threads, pngLevel);
     fmt::print("render only (sample + BVH + 25 views + labels): {:.3f} frames/s\n", fpsRender);
     fmt::print("generate (+ PNG/EXR/JSON writing, checksums, manifest): {:.3f} frames/s  ({:.1f} MB/frame)\n", fpsGenerate,
                bytes / 1e6 / generateFrames);
@@ -130,6 +132,7 @@ struct BenchCommand {
   }
 
   void run() {
+    if (generateFrames == 0) refuseGiven(*app, {"--png-level"}, "needs --generate (the other benchmarks write no files)");
     if (!network.empty()) return benchNetwork(network, frontEnd, render.width.value_or(224), render.height.value_or(224), frames, render.threads);
     if (generateFrames > 0 || !scenario.empty())
       refuseGiven(*app, rigOptionNames(), "does not apply to a scenario benchmark: the scenario samples the rig (edit its rig block)");
@@ -196,6 +199,9 @@ void registerBench(CLI::App& app) {
   sub->add_option("--psnr-spp", cmd->psnrSpp, "spp values for --psnr-ref")->capture_default_str();
   sub->add_option("--generate", cmd->generateFrames, "time `generate` end to end over N frames of --scenario (default: the bundled one) against render-only")
       ->check(CLI::Range(1, 1000000));
+  sub->add_option("--png-level", cmd->pngLevel, "with --generate: zlib level of the PNGs written (as `generate --png-level`)")
+      ->check(CLI::Range(0, io::kMaxPngLevel))
+      ->capture_default_str();
   sub->add_option("--scenario", cmd->scenario, "time scene sampling, physics and rendering per sample for each environment of a scenario")
       ->check(CLI::ExistingFile);
   sub->add_option("--network", cmd->network, "time the stage-1 network instead (lit-s, lit, lit-xs): inference per light field and training samples/s")

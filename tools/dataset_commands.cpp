@@ -5,6 +5,7 @@
 #include <prolit/generator/preview.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/export.h>
+#include <prolit/io/image_io.h>
 
 #include <fmt/format.h>
 
@@ -148,6 +149,10 @@ void registerDataset(CLI::App& app) {
   g->add_option("--threads", gen->options.threads, "render threads (0 = SLURM_CPUS_PER_TASK or all cores); output is identical for any count")
       ->check(CLI::Range(0, 1024));
   g->add_flag("--exr", gen->options.exr, "also write linear EXR views");
+  g->add_option("--png-level", gen->options.pngLevel,
+                "zlib level of the PNGs, 0 (stored, fastest) .. 9 (smallest); same pixels at any level; part of the dataset's identity")
+      ->check(CLI::Range(0, io::kMaxPngLevel))
+      ->capture_default_str();
   g->add_flag("--labels-all-views", gen->options.labelsAllViews, "write labels for all views (exporters then export every view)");
   g->callback([gen] { gen->run(); });
 

@@ -3,6 +3,7 @@
 #include <prolit/core/error.h>
 #include <prolit/generator/contact_sheet.h>
 #include <prolit/generator/frame_pipeline.h>
+#include <prolit/io/image_io.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/scene_json.h>
 
@@ -189,6 +190,7 @@ struct RenderCommand {
   std::string scenario;
   int64_t frame = 0;
   int contactSheet = 0, sheetColumns = 4;
+  int pngLevel = io::kDefaultPngLevel;
 
   // One ProLIT sample (scenario, seed, frame) with its labels. The scenario's render block decides
   // the image, except for the render settings given on the command line (--spp, --integrator, ...),
@@ -214,6 +216,7 @@ struct RenderCommand {
     FrameWriteOptions wo;
     wo.exr = exr;
     wo.overwrite = overwrite;
+    wo.pngLevel = pngLevel;
     wo.labelledObjectsOnly = true;
     wo.sample = sample.record;
     writeFrame(out, sample.scene, sample.rig, image, sample.settings, wo);
@@ -224,7 +227,8 @@ struct RenderCommand {
 
   // Centre views of frames frame .. frame + contactSheet - 1 with labels drawn over them.
   void runContactSheet() {
-    refuseGiven(*app, {"--exr", "--labels-all-views", "--no-labels", "--centre-view-only"}, "does not apply to a contact sheet (one PNG of centre views)");
+    refuseGiven(*app, {"--exr", "--labels-all-views", "--no-labels", "--centre-view-only", "--png-level"},
+                "does not apply to a contact sheet (one PNG of centre views)");
     // The target is checked before anything is rendered: one PNG file, in a folder that exists.
     const std::filesystem::path target(out);
     if (std::filesystem::is_directory(target)) fail(out, "is a folder; a contact sheet's --out is a .png file");
@@ -261,6 +265,8 @@ struct RenderCommand {
     settings.labelsAllViews = allLabels;
     CompiledScene compiled(desc, settings.threads);
     if (!debugPixel.empty()) {
+      refuseGiven(*app, {"--exr", "--png-level", "--overwrite", "--labels-all-views", "--no-labels", "--out"},
+                  "does not apply to --debug-pixel (it prints one sample's radiance and writes nothing)");
       const int v = debugPixel[0], x = debugPixel[1], y = debugPixel[2], s = debugPixel[3];
       if (v < 0 || v >= rig.viewCount() || x < 0 || y < 0 || x >= rig.spec().width || y >= rig.spec().height || s < 0)
         fail("--debug-pixel", "view/pixel/sample out of range");
@@ -273,6 +279,7 @@ struct RenderCommand {
     FrameWriteOptions wo;
     wo.exr = exr;
     wo.overwrite = overwrite;
+    wo.pngLevel = pngLevel;
     writeFrame(out, desc, rig, image, settings, wo);
     const RenderStats& st = image.stats;
     fmt::print("rendered {} views of {}x{} at {} spp in {:.2f} s ({:.1f} Mrays/s)\n", rig.viewCount(), rig.spec().width,
@@ -304,6 +311,9 @@ void registerRender(CLI::App& app) {
   sub->add_option("--out", cmd->out, "output folder (created atomically; must not exist unless --overwrite)");
   addRenderOptions(*sub, cmd->render);
   sub->add_flag("--exr", cmd->exr, "also write linear float EXR views");
+  sub->add_option("--png-level", cmd->pngLevel, "zlib level of the PNGs, 0 (stored, fastest) .. 9 (smallest); same pixels at any level")
+      ->check(CLI::Range(0, io::kMaxPngLevel))
+      ->capture_default_str();
   sub->add_flag("--centre-view-only", cmd->centreViewOnly,
                 "with --scenario: render the sample's centre view alone (a 1x1 rig with the same camera), e.g. for a high-spp reference");
   sub->add_flag("--labels-all-views", cmd->allLabels, "write labels for every view (default: centre view only)");

@@ -201,17 +201,17 @@ void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFi
     for (int v = 0; v < rig.viewCount(); ++v) {
       const std::vector<float>& px = image.views[v];
       for (size_t i = 0; i < px.size(); ++i) srgb[i] = encodeSrgb8(px[i]);
-      io::writeImage(tmp / (rig.viewName(v) + ".png"), w, h, 3, srgb.data());
+      io::writeImage(tmp / (rig.viewName(v) + ".png"), w, h, 3, srgb.data(), options.pngLevel);
       if (options.exr) io::writeImage(tmp / (rig.viewName(v) + ".exr"), w, h, 3, px.data());
     }
     for (const ViewLabels& l : image.labels) {
       const fs::path base = tmp / "labels" / rig.viewName(l.view);
       io::writeImage(base.string() + "_depth.exr", w, h, 1, l.depthFirst.data());
       io::writeImage(base.string() + "_depth_opaque.exr", w, h, 1, l.depthOpaque.data());
-      io::writeImage(base.string() + "_instance.png", w, h, 1, l.instanceId.data());
-      io::writeImage(base.string() + "_class.png", w, h, 1, l.classId.data());
+      io::writeImage(base.string() + "_instance.png", w, h, 1, l.instanceId.data(), options.pngLevel);
+      io::writeImage(base.string() + "_class.png", w, h, 1, l.classId.data(), options.pngLevel);
       io::writeImage(base.string() + "_normal.exr", w, h, 3, l.normal.data());
-      io::writeImage(base.string() + "_segmentation.png", w, h, 1, l.segmentation.data());
+      io::writeImage(base.string() + "_segmentation.png", w, h, 1, l.segmentation.data(), options.pngLevel);
     }
     io::writeFileAtomic(tmp / "frame.json", frameJson(scene, rig, image, settings, options).dump(2) + "\n");
     if (options.checksums) {

@@ -33,15 +33,27 @@ const std::string kData = std::string(PROLIT_TEST_DATA_DIR);
 
 // One file per test process: ctest runs the tests of this file in parallel processes, so a shared
 // name would let one test load another's scenario.
-std::string writeTemp(const std::string& name, const std::string& text) {
-  const auto path =
-      std::filesystem::temp_directory_path() / ("prolit_test_" + name + "_" + std::to_string(::getpid()) + ".json");
-  std::ofstream(path) << text;
-  return path.string();
-}
+// The file is removed when the TempScenario goes out of scope: `loadScenario(writeTemp(...))` keeps
+// it for exactly that call, a named TempScenario for its block.
+class TempScenario {
+ public:
+  TempScenario(const std::string& name, const std::string& text)
+      : path_((std::filesystem::temp_directory_path() / ("prolit_test_" + name + "_" + std::to_string(::getpid()) + ".json")).string()) {
+    std::ofstream(path_) << text;
+  }
+  ~TempScenario() { std::filesystem::remove(path_); }
+  TempScenario(const TempScenario&) = delete;
+  TempScenario& operator=(const TempScenario&) = delete;
+  operator const std::string&() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+TempScenario writeTemp(const std::string& name, const std::string& text) { return TempScenario(name, text); }
 
 std::string errorOf(const std::string& text) {
-  const std::string path = writeTemp("bad", text);
+  const TempScenario path = writeTemp("bad", text);
   try {
     loadScenario(path);
   } catch (const Error& e) {
@@ -575,7 +587,7 @@ TEST(FrameSampler, UserMeshClassesAndUserEnvironmentsWork) {
   MaterialDesc grey;
   grey.name = "grey";
   writeGlb((dir / "block.glb").string(), block, grey, 0.0f);
-  const std::string scenario = writeTemp("user_world", R"({
+  const TempScenario scenario = writeTemp("user_world", R"({
     "prolit_scenario": 1,
     "rig": {"width": 32, "height": 32},
     "sequence": {"frames": 2},

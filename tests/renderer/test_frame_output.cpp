@@ -3,6 +3,7 @@
 // and the view geometry in the file is the 5x5, 1 mm grid it claims to be.
 #include "test_scenes.h"
 
+#include <prolit/core/error.h>
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/renderer/render.h>
 #include <prolit/scenes/glassware.h>
@@ -129,6 +130,64 @@ TEST(FrameOutput, PosesAndIntrinsicsProjectTheMeshOntoItsInstanceMask) {
     EXPECT_NEAR(q.y() / q.z(), (K * onFocus).y() / onFocus.z(), 1e-6) << k;
   }
   fs::remove_all(dir);
+}
+
+// --png-level: zlib's level changes the PNG bytes, never the pixels. Independent truths: the
+// pixels as OpenImageIO decodes them, and level 0's "stored" deflate, which cannot be smaller than
+// the raw rows it stores.
+TEST(FrameOutput, PngLevelChangesTheBytesNotThePixels) {
+  SceneDesc s;
+  s.textures.push_back(smoothTexture(128));
+  addObject(s, makeGlassware("tall_cup", 32), addMaterial(s, glass()), translation(0.0f, 0.0f, -0.02f), 2);
+  addObject(s, makeQuad(Vec2f(2, 2)), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
+  s.environment.color = Rgb::Constant(0.5f);
+  finalizeScene(s);
+  const CompiledScene scene(s, 0);
+  RigSpec spec;
+  spec.rows = spec.cols = 3;
+  spec.width = 40;
+  spec.height = 32;
+  spec.resolve("test");
+  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0.05, 0.2, 0.3), Vec3d(0, 0.06, 0), Vec3d(0, 1, 0)));
+  RenderSettings st;
+  st.spp = 2;
+  const LightFieldImage img = renderLightField(scene, rig, st);
+  const fs::path root = fs::temp_directory_path() / ("prolit_png_level_test_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  auto written = [&](int level) {
+    FrameWriteOptions o;
+    o.pngLevel = level;
+    const fs::path dir = root / std::to_string(level);
+    writeFrame(dir.string(), s, rig, img, st, o);
+    return dir;
+  };
+  const fs::path stored = written(0), usual = written(io::kDefaultPngLevel), smallest = written(9);
+  const std::vector<std::string> files{"view_r0_c0.png", "view_r1_c1.png", "labels/view_r1_c1_segmentation.png"};
+  for (const std::string& f : files) {
+    int w = 0, h = 0;
+    const auto a = readImage<uint8_t>(stored / f, OIIO::TypeDesc::UINT8, w, h);
+    EXPECT_EQ(a, readImage<uint8_t>(usual / f, OIIO::TypeDesc::UINT8, w, h)) << f;
+    EXPECT_EQ(a, readImage<uint8_t>(smallest / f, OIIO::TypeDesc::UINT8, w, h)) << f;
+  }
+  int w = 0, h = 0;
+  const auto ids = readImage<uint16_t>(stored / "labels/view_r1_c1_instance.png", OIIO::TypeDesc::UINT16, w, h);
+  EXPECT_EQ(ids, readImage<uint16_t>(smallest / "labels/view_r1_c1_instance.png", OIIO::TypeDesc::UINT16, w, h));
+  const auto size = [](const fs::path& p) { return fs::file_size(p); };
+  EXPECT_GE(size(stored / "view_r1_c1.png"), uintmax_t(40 * 32 * 3));  // every byte of every row, plus filter bytes
+  EXPECT_LT(size(smallest / "view_r1_c1.png"), size(stored / "view_r1_c1.png"));
+  EXPECT_NE(size(stored / "labels/view_r1_c1_segmentation.png"), size(usual / "labels/view_r1_c1_segmentation.png"));
+  // Outside zlib's range: an error naming the file, and no frame folder left behind.
+  FrameWriteOptions bad;
+  bad.pngLevel = 10;
+  try {
+    writeFrame((root / "bad").string(), s, rig, img, st, bad);
+    ADD_FAILURE() << "level 10 was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("PNG compression level 10 outside [0, 9]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(".png"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(root / "bad"));
+  fs::remove_all(root);
 }
 
 }  // namespace

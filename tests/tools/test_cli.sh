@@ -91,6 +91,8 @@ expect_error "--width with --scenario" "--width does not apply to --scenario" re
 expect_error "--look-at with --scenario" "--look-at does not apply to --scenario" render --scenario "$scn" --look-at 0 0 1 0 0 0
 expect_error "--frame without --scenario" "--frame needs --scenario" render "$src/scenes/demo/wine_cup.json" --frame 2
 expect_error "--exr with a contact sheet" "--exr does not apply to a contact sheet" render --scenario "$scn" --contact-sheet 2 --exr
+expect_error "--png-level with a contact sheet" "--png-level does not apply to a contact sheet" render --scenario "$scn" --contact-sheet 2 --png-level 1
+expect_error "--png-level with --debug-pixel" "--png-level does not apply to --debug-pixel" render "$src/scenes/demo/wine_cup.json" --debug-pixel 12 16 16 3 --png-level 1
 expect_error "transparent shadows with the path integrator" "count it twice" render "$src/scenes/demo/wine_cup.json" --integrator path --transparent-shadows
 expect_error "transparent shadows with the path integrator (scenario override)" "count it twice" render --scenario "$scn" --integrator path --transparent-shadows
 expect_error "cache options without the cache" "--cache-spacing needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --cache-spacing 8
@@ -120,6 +122,8 @@ r = j['render']
 sys.exit(not (j['rig']['rows'] == 1 and r['indirect'] == 'cache' and r['cache_samples'] == 16 and r['stats']['cache_records'] > 0))"
 if "$prolit" bench --generate 1 --spp 4 >"$tmp/log" 2>&1; then rc=0; else rc=$?; fi
 check "bench --generate refuses --spp (it times generate as it runs)" bash -c "test $rc -ne 0 && grep -q -- '--spp does not apply to --generate' '$tmp/log'"
+if "$prolit" bench --frames 1 --png-level 1 >"$tmp/log" 2>&1; then rc=0; else rc=$?; fi
+check "bench refuses --png-level without --generate (nothing else writes files)" bash -c "test $rc -ne 0 && grep -q -- '--png-level needs --generate' '$tmp/log'"
 printf '{"prolit_scenario": 1, "objects": {"classes": ["wine_cup"]}, "environments": ["room"], "camera": {"distance_m": [0.6, 0.3]}}' > "$tmp/bad_scenario.json"
 if "$prolit" render --scenario "$tmp/bad_scenario.json" --out "$tmp/bad_out" 2>"$tmp/scn_err"; then rc=0; else rc=$?; fi
 check "invalid scenario exits 1" test "$rc" = 1

@@ -52,6 +52,17 @@ check "no leftovers of the interrupted frame" bash -c "! ls -a '$tmp/killed/fram
 out=$("$prolit" generate --scenario "$scn" --frames 10 --seed 12 --out "$tmp/one" --resume 2>&1)
 check "another seed into the same folder names the conflict" grep -q "holds a different dataset" <<<"$out"
 
+# --png-level: other bytes, same pixels, and part of the dataset's identity.
+gen --out "$tmp/level1" --png-level 1 --threads 2
+check "a --png-level 1 dataset is valid" "$prolit" validate "$tmp/level1"
+check "dataset.json records png_level 1, and the default dataset has no png_level" \
+  bash -c "grep -q '\"png_level\": 1' '$tmp/level1/dataset.json' && ! grep -q png_level '$tmp/one/dataset.json'"
+check "--png-level 1 changes the PNG bytes" bash -c "! cmp -s '$tmp/one/frames/000003/view_r0_c0.png' '$tmp/level1/frames/000003/view_r0_c0.png'"
+check "--png-level 1 keeps the pixels (idiff)" idiff -q -fail 0 "$tmp/one/frames/000003/view_r0_c0.png" "$tmp/level1/frames/000003/view_r0_c0.png"
+out=$("$prolit" generate --scenario "$scn" --frames 10 --seed 11 --out "$tmp/level1" --resume 2>&1)
+check "--resume at another PNG level names the conflict" grep -q "holds a different dataset" <<<"$out"
+check "--png-level 10 is refused" bash -c "! '$prolit' generate --scenario '$scn' --frames 1 --png-level 10 --out '$tmp/level10' >/dev/null 2>&1 && test ! -e '$tmp/level10'"
+
 # A shard's --resume must not touch another shard's in-flight frames (hidden .NNNNNN.partial-*).
 mkdir -p "$tmp/inflight/frames/.000009.partial-deadbeef"
 gen --out "$tmp/inflight" --shard-index 0 --shard-count 2 --resume

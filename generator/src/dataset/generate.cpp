@@ -113,7 +113,7 @@ class ShardLock {
 // The dataset's identity. Paths never enter it (shards may spell the scenario path differently);
 // contents do: user meshes are copied into DIR/models/ and named with their sha256, user
 // environments by the sha256 of their files, so changing any input file is a different dataset.
-json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labelsAllViews, bool exr) {
+json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labelsAllViews, bool exr, int pngLevel) {
   json classes = json::array();
   const json models = glasswareModelsInfo();
   for (const ObjectClassSpec& c : s.classes) {
@@ -136,7 +136,7 @@ json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labe
     environments.push_back(j);
   }
   const RigSpec& r = s.rig;
-  return {{"format", "prolit-dataset"},
+  json identity = {{"format", "prolit-dataset"},
           {"format_version", 1},
           {"generator_version", PROLIT_VERSION},
           {"scenario_file", "scenario.json"},
@@ -151,6 +151,10 @@ json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labe
           {"classes", classes},
           {"environments", environments},
           {"units", "metres; camera frames OpenCV (x right, y down, z forward); poses object-to-rig-camera; view k = row * cols + col from the top left"}};
+  // Written only when it is not the default, so datasets made before the level was an option keep
+  // their identity (and --resume, merge and validate keep working on them): absent means 6.
+  if (pngLevel != io::kDefaultPngLevel) identity["png_level"] = pngLevel;
+  return identity;
 }
 
 std::string shardManifestName(const ShardSpec& s) { return fmt::format("shard-{:05d}-of-{:05d}.json", s.index, s.count); }
@@ -270,7 +274,7 @@ GenerateReport generateDataset(const GenerateOptions& o) {
   fs::create_directories(root / "manifests", ec);
   // Identity: the first process creates it (exclusively: a hard link fails if the name exists, so
   // two shards started together cannot both win); every later one must find the same bytes.
-  const std::string identity = datasetIdentity(scenario, o.seed, o.frames, o.labelsAllViews, o.exr).dump(2) + "\n";
+  const std::string identity = datasetIdentity(scenario, o.seed, o.frames, o.labelsAllViews, o.exr, o.pngLevel).dump(2) + "\n";
   const fs::path identityPath = root / "dataset.json";
   if (!fs::exists(identityPath)) {
     std::random_device rd;
@@ -337,6 +341,7 @@ GenerateReport generateDataset(const GenerateOptions& o) {
       try {
         FrameWriteOptions wo;
         wo.exr = o.exr;
+        wo.pngLevel = o.pngLevel;
         wo.labelledObjectsOnly = true;
         // Paths are not content: the frame names the dataset's copy of the scenario.
         FrameSample& sample = p->rendered.sample;

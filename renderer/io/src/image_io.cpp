@@ -18,11 +18,13 @@ OIIO::TypeDesc typeOf() {
   if constexpr (std::is_same_v<T, float>) return OIIO::TypeDesc::FLOAT;
 }
 
-void write(const fs::path& path, int w, int h, int channels, OIIO::TypeDesc type, const void* data) {
+void write(const fs::path& path, int w, int h, int channels, OIIO::TypeDesc type, const void* data, int pngLevel = kDefaultPngLevel) {
+  if (pngLevel < 0 || pngLevel > kMaxPngLevel) fail(path.string(), "PNG compression level {} outside [0, {}]", pngLevel, kMaxPngLevel);
   auto out = OIIO::ImageOutput::create(path.string());
   if (!out) fail(path.string(), "cannot create image writer: {}", OIIO::geterror());
   OIIO::ImageSpec spec(w, h, channels, type);
   if (path.extension() == ".exr") spec.attribute("compression", "zip");
+  if (path.extension() == ".png") spec.attribute("png:compressionLevel", pngLevel);
   // OpenEXR output stamps the current time unless DateTime is set; empty means "write none", so
   // the same image gives the same bytes on every run.
   spec.attribute("DateTime", "");
@@ -76,8 +78,12 @@ template Image<uint8_t> readImage<uint8_t>(const fs::path&, int);
 template Image<uint16_t> readImage<uint16_t>(const fs::path&, int);
 template Image<float> readImage<float>(const fs::path&, int);
 
-void writeImage(const fs::path& path, int w, int h, int c, const uint8_t* p) { write(path, w, h, c, OIIO::TypeDesc::UINT8, p); }
-void writeImage(const fs::path& path, int w, int h, int c, const uint16_t* p) { write(path, w, h, c, OIIO::TypeDesc::UINT16, p); }
+void writeImage(const fs::path& path, int w, int h, int c, const uint8_t* p, int pngLevel) {
+  write(path, w, h, c, OIIO::TypeDesc::UINT8, p, pngLevel);
+}
+void writeImage(const fs::path& path, int w, int h, int c, const uint16_t* p, int pngLevel) {
+  write(path, w, h, c, OIIO::TypeDesc::UINT16, p, pngLevel);
+}
 void writeImage(const fs::path& path, int w, int h, int c, const float* p) { write(path, w, h, c, OIIO::TypeDesc::FLOAT, p); }
 
 void writeImageAtomic(const fs::path& path, int w, int h, int c, const uint8_t* p) {

@@ -10,6 +10,7 @@
 // renamed), so a kill at any moment loses at most the frames in flight; --resume skips complete
 // frames and removes leftovers of interrupted ones.
 #include <prolit/generator/scenario.h>
+#include <prolit/io/image_io.h>
 
 #include <nlohmann/json.hpp>
 
@@ -55,6 +56,9 @@ struct GenerateOptions {
   int threads = 0;
   bool exr = false;
   bool labelsAllViews = false;  ///< labels for all 25 views (BOP/COCO/NDDS export every view), not just the centre
+  /// zlib level of the frames' PNGs (FrameWriteOptions::pngLevel). Part of the dataset's identity
+  /// (the bytes differ), so shards and --resume must use the same level.
+  int pngLevel = io::kDefaultPngLevel;
   /// Called after every frame with (done, total in this shard); for progress display.
   std::function<void(int64_t done, int64_t total, double seconds)> progress;
 };

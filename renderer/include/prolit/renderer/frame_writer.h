@@ -12,6 +12,7 @@
 // place at the end, so an error or a kill never leaves a partial output folder. An existing
 // folder is never overwritten unless `overwrite` is set.
 #include <prolit/core/rig.h>
+#include <prolit/io/image_io.h>
 #include <prolit/renderer/render.h>
 #include <prolit/scenes/scene_desc.h>
 
@@ -31,6 +32,10 @@ struct FrameWriteOptions {
   /// Also write kChecksumFile: "sha256  relative/path" per file, sorted, coreutils format
   /// (`sha256sum -c checksums.sha256` verifies it), before the folder is renamed into place.
   bool checksums = false;
+  /// zlib level of every PNG of the frame (io::writeImage): same pixels at any level. A draft
+  /// frame's noise barely compresses (3.5 MB at 6, about the same at 1), and the level-6 encoder is
+  /// most of the writer thread's time, which on a 2-core machine is taken from rendering.
+  int pngLevel = io::kDefaultPngLevel;
 };
 
 inline constexpr const char* kChecksumFile = "checksums.sha256";

@@ -32,8 +32,15 @@ struct ImageShape {
 };
 ImageShape readImageShape(const fs::path& path);
 
-void writeImage(const fs::path& path, int width, int height, int channels, const uint8_t* pixels);
-void writeImage(const fs::path& path, int width, int height, int channels, const uint16_t* pixels);
+/// zlib level of written PNGs: 0 (stored) .. 9 (smallest). The pixels are the same at every level;
+/// only the bytes and the time to write them differ. 6 is libpng's own default, what prolit wrote
+/// before the level was an option.
+inline constexpr int kDefaultPngLevel = 6;
+inline constexpr int kMaxPngLevel = 9;
+
+/// `pngLevel` applies to .png files (outside [0, kMaxPngLevel] it throws prolit::Error).
+void writeImage(const fs::path& path, int width, int height, int channels, const uint8_t* pixels, int pngLevel = kDefaultPngLevel);
+void writeImage(const fs::path& path, int width, int height, int channels, const uint16_t* pixels, int pngLevel = kDefaultPngLevel);
 /// .exr files are written ZIP-compressed; float pixels.
 void writeImage(const fs::path& path, int width, int height, int channels, const float* pixels);
 /// writeImage through a hidden temporary sibling and a rename: readers see the old file or the new
