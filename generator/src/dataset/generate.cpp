@@ -256,6 +256,7 @@ std::string frameFolderName(int64_t frame) { return io::frameFolderName(frame); 
 GenerateReport generateDataset(const GenerateOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.frames < 1) fail("generate", "--frames must be >= 1");
+  if (o.pngLevel < 0 || o.pngLevel > io::kMaxPngLevel) fail("generate", "--png-level {} outside [0, {}]", o.pngLevel, io::kMaxPngLevel);
   // Bounded before anything is created: a shard of 2^40 frames would spend minutes listing them.
   if (const FrameRange r = shardFrames(o.frames, o.shard); r.end - r.begin > kMaxFramesPerShard)
     fail("generate", "shard {} of {} has {} frames; at most {} per shard (use more shards: --shard-count)", o.shard.index, o.shard.count,
