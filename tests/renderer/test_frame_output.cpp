@@ -42,22 +42,33 @@ Mat3d mat3(const nlohmann::json& j) {
   return m;
 }
 
-TEST(FrameOutput, PosesAndIntrinsicsProjectTheMeshOntoItsInstanceMask) {
+// A tall cup (class 2) standing on a 2 m grey plane under a uniform sky: both tests' scene.
+SceneDesc cupOnPlane(const Mat4f& cupPose, int segments) {
   SceneDesc s;
   s.textures.push_back(smoothTexture(128));
-  Mat4f cupPose = translation(0.01f, 0.0005f, -0.02f);
-  cupPose.topLeftCorner<3, 3>() = Eigen::AngleAxisf(0.3f, Vec3f(0.2f, 1.0f, 0.1f).normalized()).toRotationMatrix();
-  addObject(s, makeGlassware("tall_cup", 64), addMaterial(s, glass()), cupPose, 2);
+  addObject(s, makeGlassware("tall_cup", segments), addMaterial(s, glass()), cupPose, 2);
   addObject(s, makeQuad(Vec2f(2, 2)), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
   s.environment.color = Rgb::Constant(0.5f);
   finalizeScene(s);
+  return s;
+}
+
+// `spec` resolved and looking at the cup from above and in front (both tests' camera).
+LightFieldRig rigLookingAtCup(RigSpec spec) {
+  spec.resolve("test");
+  return LightFieldRig(spec, lookAtWorldFromCamera(Vec3d(0.05, 0.2, 0.3), Vec3d(0, 0.06, 0), Vec3d(0, 1, 0)));
+}
+
+TEST(FrameOutput, PosesAndIntrinsicsProjectTheMeshOntoItsInstanceMask) {
+  Mat4f cupPose = translation(0.01f, 0.0005f, -0.02f);
+  cupPose.topLeftCorner<3, 3>() = Eigen::AngleAxisf(0.3f, Vec3f(0.2f, 1.0f, 0.1f).normalized()).toRotationMatrix();
+  const SceneDesc s = cupOnPlane(cupPose, 64);
   const CompiledScene scene(s, 0);
   RigSpec spec;
   spec.width = 96;
   spec.height = 80;
   spec.focusDistance = 0.35;
-  spec.resolve("test");
-  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0.05, 0.2, 0.3), Vec3d(0, 0.06, 0), Vec3d(0, 1, 0)));
+  const LightFieldRig rig = rigLookingAtCup(spec);
   RenderSettings st;
   st.spp = 1;
   const LightFieldImage img = renderLightField(scene, rig, st);
@@ -136,19 +147,13 @@ TEST(FrameOutput, PosesAndIntrinsicsProjectTheMeshOntoItsInstanceMask) {
 // pixels as OpenImageIO decodes them, and level 0's "stored" deflate, which cannot be smaller than
 // the raw rows it stores.
 TEST(FrameOutput, PngLevelChangesTheBytesNotThePixels) {
-  SceneDesc s;
-  s.textures.push_back(smoothTexture(128));
-  addObject(s, makeGlassware("tall_cup", 32), addMaterial(s, glass()), translation(0.0f, 0.0f, -0.02f), 2);
-  addObject(s, makeQuad(Vec2f(2, 2)), addMaterial(s, diffuse(Rgb::Ones(), 0)), Mat4f::Identity());
-  s.environment.color = Rgb::Constant(0.5f);
-  finalizeScene(s);
+  const SceneDesc s = cupOnPlane(translation(0.0f, 0.0f, -0.02f), 32);
   const CompiledScene scene(s, 0);
   RigSpec spec;
   spec.rows = spec.cols = 3;
   spec.width = 40;
   spec.height = 32;
-  spec.resolve("test");
-  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0.05, 0.2, 0.3), Vec3d(0, 0.06, 0), Vec3d(0, 1, 0)));
+  const LightFieldRig rig = rigLookingAtCup(spec);
   RenderSettings st;
   st.spp = 2;
   const LightFieldImage img = renderLightField(scene, rig, st);
