@@ -38,7 +38,8 @@ struct FrameSampler::Sequence {
   std::vector<std::vector<Mat4d>> poses;  // [phase][body], worldFromObject
   std::vector<LightDesc> lights;
   SequenceCamera camera;  // the one camera path that frames every frame of the sequence
-  int motionDraws = 1, cameraDraws = 1;  // draws tried until one fitted (1 = the first)
+  int objectDraws = 1, motionDraws = 1, cameraDraws = 1;  // draws tried until one fitted (1 = the first)
+  int rejectedDraws = 0;  // object, motion and camera draws rejected before one fitted
   json record;
   double seconds = 0.0, physicsSeconds = 0.0;
 };
@@ -166,53 +167,64 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
   }
   const SupportSurface& support = seq->env().supports.front();
 
-  // Bodies: the labelled glass objects, then the distractors.
-  seq->bodies = drawGlassObjects(s, seed, index);
-  for (Body& b : drawDistractors(s, seed, index)) seq->bodies.push_back(std::move(b));
-
-  // Motion and camera. A sequence is kept only when one continuous camera path frames every
-  // labelled part in every view of every one of its frames (no frame is written with a target out
-  // of view, and the camera never jumps inside a sequence). Otherwise the camera is redrawn, and
-  // after kCameraDraws cameras the motion; every draw has its own stream, keyed by its number.
+  // Bodies (the labelled glass objects, then the distractors), motion and camera. A sequence is
+  // kept only when one continuous camera path frames every labelled part in every view of every one
+  // of its frames (no frame is written with a target out of view, and the camera never jumps inside
+  // a sequence). Otherwise the camera is redrawn; after kCameraDraws cameras, the motion; after
+  // kMotionDraws motions, the bodies themselves (some sets of objects cannot fly apart, or cannot
+  // be framed together, in this scenario's volumes). Every draw has its own stream, keyed by its
+  // number, so the first draw of each is what it always was and a redraw shifts nothing else.
   {
-    constexpr int kMotionDraws = 8, kCameraDraws = 64;
-    const std::vector<Body> drawnBodies = std::move(seq->bodies);
+    constexpr int kObjectDraws = 4, kMotionDraws = 8, kCameraDraws = 64;
     std::map<std::string, int> problems;  // why draws were rejected, counted
     bool found = false;
-    int motionDraw = 0, cameraDraw = 0;
-    for (; motionDraw < kMotionDraws && !found; ++motionDraw) {
-      seq->bodies = drawnBodies;
-      json motionRec;
-      std::string why;
-      if (!drawMotion(s, seed, index, motionDraw, support, seq->bodies, seq->poses, motionRec, seq->physicsSeconds, why)) {
-        ++problems[why];
-        continue;
-      }
-      for (cameraDraw = 0; cameraDraw < kCameraDraws && !found; ++cameraDraw) {
-        const SequenceCamera cam = drawCamera(s, seed, index, motionDraw * kCameraDraws + cameraDraw);
-        const char* problem = nullptr;
-        for (int k = 0; k < s.framesPerSequence && !problem; ++k)
-          problem = framingProblem(s, seq->envCompiled(), seq->env(), seq->bodies, seq->poses[size_t(k)], placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
-        if (problem) {
-          ++problems[problem];
+    for (int objectDraw = 0; objectDraw < kObjectDraws && !found; ++objectDraw) {
+      std::vector<Body> drawnBodies = drawGlassObjects(s, seed, index, objectDraw);
+      for (Body& b : drawDistractors(s, seed, index, objectDraw)) drawnBodies.push_back(std::move(b));
+      int motionDraw = 0, cameraDraw = 0;
+      for (; motionDraw < kMotionDraws && !found; ++motionDraw) {
+        const int motionNumber = objectDraw * kMotionDraws + motionDraw;  // the motion stream's key
+        seq->bodies = drawnBodies;
+        json motionRec;
+        std::string why;
+        if (!drawMotion(s, seed, index, motionNumber, support, seq->bodies, seq->poses, motionRec, seq->physicsSeconds, why)) {
+          ++problems[why];
           continue;
         }
-        seq->camera = cam;
-        found = true;
-      }
-      if (found) {
-        rec["motion"] = motionRec;
-        seq->motionDraws = motionDraw + 1;
-        seq->cameraDraws = cameraDraw;  // tried with this motion, the accepted one included
+        for (cameraDraw = 0; cameraDraw < kCameraDraws && !found; ++cameraDraw) {
+          const SequenceCamera cam = drawCamera(s, seed, index, motionNumber * kCameraDraws + cameraDraw);
+          const char* problem = nullptr;
+          for (int k = 0; k < s.framesPerSequence && !problem; ++k)
+            problem = framingProblem(s, seq->envCompiled(), seq->env(), seq->bodies, seq->poses[size_t(k)],
+                                     placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
+          if (problem) {
+            ++problems[problem];
+            continue;
+          }
+          seq->camera = cam;
+          found = true;
+        }
+        if (found) {
+          rec["motion"] = motionRec;
+          seq->objectDraws = objectDraw + 1;
+          seq->motionDraws = motionDraw + 1;  // tried with these bodies, the accepted one included
+          seq->cameraDraws = cameraDraw;      // tried with this motion, the accepted one included
+        }
       }
     }
     std::string reasons;
-    for (const auto& [what, n] : problems) reasons += fmt::format("{}{} x {}", reasons.empty() ? "" : "; ", n, what);
+    for (const auto& [what, n] : problems) {
+      reasons += fmt::format("{}{} x {}", reasons.empty() ? "" : "; ", n, what);
+      seq->rejectedDraws += n;
+    }
     if (!found)
-      fail(s.source, "sequence {}: no draw of motion ({}) and camera ({} each) keeps every labelled object in every view of every frame ({}); "
-           "widen /camera/distance_m, /motion/flying/half_extent_m, or lower /objects/count",
-           index, kMotionDraws, kCameraDraws, reasons);
+      fail(s.source, "sequence {}: no draw of objects ({}), motion ({} each) and camera ({} each) keeps every labelled object in every view of "
+           "every frame ({}); widen /camera/distance_m, /motion/flying/half_extent_m, or lower /objects/count",
+           index, kObjectDraws, kMotionDraws, kCameraDraws, reasons);
     rec["draws"] = {{"motion", seq->motionDraws}, {"camera", seq->cameraDraws}};
+    // Written only when the first bodies were replaced, so every sequence drawn before this key
+    // existed keeps its record (and its frame.json) byte for byte.
+    if (seq->objectDraws > 1) rec["draws"]["objects"] = seq->objectDraws;
     if (!reasons.empty()) rec["draws"]["rejected"] = reasons;
   }
   // Liquid, for vessels that stay upright through the sequence.
@@ -250,7 +262,7 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   if (!cached) {
     out.sequenceSeconds = seq->seconds;
     out.physicsSeconds = seq->physicsSeconds;
-    out.redraws = seq->motionDraws - 1 + seq->cameraDraws - 1;
+    out.redraws = seq->rejectedDraws;
   }
   const auto t0 = std::chrono::steady_clock::now();
 

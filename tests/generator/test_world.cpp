@@ -533,6 +533,24 @@ TEST(Scenario, BundledScenariosLoadFrameTheirObjectsAndThePaperOneHasTheAuthorsI
   }
 }
 
+// Seed 3's sequence 94 of the bundled scenario draws three large objects to fly that no motion
+// keeps apart (7 of 8 draws) or frames together (the 8th, all 64 cameras): before object sets were
+// redrawn, `prolit generate --seed 3` stopped at frame 752. Its second set fits; a sequence whose
+// first set fits keeps its record unchanged (no `objects` key).
+TEST(FrameSampler, ASetOfObjectsThatCannotBeFramedIsRedrawnInsteadOfStoppingTheDataset) {
+  const std::string dir = std::string(PROLIT_TEST_DATA_DIR) + "/../../../scenes/scenarios/";
+  const FrameSampler sampler(loadScenario(dir + "prolit.json"));
+  const FrameSample redrawn = sampler.sample(3, 752);
+  EXPECT_EQ(redrawn.sequence, 94);
+  EXPECT_TRUE(everyLabelledPartInEveryView(redrawn));
+  const nlohmann::json& draws = redrawn.record["draws"];
+  EXPECT_EQ(draws["objects"], 2);
+  EXPECT_NE(draws["rejected"].get<std::string>().find("do not keep apart"), std::string::npos) << draws.dump();
+  EXPECT_GT(redrawn.redraws, 64) << "every camera of the first set's one flight, and its failed flights, were rejected";
+  const FrameSample first = sampler.sample(3, 0);
+  EXPECT_FALSE(first.record["draws"].contains("objects")) << first.record["draws"].dump();
+}
+
 TEST(FrameSampler, StyleVariantsAreSharedAcrossSequencesAndDoNotDependOnSamplingOrder) {
   Scenario s = smallScenario();
   s.framesPerSequence = 1;

@@ -119,11 +119,13 @@ void measure(Body& b);
 /// The convex hull piece of a mesh's vertices (scaled), for Bullet.
 ConvexPiece hullPiece(const MeshData& m, double scale = 1.0);
 
-/// The sequence's labelled glass objects (stream kObjects), measured, with their liquid draws
-/// recorded (the liquid itself is decided after the motion: addLiquids).
-std::vector<Body> drawGlassObjects(const Scenario& s, uint64_t seed, int64_t index);
-/// The sequence's opaque distractors (stream kDistractors), measured.
-std::vector<Body> drawDistractors(const Scenario& s, uint64_t seed, int64_t index);
+/// Object draw `draw` of a sequence's labelled glass objects (stream kObjects keyed by the draw;
+/// draw 0 is the sequence's first), measured, with their liquid draws recorded (the liquid itself
+/// is decided after the motion: addLiquids).
+std::vector<Body> drawGlassObjects(const Scenario& s, uint64_t seed, int64_t index, int draw);
+/// Object draw `draw` of the sequence's opaque distractors (stream kDistractors keyed by the
+/// draw), measured.
+std::vector<Body> drawDistractors(const Scenario& s, uint64_t seed, int64_t index, int draw);
 
 /// Degrees between the object's +y axis and world up under `worldFromObject`.
 double tiltDeg(const Mat4d& worldFromObject);

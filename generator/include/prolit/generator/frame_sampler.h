@@ -13,8 +13,9 @@
 // Every frame frames its targets: a sequence is kept only when one continuous camera path (the
 // orbit at a fixed elevation, distance, roll and look offset) holds every labelled part's bounding
 // box inside every view of every frame, clear of geometry, with each target's centre in line of
-// sight. A sequence that does not is redrawn (its camera, then its motion; draws keyed by their
-// number), and one that cannot be framed in all draws throws, naming what failed.
+// sight. A sequence that does not is redrawn (its camera, then its motion, then its objects and
+// distractors; draws keyed by their number), and one that cannot be framed in all draws throws,
+// naming what failed.
 //
 // Thread safety: sample() may be called from several threads; the per-sequence state (motion,
 // physics, camera path) is computed once and cached (the last four sequences, first in first
@@ -46,7 +47,7 @@ struct FrameSample {
   double samplingSeconds = 0.0;  ///< this frame's scene assembly and rig placement
   double sequenceSeconds = 0.0;  ///< environment build and motion (incl. physics) of the sequence; 0 when cached
   double physicsSeconds = 0.0;   ///< the Bullet part of sequenceSeconds
-  int redraws = 0;  ///< motion and camera draws of the sequence rejected before one fitted; 0 when cached (counted once)
+  int redraws = 0;  ///< motion and camera draws of the sequence rejected before one fitted (over every object draw); 0 when cached (counted once)
 };
 
 /// The liquid filling a lathe vessel's cavity up to `fill` (0-1) of its height, as a closed
