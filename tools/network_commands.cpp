@@ -310,7 +310,7 @@ void registerNetwork(CLI::App& app) {
   t->add_option("--stop-after", tr->stopAfterEpochs, "end this run after N epochs (checkpointed; continue with --resume), to fit time slots")
       ->check(CLI::Range(0, 100000));
   t->add_flag("--class-head", tr->classHead,
-              "add a class head: per-pixel logits over the datasets' labelled classes on the vote decoder, trained with "
+              "add a class head: per-pixel logits over the datasets' labelled classes from the encoder's bottleneck, trained with "
               "cross-entropy at the glass pixels; `prolit estimate` then names detections with it (no classifier needed)");
   t->add_option("--init", tr->init, "start from this model folder's weights (same arch, front end and rig; a class head may be added)")
       ->check(CLI::ExistingDirectory);
