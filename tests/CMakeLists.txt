@@ -1,4 +1,7 @@
 include(GoogleTest)
+# Helpers shared by the test executables (tests/support/prolit/testing/: header-only).
+add_library(prolit_test_support INTERFACE)
+target_include_directories(prolit_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 add_subdirectory(core)
 add_subdirectory(scenes)
 add_subdirectory(renderer)

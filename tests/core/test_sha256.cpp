@@ -1,5 +1,6 @@
 // SHA-256 against the FIPS 180-4 / NIST CAVP example digests and coreutils' sha256sum.
 #include <prolit/core/sha256.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
 
@@ -7,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -42,7 +42,8 @@ TEST(Sha256, ASecondDigestIsTheFirst) {
 }
 
 TEST(Sha256, FileDigestEqualsSha256sum) {
-  const auto path = std::filesystem::temp_directory_path() / ("prolit_sha_test_" + std::to_string(::getpid()) + ".bin");
+  const testing::TempDir scratch("sha256");
+  const auto path = scratch / "bytes.bin";
   {
     std::ofstream out(path, std::ios::binary);
     for (int i = 0; i < 200000; ++i) out.put(char(i * 31 % 251));
@@ -54,7 +55,6 @@ TEST(Sha256, FileDigestEqualsSha256sum) {
   ASSERT_EQ(fread(buf, 1, 64, p), 64u);
   pclose(p);
   EXPECT_EQ(ours, std::string(buf));
-  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -3,9 +3,9 @@
 // hand-made list, and report.html against the report it renders (numbers shown, input escaped).
 #include <prolit/estimator/eval_report.h>
 #include <prolit/io/image_io.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 
@@ -24,10 +24,10 @@ InstanceResult result(int64_t frame, int id, const std::string& cls, double adds
 }
 
 TEST(EvalReport, AccuracyPlotStepsUpAtTheInstancesError) {
-  const fs::path png = fs::temp_directory_path() / ("prolit_accuracy_plot_" + std::to_string(::getpid()) + ".png");
+  const testing::TempDir scratch("accuracy_plot");
+  const fs::path png = scratch / "accuracy_threshold.png";
   writeAccuracyThresholdPlot(png, {result(0, 1, "wine_cup", 0.05)}, {"wine_cup"});
   const io::Image<uint8_t> img = io::readImage<uint8_t>(png, 3);
-  fs::remove(png);
   ASSERT_EQ(img.width, 560);
   ASSERT_EQ(img.height, 400);
   // One panel: left margin 64 px, right 24, top 20, bottom 40, so x = 64 + 472 * t / 0.1 and

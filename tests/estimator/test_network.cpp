@@ -12,6 +12,7 @@
 #include <prolit/generator/dataset.h>
 #include <prolit/io/files.h>
 #include <prolit/io/image_io.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -337,9 +338,8 @@ TEST(MaskClassifier, ColourChannelsAreTheCropsPixelsAndTheSidecarNamesTheInput) 
   EXPECT_THROW(maskNetInput(mask, box, &wrong), Error);
 
   // Sidecar round trip through a folder: "input" read back; unknown refused; absent = mask.
-  const fs::path dir = fs::temp_directory_path() / ("prolit_classifier_input_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const testing::TempDir scratch("classifier_input");
+  const fs::path& dir = scratch.path();
   MaskNet net(3, 4);
   const std::string bytes = moduleBytes(*net);
   io::writeFileAtomic(dir / "classifier.pt", bytes);
@@ -366,7 +366,6 @@ TEST(MaskClassifier, ColourChannelsAreTheCropsPixelsAndTheSidecarNamesTheInput) 
   }
   writeSidecar(nullptr);  // an older classifier: mask only, so 4-channel weights do not load
   EXPECT_THROW(loadMaskClassifier(dir), Error);
-  fs::remove_all(dir);
 }
 
 TEST(ClassWeights, AuthorsRuleAndNoTransparentPixels) {

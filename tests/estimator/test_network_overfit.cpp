@@ -7,13 +7,13 @@
 #include <prolit/estimator/net/train.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/io/files.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <nlohmann/json.hpp>
 
 #include <fstream>
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 namespace prolit::lit {
 namespace {
@@ -21,8 +21,8 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(Overfit, FourFramesReachMiouAboveNinety) {
-  const fs::path root = fs::temp_directory_path() / ("prolit_overfit_test_" + std::to_string(::getpid()));
-  fs::remove_all(root);
+  const testing::TempDir scratch("overfit_test");
+  const fs::path& root = scratch.path();
   GenerateOptions g;
   g.scenarioPath = std::string(PROLIT_SOURCE_DIR) + "/tests/generator/data/small.json";
   g.out = (root / "ds").string();
@@ -52,7 +52,6 @@ TEST(Overfit, FourFramesReachMiouAboveNinety) {
   }
   EXPECT_GT(s.confusion().meanIou(), 0.9) << s.table();
   EXPECT_LT(s.report()["centre_error_px"]["median"].get<double>(), 4.0) << s.table();
-  fs::remove_all(root);
 }
 
 // Every frame a new scene: the 4 frames of seed 21 hold a wine cup, a jar, a bottle and a wine cup.
@@ -60,9 +59,8 @@ TEST(Overfit, FourFramesReachMiouAboveNinety) {
 // the running mean over four, and eval-mode scores stay low (measured mIoU 0.42 after 150 epochs).
 // Measured: class loss 0.0001 by epoch 51, pixel accuracy 1.0, mIoU 0.995 after 300 epochs.
 TEST(Overfit, ClassHeadNamesTheObjectsOfFourScenes) {
-  const fs::path root = fs::temp_directory_path() / ("prolit_overfit_class_test_" + std::to_string(::getpid()));
-  fs::remove_all(root);
-  fs::create_directories(root);
+  const testing::TempDir scratch("overfit_class_test");
+  const fs::path& root = scratch.path();
   auto scenario = nlohmann::json::parse(io::readFile(std::string(PROLIT_SOURCE_DIR) + "/tests/generator/data/small.json"));
   scenario["sequence"]["frames"] = 1;
   std::ofstream(root / "scenario.json") << scenario.dump(2);
@@ -97,7 +95,6 @@ TEST(Overfit, ClassHeadNamesTheObjectsOfFourScenes) {
   }
   EXPECT_GT(s.objectClassAccuracy(), 0.9) << s.table();
   EXPECT_GT(s.confusion().meanIou(), 0.9) << s.table();
-  fs::remove_all(root);
 }
 
 }  // namespace

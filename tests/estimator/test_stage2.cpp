@@ -16,10 +16,10 @@
 #include <prolit/renderer/labels.h>
 #include <prolit/renderer/render.h>
 #include <prolit/scenes/scene_json.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -45,8 +45,7 @@ fs::path renderFrame(SceneDesc scene, const fs::path& out) {
 // The demo scene (a wine cup on a table, nothing in front of it) rendered once per test process.
 const fs::path& demoFrame() {
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("prolit_estimator_test_" + std::to_string(getpid()));
-    fs::remove_all(d);
+    static const testing::TempDir d("estimator_demo");  // removed at exit
     SceneDesc scene = loadScene(PROLIT_SOURCE_DIR "/scenes/demo/wine_cup.json");
     return renderFrame(scene, d / "frame");
   }();
@@ -150,8 +149,7 @@ TEST_F(DemoFixture, FilterRunInStepsIsTheSameRunAndARaceOfOneIsEstimatePose) {
 // The demo scene with its ball moved between the rig and the cup: a quarter of the cup is hidden.
 const fs::path& occludedFrame() {
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("prolit_estimator_occluded_" + std::to_string(getpid()));
-    fs::remove_all(d);
+    static const testing::TempDir d("estimator_occluded");  // removed at exit
     SceneDesc scene = loadScene(PROLIT_SOURCE_DIR "/scenes/demo/wine_cup.json");
     bool moved = false;
     for (ObjectDesc& o : scene.objects)

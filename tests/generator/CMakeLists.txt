@@ -1,10 +1,10 @@
 add_executable(prolit_generator_test test_physics.cpp test_world.cpp test_export.cpp)
-target_link_libraries(prolit_generator_test PRIVATE prolit::generator prolit::renderer TinyGLTF::TinyGLTF prolit::scenes OpenImageIO::OpenImageIO GTest::gtest_main)
+target_link_libraries(prolit_generator_test PRIVATE prolit::generator prolit::renderer TinyGLTF::TinyGLTF prolit::scenes OpenImageIO::OpenImageIO prolit_test_support GTest::gtest_main)
 target_compile_definitions(prolit_generator_test PRIVATE PROLIT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(prolit_generator_test DISCOVERY_TIMEOUT 60)
 
 add_executable(prolit_generator_slow_test test_long_run.cpp)
-target_link_libraries(prolit_generator_slow_test PRIVATE prolit::generator GTest::gtest_main)
+target_link_libraries(prolit_generator_slow_test PRIVATE prolit::generator prolit_test_support GTest::gtest_main)
 target_compile_definitions(prolit_generator_slow_test PRIVATE PROLIT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 add_test(NAME generator.long_run_memory_is_flat COMMAND prolit_generator_slow_test)
 set_tests_properties(generator.long_run_memory_is_flat PROPERTIES LABELS slow TIMEOUT 1200)

@@ -12,6 +12,7 @@
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/mesh_export.h>
 #include <prolit/scenes/shapes.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -586,9 +587,8 @@ TEST(ExportEdgeCases, ThreeObjectFramesInEveryEnvironmentValidateAndExport) {
   // The generator and the validator agree on multi-object frames with distractors in every
   // environment (occlusions between objects, hidden centres, background instance ids), and every
   // exporter takes the result.
-  const fs::path dir = fs::temp_directory_path() / ("prolit_export_three_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const testing::TempDir scratch("export_three");
+  const fs::path& dir = scratch.path();
   for (const std::string env : {"room", "temple", "forest"}) {
     const fs::path scenario = dir / (env + ".json");
     std::ofstream(scenario) << R"({"prolit_scenario": 1,
@@ -625,13 +625,11 @@ TEST(ExportEdgeCases, ThreeObjectFramesInEveryEnvironmentValidateAndExport) {
   bool named = false;
   for (const ValidationProblem& p : validateDataset((dir / "ds_room").string())) named |= p.what.find("is not listed in frame.json's instances") != std::string::npos;
   EXPECT_TRUE(named) << "validate names an unlisted instance id";
-  fs::remove_all(dir);
 }
 
 TEST(ExportEdgeCases, EvenRigAndScaledUserMeshReprojectInBop) {
-  const fs::path dir = fs::temp_directory_path() / ("prolit_export_even_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const testing::TempDir scratch("export_even");
+  const fs::path& dir = scratch.path();
   MeshData box = makeBox(Vec3f(6.0f, 10.0f, 6.0f));  // centimetres
   for (Vec3f& p : box.positions) p.y() += 5.0f;
   writePly((dir / "carton_cm.ply").string(), box);
@@ -699,7 +697,6 @@ TEST(ExportEdgeCases, EvenRigAndScaledUserMeshReprojectInBop) {
           }
     }
   }
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -1,10 +1,9 @@
 // Long-run behaviour of `prolit generate` (label "slow", a separate executable so the sanitizer
 // pass can skip it).
 #include <prolit/generator/dataset.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
-
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -28,9 +27,8 @@ long residentKiB() {
 // (4 sequences) hold their largest environments: from frame 500 to 1,000 it grows by less than
 // 8 MiB, from 100 to 1,000 by less than 32 MiB (measured: +11 MiB by frame 700, then flat).
 TEST(GenerateLongRun, MemoryStaysFlatOverAThousandFrames) {
-  // Per process: two runs of the suite on one machine must not share (and delete) each other's folder.
-  const fs::path out = fs::temp_directory_path() / ("prolit_long_run_" + std::to_string(::getpid()));
-  fs::remove_all(out);
+  const testing::TempDir scratch("long_run");
+  const fs::path out = scratch / "ds";
   GenerateOptions o;
   o.scenarioPath = std::string(PROLIT_TEST_DATA_DIR) + "/tiny.json";
   o.out = out.string();
@@ -52,7 +50,6 @@ TEST(GenerateLongRun, MemoryStaysFlatOverAThousandFrames) {
   std::printf("resident memory: %ld KiB after 100 frames, %ld KiB after 1000\n", at100, at1000);
   EXPECT_LT(at1000 - at500, 8 * 1024);
   EXPECT_LT(at1000 - at100, 32 * 1024);
-  fs::remove_all(out);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/mesh_export.h>
 #include <prolit/scenes/shapes.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
 
@@ -24,29 +25,25 @@
 #include <map>
 #include <set>
 #include <string>
-#include <unistd.h>
 
 namespace prolit {
 namespace {
 
 const std::string kData = std::string(PROLIT_TEST_DATA_DIR);
 
-// One file per test process: ctest runs the tests of this file in parallel processes, so a shared
-// name would let one test load another's scenario.
-// The file is removed when the TempScenario goes out of scope: `loadScenario(writeTemp(...))` keeps
-// it for exactly that call, a named TempScenario for its block.
+// A scenario file in a scratch folder of its own (ctest runs the tests of this file in parallel
+// processes, so a shared name would let one test load another's scenario), removed when the
+// TempScenario goes out of scope: `loadScenario(writeTemp(...))` keeps it for exactly that call, a
+// named TempScenario for its block.
 class TempScenario {
  public:
-  TempScenario(const std::string& name, const std::string& text)
-      : path_((std::filesystem::temp_directory_path() / ("prolit_test_" + name + "_" + std::to_string(::getpid()) + ".json")).string()) {
+  TempScenario(const std::string& name, const std::string& text) : dir_(name), path_((dir_ / (name + ".json")).string()) {
     std::ofstream(path_) << text;
   }
-  ~TempScenario() { std::filesystem::remove(path_); }
-  TempScenario(const TempScenario&) = delete;
-  TempScenario& operator=(const TempScenario&) = delete;
   operator const std::string&() const { return path_; }
 
  private:
+  testing::TempDir dir_;
   std::string path_;
 };
 
@@ -596,8 +593,8 @@ namespace {
 TEST(FrameSampler, UserMeshClassesAndUserEnvironmentsWork) {
   // A 6 x 10 x 6 cm box as a user object class (PLY) and a 2 x 0.5 x 2 m block as a user glTF
   // environment whose top (y = 0.25) is the support.
-  const auto dir = std::filesystem::temp_directory_path() / ("prolit_user_world_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  const testing::TempDir scratch("user_world");
+  const std::filesystem::path& dir = scratch.path();
   MeshData box = makeBox(Vec3f(0.06f, 0.10f, 0.06f));
   for (Vec3f& p : box.positions) p.y() += 0.05f;  // base at y = 0
   writePly((dir / "box.ply").string(), box);
@@ -625,7 +622,6 @@ TEST(FrameSampler, UserMeshClassesAndUserEnvironmentsWork) {
   for (const Vec3f& p : rest.scene.meshes[size_t(o.mesh)].positions) lowest = std::min(lowest, double((o.worldFromObject * p.homogeneous()).y()));
   EXPECT_NEAR(lowest, 0.25, 1e-3);  // an upright box rests flat on the block
   EXPECT_EQ(rest.record["environment"]["name"], "block");
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <prolit/renderer/frame_writer.h>
 #include <prolit/renderer/render.h>
 #include <prolit/scenes/glassware.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -15,7 +16,6 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -72,8 +72,8 @@ TEST(FrameOutput, PosesAndIntrinsicsProjectTheMeshOntoItsInstanceMask) {
   RenderSettings st;
   st.spp = 1;
   const LightFieldImage img = renderLightField(scene, rig, st);
-  const fs::path dir = fs::temp_directory_path() / ("prolit_frame_output_test_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const testing::TempDir scratch("frame_output");
+  const fs::path dir = scratch / "frame";
   writeFrame(dir.string(), s, rig, img, st, FrameWriteOptions{});
 
   nlohmann::json frame;
@@ -140,7 +140,6 @@ TEST(FrameOutput, PosesAndIntrinsicsProjectTheMeshOntoItsInstanceMask) {
     EXPECT_NEAR(q.x() / q.z(), (K * onFocus).x() / onFocus.z(), 1e-6) << k;
     EXPECT_NEAR(q.y() / q.z(), (K * onFocus).y() / onFocus.z(), 1e-6) << k;
   }
-  fs::remove_all(dir);
 }
 
 // --png-level: zlib's level changes the PNG bytes, never the pixels. Independent truths: the
@@ -157,8 +156,8 @@ TEST(FrameOutput, PngLevelChangesTheBytesNotThePixels) {
   RenderSettings st;
   st.spp = 2;
   const LightFieldImage img = renderLightField(scene, rig, st);
-  const fs::path root = fs::temp_directory_path() / ("prolit_png_level_test_" + std::to_string(::getpid()));
-  fs::remove_all(root);
+  const testing::TempDir scratch("png_level");
+  const fs::path& root = scratch.path();
   auto written = [&](int level) {
     FrameWriteOptions o;
     o.pngLevel = level;
@@ -192,7 +191,6 @@ TEST(FrameOutput, PngLevelChangesTheBytesNotThePixels) {
     EXPECT_NE(std::string(e.what()).find(".png"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(root / "bad"));
-  fs::remove_all(root);
 }
 
 }  // namespace

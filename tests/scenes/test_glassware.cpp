@@ -6,6 +6,7 @@
 #include <prolit/scenes/mesh_export.h>
 #include <prolit/scenes/shapes.h>
 #include <prolit/scenes/silhouette_raster.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
 
@@ -15,7 +16,6 @@
 #include <filesystem>
 #include <numeric>
 #include <string>
-#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -213,8 +213,8 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(GlasswareExport, PlyAndGlbReadBackByAssimpAndTinygltfAreTheSameClosedMesh) {
-  const fs::path dir = fs::temp_directory_path() / ("prolit_glassware_export_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const testing::TempDir scratch("glassware_export");
+  const fs::path& dir = scratch.path();
   const MeshData mesh = makeGlassware("glass_jar", 64);
   MaterialDesc glass;
   glass.type = MaterialType::Dielectric;
@@ -234,7 +234,6 @@ TEST(GlasswareExport, PlyAndGlbReadBackByAssimpAndTinygltfAreTheSameClosedMesh) 
   EXPECT_FLOAT_EQ(scene.materials[0].ior, 1.52f);
   EXPECT_FALSE(scene.materials[0].thinWalled);  // volume thickness > 0: a solid glass body
   EXPECT_FALSE(fs::exists(dir / "jar.ply.partial"));
-  fs::remove_all(dir);
 }
 
 TEST(GlasswareExport, PointCloudLiesOnTheSurfaceAndIsUniformInArea) {

@@ -5,13 +5,13 @@
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/scene_json.h>
 #include <prolit/scenes/shapes.h>
+#include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace prolit {
 namespace {
@@ -20,21 +20,12 @@ namespace fs = std::filesystem;
 
 // This process's own scratch folder (tests run as parallel processes), removed at exit.
 const fs::path& tempDir() {
-  struct Dir {
-    fs::path path = fs::temp_directory_path() / ("prolit_scene_json_test_" + std::to_string(::getpid()));
-    ~Dir() {
-      std::error_code ec;
-      fs::remove_all(path, ec);
-    }
-  };
-  static const Dir dir;
-  return dir.path;
+  static const testing::TempDir dir("scene_json_test");
+  return dir.path();
 }
 
 std::string writeTemp(const std::string& name, const std::string& text) {
-  const fs::path& dir = tempDir();
-  fs::create_directories(dir);
-  const fs::path p = dir / name;
+  const fs::path p = tempDir() / name;
   std::ofstream(p) << text;
   return p.string();
 }
