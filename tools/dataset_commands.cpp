@@ -84,7 +84,7 @@ struct GenerateCommand {
     fmt::print("done: {} frames rendered, {} already complete, {:.1f} s ({:.2f} frames/s; render {:.1f} s, writing {:.1f} s overlapped)\n",
                r.rendered, r.skipped, r.seconds, r.rendered / std::max(1e-9, r.seconds), r.renderSeconds, r.writeSeconds);
     if (r.redrawnSequences > 0)
-      fmt::print("{} sequences were redrawn ({} rejected draws of objects, motion or camera) so that every frame holds every labelled object; "
+      fmt::print("{} sequences were redrawn ({} rejected draws of motion or camera, over every set of objects drawn) so that every frame holds every labelled object; "
                  "frame.json's sample.draws says why\n", r.redrawnSequences, r.rejectedDraws);
     fmt::print("{}\n", r.manifestWritten ? "manifest.json written: the dataset is complete"
                                         : "manifest.json not written yet: other shards have not finished");
