@@ -20,7 +20,8 @@ add_library(prolit_estimator
   src/overlay.cpp
   src/eval_report.cpp
   src/pmcl.cpp
-  src/vsd.cpp)
+  src/vsd.cpp
+  src/bootstrap.cpp)
 add_library(prolit::estimator ALIAS prolit_estimator)
 target_include_directories(prolit_estimator PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(prolit_estimator PUBLIC prolit::core prolit::io prolit::scenes TBB::tbb nlohmann_json::nlohmann_json

@@ -415,7 +415,8 @@ struct EvalCommand {
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
         matched += std::isfinite(r.addS);
-        perInstance.push_back({{"frame", r.frame}, {"class", r.className}, {"instance_id", r.instanceId},
+        perInstance.push_back({{"frame", r.frame}, {"sequence", r.sequence >= 0 ? json(r.sequence) : json(nullptr)}, {"class", r.className},
+                               {"instance_id", r.instanceId}, {"truth_t_m", {r.truth(0, 3), r.truth(1, 3), r.truth(2, 3)}},
                                {"adds_m", std::isfinite(r.addS) ? json(r.addS) : json(nullptr)},
                                {"add_m", std::isfinite(r.add) ? json(r.add) : json(nullptr)},
                                {"mssd_m", std::isfinite(r.mssd) ? json(r.mssd) : json(nullptr)},
@@ -439,17 +440,22 @@ struct EvalCommand {
                                   {"voc_ap", detectionAp.report()},
                                   {"classes", lit::classDecisionSummary(classDecisions)}}},
                    {"instances", perInstance}};
-    fmt::print("{:<18} {:>9} {:>9} {:>11} {:>8} {:>8} {:>8} {:>8} {:>9}\n", "class", "instances", "ADD-S AUC", "ADD-S<2cm", "AR VSD", "AR MSSD",
-               "AR MSPD", "BOP AR", "s/object");
+    fmt::print("{:<18} {:>9} {:>9} {:>13} {:>11} {:>8} {:>8} {:>8} {:>8} {:>9}\n", "class", "instances", "ADD-S AUC", "95 % interval", "ADD-S<2cm",
+               "AR VSD", "AR MSSD", "AR MSPD", "BOP AR", "s/object");
     auto row = [](const std::string& name, const json& s) {
-      fmt::print("{:<18} {:>9} {:>9.3f} {:>11.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>9.2f}\n", name, s["instances"].get<int>(),
-                 s["adds_auc"].get<double>(), s["adds_below_2cm"].get<double>(), s["bop"]["ar_vsd"].get<double>(),
+      const json& ci = s["adds_auc_ci95"];
+      fmt::print("{:<18} {:>9} {:>9.3f} {:>13} {:>11.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>9.2f}\n", name, s["instances"].get<int>(),
+                 s["adds_auc"].get<double>(), ci.is_array() ? fmt::format("{:.3f}-{:.3f}", ci[0].get<double>(), ci[1].get<double>()) : std::string("-"),
+                 s["adds_below_2cm"].get<double>(), s["bop"]["ar_vsd"].get<double>(),
                  s["bop"]["ar_mssd"].get<double>(), s["bop"]["ar_mspd"].get<double>(), s["bop"]["ar"].get<double>(),
                  s["seconds_per_object"].get<double>());
     };
     if (pose.contains("per_class"))
       for (const auto& [name, s] : pose["per_class"].items()) row(name, s);
     row("all (pooled)", pose["all"]);
+    fmt::print("95 % intervals: {} over {} clusters (a scenario sequence's frames are one), {} resamples\n",
+               pose["uncertainty"]["method"].get<std::string>(), pose["uncertainty"]["clusters"].get<int64_t>(),
+               pose["uncertainty"]["resamples"].get<int>());
     const json& ap = report["detection"]["voc_ap"]["map"];
     fmt::print("detection: {} estimates, {} matched; VOC mAP@0.5 {}\n", estimateCount, matched, ap.is_null() ? std::string("-") : fmt::format("{:.3f}", ap.get<double>()));
     if (!in.frames.empty()) fmt::print("stage 1: {:.2f} s per frame\n", stage1Seconds / double(in.frames.size()));
@@ -464,6 +470,14 @@ struct EvalCommand {
     if (!baselineReport.is_null()) {
       const double old = baselineReport["pose"]["all"]["adds_auc"], now = pose["all"]["adds_auc"];
       report["baseline"] = {{"file", baseline}, {"adds_auc", old}, {"tolerance", tolerance}};
+      report["baseline"]["paired"] = lit::pairedAucComparison(baselineReport, results);
+      const json& paired = report["baseline"]["paired"];
+      if (paired.contains("adds_auc_difference"))
+        fmt::print("against the baseline: pooled ADD-S AUC {:+.4f}, 95 % interval {:+.4f} to {:+.4f} (paired bootstrap over the same {} instances)\n",
+                   paired["adds_auc_difference"].get<double>(), paired["ci95"][0].get<double>(), paired["ci95"][1].get<double>(),
+                   results.size());
+      else
+        fmt::print("against the baseline: no paired interval ({})\n", paired["why_not"].get<std::string>());
       if (now < old - tolerance) regressions.push_back(fmt::format("pooled ADD-S AUC fell from {:.4f} to {:.4f}", old, now));
       const json oldSeg = baselineReport.value("segmentation", json(nullptr));
       if (oldSeg.is_object() && oldSeg["miou"].is_number() && segmentation.is_object() && segmentation["miou"].is_number()) {

@@ -216,7 +216,8 @@ struct EvalSegCommand {
       const io::FrameRecord rec = io::readFrameRecord(ds.frameDir(k));
       m.info.checkInput(rec.rig.spec().rows, rec.rig.spec().cols, rec.dir.string());
       const lit::LightFieldExample ex = lit::readExample(rec, true);
-      scores.add(lit::segment(m, ex, dev, augmentation), ex, m.info.objectClasses);
+      scores.add(lit::segment(m, ex, dev, augmentation), ex, m.info.objectClasses,
+                 rec.sequence >= 0 ? std::optional<int64_t>(rec.sequence) : std::nullopt);
     }
     json report = scores.report();
     report["tta"] = tta;

@@ -100,6 +100,44 @@ std::vector<InstanceResult> worstInstances(const std::vector<InstanceResult>& re
   return sorted;
 }
 
+nlohmann::json pairedAucComparison(const nlohmann::json& baselineReport, const std::vector<InstanceResult>& results, const BootstrapOptions& options) {
+  auto whyNot = [](const std::string& reason) { return nlohmann::json{{"why_not", reason}}; };
+  if (!baselineReport.is_object() || !baselineReport.contains("instances") || !baselineReport["instances"].is_array())
+    return whyNot("the baseline lists no instances");
+  const nlohmann::json& listed = baselineReport["instances"];
+  if (listed.size() != results.size())
+    return whyNot(fmt::format("the baseline scores {} instances, this run {}: not the same test set", listed.size(), results.size()));
+  std::map<std::tuple<int64_t, int64_t, std::string>, const nlohmann::json*> byKey;
+  for (const nlohmann::json& i : listed) {
+    if (!i.is_object() || !i.contains("frame") || !i["frame"].is_number_integer() || !i.contains("instance_id") ||
+        !i["instance_id"].is_number_integer() || !i.contains("class") || !i["class"].is_string() || !i.contains("adds_m") ||
+        !(i["adds_m"].is_null() || i["adds_m"].is_number()))
+      return whyNot("a baseline instance lacks frame, instance_id, class or adds_m");
+    byKey[{i["frame"].get<int64_t>(), i["instance_id"].get<int64_t>(), i["class"].get<std::string>()}] = &i;
+  }
+  std::vector<double> now, before;
+  std::vector<int64_t> clusters;
+  for (const InstanceResult& r : results) {
+    const auto it = byKey.find({r.frame, r.instanceId, r.className});
+    if (it == byKey.end())
+      return whyNot(fmt::format("frame {} instance {} ({}) is not in the baseline: not the same test set", r.frame, r.instanceId, r.className));
+    const nlohmann::json& b = *it->second;
+    if (b.contains("truth_t_m")) {
+      const nlohmann::json& t = b["truth_t_m"];
+      bool same = t.is_array() && t.size() == 3;
+      for (int a = 0; same && a < 3; ++a) same = t[a].is_number() && std::abs(t[a].get<double>() - r.truth(a, 3)) <= 1e-9;
+      if (!same) return whyNot(fmt::format("frame {} instance {}: the baseline's true position differs: not the same test set", r.frame, r.instanceId));
+    }
+    now.push_back(r.addS);
+    before.push_back(b["adds_m"].is_number() ? b["adds_m"].get<double>() : kMissing);
+    clusters.push_back(evaluationCluster(r.sequence, r.frame));
+  }
+  if (results.empty()) return whyNot("no instances");
+  const BootstrapInterval ci = pairedAucDifferenceInterval(now, before, clusters, options);
+  return {{"adds_auc_difference", vocapAuc(now) - vocapAuc(before)}, {"ci95", {ci.low, ci.high}}, {"instances", results.size()},
+          {"clusters", clusterCount(clusters)}};
+}
+
 std::string reportHtml(const nlohmann::json& report, const std::string& plotImage, const std::vector<WorstCase>& worst) {
   const nlohmann::json& pose = report.at("pose");
   std::vector<std::string> classes;
@@ -114,12 +152,14 @@ std::string reportHtml(const nlohmann::json& report, const std::string& plotImag
   h += fmt::format("<p>Method <b>{}</b>, stage 1 <b>{}</b>, prolit {}. Input: <code>{}</code>.</p>\n",
                    escapeHtml(report.value("method", "")), escapeHtml(report.value("stage1", "")), escapeHtml(report.value("prolit_version", "")),
                    escapeHtml(report.contains("input") ? report["input"].dump() : ""));
-  h += "<h2>Pose: ADD-S</h2>\n<table><tr><th>class</th><th>instances</th><th>estimated</th><th>ADD-S AUC</th><th>ADD-S &lt; 2 cm</th>"
+  h += "<h2>Pose: ADD-S</h2>\n<table><tr><th>class</th><th>instances</th><th>estimated</th><th>ADD-S AUC</th><th>95 % interval</th><th>ADD-S &lt; 2 cm</th>"
        "<th>BOP AR<sub>VSD</sub></th><th>BOP AR<sub>MSSD</sub></th><th>BOP AR<sub>MSPD</sub></th><th>BOP AR</th><th>s / object</th></tr>\n";
   auto row = [&](const std::string& name, const nlohmann::json& s, const std::string& swatch) {
     const nlohmann::json bop = s.value("bop", nlohmann::json::object());
-    h += fmt::format("<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", swatch,
-                     escapeHtml(name), s.value("instances", 0), s.value("estimated", 0), number(s.value("adds_auc", nlohmann::json()), 3),
+    const nlohmann::json ci = s.value("adds_auc_ci95", nlohmann::json());
+    const std::string interval = ci.is_array() && ci.size() == 2 ? number(ci[0], 3) + " - " + number(ci[1], 3) : std::string("-");
+    h += fmt::format("<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", swatch,
+                     escapeHtml(name), s.value("instances", 0), s.value("estimated", 0), number(s.value("adds_auc", nlohmann::json()), 3), interval,
                      number(s.value("adds_below_2cm", nlohmann::json()), 3), number(bop.value("ar_vsd", nlohmann::json()), 3),
                      number(bop.value("ar_mssd", nlohmann::json()), 3), number(bop.value("ar_mspd", nlohmann::json()), 3),
                      number(bop.value("ar", nlohmann::json()), 3), number(s.value("seconds_per_object", nlohmann::json()), 2));
@@ -128,6 +168,12 @@ std::string reportHtml(const nlohmann::json& report, const std::string& plotImag
     row(classes[c], pose["per_class"][classes[c]], fmt::format("<span class=\"swatch\" style=\"background:{}\"></span> ", hex(classColour(c))));
   row("all (pooled)", pose.at("all"), "<span class=\"swatch\" style=\"background:#000\"></span> ");
   h += "</table>\n";
+  if (pose.contains("uncertainty") && pose["uncertainty"].is_object())
+    h += fmt::format("<p>95 % intervals of the AUC: {} over {} clusters ({}; the frames of one scenario sequence share their scene, so "
+                     "they are resampled together), {} resamples, seed {}.</p>\n",
+                     escapeHtml(pose["uncertainty"].value("method", "")), pose["uncertainty"].value("clusters", 0),
+                     escapeHtml(pose["uncertainty"].value("cluster", "")), pose["uncertainty"].value("resamples", 0),
+                     pose["uncertainty"].value("seed", uint64_t(0)));
   if (report.contains("detection")) {
     const nlohmann::json& d = report["detection"];
     h += fmt::format("<p>Detection: {} estimates, {} matched to a ground-truth instance; recall {}, precision {}.</p>\n", d.value("estimates", 0),
@@ -176,6 +222,14 @@ std::string reportHtml(const nlohmann::json& report, const std::string& plotImag
     h += fmt::format("<p>Baseline <code>{}</code>: pooled AUC {}{} (tolerance {}).</p>\n", escapeHtml(b.value("file", "")),
                      number(b.value("adds_auc", nlohmann::json()), 4),
                      b.contains("miou") ? ", mIoU " + number(b["miou"], 4) : std::string(), number(b.value("tolerance", nlohmann::json()), 3));
+    const nlohmann::json p = b.value("paired", nlohmann::json::object());
+    if (p.contains("adds_auc_difference") && p.contains("ci95") && p["ci95"].is_array() && p["ci95"].size() == 2)
+      h += fmt::format("<p>Change of the pooled AUC against it: {}, 95 % interval {} to {} (paired cluster bootstrap over the same {} instances "
+                       "in {} clusters).</p>\n",
+                       number(p["adds_auc_difference"], 4), number(p["ci95"][0], 4), number(p["ci95"][1], 4), p.value("instances", 0),
+                       p.value("clusters", 0));
+    else if (p.contains("why_not") && p["why_not"].is_string())
+      h += "<p>No paired interval against it: " + escapeHtml(p["why_not"].get<std::string>()) + ".</p>\n";
   }
   h += fmt::format("<figure><img src=\"{}\" alt=\"accuracy against ADD-S threshold\"><figcaption>Accuracy (fraction of instances with ADD-S "
                    "below the threshold) against the threshold, 0 to 0.1 m; the AUC is the area under each curve divided by 0.1 m. One "

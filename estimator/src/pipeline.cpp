@@ -370,6 +370,7 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
     if (double(o.visiblePixelsIn(c)) < minPixels) continue;
     InstanceResult r;
     r.frame = frameIndex;
+    r.sequence = frame.sequence;
     r.className = o.className;
     r.instanceId = o.instanceId;
     r.truth = o.cameraFromObject();
@@ -398,16 +399,18 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
   return out;
 }
 
-nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
+nlohmann::json poseSummary(const std::vector<InstanceResult>& results, const BootstrapOptions& bootstrap) {
   std::map<std::string, std::vector<const InstanceResult*>> byClass;
   for (const InstanceResult& r : results) byClass[r.className].push_back(&r);
-  auto summary = [](const std::vector<const InstanceResult*>& rs) {
+  auto summary = [&bootstrap](const std::vector<const InstanceResult*>& rs) {
     std::vector<double> errors, mssd, mspd;
+    std::vector<int64_t> clusters;
     std::vector<std::vector<double>> vsdByTau(kBopFractions.size());
     double seconds = 0.0;
     int detected = 0;
     for (const InstanceResult* r : rs) {
       errors.push_back(r->addS);
+      clusters.push_back(evaluationCluster(r->sequence, r->frame));
       // bop_toolkit normalises before thresholding: MSSD by the diameter, MSPD by 640 / width.
       mssd.push_back(r->diameter > 0 ? r->mssd / r->diameter : kMissing);
       mspd.push_back(r->imageWidth > 0 ? (640.0 / r->imageWidth) * r->mspd : kMissing);  // bop_toolkit's factor * e
@@ -421,8 +424,11 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
     double arVsd = 0.0;
     for (const std::vector<double>& e : vsdByTau) arVsd += averageRecall(e, kBopFractions) / double(vsdByTau.size());
     const double arMssd = averageRecall(mssd, kBopFractions), arMspd = averageRecall(mspd, kBopMspdThresholds);
+    const BootstrapInterval ci = aucInterval(errors, clusters, bootstrap);
     return nlohmann::json{{"instances", rs.size()},     {"estimated", detected},
-                          {"adds_auc", vocapAuc(errors)}, {"adds_below_2cm", accuracyBelow(errors, 0.02)},
+                          {"adds_auc", vocapAuc(errors)},
+                          {"adds_auc_ci95", rs.empty() ? nlohmann::json(nullptr) : nlohmann::json::array({ci.low, ci.high})},
+                          {"adds_below_2cm", accuracyBelow(errors, 0.02)},
                           {"seconds_per_object", detected ? seconds / detected : 0.0},
                           {"bop", {{"ar_vsd", arVsd}, {"ar_mssd", arMssd}, {"ar_mspd", arMspd}, {"ar", (arVsd + arMssd + arMspd) / 3.0}}}};
   };
@@ -433,6 +439,15 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results) {
     all.insert(all.end(), rs.begin(), rs.end());
   }
   j["all"] = summary(all);  // pooled over instances, not the mean of the classes (spec 7.2)
+  std::vector<int64_t> clusters;
+  bool sequences = !results.empty();
+  for (const InstanceResult& r : results) {
+    clusters.push_back(evaluationCluster(r.sequence, r.frame));
+    sequences = sequences && r.sequence >= 0;
+  }
+  j["uncertainty"] = {{"method", "percentile cluster bootstrap"}, {"cluster", sequences ? "sequence" : "sequence, or frame where none"},
+                      {"clusters", clusterCount(clusters)}, {"resamples", bootstrap.resamples}, {"seed", bootstrap.seed},
+                      {"level", bootstrap.level}};
   return j;
 }
 

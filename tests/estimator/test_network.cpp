@@ -377,6 +377,52 @@ TEST(ClassWeights, AuthorsRuleAndNoTransparentPixels) {
   EXPECT_THROW(classWeights({1000, 0, 0}), Error);
 }
 
+// A 4 x 4 image whose prediction gets `wrong` of its 8 transparent pixels wrong (called background).
+std::pair<Segmentation, LightFieldExample> scoredImage(int wrong) {
+  LightFieldExample t;
+  t.rows = t.cols = 1;
+  t.width = t.height = 4;
+  t.seg.assign(16, kLabelBackground);
+  for (int i = 0; i < 8; ++i) t.seg[size_t(i)] = kLabelTransparent;
+  t.centre.assign(32, std::nanf(""));
+  Segmentation p;
+  p.width = p.height = 4;
+  p.labels = t.seg;
+  for (int i = 0; i < wrong; ++i) p.labels[size_t(i)] = kLabelBackground;
+  p.centres.assign(32, 0.0f);
+  p.confidence.assign(16, 0.5f);
+  return {p, t};
+}
+
+TEST(SegmentationScores, TheMiouIntervalResamplesClustersOfImages) {
+  // Two clusters, A (perfect: mIoU 1) and B (2 of 8 glass pixels missed: IoU 6/8 and 8/10, mIoU
+  // 0.775). A resample is AA, AB, BA or BB, each with probability 1/4, so the 2.5 % and 97.5 %
+  // quantiles are the figures of BB and AA themselves.
+  const auto [pa, ta] = scoredImage(0);
+  const auto [pb, tb] = scoredImage(2);
+  SegmentationScores two;
+  two.add(pa, ta, {}, 10);
+  two.add(pb, tb, {}, 11);
+  EXPECT_EQ(two.clusters(), 2u);
+  const BootstrapInterval ci = two.meanIouInterval();
+  EXPECT_DOUBLE_EQ(ci.low, (6.0 / 8.0 + 8.0 / 10.0) / 2.0);
+  EXPECT_DOUBLE_EQ(ci.high, 1.0);
+  // The same two images as one sequence: every resample is the pair, so the interval is the point.
+  SegmentationScores one;
+  one.add(pa, ta, {}, 4);
+  one.add(pb, tb, {}, 4);
+  const BootstrapInterval point = one.meanIouInterval();
+  EXPECT_DOUBLE_EQ(point.low, one.confusion().meanIou());
+  EXPECT_DOUBLE_EQ(point.high, one.confusion().meanIou());
+  // Without a cluster each image is its own; the report carries the interval.
+  SegmentationScores own;
+  own.add(pa, ta);
+  own.add(pb, tb);
+  EXPECT_EQ(own.clusters(), 2u);
+  EXPECT_EQ(own.report()["miou_ci95"][0].get<double>(), ci.low);
+  EXPECT_TRUE(SegmentationScores().report()["miou_ci95"].is_null());
+}
+
 // tests/generator/data/small.json with every frame a new scene (sequence of 1), so that 4 frames
 // hold objects of several classes (the class head needs more than one); written to `path`.
 std::string oneFrameSequences(const fs::path& path) {

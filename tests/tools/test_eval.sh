@@ -39,10 +39,26 @@ PY"
 rc=$?
 check "same configuration against its own baseline exits 0 (rc $rc)" [ "$rc" -eq 0 ]
 check "1 and 2 threads give the same pose numbers" bash -c "python3 -c \"import json,sys;a=json.load(open('r1/report.json'));b=json.load(open('r2/report.json'));sys.exit(0 if a['pose']['all']['adds_auc']==b['pose']['all']['adds_auc'] and [i['adds_m'] for i in a['instances']]==[i['adds_m'] for i in b['instances']] else 1)\""
+check "a run against its own baseline: paired change 0 with a 0-width interval, over the dataset's sequences" python3 - <<'PY'
+import json, glob, sys
+r = json.load(open('r2/report.json'))
+p = r['baseline']['paired']
+seqs = {json.load(open(f))['sample']['sequence'] for f in glob.glob('ds/frames/*/frame.json')}
+a = r['pose']['all']
+ok = p['adds_auc_difference'] == 0 and p['ci95'] == [0, 0] and p['instances'] == len(r['instances']) and p['clusters'] == len(seqs)
+ok = ok and r['pose']['uncertainty']['clusters'] == len(seqs) and a['adds_auc_ci95'][0] <= a['adds_auc'] <= a['adds_auc_ci95'][1]
+ok = ok and all(i['sequence'] in seqs and len(i['truth_t_m']) == 3 for i in r['instances'])
+sys.exit(0 if ok else 1)
+PY
 check "the baseline has a meaningful AUC (> 0.3)" python3 -c "import json,sys;sys.exit(0 if json.load(open('r1/report.json'))['pose']['all']['adds_auc'] > 0.3 else 1)"
 "$prolit" eval --dataset ds --out r3 --particles 2 --iterations 1 --baseline r1/report.json --tolerance 0.01 >log 2>&1
 rc=$?
 check "a deliberately worse configuration fails the baseline check naming the metric (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'pooled ADD-S AUC fell' log"
+check "its report gives the paired change, the difference of the two AUCs, inside its interval" python3 -c "
+import json,sys
+a=json.load(open('r1/report.json'));b=json.load(open('r3/report.json'));p=b['baseline']['paired']
+d=b['pose']['all']['adds_auc']-a['pose']['all']['adds_auc']
+sys.exit(0 if d < 0 and abs(p['adds_auc_difference']-d) < 1e-12 and p['ci95'][0] <= d <= p['ci95'][1] else 1)"
 check "--stage1 with something that is no model folder is refused, not ignored" bash -c "! '$prolit' estimate ds --out e2 --stage1 somewhere >log 2>&1 && grep -Eq \"only 'oracle'|expected 'oracle' or a model folder\" log && test ! -e e2"
 check "--method pmcl with a network stage 1 is refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e3 --method pmcl --stage1 somewhere >log 2>&1 && grep -q \"stage1 oracle\" log && test ! -e e3"
 "$prolit" eval --dataset ds --out pm --method pmcl "${fast[@]}" >log 2>&1

@@ -48,7 +48,7 @@ std::vector<Detection> networkDetections(NetworkStage1& s, const io::FrameRecord
   s.model.info.checkInput(frame.rig.spec().rows, frame.rig.spec().cols, frame.dir.string());
   const LightFieldExample example = readExample(frame, scores != nullptr);
   const Segmentation seg = segment(s.model, example, s.device, s.tta);
-  if (scores) scores->add(seg, example, s.model.info.objectClasses);
+  if (scores) scores->add(seg, example, s.model.info.objectClasses, frame.sequence >= 0 ? std::optional<int64_t>(frame.sequence) : std::nullopt);
   const CentreViewRgb colour = centreViewOf(example);
   const bool head = s.classSource == ClassSource::Head;
   const std::vector<ObjectClass>& classes = head ? s.model.info.objectClasses : s.classifier.classes;

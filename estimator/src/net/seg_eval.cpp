@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace prolit::lit {
@@ -27,9 +28,14 @@ nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : 
 const char* kClassNames[kSegClasses] = {"background", "transparent", "boundary"};
 }  // namespace
 
-void SegmentationScores::add(const Segmentation& p, const LightFieldExample& t, const std::vector<ObjectClass>& classes) {
+void SegmentationScores::add(const Segmentation& p, const LightFieldExample& t, const std::vector<ObjectClass>& classes,
+                             std::optional<int64_t> cluster) {
   if (p.width != t.width || p.height != t.height || t.seg.size() != p.labels.size())
     throw Error("", "segmentation scores: prediction and labels differ in size");
+  // An image without a cluster is its own: ids below every evaluationCluster of a frame.
+  imageCluster_.push_back(cluster ? *cluster : std::numeric_limits<int64_t>::min() + int64_t(imageCluster_.size()));
+  std::array<uint64_t, kSegClasses * kSegClasses>& own = imageConfusion_.emplace_back();
+  own.fill(0);
   if (!classes.empty() && p.objectClasses == int(classes.size()) && t.classId.size() == t.seg.size()) {
     const size_t k = classes.size();
     for (size_t i = 0; i < t.classId.size(); ++i) {
@@ -43,6 +49,7 @@ void SegmentationScores::add(const Segmentation& p, const LightFieldExample& t, 
   const int w = t.width, h = t.height;
   for (size_t i = 0; i < t.seg.size(); ++i) {
     confusion_.add(t.seg[i], p.labels[i]);
+    ++own[size_t(t.seg[i]) * kSegClasses + p.labels[i]];
     twoClass_.add(t.seg[i] != kLabelBackground, p.labels[i] != kLabelBackground);
   }
   double sum = 0;
@@ -82,11 +89,32 @@ void SegmentationScores::add(const Segmentation& p, const LightFieldExample& t, 
   }
 }
 
+BootstrapInterval SegmentationScores::meanIouInterval(const BootstrapOptions& options) const {
+  return clusterBootstrapInterval(
+      imageCluster_,
+      [this](const std::vector<size_t>& images) {
+        Confusion sum(kSegClasses);
+        for (size_t i : images)
+          for (int a = 0; a < kSegClasses; ++a)
+            for (int b = 0; b < kSegClasses; ++b) sum.add(a, b, imageConfusion_[i][size_t(a) * kSegClasses + b]);
+        return sum.meanIou();
+      },
+      options);
+}
+
 double SegmentationScores::meanBf() const { return meanOf(imageBf_); }
 double SegmentationScores::objectClassAccuracy() const {
   return classPixels_ ? double(classCorrect_) / double(classPixels_) : std::nan("");
 }
 double SegmentationScores::classBf(int c) const { return meanOf(classBf_[size_t(c)]); }
+
+namespace {
+nlohmann::json miouInterval(const SegmentationScores& s) {
+  if (s.images() == 0) return nullptr;
+  const BootstrapInterval ci = s.meanIouInterval();
+  return {number(ci.low), number(ci.high)};
+}
+}  // namespace
 
 nlohmann::json SegmentationScores::report() const {
   nlohmann::json classes = nlohmann::json::object();
@@ -101,6 +129,8 @@ nlohmann::json SegmentationScores::report() const {
           {"gacc", number(confusion_.globalAccuracy())},
           {"macc", number(confusion_.meanAccuracy())},
           {"miou", number(confusion_.meanIou())},
+          {"miou_ci95", miouInterval(*this)},
+          {"clusters", clusters()},
           {"wiou", number(confusion_.weightedIou())},
           {"mean_bf", number(meanBf())},
           {"bf_threshold", "0.75% of the image diagonal"},
@@ -122,6 +152,11 @@ std::string SegmentationScores::table() const {
   }
   s += fmt::format("images {}: gAcc {:.4f}  mAcc {:.4f}  mIoU {:.4f}  wIoU {:.4f}  mean BF {:.4f}\n", images(),
                    confusion_.globalAccuracy(), confusion_.meanAccuracy(), confusion_.meanIou(), confusion_.weightedIou(), meanBf());
+  if (images() > 0) {
+    const BootstrapInterval ci = meanIouInterval();
+    s += fmt::format("mIoU 95 % interval {:.4f} - {:.4f} (cluster bootstrap over {} clusters: a scenario sequence's frames are one)\n", ci.low,
+                     ci.high, clusters());
+  }
   s += fmt::format("2-class (boundary as glass): mIoU {:.4f}, glass IoU {:.4f}\n", twoClass_.meanIou(), twoClass_.iou(1));
   s += fmt::format("centre error: {} objects, {} without votes, mean {:.2f} px, median {:.2f} px\n", objects_, objectsWithoutVotes_,
                    meanOf(centreErrors_), medianOf(centreErrors_));

@@ -138,6 +138,8 @@ FrameRecord readFrameRecord(const fs::path& frameDir) {
   f.rig = readRig(rd, f.json);
   if (f.json.contains("render") && f.json["render"].is_object() && f.json["render"].contains("boundary_width_px"))
     f.boundaryWidthPx = int(rd.integer(f.json["render"]["boundary_width_px"], "/render/boundary_width_px", 0, 64));
+  if (f.json.contains("sample") && f.json["sample"].is_object() && f.json["sample"].contains("sequence"))
+    f.sequence = rd.integer(f.json["sample"]["sequence"], "/sample/sequence", 0, int64_t(1) << 50);
   const json& objects = rd.at(f.json, "objects", "/objects");
   if (!objects.is_array()) fail(rd.where("/objects"), "expected an array");
   for (size_t i = 0; i < objects.size(); ++i) {

@@ -36,6 +36,16 @@ struct WorstCase {
 /// The `n` instances with the largest ADD-S (undetected first), ties by frame and instance id.
 std::vector<InstanceResult> worstInstances(const std::vector<InstanceResult>& results, size_t n);
 
+/// report.json's "baseline"/"paired" block: how the pooled ADD-S AUC changed against an earlier
+/// report on the same instances, with the paired cluster-bootstrap interval of that change
+/// (bootstrap.h): {"adds_auc_difference", "ci95": [low, high], "instances", "clusters"}. The
+/// baseline's "instances" must be the same ground truth: each of `results` is found there by frame,
+/// instance id and class, and where the baseline records the instance's true position
+/// ("truth_t_m") it must agree to 1e-9 m. Otherwise the block is {"why_not": reason}; a paired
+/// interval between different test sets would mean nothing.
+nlohmann::json pairedAucComparison(const nlohmann::json& baselineReport, const std::vector<InstanceResult>& results,
+                                   const BootstrapOptions& options = {});
+
 /// report.html from report.json's document, the plot's file name and the worst cases.
 std::string reportHtml(const nlohmann::json& report, const std::string& plotImage, const std::vector<WorstCase>& worst);
 

@@ -6,6 +6,7 @@
 //   estimator-spec 5.6) -> particle-filter pose per detection -> estimates.
 // scoreFrame scores estimates against the frames' ground-truth poses with ADD-S, poseSummary gives
 // VOCap AUC per class and pooled over all instances. Everything is deterministic for (inputs, options).
+#include <prolit/estimator/bootstrap.h>
 #include <prolit/estimator/depth_likelihood.h>
 #include <prolit/estimator/detection_ap.h>
 #include <prolit/estimator/metrics.h>
@@ -83,6 +84,7 @@ std::vector<ObjectEstimate> estimateFrame(const io::FrameRecord& frame, int64_t 
 /// One ground-truth instance and what the estimator made of it.
 struct InstanceResult {
   int64_t frame = 0;
+  int64_t sequence = -1;  ///< the frame's scenario sequence (io::FrameRecord::sequence); -1: none
   std::string className;
   int instanceId = 0;
   double addS = kMissing, add = kMissing;  ///< metres; infinite when not detected
@@ -133,6 +135,9 @@ nlohmann::json classDecisionSummary(const std::vector<ClassDecision>& decisions)
 
 /// report.json's "pose" block: per class and "all" (pooled) AUC, ADD-S < 2 cm, mean time, counts,
 /// and BOP19's average recalls ("bop": ar_vsd, ar_mssd, ar_mspd and ar, their mean; docs/estimator.md).
-nlohmann::json poseSummary(const std::vector<InstanceResult>& results);
+/// Each AUC has its 95 % interval ("adds_auc_ci95": [low, high], null without instances) by the
+/// cluster bootstrap over sequences (bootstrap.h; evaluationCluster), and "uncertainty" says how it
+/// was made (method, clusters, resamples, seed).
+nlohmann::json poseSummary(const std::vector<InstanceResult>& results, const BootstrapOptions& bootstrap = {});
 
 }  // namespace prolit::lit

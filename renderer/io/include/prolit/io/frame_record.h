@@ -52,6 +52,10 @@ struct FrameRecord {
   /// inside their silhouette (renderer/labels.h); 2 (the renderer's default) when absent, as in a
   /// capture. 0: the frame has no boundary class.
   int boundaryWidthPx = 2;
+  /// sample.sequence of a scenario frame: the frames of one sequence share their objects, lights,
+  /// environment and camera path, so they are not independent draws (the evaluation resamples whole
+  /// sequences for its confidence intervals). -1 when absent (a scene render, a capture).
+  int64_t sequence = -1;
   nlohmann::json json;        ///< the whole document, for fields without a typed reader yet
   /// A capture's view images, k = row * cols + col (readCaptureFolder); empty for prolit frames.
   std::vector<fs::path> viewPaths;
