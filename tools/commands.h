@@ -52,9 +52,17 @@ void refuseGiven(const CLI::App& app, const std::vector<std::string>& options, c
 /// addRenderOptions' rig options (--width ... --target) and render-setting options (--integrator ...).
 const std::vector<std::string>& rigOptionNames();
 const std::vector<std::string>& renderSettingOptionNames();
-/// `--tta off|flips|dihedral` (lit::TestTimeAugmentation, estimator/net/model.h) on `sub`, into
-/// `value`; `scope` prefixes the help ("with a network stage 1: " where the oracle refuses it).
-void addTtaOption(CLI::App* sub, std::string& value, const std::string& scope = "");
+/// The values of `--tta off|flips|dihedral` and `--tta-votes mean|identity` (lit::TestTimeAugmentation
+/// and lit::TtaVotes, estimator/net/model.h), parsed by the estimator's own functions.
+struct TtaOptionValues {
+  std::string tta = "off", votes = "mean";
+};
+/// Adds both options to `sub`; `scope` prefixes the help ("with a network stage 1: " where the
+/// oracle refuses them).
+void addTtaOptions(CLI::App* sub, TtaOptionValues& values, const std::string& scope = "");
+/// Refuses --tta-votes given on `app` with --tta off (one pass has nothing to average; an option
+/// that cannot apply is refused, never ignored).
+void refuseTtaVotesWithoutTta(const CLI::App& app, const TtaOptionValues& values);
 /// A file or folder of the bundled data, by its path relative to the data folder (the source tree's
 /// layout: scenes/..., assets/...). Looked up in $PROLIT_DATA_DIR when set, else next to the
 /// executable (PREFIX/share/prolit after `cmake --install`), else in the source tree of a build

@@ -47,7 +47,7 @@ struct EstimatorCliOptions {
   double rejectAbove = 1.0;  ///< network stage 1: NetworkStage1::rejectAbove
   double minFitProbability = 0.05;  ///< network stage 1: NetworkStage1::minFitProbability
   std::string classes = "auto";     ///< network stage 1: what names the objects (lit::parseClassSource)
-  std::string tta = "off";          ///< network stage 1: test-time augmentation of the segmentation (lit::parseTestTimeAugmentation)
+  TtaOptionValues tta;              ///< network stage 1: test-time augmentation of the segmentation
   bool rejectAboveGiven = false;    ///< --reject-above was on the command line (refused with the class head)
   lit::EstimatorOptions est;
   lit::PmclOptions pmcl;
@@ -55,12 +55,21 @@ struct EstimatorCliOptions {
 
 }  // namespace
 
-void addTtaOption(CLI::App* sub, std::string& value, const std::string& scope) {
-  sub->add_option("--tta", value,
+void addTtaOptions(CLI::App* sub, TtaOptionValues& values, const std::string& scope) {
+  sub->add_option("--tta", values.tta,
                   scope + "test-time augmentation of the segmentation: off, flips (4 passes: the light-field-consistent flips, "
                           "outputs averaged) or dihedral (8: with the transpose; square light fields)")
       ->check(CLI::IsMember({"off", "flips", "dihedral"}))
       ->capture_default_str();
+  sub->add_option("--tta-votes", values.votes,
+                  scope + "with --tta flips or dihedral: what the passes' mean replaces: mean (every output) or identity (labels and "
+                          "class probabilities only; the centre votes and their confidence stay the unaugmented pass's)")
+      ->check(CLI::IsMember({"mean", "identity"}))
+      ->capture_default_str();
+}
+
+void refuseTtaVotesWithoutTta(const CLI::App& app, const TtaOptionValues& values) {
+  if (values.tta == "off") refuseGiven(app, {"--tta-votes"}, "applies with --tta flips or dihedral only (one pass has nothing to average)");
 }
 
 namespace {
@@ -90,7 +99,7 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
                   "classifier of `prolit train-classifier`), or 'auto' (the head if the model has one)")
       ->check(CLI::IsMember({"auto", "head", "classifier"}))
       ->capture_default_str();
-  addTtaOption(sub, o.tta, "with a network stage 1: ");
+  addTtaOptions(sub, o.tta, "with a network stage 1: ");
   sub->add_option("--reject-above", o.rejectAbove,
                   "with a network stage 1: drop a detection when the mask classifier's probability of 'reject' exceeds this "
                   "(1 = keep every detection)")
@@ -129,7 +138,8 @@ json optionsJson(const EstimatorCliOptions& o, const std::string& classes, int f
           {"reject_above", net ? json(o.rejectAbove) : json(nullptr)},
           {"min_fit_probability", net ? json(o.minFitProbability) : json(nullptr)},
           {"classes", net ? json(classes) : json(nullptr)},
-          {"tta", net ? json(o.tta) : json(nullptr)}};
+          {"tta", net ? json(o.tta.tta) : json(nullptr)},
+          {"tta_votes", net && o.tta.tta != "off" ? json(o.tta.votes) : json(nullptr)}};
 }
 
 // Stage 2 of the chosen method on one frame's detections.
@@ -149,8 +159,9 @@ void checkMethod(EstimatorCliOptions& o, const CLI::App& app) {
   for (const char* name : {"--race-iterations", "--min-fit-probability"})
     if (app.count(name)) o.raceOptionGiven = true;
   o.rejectAboveGiven = app.count("--reject-above") > 0;
-  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability", "--classes", "--tta"})
+  for (const char* name : {"--fit-classes", "--reject-above", "--race-iterations", "--min-fit-probability", "--classes", "--tta", "--tta-votes"})
     if (o.stage1 == "oracle" && app.count(name)) fail(name, "applies to a network stage 1 only (the oracle's detections are the labelled objects)");
+  refuseTtaVotesWithoutTta(app, o.tta);
   if (o.method == "pmcl" && o.stage1 != "oracle")
     fail("--method pmcl", "PMCL is given the ground-truth labels and locations: use it with --stage1 oracle, not '{}'", o.stage1);
   if (o.method != "pmcl")
@@ -179,7 +190,8 @@ class Stage1 {
     net_->fitClasses = fitClasses_;
     net_->rejectAbove = o.rejectAbove;
     net_->minFitProbability = o.minFitProbability;
-    net_->tta = lit::parseTestTimeAugmentation(o.tta, "--tta");
+    net_->tta = lit::parseTestTimeAugmentation(o.tta.tta, "--tta");
+    net_->ttaVotes = lit::parseTtaVotes(o.tta.votes, "--tta-votes");
 #else
     fail("--stage1", "'{}': only 'oracle' is available (this prolit was built without libtorch)", source_);
 #endif

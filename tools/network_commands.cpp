@@ -120,12 +120,14 @@ std::vector<uint8_t> overlay(const lit::LightFieldExample& ex, const lit::Segmen
 }
 
 struct SegmentCommand {
-  std::string input, model, out, device = "cpu", tta = "off";
+  std::string input, model, out, device = "cpu";
+  TtaOptionValues tta;
   int threads = 0;
   bool overwrite = false;
   void run() {
     torchThreads(threads);
-    const lit::TestTimeAugmentation augmentation = lit::parseTestTimeAugmentation(tta, "--tta");
+    const lit::TestTimeAugmentation augmentation = lit::parseTestTimeAugmentation(tta.tta, "--tta");
+    const lit::TtaVotes votes = lit::parseTtaVotes(tta.votes, "--tta-votes");
     lit::LoadedModel m = lit::loadModel(model);
     const torch::Device dev = lit::parseDevice(device);
     const auto inputs = segmentInputs(input);
@@ -141,7 +143,7 @@ struct SegmentCommand {
         ex = readSubApertureFolder(in.dir);
         m.info.checkInput(ex.rows, ex.cols, in.dir.string());
       }
-      const lit::Segmentation s = lit::segment(m, ex, dev, augmentation);
+      const lit::Segmentation s = lit::segment(m, ex, dev, augmentation, votes);
       const fs::path dir = folder.staging() / in.name;
       fs::create_directories(dir);
       io::writeImage(dir / "segmentation.png", s.width, s.height, 1, s.labels.data());
@@ -170,7 +172,7 @@ struct SegmentCommand {
       frames.push_back({{"input", in.dir.string()}, {"output", in.name.empty() ? "." : in.name}, {"transparent_pixels", transparent}});
       fmt::print(stderr, "segment: {} ({} transparent pixels)\n", in.dir.string(), transparent);
     }
-    json doc = {{"format", "prolit-segmentation"}, {"prolit_version", PROLIT_VERSION}, {"model", model}, {"tta", tta},
+    json doc = {{"format", "prolit-segmentation"}, {"prolit_version", PROLIT_VERSION}, {"model", model}, {"tta", tta.tta}, {"tta_votes", tta.tta != "off" ? json(tta.votes) : json(nullptr)},
                 {"files", {{"segmentation.png", "uint8 per pixel: 0 background, 1 transparent, 2 boundary (centre view)"},
                            {"centre_votes.exr", "float RGB: voted centre x, y (px, OpenCV) and confidence; meaningful where segmentation is 1"},
                            {"overlay.png", "centre view, transparent green, boundary red, strongest 100 votes yellow"}}},
@@ -188,12 +190,14 @@ struct SegmentCommand {
 };
 
 struct EvalSegCommand {
-  std::string dataset, model, out, device = "cpu", tta = "off";
+  std::string dataset, model, out, device = "cpu";
+  TtaOptionValues tta;
   int threads = 0;
   bool overwrite = false;
   void run() {
     torchThreads(threads);
-    const lit::TestTimeAugmentation augmentation = lit::parseTestTimeAugmentation(tta, "--tta");
+    const lit::TestTimeAugmentation augmentation = lit::parseTestTimeAugmentation(tta.tta, "--tta");
+    const lit::TtaVotes votes = lit::parseTtaVotes(tta.votes, "--tta-votes");
     lit::LoadedModel m = lit::loadModel(model);
     const torch::Device dev = lit::parseDevice(device);
     const io::DatasetRecord ds = io::readDatasetRecord(dataset);
@@ -216,11 +220,12 @@ struct EvalSegCommand {
       const io::FrameRecord rec = io::readFrameRecord(ds.frameDir(k));
       m.info.checkInput(rec.rig.spec().rows, rec.rig.spec().cols, rec.dir.string());
       const lit::LightFieldExample ex = lit::readExample(rec, true);
-      scores.add(lit::segment(m, ex, dev, augmentation), ex, m.info.objectClasses,
+      scores.add(lit::segment(m, ex, dev, augmentation, votes), ex, m.info.objectClasses,
                  rec.sequence >= 0 ? std::optional<int64_t>(rec.sequence) : std::nullopt);
     }
     json report = scores.report();
-    report["tta"] = tta;
+    report["tta"] = tta.tta;
+    report["tta_votes"] = tta.tta != "off" ? json(tta.votes) : json(nullptr);
     report["format"] = "prolit-segmentation-report";
     report["prolit_version"] = PROLIT_VERSION;
     report["dataset"] = dataset;
@@ -358,9 +363,10 @@ void registerNetwork(CLI::App& app) {
   s->add_option("--out", sg->out, "output folder")->required();
   s->add_flag("--overwrite", sg->overwrite, "replace an existing segmentation folder (one holding segment.json)");
   s->add_option("--device", sg->device, "cpu or cuda[:N]")->capture_default_str();
-  addTtaOption(s, sg->tta);
+  addTtaOptions(s, sg->tta);
   s->add_option("--threads", sg->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
-  s->callback([sg] {
+  s->callback([sg, s] {
+    refuseTtaVotesWithoutTta(*s, sg->tta);
     if (sg->model.empty()) sg->model = bundledModelPath();
     sg->run();
   });
@@ -373,9 +379,10 @@ void registerNetwork(CLI::App& app) {
   e->add_option("--out", es->out, "write the report JSON here");
   e->add_flag("--overwrite", es->overwrite, "replace an existing report file");
   e->add_option("--device", es->device, "cpu or cuda[:N]")->capture_default_str();
-  addTtaOption(e, es->tta);
+  addTtaOptions(e, es->tta);
   e->add_option("--threads", es->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
-  e->callback([es] {
+  e->callback([es, e] {
+    refuseTtaVotesWithoutTta(*e, es->tta);
     if (es->model.empty()) es->model = bundledModelPath();
     es->run();
   });

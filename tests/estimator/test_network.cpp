@@ -698,6 +698,18 @@ TEST_F(NetworkOnFrames, TestTimeAugmentationAveragesOverTheFlipGroupSoItsOutputs
     // The check has teeth: one pass of this one-epoch network is not itself equivariant.
     EXPECT_GT(maxCentreError(segment(m, ex), segment(m, mx)), 1e-2) << "flipX " << cs.flipX;
   }
+  // --tta-votes identity: the labels and class probabilities of the 8-pass mean, the centre votes
+  // and confidence of the one unaugmented pass, bit for bit.
+  const Segmentation one = segment(m, ex), mean = segment(m, ex, torch::kCPU, TestTimeAugmentation::Dihedral),
+                     labelsOnly = segment(m, ex, torch::kCPU, TestTimeAugmentation::Dihedral, TtaVotes::Identity);
+  EXPECT_EQ(labelsOnly.labels, mean.labels);
+  EXPECT_EQ(labelsOnly.classProbability, mean.classProbability);
+  EXPECT_EQ(labelsOnly.centres, one.centres);
+  EXPECT_EQ(labelsOnly.confidence, one.confidence);
+  EXPECT_NE(labelsOnly.centres, mean.centres);
+  EXPECT_NE(labelsOnly.labels, one.labels);
+  EXPECT_EQ(parseTtaVotes("identity", "--tta-votes"), TtaVotes::Identity);
+  EXPECT_THROW(parseTtaVotes("median", "--tta-votes"), Error);
   // Flips work on any grid; dihedral needs a square one.
   EXPECT_EQ(testTimeAugmentations(ex, TestTimeAugmentation::Flips).size(), 4u);
   LightFieldExample wide = ex;

@@ -165,6 +165,9 @@ check "segment's votes and labels are byte-identical for --threads 1 and 2" bash
 # Test-time augmentation is applied (other votes than one pass), recorded, and as deterministic.
 for t in 1 2; do "$prolit" segment bundled/frames/000000 --threads $t --tta flips --out segf$t >/dev/null 2>&1; done
 check "segment --tta flips is byte-identical for --threads 1 and 2, differs from one pass and is recorded" bash -c "cmp segf1/centre_votes.exr segf2/centre_votes.exr && cmp segf1/segmentation.png segf2/segmentation.png && ! cmp -s segf1/centre_votes.exr segt1/centre_votes.exr && python3 -c \"import json,sys;sys.exit(0 if json.load(open('segf1/segment.json'))['tta']=='flips' else 1)\""
+for v in mean identity; do "$prolit" segment bundled/frames/000000 --tta flips --tta-votes $v --out segv_$v >/dev/null 2>&1; done
+check "segment --tta-votes identity keeps the one pass's votes and the flips' labels, and is recorded" bash -c "cmp segv_identity/centre_votes.exr segt1/centre_votes.exr && cmp segv_identity/segmentation.png segf1/segmentation.png && cmp segv_mean/centre_votes.exr segf1/centre_votes.exr && python3 -c \"import json,sys;sys.exit(0 if json.load(open('segv_identity/segment.json'))['tta_votes']=='identity' else 1)\""
+check "--tta-votes without --tta is refused, not ignored" bash -c "! '$prolit' segment bundled/frames/000000 --tta-votes identity --out segv3 >log 2>&1 && grep -q 'tta-votes' log && test ! -e segv3"
 check "--tta with another name is refused" bash -c "! '$prolit' segment bundled/frames/000000 --tta rotate --out segf3 >log 2>&1 && grep -q 'tta' log && test ! -e segf3"
 check "--tta with the oracle is refused, not ignored" bash -c "! '$prolit' estimate bundled --tta flips --out estf_o >log 2>&1 && grep -q 'network stage 1 only' log && test ! -e estf_o"
 for t in 1 2; do "$prolit" estimate bundled --stage1 "$src/assets/models/lit-s" --threads $t --out estt$t --particles 30 --iterations 6 >/dev/null 2>&1; done

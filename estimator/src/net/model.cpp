@@ -214,6 +214,14 @@ TestTimeAugmentation parseTestTimeAugmentation(const std::string& name, const st
   throw Error(where, fmt::format("'{}': expected off, flips or dihedral", name));
 }
 
+std::string ttaVotesName(TtaVotes v) { return v == TtaVotes::Mean ? "mean" : "identity"; }
+
+TtaVotes parseTtaVotes(const std::string& name, const std::string& where) {
+  for (const TtaVotes v : {TtaVotes::Mean, TtaVotes::Identity})
+    if (name == ttaVotesName(v)) return v;
+  throw Error(where, fmt::format("'{}': expected mean or identity", name));
+}
+
 std::vector<Augmentation> testTimeAugmentations(const LightFieldExample& ex, TestTimeAugmentation t) {
   const int n = t == TestTimeAugmentation::Off ? 1 : t == TestTimeAugmentation::Flips ? 4 : 8;
   if (t == TestTimeAugmentation::Dihedral && !(ex.rows == ex.cols && ex.width == ex.height))
@@ -242,7 +250,7 @@ torch::Tensor toSourceGrid(torch::Tensor t, const Augmentation& a) {
 }
 }  // namespace
 
-Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device, TestTimeAugmentation tta) {
+Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device, TestTimeAugmentation tta, TtaVotes votes) {
   model.info.checkInput(ex.rows, ex.cols, "segment");
   const std::vector<Augmentation> variants = testTimeAugmentations(ex, tta);
   const OneIntraOpThread oneThread;
@@ -251,33 +259,38 @@ Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torc
   model.net->to(device);
   // Means over the variants, in their fixed order (so the sums are deterministic): class
   // probabilities of the segmentation and of the class head, offsets (back in the source's axes:
-  // a flip negated one component, a transpose swapped them), confidence.
+  // a flip negated one component, a transpose swapped them), confidence; with TtaVotes::Identity
+  // those last two from the identity pass (variants[0]) alone.
   torch::Tensor segProbability, offsetSum, confidenceSum, classProbability;
+  const bool meanVotes = votes == TtaVotes::Mean;
   for (size_t k = 0; k < variants.size(); ++k) {
     const Augmentation& a = variants[k];
     const NetworkOutput o = model.net->forward(augmentedInput(ex, a).unsqueeze(0).to(device));
-    torch::Tensor offset = o.offset[0].clone();
-    if (a.flipX) offset[0] = -offset[0];
-    if (a.flipY) offset[1] = -offset[1];
-    offset = toSourceGrid(offset, a);
-    if (a.transpose) offset = offset.flip({0});
     // One pass keeps the logits' own argmax (bit-identical labels to an unaugmented run).
-    const torch::Tensor seg = toSourceGrid(variants.size() == 1 ? o.seg[0] : o.seg[0].softmax(0), a), confidence = toSourceGrid(o.conf[0], a);
+    const torch::Tensor seg = toSourceGrid(variants.size() == 1 ? o.seg[0] : o.seg[0].softmax(0), a);
     segProbability = k == 0 ? seg : segProbability + seg;
-    offsetSum = k == 0 ? offset : offsetSum + offset;
-    confidenceSum = k == 0 ? confidence : confidenceSum + confidence;
+    if (k == 0 || meanVotes) {
+      torch::Tensor offset = o.offset[0].clone();
+      if (a.flipX) offset[0] = -offset[0];
+      if (a.flipY) offset[1] = -offset[1];
+      offset = toSourceGrid(offset, a);
+      if (a.transpose) offset = offset.flip({0});
+      const torch::Tensor confidence = toSourceGrid(o.conf[0], a);
+      offsetSum = k == 0 ? offset : offsetSum + offset;
+      confidenceSum = k == 0 ? confidence : confidenceSum + confidence;
+    }
     if (o.classLogits.defined()) {
       const torch::Tensor p = toSourceGrid(o.classLogits[0].softmax(0), a);
       classProbability = k == 0 ? p : classProbability + p;
     }
   }
-  const double count = double(variants.size());
+  const double count = double(variants.size()), voteCount = meanVotes ? count : 1.0;
   Segmentation s;
   s.width = ex.width;
   s.height = ex.height;
   const torch::Tensor labels = segProbability.argmax(0).to(torch::kUInt8).cpu().contiguous();
-  const torch::Tensor offset = (offsetSum / count).cpu().contiguous();
-  const torch::Tensor conf = (confidenceSum[0] / count).cpu().contiguous();
+  const torch::Tensor offset = (offsetSum / voteCount).cpu().contiguous();
+  const torch::Tensor conf = (confidenceSum[0] / voteCount).cpu().contiguous();
   const size_t n = size_t(ex.width) * ex.height;
   if (classProbability.defined()) {
     // [K, H, W] -> [H, W, K], the Segmentation's pixel-major layout.

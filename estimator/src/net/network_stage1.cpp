@@ -47,7 +47,7 @@ std::vector<Detection> networkDetections(NetworkStage1& s, const io::FrameRecord
                                          SegmentationScores* scores) {
   s.model.info.checkInput(frame.rig.spec().rows, frame.rig.spec().cols, frame.dir.string());
   const LightFieldExample example = readExample(frame, scores != nullptr);
-  const Segmentation seg = segment(s.model, example, s.device, s.tta);
+  const Segmentation seg = segment(s.model, example, s.device, s.tta, s.ttaVotes);
   if (scores) scores->add(seg, example, s.model.info.objectClasses, frame.sequence >= 0 ? std::optional<int64_t>(frame.sequence) : std::nullopt);
   const CentreViewRgb colour = centreViewOf(example);
   const bool head = s.classSource == ClassSource::Head;

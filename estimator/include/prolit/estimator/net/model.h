@@ -73,16 +73,27 @@ enum class TestTimeAugmentation { Off, Flips, Dihedral };
 std::string testTimeAugmentationName(TestTimeAugmentation t);
 /// "off", "flips" or "dihedral"; throws prolit::Error naming `where` otherwise.
 TestTimeAugmentation parseTestTimeAugmentation(const std::string& name, const std::string& where);
+/// What the variants' mean replaces (`--tta-votes`): Mean, every output; Identity, the labels and
+/// the class head's probabilities only, while the centre votes and their confidence stay the
+/// unaugmented pass's. Averaged votes have a smaller median error but their modes move, and with
+/// them how stage 2's detections split and where its filters start (docs/estimator.md, test-time
+/// augmentation): Identity gives stage 2 one pass's votes with the averaged labels.
+enum class TtaVotes { Mean, Identity };
+std::string ttaVotesName(TtaVotes v);
+/// "mean" or "identity"; throws prolit::Error naming `where` otherwise.
+TtaVotes parseTtaVotes(const std::string& name, const std::string& where);
 /// The variants in their fixed order (the identity first); Dihedral on a non-square light field
 /// throws prolit::Error.
 std::vector<Augmentation> testTimeAugmentations(const LightFieldExample& ex, TestTimeAugmentation t);
 
 /// Runs the network on the whole light field (no crop, no photometric change). With test-time
-/// augmentation, labels are the argmax of the mean segmentation probabilities, centres and
-/// confidence the means of the variants' (in the source's pixel grid), class probabilities the
-/// means of the head's. Deterministic: one intra-op thread, a fixed order of the sums.
+/// augmentation, labels are the argmax of the mean segmentation probabilities, class
+/// probabilities the means of the head's, centres and confidence the means of the variants' (in
+/// the source's pixel grid) with TtaVotes::Mean or the identity pass's alone with
+/// TtaVotes::Identity (bit-identical to an unaugmented run's). Deterministic: one intra-op thread,
+/// a fixed order of the sums.
 Segmentation segment(LoadedModel& model, const LightFieldExample& ex, const torch::Device& device = torch::kCPU,
-                     TestTimeAugmentation tta = TestTimeAugmentation::Off);
+                     TestTimeAugmentation tta = TestTimeAugmentation::Off, TtaVotes votes = TtaVotes::Mean);
 
 /// For its lifetime, libtorch computes on one intra-op thread; the previous count comes back after.
 /// Inference (segment, MaskClassifier::classify) runs under it because libtorch's CPU kernels split

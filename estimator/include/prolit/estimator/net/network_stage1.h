@@ -26,6 +26,7 @@ struct NetworkStage1 {
   torch::Device device = torch::kCPU;
   DetectionOptions detection;
   TestTimeAugmentation tta = TestTimeAugmentation::Off;  ///< of the segmentation (model.h)
+  TtaVotes ttaVotes = TtaVotes::Mean;                    ///< with tta: what the variants' mean replaces (model.h)
   /// A mask is dropped when the classifier's probability of "reject" exceeds rejectAbove (1: never;
   /// the class head has no reject class).
   /// Otherwise stage 2 fits the models of the fitClasses most probable object classes (those of
