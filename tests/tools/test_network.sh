@@ -142,8 +142,8 @@ json.dump(j, open('better_seg.json','w'))"
 rc=$?
 check "a baseline with a better mIoU fails the check naming mIoU (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'mIoU fell' log && ! grep -q 'AUC fell' log"
 # The bundled LIT-S (assets/models/lit-s, the default model) on frames of the bundled scenario it
-# never saw (seed 77; it was trained on seeds 1-3): a regression guard below its measured 0.75 mIoU,
-# 0.97 gAcc and 0.81 2-class glass IoU on these frames (the model bundled before: 0.69, 0.96, 0.74).
+# never saw (seed 77; it was trained on seeds 1-3): a regression guard below its measured 0.77 mIoU,
+# 0.98 gAcc and 0.85 2-class glass IoU on these frames (the model bundled before: 0.75, 0.97, 0.81).
 "$prolit" generate --scenario "$src/scenes/scenarios/prolit.json" --frames 3 --seed 77 --out bundled >/dev/null 2>&1
 "$prolit" eval-seg bundled --out bundled.json --threads 2 >log 2>&1
 check "the bundled model segments unseen bundled-scenario frames (mIoU > 0.6, gAcc > 0.9, glass IoU > 0.65)" python3 -c "
