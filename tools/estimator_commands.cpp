@@ -39,13 +39,15 @@ struct EstimatorCliOptions {
   std::string stage1 = "oracle";
   std::string method = "lit";
   int threads = 0;
-  /// Network stage 1: classes fitted per detection (NetworkStage1::fitClasses); 0 until resolved by
-  /// what names the objects: 1 with the class head, 2 with the mask classifier (the better of each
-  /// on test48: the head's first class is right more often than the race's pick, the classifier's not).
+  /// Network stage 1: classes fitted per detection (NetworkStage1::fitClasses); 0 until resolved: 2
+  /// whatever names the objects. minFitProbability (NetworkStage1::minFitProbability): negative until
+  /// resolved by what names them: 0.3 with the class head (its runner-up is raced only where it is
+  /// likely: on test144 +0.021 pooled AUC, +0.002 to +0.043 paired, against fitting the first class
+  /// alone; racing every runner-up cost AUC on test48), 0.05 with the mask classifier.
   int fitClasses = 0;
   bool raceOptionGiven = false;     ///< --race-iterations or --min-fit-probability on the command line
   double rejectAbove = 1.0;  ///< network stage 1: NetworkStage1::rejectAbove
-  double minFitProbability = 0.05;  ///< network stage 1: NetworkStage1::minFitProbability
+  double minFitProbability = -1.0;
   std::string classes = "auto";     ///< network stage 1: what names the objects (lit::parseClassSource)
   TtaOptionValues tta;              ///< network stage 1: test-time augmentation of the segmentation
   bool rejectAboveGiven = false;    ///< --reject-above was on the command line (refused with the class head)
@@ -82,13 +84,12 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
   sub->add_option("--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")->check(CLI::Range(0, 1024));
   sub->add_option("--fit-classes", o.fitClasses,
                   "with a network stage 1: fit the models of the K most probable classes to each detection and keep the "
-                  "best-scoring pose (1 = the most probable class only); default 1 with the class head, 2 with the mask classifier")
+                  "best-scoring pose (1 = the most probable class only); default 2")
       ->check(CLI::Range(1, 100));
   sub->add_option("--min-fit-probability", o.minFitProbability,
-                  "with --fit-classes above 1: a class after the most probable is fitted only if the classifier gives it at least "
-                  "this probability (0 = always)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
+                  "with --fit-classes above 1: a class after the most probable is fitted only if stage 1 gives it at least "
+                  "this probability (0 = always); default 0.3 with the class head, 0.05 with the mask classifier")
+      ->check(CLI::Range(0.0, 1.0));
   sub->add_option("--race-iterations", o.est.raceIterations,
                   "with --fit-classes above 1: iterations every class is fitted for before only the best-scoring one goes on "
                   "(with more than two classes, successive halving: each earlier round half as long, keeping the better half)")
@@ -127,8 +128,8 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
 
 // The options the results depend on, for estimates.json and report.json (network-only ones null
 // with the oracle); `classes` is what named the objects ("head" or "classifier"; empty: the oracle)
-// and `fitClasses` the classes fitted per detection as resolved.
-json optionsJson(const EstimatorCliOptions& o, const std::string& classes, int fitClasses) {
+// and `fitClasses` and `minFitProbability` the race as resolved (Stage1).
+json optionsJson(const EstimatorCliOptions& o, const std::string& classes, int fitClasses, double minFitProbability) {
   const bool net = o.stage1 != "oracle";
   return {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
           {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
@@ -136,7 +137,7 @@ json optionsJson(const EstimatorCliOptions& o, const std::string& classes, int f
           {"fit_classes", net ? json(fitClasses) : json(nullptr)},
           {"race_iterations", net ? json(o.est.raceIterations) : json(nullptr)},
           {"reject_above", net ? json(o.rejectAbove) : json(nullptr)},
-          {"min_fit_probability", net ? json(o.minFitProbability) : json(nullptr)},
+          {"min_fit_probability", net ? json(minFitProbability) : json(nullptr)},
           {"classes", net ? json(classes) : json(nullptr)},
           {"tta", net ? json(o.tta.tta) : json(nullptr)},
           {"tta_votes", net && o.tta.tta != "off" ? json(o.tta.votes) : json(nullptr)}};
@@ -183,13 +184,13 @@ class Stage1 {
     net_.emplace(lit::loadNetworkStage1(source_, o.classes));
     if (net_->classSource == lit::ClassSource::Head && o.rejectAboveGiven)
       fail("--reject-above", "applies to the mask classifier only (the class head of '{}' has no reject class; add --classes classifier)", source_);
-    fitClasses_ = o.fitClasses > 0 ? o.fitClasses : net_->classSource == lit::ClassSource::Head ? 1 : 2;
+    fitClasses_ = o.fitClasses > 0 ? o.fitClasses : 2;
     if (fitClasses_ == 1 && o.raceOptionGiven)
-      fail("--race-iterations / --min-fit-probability", "apply to --fit-classes above 1 only (one class has no race){}",
-           o.fitClasses > 0 ? std::string() : fmt::format("; with the class head of '{}' the default is 1", source_));
+      fail("--race-iterations / --min-fit-probability", "apply to --fit-classes above 1 only (one class has no race)");
+    minFitProbability_ = o.minFitProbability >= 0 ? o.minFitProbability : net_->classSource == lit::ClassSource::Head ? 0.3 : 0.05;
     net_->fitClasses = fitClasses_;
     net_->rejectAbove = o.rejectAbove;
-    net_->minFitProbability = o.minFitProbability;
+    net_->minFitProbability = minFitProbability_;
     net_->tta = lit::parseTestTimeAugmentation(o.tta.tta, "--tta");
     net_->ttaVotes = lit::parseTtaVotes(o.tta.votes, "--tta-votes");
 #else
@@ -239,6 +240,7 @@ class Stage1 {
   }
   /// Classes fitted per detection as resolved (0 for the oracle).
   int fitClasses() const { return fitClasses_; }
+  double minFitProbability() const { return minFitProbability_; }
   /// What names the objects: "head" or "classifier"; empty for the oracle.
   std::string classes() const {
 #ifdef PROLIT_WITH_TORCH
@@ -250,6 +252,7 @@ class Stage1 {
  private:
   std::string source_;
   int fitClasses_ = 0;
+  double minFitProbability_ = 0.0;  ///< as resolved (network stage 1)
 #ifdef PROLIT_WITH_TORCH
   std::optional<lit::NetworkStage1> net_;
   lit::SegmentationScores scores_;
@@ -348,7 +351,7 @@ struct EstimateCommand {
       fmt::print("estimate: frame {}: {} objects\n", k, estimates.size());
     }
     const json doc = {{"format", "prolit-estimates"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
-                      {"stage1_weights", stage1.weights()}, {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o, stage1.classes(), stage1.fitClasses())},
+                      {"stage1_weights", stage1.weights()}, {"units", "metres; poses camera-from-object of the centre view (OpenCV)"}, {"options", optionsJson(o, stage1.classes(), stage1.fitClasses(), stage1.minFitProbability())},
                       {"frames", frames}};
     io::writeFileAtomic(folder.staging() / "estimates.json", doc.dump(2) + "\n");
     io::writeFileAtomic(folder.staging() / "bop_results.csv", csv);
@@ -441,7 +444,7 @@ struct EvalCommand {
     const json segmentation = stage1.segmentationReport();
     json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
                    {"stage1_weights", stage1.weights()}, {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
-                   {"options", optionsJson(o, stage1.classes(), stage1.fitClasses())},
+                   {"options", optionsJson(o, stage1.classes(), stage1.fitClasses(), stage1.minFitProbability())},
                    {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
                    {"pose", pose},
                    {"segmentation", segmentation},

@@ -189,6 +189,10 @@ sys.exit(0 if a==b and sum(len(f['objects']) for f in a)>0 else 1)"
 check "--min-fit-probability is applied (at 1, five classes fit as one) and recorded" python3 -c "$frames_py
 a,b=poses('fit5'),poses('fit1');o=json.load(open('fit5/estimates.json'))['options']
 sys.exit(0 if a==b and o['min_fit_probability']==1 and o['fit_classes']==5 and sum(len(f['objects']) for f in a)>0 else 1)"
+check "the race's defaults resolve by what names the objects (head: 2 classes, runner-up at >= 0.3; classifier: 0.05) and are recorded" python3 -c "
+import json,sys
+h=json.load(open('estt1/estimates.json'))['options'];c=json.load(open('rej1/report.json'))['options']
+sys.exit(0 if h['classes']=='head' and h['fit_classes']==2 and h['min_fit_probability']==0.3 and c['min_fit_probability']==0.05 else 1)"
 # A classifier that sees the colour, over the bundled network's detections, in stage 2.
 cp -r "$src/assets/models/lit-s" colour_lits && rm colour_lits/classifier.*
 "$prolit" train-classifier bundled --model colour_lits --epochs 1 --threads 1 --input mask+colour >/dev/null 2>&1
