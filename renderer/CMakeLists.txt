@@ -6,6 +6,7 @@ add_library(prolit_renderer
   src/irradiance_cache.cpp
   src/mip_texture.cpp
   src/render.cpp
+  src/view_sharing.cpp
   src/labels.cpp
   src/frame_writer.cpp)
 add_library(prolit::renderer ALIAS prolit_renderer)

@@ -27,6 +27,7 @@ struct RenderOptions {
   std::string indirect = "none";
   int cacheSpacing = 4, cacheSamples = 128;
   std::string textureFilter = "cone";
+  std::string viewSharing = "off";
   int threads = 0;
   uint64_t seed = 0;
   int boundaryWidth = 2;

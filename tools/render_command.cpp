@@ -18,8 +18,9 @@ namespace prolit::cli {
 
 void addRenderOptions(CLI::App& app, RenderOptions& o) {
   app.add_option("--quality", o.quality,
-                 "render preset: draft (direct light, 1 spp), default (irradiance cache, 2 spp: the bundled scenarios) or high "
-                 "(cache, 8 spp, 32 where a pixel sees glass); options given with it override its values (docs/rendering.md)")
+                 "render preset: draft (direct light, 1 spp), default (irradiance cache, 2 spp, view sharing: the bundled scenarios) "
+                 "or high (cache, 4 spp, 32 where a pixel sees glass, view sharing); options given with it override its values "
+                 "(docs/rendering.md)")
       ->check(CLI::IsMember(qualityPresetNames()));
   app.add_option("--integrator", o.integrator, "specular (dataset default: deterministic R/T splitting, direct light) or path (unbiased path tracer)")
       ->check(CLI::IsMember({"specular", "path"}))
@@ -52,6 +53,11 @@ void addRenderOptions(CLI::App& app, RenderOptions& o) {
                  "cone (mip-mapped lookups over each sample's ray-cone footprint, 1/sqrt(spp) pixel wide: no texture aliasing "
                  "at low spp) or point (full-resolution lookups at the hit, as Cycles)")
       ->check(CLI::IsMember({"cone", "point"}))
+      ->capture_default_str();
+  app.add_option("--view-sharing", o.viewSharing,
+                 "on: a pixel whose samples all see one diffuse surface (or the sky) also averages the other views' samples "
+                 "that land in it, where nothing else does (anti-aliasing by spp x views samples; docs/rendering.md)")
+      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_flag("--transparent-shadows", o.transparentShadows,
                "specular/path: shadow rays pass straight through glass, attenuated by Fresnel transmittance and absorption");
@@ -132,6 +138,7 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
   if (app.count("--cache-spacing")) r.cacheSpacing = o.cacheSpacing;
   if (app.count("--cache-samples")) r.cacheSamples = o.cacheSamples;
   if (app.count("--texture-filter")) r.textureFilter = o.textureFilter == "point" ? TextureFilter::Point : TextureFilter::Cone;
+  if (app.count("--view-sharing")) r.viewSharing = o.viewSharing == "on";
   return o.quality.empty() ? r : r.over(qualityPreset(o.quality, "--quality"));
 }
 
@@ -150,7 +157,7 @@ const std::vector<std::string>& rigOptionNames() {
 const std::vector<std::string>& renderSettingOptionNames() {
   static const std::vector<std::string> names{"--integrator",  "--spp",  "--glass-spp",  "--max-depth",          "--max-diffuse-bounces",
                                               "--split-depth", "--boundary-width", "--transparent-shadows",
-                                              "--indirect",    "--cache-spacing", "--cache-samples",        "--texture-filter",
+                                              "--indirect",    "--cache-spacing", "--cache-samples",        "--texture-filter", "--view-sharing",
                                               "--quality"};
   return names;
 }
@@ -168,6 +175,7 @@ RenderSettings makeSettings(const CLI::App& app, const RenderOptions& o) {
   s.cacheSpacing = o.cacheSpacing;
   s.cacheSamples = o.cacheSamples;
   s.textureFilter = o.textureFilter == "point" ? TextureFilter::Point : TextureFilter::Cone;
+  s.viewSharing = o.viewSharing == "on";
   s.threads = o.threads;
   s.seed = o.seed;
   s.boundaryWidth = o.boundaryWidth;

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Fidelity of the quality presets on scenario frames, one per environment (issue 14): each frame's
 # centre view rendered with the path integrator at REF_SPP (the converged reference) and with
-# --quality draft, default and high; prints PSNR over the image, the glass and the rest, the
-# fireflies (pixels brighter than the reference by > 0.25 in sRGB) and the render time, for the
+# --quality draft, default and high (whole light fields, scored on their centre view); prints PSNR
+# over the image, the glass and the rest, the fireflies (pixels brighter than the reference by > 0.25
+# in sRGB) and the render time of the light field, for the
 # table in docs/performance.md. Outside the default suite (minutes).
 #   bash tools/scenario_fidelity.sh [OUT] [REF_SPP]     (defaults /tmp/prolit-scenario-fidelity, 1024)
 set -euo pipefail
@@ -29,11 +30,14 @@ for case in "temple 31 8" "forest 31 16" "room 1 3"; do
     ./build/tools/prolit render --scenario "$scn" --seed "$seed" --frame "$frame" --centre-view-only --integrator path \
       --spp "$ref_spp" --out "$ref" >"$ref.log"
   fi
+  # The presets render the whole light field (view sharing needs the other views; a centre view
+  # rendered alone has none to share) and are scored on its centre view, view_r2_c2, which has the
+  # reference's geometry (the centre view of the rig has no offset and no principal-point shift).
   for q in draft default high; do
     rm -rf "$out/$name-$q"
-    s=$(./build/tools/prolit render --scenario "$scn" --seed "$seed" --frame "$frame" --centre-view-only --quality "$q" \
+    s=$(./build/tools/prolit render --scenario "$scn" --seed "$seed" --frame "$frame" --quality "$q" \
       --out "$out/$name-$q" | seconds)
-    echo "$name $seed/$frame $q: $s s  $(bash tools/psnr_by_label.sh "$ref/view_r0_c0.png" "$out/$name-$q/view_r0_c0.png" \
+    echo "$name $seed/$frame $q: $s s per light field  $(bash tools/psnr_by_label.sh "$ref/view_r0_c0.png" "$out/$name-$q/view_r2_c2.png" \
       "$ref/labels/view_r0_c0_segmentation.png")"
   done
 done

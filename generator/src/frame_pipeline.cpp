@@ -21,6 +21,7 @@ std::vector<std::string> RenderSettingsOverride::keys() const {
   if (cacheSpacing) k.push_back("cache_spacing");
   if (cacheSamples) k.push_back("cache_samples");
   if (textureFilter) k.push_back("texture_filter");
+  if (viewSharing) k.push_back("view_sharing");
   return k;
 }
 
@@ -37,6 +38,7 @@ void RenderSettingsOverride::applyTo(RenderSettings& s) const {
   if (cacheSpacing) s.cacheSpacing = *cacheSpacing;
   if (cacheSamples) s.cacheSamples = *cacheSamples;
   if (textureFilter) s.textureFilter = *textureFilter;
+  if (viewSharing) s.viewSharing = *viewSharing;
 }
 
 RenderSettingsOverride RenderSettingsOverride::over(const RenderSettingsOverride& base) const {
@@ -57,6 +59,7 @@ RenderSettingsOverride RenderSettingsOverride::over(const RenderSettingsOverride
   take(r.cacheSpacing, cacheSpacing);
   take(r.cacheSamples, cacheSamples);
   take(r.textureFilter, textureFilter);
+  take(r.viewSharing, viewSharing);
   return r;
 }
 
@@ -72,6 +75,7 @@ RenderSettingsOverride qualityPreset(const std::string& name, const std::string&
   p.textureFilter = TextureFilter::Cone;
   p.transparentShadows = false;
   p.glassSpp = 0;
+  p.viewSharing = name != "draft";
   if (name == "draft") {
     p.indirect = IndirectLight::None;
     p.spp = 1;
@@ -86,7 +90,7 @@ RenderSettingsOverride qualityPreset(const std::string& name, const std::string&
     p.indirect = IndirectLight::Cache;
     p.cacheSpacing = 3;
     p.cacheSamples = 256;
-    p.spp = 8;
+    p.spp = 4;  // with view sharing, 4 x 25 samples a pixel: 8 gains 0.1-1.8 dB for 20 % more time
     p.glassSpp = 32;
     p.splitDepth = 2;
   } else {

@@ -100,7 +100,7 @@ class ScenarioReader {
 
   void readRender(const json& j, const Ctx& c) {
     checkKeys(j, c, {"integrator", "spp", "glass_spp", "max_depth", "split_depth", "boundary_width", "transparent_shadows", "indirect", "cache_spacing",
-                     "cache_samples", "texture_filter", "quality"});
+                     "cache_samples", "texture_filter", "view_sharing", "quality"});
     RenderSettings& r = s_.render;
     // A preset first; the block's own keys then change it.
     if (j.contains("quality")) qualityPreset(string(j["quality"], c.at("quality")), c.at("quality").where()).applyTo(r);
@@ -132,6 +132,7 @@ class ScenarioReader {
       r.textureFilter = f == "point" ? TextureFilter::Point : TextureFilter::Cone;
     }
     if (j.contains("transparent_shadows")) r.transparentShadows = boolean(j["transparent_shadows"], c.at("transparent_shadows"));
+    if (j.contains("view_sharing")) r.viewSharing = boolean(j["view_sharing"], c.at("view_sharing"));
     validateRenderSettings(r, c.where());
   }
 

@@ -87,6 +87,10 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
                  {"stats", {{"camera_samples", image.stats.cameraSamples}, {"rays", image.stats.rays},
                             {"truncated_paths", image.stats.truncatedPaths}, {"invalid_samples", image.stats.invalidSamples},
                             {"medium_overflow_paths", image.stats.mediumOverflows}, {"cache_records", image.stats.cacheRecords}}}};
+  if (settings.viewSharing) {  // recorded where on only, so frames rendered without it keep their bytes
+    j["render"]["view_sharing"] = true;
+    j["render"]["stats"]["shared_pixels"] = image.stats.sharedPixels;
+  }
   json views = json::array();
   for (int v = 0; v < rig.viewCount(); ++v)
     views.push_back({{"index", v}, {"name", rig.viewName(v)}, {"row", rig.rowOf(v)}, {"col", rig.colOf(v)},

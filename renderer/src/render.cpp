@@ -1,5 +1,6 @@
 #include "integrators.h"
 #include "irradiance_cache.h"
+#include "view_sharing.h"
 
 #include <prolit/core/error.h>
 #include <prolit/renderer/labels.h>
@@ -14,6 +15,7 @@
 #include <xmmintrin.h>
 #include <pmmintrin.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -25,6 +27,8 @@ namespace prolit {
 namespace {
 
 constexpr int kTile = 8;
+constexpr int64_t kMaxViewSharingBytes = int64_t(4) << 30;  // the first-pass samples view sharing keeps
+constexpr float kInfinity = std::numeric_limits<float>::infinity();
 
 // Per-view camera constants hoisted out of the pixel loop.
 struct ViewCamera {
@@ -56,6 +60,7 @@ struct ViewCamera {
 
 struct Scratch {
   std::vector<Vec3f> origins, dirs;
+  std::vector<Vec2f> positions;  // each sample's pixel coordinates (kept for view sharing)
   std::vector<SurfaceHit> hits;
   std::vector<SobolSampler> samplers;  // each sample's sampler, past its sub-pixel dimension
   std::vector<std::pair<int, int>> pixels, glassPixels;  // a tile's pixels; those left for the glass pass
@@ -166,6 +171,12 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
 
   const int w = rig.spec().width, h = rig.spec().height, views = rig.viewCount();
   const int spp = std::max(1, settings.spp);
+  if (settings.viewSharing) {  // before anything is allocated
+    const double bytes = double(views) * w * h * spp * sizeof(detail::SharedSample);
+    if (bytes > double(kMaxViewSharingBytes))
+      fail("render settings", "view sharing keeps every camera sample: {:.1f} GiB for {} views of {}x{} at {} spp, more than the {} GiB allowed "
+           "(lower spp, or turn view sharing off)", bytes / double(1 << 30), views, w, h, spp, kMaxViewSharingBytes >> 30);
+  }
   LightFieldImage out;
   out.width = w;
   out.height = h;
@@ -182,6 +193,12 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     out.stats.cacheRecords = cache.records().size();
   }
   const detail::IrradianceCache* cachePtr = settings.indirect == IndirectLight::Cache ? &cache : nullptr;
+  // View sharing keeps every first-pass sample (renderer/src/view_sharing.h).
+  std::vector<detail::ViewSamples> shared;
+  if (settings.viewSharing) {
+    for (int v = 0; v < views; ++v) shared.emplace_back(new detail::SharedSample[size_t(w) * h * spp]);  // no initialisation
+  }
+  const bool hasRectLights = std::any_of(scene.lights().begin(), scene.lights().end(), [](const RenderLight& l) { return l.type == LightType::Rect; });
   const int glassSpp = settings.glassSpp > spp ? settings.glassSpp : 0;
   std::vector<std::vector<uint8_t>> corners(static_cast<size_t>(views));
   if (glassSpp > 0)
@@ -199,12 +216,19 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     // the primaries as one coherent stream, then each sample's path. With `keepGlass`, a pixel one
     // of whose primaries (or whose corner rays, see glassCorners) sees glass is left unshaded and
     // appended to s.glassPixels, for the second pass at glassSpp.
-    auto renderPixels = [&](int v, const std::vector<std::pair<int, int>>& pixels, int n, bool keepGlass) {
+    // With `record` (the first pass with view sharing), every sample is also kept in shared[v].
+    auto renderPixels = [&](int v, const std::vector<std::pair<int, int>>& pixels, int n, bool keepGlass, bool record) {
       const ViewCamera& cam = cams[size_t(v)];
-      const float spread = settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(n) : 0.0f;
+      const bool cone = settings.textureFilter == TextureFilter::Cone;
+      const float spread = cone ? cam.coneSpread(n) : 0.0f;
+      // A shared pixel averages about n x views samples, so a sample that starts on a diffuse surface
+      // (or an emitter) stands for that share of its area; one that starts on glass or metal keeps
+      // its pixel's share, as its pixel will (refracted textures would alias otherwise).
+      const float sharedSpread = cone && record ? cam.coneSpread(n * views) : spread;
       const size_t count = pixels.size() * size_t(n);
       s.origins.assign(count, cam.origin);
       s.dirs.resize(count);
+      s.positions.resize(count);
       s.hits.resize(count);
       s.samplers.clear();  // keeps its capacity: no allocation after the first tiles
       size_t k = 0;
@@ -213,13 +237,34 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
           SobolSampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(i));
           const Vec2f sub = rng.next2D();
-          s.dirs[k] = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
+          s.positions[k] = Vec2f(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
+          s.dirs[k] = cam.direction(s.positions[k].x(), s.positions[k].y());
         }
       scene.intersectCoherent(s.origins.data(), s.dirs.data(), int(count), kMaskAll, s.hits.data());
       counters.rays += count;
       k = 0;
       float* img = out.views[size_t(v)].data();
       const uint8_t* corner = keepGlass ? corners[size_t(v)].data() : nullptr;
+      // Keeps sample k of pixel (x, y) for view sharing, shareable or not (it may still mark an edge).
+      auto keep = [&](int x, int y, int i, size_t k, const Rgb* L) {
+        detail::SharedSample& rec = shared[size_t(v)][(size_t(y) * w + x) * size_t(n) + size_t(i)];
+        const SurfaceHit& hit = s.hits[k];
+        rec.u = s.positions[k].x();
+        rec.v = s.positions[k].y();
+        rec.inverseDepth = hit.object >= 0 ? 1.0f / (hit.t * s.dirs[k].dot(cam.forward)) : 0.0f;
+        rec.object = hit.object >= 0 ? hit.object : detail::kEnvironment;
+        bool shareable = L != nullptr;
+        if (shareable && hit.object >= 0) {
+          const MaterialType type = scene.materialOf(hit.object).type;
+          shareable = type == MaterialType::Diffuse || type == MaterialType::Emitter;
+        }
+        Rgb Le;
+        float tRect, pdfRect;
+        if (shareable && hasRectLights && detail::hitRectLight(scene, cam.origin, s.dirs[k], hit.object >= 0 ? hit.t : kInfinity, Le, tRect, pdfRect))
+          shareable = false;  // a rect light seen directly: not what the hit behind it records
+        if (!shareable) rec.object = detail::kNotShareable;
+        for (int c = 0; c < 3; ++c) rec.radiance[c] = shareable ? (*L)[c] : 0.0f;
+      };
       for (const auto& [x, y] : pixels) {
         if (corner) {
           const size_t c = size_t(y) * (w + 1) + x;
@@ -227,17 +272,25 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           for (int i = 0; i < n && !glass; ++i) glass = seesDielectric(scene, s.hits[k + size_t(i)]);
           if (glass) {
             s.glassPixels.emplace_back(x, y);
+            if (record)
+              for (int i = 0; i < n; ++i) keep(x, y, i, k + size_t(i), nullptr);
             k += size_t(n);
             continue;
           }
         }
         Rgb sum = Rgb::Zero();
         for (int i = 0; i < n; ++i, ++k) {
-          const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &s.hits[k], spread, s.samplers[k], counters);
-          if (allFinite(L) && (L >= 0.0f).all())
+          const SurfaceHit& first = s.hits[k];
+          const bool startsDiffuse = first.object >= 0 && scene.materialOf(first.object).type != MaterialType::Dielectric &&
+                                     scene.materialOf(first.object).type != MaterialType::Conductor;
+          const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &first, startsDiffuse ? sharedSpread : spread,
+                                              s.samplers[k], counters);
+          const bool valid = allFinite(L) && (L >= 0.0f).all();
+          if (valid)
             sum += L;
           else
             ++invalidLocal;
+          if (record) keep(x, y, i, k, valid ? &L : nullptr);
         }
         samplesLocal += uint64_t(n);
         const Rgb mean = sum / float(n);
@@ -256,8 +309,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           s.glassPixels.clear();
           for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) s.pixels.emplace_back(x, y);
-          renderPixels(v, s.pixels, spp, glassSpp > 0);
-          if (!s.glassPixels.empty()) renderPixels(v, s.glassPixels, glassSpp, false);
+          renderPixels(v, s.pixels, spp, glassSpp > 0, settings.viewSharing);
+          if (!s.glassPixels.empty()) renderPixels(v, s.glassPixels, glassSpp, false, false);
         }
     cameraSamples += samplesLocal;
     rays += counters.rays;
@@ -265,6 +318,11 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     mediumOverflows += counters.mediumOverflows;
     invalid += invalidLocal;
   });
+
+  if (settings.viewSharing) {
+    out.stats.sharedPixels = detail::shareAcrossViews(rig, spp, shared, out.views);
+    shared.clear();  // frees the samples before the labels are traced
+  }
 
   if (settings.labels) {
     std::vector<int> labelViews{rig.centreView()};

@@ -95,7 +95,8 @@ TEST(Scenario, InvalidScenariosNameTheKeyAndTheFile) {
 
 TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   const Scenario high = loadScenario(writeTemp("quality_high", minimal(R"(, "render": {"quality": "high", "max_depth": 12})")));
-  EXPECT_EQ(high.render.spp, 8);
+  EXPECT_EQ(high.render.spp, 4);
+  EXPECT_TRUE(high.render.viewSharing);
   EXPECT_EQ(high.render.glassSpp, 32);
   EXPECT_EQ(high.render.indirect, IndirectLight::Cache);
   EXPECT_EQ(high.render.cacheSpacing, 3);
@@ -121,6 +122,13 @@ TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   EXPECT_EQ(preset.cacheSamples, bundled.render.cacheSamples);
   EXPECT_EQ(preset.splitDepth, bundled.render.splitDepth);
   EXPECT_EQ(preset.glassSpp, bundled.render.glassSpp);
+  EXPECT_TRUE(bundled.render.viewSharing);
+  EXPECT_EQ(preset.viewSharing, bundled.render.viewSharing);
+  EXPECT_FALSE(draft.render.viewSharing);
+  const Scenario unshared = loadScenario(writeTemp("quality_unshared", minimal(R"(, "render": {"quality": "high", "view_sharing": false})")));
+  EXPECT_FALSE(unshared.render.viewSharing);
+  EXPECT_EQ(unshared.render.spp, 4);
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"view_sharing": 1})")).find("/render/view_sharing"), std::string::npos);
 }
 
 TEST(Color, BlackbodyChromaticityFollowsThePlanckianLocus) {

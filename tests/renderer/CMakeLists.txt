@@ -1,3 +1,3 @@
-add_executable(prolit_renderer_test test_shading.cpp test_render_physics.cpp test_environment.cpp test_frame_output.cpp test_nested_media.cpp test_irradiance_cache.cpp test_texture_filtering.cpp)
+add_executable(prolit_renderer_test test_shading.cpp test_render_physics.cpp test_environment.cpp test_frame_output.cpp test_nested_media.cpp test_irradiance_cache.cpp test_texture_filtering.cpp test_view_sharing.cpp)
 target_link_libraries(prolit_renderer_test PRIVATE prolit::renderer OpenImageIO::OpenImageIO prolit_test_support GTest::gtest_main)
 gtest_discover_tests(prolit_renderer_test DISCOVERY_TIMEOUT 60)

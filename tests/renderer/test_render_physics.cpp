@@ -193,6 +193,7 @@ double measureShift(const std::vector<float>& a, const std::vector<float>& b, in
 struct DisparityCase {
   double depth, focus;
   IndirectLight indirect = IndirectLight::None;
+  bool viewSharing = false;
 };
 
 class PlaneDisparity : public ::testing::TestWithParam<DisparityCase> {};
@@ -213,11 +214,15 @@ TEST_P(PlaneDisparity, AdjacentViewsShiftByFocalTimesBaselineOverDepth) {
   st.labels = true;
   st.labelsAllViews = true;
   st.indirect = c.indirect;  // the shared irradiance cache must not smear the parallax
+  st.viewSharing = c.viewSharing;  // nor the samples shared between the views
   const LightFieldImage img = renderLightField(scene, rig, st);
   // View 1 is one baseline to the right: a point at depth Z appears d px further left.
   const double expected = rig.spec().fx * rig.spec().baseline * (1 / c.depth - (c.focus > 0 ? 1 / c.focus : 0.0));
   const double measured = measureShift(img.views[0], img.views[1], 96, 64, 0.0);
-  EXPECT_NEAR(measured, expected, 0.05) << "depth " << c.depth << " focus " << c.focus;
+  EXPECT_NEAR(measured, expected, 0.05) << "depth " << c.depth << " focus " << c.focus << " sharing " << c.viewSharing;
+  if (c.viewSharing) {
+    EXPECT_EQ(img.stats.sharedPixels, uint64_t(2 * 96 * 64));
+  }
   // The depth label is z-depth, the same for every pixel of a fronto-parallel plane.
   for (float z : img.labels[0].depthFirst) ASSERT_NEAR(z, c.depth, 1e-5 * c.depth);
 }
@@ -225,7 +230,9 @@ TEST_P(PlaneDisparity, AdjacentViewsShiftByFocalTimesBaselineOverDepth) {
 INSTANTIATE_TEST_SUITE_P(Depths, PlaneDisparity,
                          ::testing::Values(DisparityCase{0.25, 0.0}, DisparityCase{0.5, 0.0}, DisparityCase{0.3, 0.5},
                                            DisparityCase{0.6, 0.4}, DisparityCase{0.25, 0.0, IndirectLight::Cache},
-                                           DisparityCase{0.6, 0.4, IndirectLight::Cache}));
+                                           DisparityCase{0.6, 0.4, IndirectLight::Cache},
+                                           DisparityCase{0.25, 0.0, IndirectLight::Cache, true},
+                                           DisparityCase{0.6, 0.4, IndirectLight::Cache, true}));
 
 TEST(Segmentation, BoundaryIsTheBandOfWidthWInsideTheSilhouette) {
   // A 20x20 square of glass: the boundary band of width w holds 20^2 - (20 - 2w)^2 pixels.
@@ -273,14 +280,16 @@ TEST(Determinism, OneAndTwoThreadsGiveIdenticalBytes) {
   spec.width = spec.height = 40;
   spec.resolve("test");
   const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0, 0.25, 0.4), Vec3d(0, 0.08, 0), Vec3d(0, 1, 0)));
-  for (const auto& [integrator, indirect, glassSpp] : {std::tuple{IntegratorType::Specular, IndirectLight::None, 0},
-                                                       std::tuple{IntegratorType::Specular, IndirectLight::Cache, 0},
-                                                       std::tuple{IntegratorType::Specular, IndirectLight::Cache, 7},
-                                                       std::tuple{IntegratorType::Path, IndirectLight::None, 0}}) {
+  for (const auto& [integrator, indirect, glassSpp, sharing] : {std::tuple{IntegratorType::Specular, IndirectLight::None, 0, false},
+                                                                std::tuple{IntegratorType::Specular, IndirectLight::Cache, 0, false},
+                                                                std::tuple{IntegratorType::Specular, IndirectLight::Cache, 7, false},
+                                                                std::tuple{IntegratorType::Specular, IndirectLight::Cache, 7, true},
+                                                                std::tuple{IntegratorType::Path, IndirectLight::None, 0, false}}) {
     RenderSettings st;
     st.integrator = integrator;
     st.indirect = indirect;
     st.glassSpp = glassSpp;
+    st.viewSharing = sharing;
     st.cacheSpacing = 3;
     st.cacheSamples = 16;
     st.spp = 3;  // not a square: exercises the R2 stratification too

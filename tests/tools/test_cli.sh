@@ -113,6 +113,16 @@ pixels = j['rig']['width'] * j['rig']['height']
 sys.exit(not (r['glass_spp'] == 6 and j['sample']['render_overrides'] == ['glass_spp']
               and r['spp'] * pixels < r['stats']['camera_samples'] < 6 * pixels))"
 expect_error "a negative --glass-spp" "--glass-spp" render "$src/scenes/demo/wine_cup.json" --glass-spp -1
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --view-sharing on --out "$tmp/vs_on" >/dev/null
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --view-sharing off --out "$tmp/vs_off" >/dev/null
+check "--view-sharing applies over a scenario and is recorded; on, most pixels take other views' samples" python3 -c "
+import json, sys
+on, off = (json.load(open('$tmp/vs_' + k + '/frame.json')) for k in ('on', 'off'))
+pixels = len(on['views']) * on['rig']['width'] * on['rig']['height']
+sys.exit(not (on['render']['view_sharing'] is True and 0.5 * pixels < on['render']['stats']['shared_pixels'] < pixels
+              and 'view_sharing' not in off['render'] and off['sample']['render_overrides'] == ['view_sharing']))"
+check "view sharing changes the views' pixels, not the labels" bash -c "! cmp -s '$tmp/vs_on/view_r0_c0.png' '$tmp/vs_off/view_r0_c0.png' && cmp -s '$tmp/vs_on/labels/view_r2_c2_segmentation.png' '$tmp/vs_off/labels/view_r2_c2_segmentation.png'"
+expect_error "a --view-sharing that is neither on nor off" "--view-sharing" render "$src/scenes/demo/wine_cup.json" --view-sharing yes
 expect_error "the irradiance cache with the path integrator" "irradiance cache is for the specular integrator" render "$src/scenes/demo/wine_cup.json" --integrator path --indirect cache
 "$prolit" render --scenario "$scn" --seed 3 --frame 1 --indirect cache --cache-samples 16 --centre-view-only --out "$tmp/s4" >/dev/null
 check "--indirect cache renders the centre view alone and records the cache" python3 -c "

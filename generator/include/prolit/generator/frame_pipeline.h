@@ -24,7 +24,7 @@ struct RenderSettingsOverride {
   std::optional<std::string> quality;  ///< the preset the fields below came from, for the record (see qualityPreset)
   std::optional<IntegratorType> integrator;
   std::optional<int> spp, glassSpp, maxDepth, maxDiffuseBounces, splitDepth, boundaryWidth;
-  std::optional<bool> transparentShadows;
+  std::optional<bool> transparentShadows, viewSharing;
   std::optional<IndirectLight> indirect;
   std::optional<int> cacheSpacing, cacheSamples;
   std::optional<TextureFilter> textureFilter;
@@ -37,12 +37,13 @@ struct RenderSettingsOverride {
 };
 
 /// Quality presets of the dataset integrator (docs/rendering.md, figures in docs/performance.md):
-///   draft    specular, direct light only (no cache), 1 spp, 1 split: the fastest
-///   default  specular, irradiance cache (4 px, 128 samples), 2 spp, 2 splits: the bundled scenarios
-///   high     specular, irradiance cache (3 px, 256 samples), 8 spp (32 at pixels that see glass), 2 splits
+///   draft    specular, direct light only (no cache), 1 spp, 1 split, no view sharing: the fastest
+///   default  specular, irradiance cache (4 px, 128 samples), 2 spp, 2 splits, view sharing: the bundled scenarios
+///   high     specular, irradiance cache (3 px, 256 samples), 4 spp (32 at pixels that see glass), 2 splits,
+///            view sharing
 /// Each sets the integrator, spp, glass spp, splits, indirect light (and the cache's settings with it),
-/// texture filter and transparent shadows (off); max_depth, max_diffuse_bounces and boundary_width keep their
-/// values. Throws prolit::Error naming `where` for an unknown name.
+/// texture filter, view sharing and transparent shadows (off); max_depth, max_diffuse_bounces and
+/// boundary_width keep their values. Throws prolit::Error naming `where` for an unknown name.
 RenderSettingsOverride qualityPreset(const std::string& name, const std::string& where);
 const std::vector<std::string>& qualityPresetNames();
 

@@ -68,6 +68,16 @@ struct RenderSettings {
   /// error at low spp (refraction of textures, thin walls: docs/performance.md), so this buys their
   /// noise down at a fraction of the cost of raising spp. Deterministic like the rest.
   int glassSpp = 0;
+  /// Share the camera samples of view-independent surfaces between the views (renderer/src/view_sharing.h):
+  /// a pixel whose samples all saw one Lambertian surface, emitter or the environment, and in which no
+  /// other view's sample of anything else lands, becomes the mean of its own samples and of every other
+  /// view's samples that land in it (about spp x views of them). Textures and delta-light shadows are
+  /// then anti-aliased as by views x spp samples, at the cost of one pass over the samples; glass, metal
+  /// and silhouettes keep their own. With it, first-pass texture footprints are 1/sqrt(spp x views)
+  /// pixel wide (the samples a shared pixel averages). Biased only where a hidden part of the same
+  /// object lies within 5 % of the visible one's depth (docs/rendering.md). Keeps every first-pass
+  /// sample in memory (32 bytes each).
+  bool viewSharing = false;
   int maxDepth = 16;     ///< maximum scattering events per path (>= 16 recommended for glass)
   /// path: diffuse/glossy scatterings whose continuation gathers indirect light (Cycles' "diffuse
   /// bounces"); direct light is complete at every one of them, 0 = direct light only.
@@ -99,6 +109,7 @@ struct RenderStats {
   uint64_t invalidSamples = 0;   ///< NaN/Inf samples dropped (never reach the image)
   uint64_t mediumOverflows = 0;  ///< paths ended inside more than MediumStack::kMax (16) nested media
   uint64_t cacheRecords = 0;     ///< irradiance records of the light field (indirect = Cache)
+  uint64_t sharedPixels = 0;     ///< pixels (all views) that took other views' samples (viewSharing)
   double seconds = 0.0;
 };
 
