@@ -66,6 +66,41 @@ struct Scratch {
   std::vector<std::pair<int, int>> pixels, glassPixels;  // a tile's pixels; those left for the glass pass
 };
 
+// The first-pass samples of one render with view sharing. A light field's samples are tens of MB and
+// fresh pages for them cost about a third as much as the sharing pass itself (page faults), so the
+// calling thread's buffer is kept for its next render. A render that starts on a thread whose buffer
+// is in use (a render nested in another's task by TBB's work stealing) gets a buffer of its own.
+// Each render writes every sample before it reads it, so the buffer's old contents never matter.
+class SharedSampleBuffer {
+ public:
+  explicit SharedSampleBuffer(size_t count) {
+    if (count == 0) return;
+    if (!inUse_) {
+      inUse_ = owner_ = true;
+      if (kept_.size() < count) kept_.resize(count);
+      data_ = kept_.data();
+    } else {
+      own_.resize(count);
+      data_ = own_.data();
+    }
+  }
+  ~SharedSampleBuffer() {
+    if (owner_) inUse_ = false;
+  }
+  SharedSampleBuffer(const SharedSampleBuffer&) = delete;
+  SharedSampleBuffer& operator=(const SharedSampleBuffer&) = delete;
+  detail::SharedSample* data() const { return data_; }
+
+ private:
+  static thread_local std::vector<detail::SharedSample> kept_;
+  static thread_local bool inUse_;
+  std::vector<detail::SharedSample> own_;
+  detail::SharedSample* data_ = nullptr;
+  bool owner_ = false;
+};
+thread_local std::vector<detail::SharedSample> SharedSampleBuffer::kept_;
+thread_local bool SharedSampleBuffer::inUse_ = false;
+
 struct ScopedFlushDenormals {
   unsigned int ftz = _MM_GET_FLUSH_ZERO_MODE(), daz = _MM_GET_DENORMALS_ZERO_MODE();
   ScopedFlushDenormals() {
@@ -194,10 +229,9 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
   }
   const detail::IrradianceCache* cachePtr = settings.indirect == IndirectLight::Cache ? &cache : nullptr;
   // View sharing keeps every first-pass sample (renderer/src/view_sharing.h).
-  std::vector<detail::ViewSamples> shared;
-  if (settings.viewSharing) {
-    for (int v = 0; v < views; ++v) shared.emplace_back(new detail::SharedSample[size_t(w) * h * spp]);  // no initialisation
-  }
+  const size_t samplesPerView = size_t(w) * h * spp;
+  SharedSampleBuffer sharedBuffer(settings.viewSharing ? samplesPerView * views : 0);
+  detail::SharedSample* const shared = sharedBuffer.data();
   const bool hasRectLights = std::any_of(scene.lights().begin(), scene.lights().end(), [](const RenderLight& l) { return l.type == LightType::Rect; });
   const int glassSpp = settings.glassSpp > spp ? settings.glassSpp : 0;
   std::vector<std::vector<uint8_t>> corners(static_cast<size_t>(views));
@@ -247,7 +281,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
       const uint8_t* corner = keepGlass ? corners[size_t(v)].data() : nullptr;
       // Keeps sample k of pixel (x, y) for view sharing, shareable or not (it may still mark an edge).
       auto keep = [&](int x, int y, int i, size_t k, const Rgb* L) {
-        detail::SharedSample& rec = shared[size_t(v)][(size_t(y) * w + x) * size_t(n) + size_t(i)];
+        detail::SharedSample& rec = shared[size_t(v) * samplesPerView + (size_t(y) * w + x) * size_t(n) + size_t(i)];
         const SurfaceHit& hit = s.hits[k];
         rec.u = s.positions[k].x();
         rec.v = s.positions[k].y();
@@ -321,7 +355,6 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
 
   if (settings.viewSharing) {
     out.stats.sharedPixels = detail::shareAcrossViews(rig, spp, shared, out.views);
-    shared.clear();  // frees the samples before the labels are traced
   }
 
   if (settings.labels) {

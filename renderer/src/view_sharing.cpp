@@ -25,14 +25,14 @@ struct PixelSum {
 
 }  // namespace
 
-uint64_t shareAcrossViews(const LightFieldRig& rig, int spp, const std::vector<ViewSamples>& samples,
+uint64_t shareAcrossViews(const LightFieldRig& rig, int spp, const SharedSample* samples,
                           std::vector<std::vector<float>>& images) {
   const int w = rig.spec().width, h = rig.spec().height, views = rig.viewCount();
   const size_t pixels = size_t(w) * h, perView = pixels * size_t(spp);
   std::atomic<uint64_t> replaced{0};
-  tbb::parallel_for(0, views, [&](int k) {
+  tbb::parallel_for(0, views, [&, w, h, views, pixels, perView](int k) {  // sizes by value: no reloads in the loop
     std::vector<PixelKey> key(pixels);
-    const SharedSample* own = samples[size_t(k)].get();
+    const SharedSample* own = samples + size_t(k) * perView;
     for (size_t p = 0; p < pixels; ++p) {
       const SharedSample* s = own + p * size_t(spp);
       bool open = s[0].object != kNotShareable;
@@ -59,7 +59,7 @@ uint64_t shareAcrossViews(const LightFieldRig& rig, int spp, const std::vector<V
       // indices by truncation (pixel x spans [x - 0.5, x + 0.5]).
       const float du = float(intrinsicsK(0, 2) - intrinsicsJ(0, 2)) + 0.5f, dv = float(intrinsicsK(1, 2) - intrinsicsJ(1, 2)) + 0.5f;
       const float ex = float(intrinsicsK(0, 0) * (offsetJ.x() - offsetK.x())), ey = float(intrinsicsK(1, 1) * (offsetJ.y() - offsetK.y()));
-      const SharedSample* source = samples[size_t(j)].get();
+      const SharedSample* source = samples + size_t(j) * perView;
       for (size_t i = 0; i < perView; ++i) {
         const SharedSample& s = source[i];
         const float col = s.u + du + ex * s.inverseDepth, row = s.v + dv + ey * s.inverseDepth;

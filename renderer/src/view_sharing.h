@@ -28,7 +28,6 @@
 #include <prolit/core/rig.h>
 
 #include <cstdint>
-#include <memory>
 #include <vector>
 
 namespace prolit::detail {
@@ -47,18 +46,17 @@ inline constexpr int32_t kEnvironment = -1;
 /// directly) or was dropped as invalid: it never joins another pixel, and marks the pixel it lands in.
 inline constexpr int32_t kNotShareable = -2;
 
-/// One view's first-pass samples, spp per pixel in pixel order (row-major).
-using ViewSamples = std::unique_ptr<SharedSample[]>;
 
 /// Relative depth band around a pixel's own samples within which another view's sample of the same
 /// object counts as visible: wide enough for a pixel's own depth range on a plane seen at a grazing
 /// angle, narrow against the far side of an object.
 inline constexpr float kDepthTolerance = 0.05f;
 
-/// `samples[v]` holds view v's first-pass samples (ViewSamples). Replaces, in `images[v]` (width*height*3 linear RGB, each pixel the mean of its own spp samples),
+/// `samples` holds every view's first-pass samples: view v's from samples + v * width * height * spp,
+/// spp per pixel in pixel order (row-major). Replaces, in `images[v]` (width*height*3 linear RGB, each pixel the mean of its own spp samples),
 /// every pixel that passes the visibility rule by the mean of its own and all other views' samples
 /// landing in it. Returns the number of pixels replaced.
-uint64_t shareAcrossViews(const LightFieldRig& rig, int spp, const std::vector<ViewSamples>& samples,
+uint64_t shareAcrossViews(const LightFieldRig& rig, int spp, const SharedSample* samples,
                           std::vector<std::vector<float>>& images);
 
 }  // namespace prolit::detail

@@ -76,7 +76,7 @@ struct RenderSettings {
   /// and silhouettes keep their own. With it, first-pass texture footprints are 1/sqrt(spp x views)
   /// pixel wide (the samples a shared pixel averages). Biased only where a hidden part of the same
   /// object lies within 5 % of the visible one's depth (docs/rendering.md). Keeps every first-pass
-  /// sample in memory (32 bytes each).
+  /// sample in memory (28 bytes each), in a buffer that the calling thread keeps for its next render.
   bool viewSharing = false;
   int maxDepth = 16;     ///< maximum scattering events per path (>= 16 recommended for glass)
   /// path: diffuse/glossy scatterings whose continuation gathers indirect light (Cycles' "diffuse
