@@ -16,7 +16,8 @@
 # red box seen through it; float textures). Configurations: the path integrator at several spp (unbiased),
 # and the dataset integrator with the irradiance cache shared by the 25 views (biased: see
 # docs/rendering.md) at the default and high presets and in between (spp powers of two: the sampler's
-# points are best stratified there, 6 spp measured far below 8, little above 4).
+# points are best stratified there, 6 spp measured far below 8, little above 4), with view sharing
+# (the presets' setting since 2026-12-24) and without it ("unshared": the settings measured before).
 # Writes OUT/lightfield_vs_cycles.csv (one row per configuration and view) and prints a summary: per
 # configuration the seconds per light field, the lowest PSNR over the five views (all / glass), and its
 # ratio to Cycles' time for 35 dB. Cycles' renders (references in OUT/ref, the curve in OUT/cyclesN) are
@@ -99,11 +100,15 @@ configs=(
   "path 48 spp|--integrator path --spp 48"
   "path 64 spp|--integrator path --spp 64"
   "path 96 spp|--integrator path --spp 96"
-  "cache default (2 spp)|--quality default"
-  "cache default 4 spp glass 16|--quality default --spp 4 --glass-spp 16"
-  "cache default 8 spp|--quality default --spp 8"
-  "cache default 8 spp glass 16|--quality default --spp 8 --glass-spp 16"
-  "cache high (8 spp glass 32)|--quality high"
+  "path 16 spp shared|--integrator path --spp 16 --view-sharing on"
+  "path 32 spp shared|--integrator path --spp 32 --view-sharing on"
+  "cache default (2 spp shared)|--quality default"
+  "cache default 4 spp glass 16 shared|--quality default --spp 4 --glass-spp 16"
+  "cache high (4 spp glass 32 shared)|--quality high"
+  "cache default 2 spp unshared|--quality default --view-sharing off"
+  "cache default 4 spp glass 16 unshared|--quality default --spp 4 --glass-spp 16 --view-sharing off"
+  "cache default 8 spp unshared|--quality default --spp 8 --view-sharing off"
+  "cache default 8 spp glass 16 unshared|--quality default --spp 8 --glass-spp 16 --view-sharing off"
 )
 for c in "${configs[@]}"; do
   name=${c%%|*} opts=${c#*|}

@@ -9,7 +9,8 @@
 #   - reference: Cycles' centre view at 1,024 spp; Cycles: the centre view at 2..128 spp; a light field
 #     is 25 such renders (Cycles renders views one by one, with nothing shared), so its time per light
 #     field is 25 x the view's render time;
-#   - prolit: each preset renders the whole light field (25 views, labels) twice; the faster run's own
+#   - prolit: each configuration (the presets and a few settings beside them, listed below) renders
+#     the whole light field (25 views, labels) twice; the faster run's own
 #     time counts, and PSNR is that of its centre view, over the whole image and over the glass and
 #     the other pixels (tools/psnr_by_label.sh with prolit's own segmentation).
 # Writes OUT/quality_vs_cycles.csv and the plot OUT/quality_vs_cycles.png (docs/quality-vs-time.png
@@ -57,15 +58,28 @@ echo "renderer,setting,seconds_per_light_field,psnr_db,psnr_glass_db,psnr_off_gl
 # PSNR over the glass and the other pixels ("GLASS,OFF"), split by prolit's exact segmentation of the
 # centre view (the same camera and geometry for both renderers).
 by_label() { bash tools/psnr_by_label.sh "$ref" "$1" "$out/prolit-default/labels/view_r2_c2_segmentation.png" | awk '{print $5 "," $11}'; }
-for q in draft default high; do
+# prolit: the presets, the default preset without view sharing (what it was until 2026-12-24), and the one
+# setting that takes every view of both scenes to 35 dB (tools/lightfield_vs_cycles.sh). NAME|DIR|OPTIONS.
+# The default first: its segmentation splits every render's PSNR (by_label).
+configs=(
+  "--quality default|default|--quality default"
+  "--quality draft|draft|--quality draft"
+  "--quality default --view-sharing off|default-unshared|--quality default --view-sharing off"
+  "--quality default --spp 4 --glass-spp 16|default-4-16|--quality default --spp 4 --glass-spp 16"
+  "--quality high|high|--quality high"
+)
+for c in "${configs[@]}"; do
+  name=${c%%|*} rest=${c#*|}
+  dir=$out/prolit-${rest%%|*} opts=${rest#*|}
   best=
   for run in 1 2; do
-    rm -rf "$out/prolit-$q"
-    s=$(./build/tools/prolit render "$out/export/prolit_scene.json" --quality "$q" --out "$out/prolit-$q" | awk '/^rendered/{for (i = 1; i <= NF; ++i) if ($i == "in") print $(i + 1)}')
+    rm -rf "$dir"
+    # shellcheck disable=SC2086 # opts is a list of options
+    s=$(./build/tools/prolit render "$out/export/prolit_scene.json" $opts --out "$dir" | awk '/^rendered/{for (i = 1; i <= NF; ++i) if ($i == "in") print $(i + 1)}')
     best=$(/usr/bin/python3 -c "print(min(float(x) for x in '$best $s'.split()))")
   done
-  split=$(by_label "$out/prolit-$q/view_r2_c2.png")
-  echo "prolit,$q,$best,$(psnr "$out/prolit-$q/view_r2_c2.png" "$ref"),$split" >>"$csv"
+  split=$(by_label "$dir/view_r2_c2.png")
+  echo "prolit,$name,$best,$(psnr "$dir/view_r2_c2.png" "$ref"),$split" >>"$csv"
 done
 for spp in 2 4 8 16 32 64 128; do
   if [ "$scene" = lf_scene ]; then
@@ -85,7 +99,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 rows = list(csv.DictReader(open(sys.argv[1])))
-fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
+fig, ax = plt.subplots(figsize=(8.8, 4.2), dpi=120)
 cyc = [r for r in rows if r["renderer"] == "cycles"]
 ax.plot([float(r["seconds_per_light_field"]) for r in cyc], [float(r["psnr_db"]) for r in cyc], "o-", color="tab:gray",
         label="Blender Cycles 3.4 (25 x one view)")
@@ -94,14 +108,14 @@ for r in cyc:
                 fontsize=7, color="tab:gray")
 for r in rows:
     if r["renderer"] == "prolit":
-        ax.plot(float(r["seconds_per_light_field"]), float(r["psnr_db"]), "s", markersize=8, label="prolit --quality " + r["setting"])
+        ax.plot(float(r["seconds_per_light_field"]), float(r["psnr_db"]), "s", markersize=8, label="prolit " + r["setting"])
 ax.axhline(33, color="tab:red", lw=0.8, ls="--", label="issue 14 target, whole image (33 dB)")
 ax.set_xscale("log")
 ax.set_xlabel("seconds per light field (25 views of 224x224), 2 cores")
 ax.set_ylabel("PSNR of the centre view vs Cycles 1,024 spp (dB)")
 ax.set_title(sys.argv[3] + ": quality against time", fontsize=10)
 ax.grid(True, which="both", lw=0.3)
-ax.legend(fontsize=7, loc="lower right")
+ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
 fig.tight_layout()
 fig.savefig(sys.argv[2])
 PY
