@@ -68,16 +68,17 @@ struct Scratch {
 
 // The first-pass samples of one render with view sharing. A light field's samples are tens of MB and
 // fresh pages for them cost about a third as much as the sharing pass itself (page faults), so the
-// calling thread's buffer is kept for its next render. A render that starts on a thread whose buffer
-// is in use (a render nested in another's task by TBB's work stealing) gets a buffer of its own.
+// calling thread's buffer (up to 512 MB; a larger one is freed) is kept for its next render. A render
+// that starts on a thread whose buffer is in use (a render nested in another's task by TBB's work
+// stealing) gets a buffer of its own.
 // Each render writes every sample before it reads it, so the buffer's old contents never matter.
 class SharedSampleBuffer {
  public:
   explicit SharedSampleBuffer(size_t count) {
     if (count == 0) return;
     if (!inUse_) {
+      if (kept_.size() < count) kept_.resize(count);  // may throw: nothing is marked in use yet
       inUse_ = owner_ = true;
-      if (kept_.size() < count) kept_.resize(count);
       data_ = kept_.data();
     } else {
       own_.resize(count);
@@ -85,13 +86,16 @@ class SharedSampleBuffer {
     }
   }
   ~SharedSampleBuffer() {
-    if (owner_) inUse_ = false;
+    if (!owner_) return;
+    inUse_ = false;
+    if (kept_.size() * sizeof(detail::SharedSample) > kKeepAtMost) std::vector<detail::SharedSample>().swap(kept_);
   }
   SharedSampleBuffer(const SharedSampleBuffer&) = delete;
   SharedSampleBuffer& operator=(const SharedSampleBuffer&) = delete;
   detail::SharedSample* data() const { return data_; }
 
  private:
+  static constexpr size_t kKeepAtMost = size_t(512) << 20;  // bytes a thread keeps between renders
   static thread_local std::vector<detail::SharedSample> kept_;
   static thread_local bool inUse_;
   std::vector<detail::SharedSample> own_;
@@ -115,6 +119,21 @@ struct ScopedFlushDenormals {
 
 bool seesDielectric(const CompiledScene& scene, const SurfaceHit& hit) {
   return hit.object >= 0 && scene.materialOf(hit.object).type == MaterialType::Dielectric;
+}
+
+// Whether a camera sample whose primary hit is `first` may be shared with other views (view sharing):
+// its first surface is Lambertian or an emitter, or it sees the environment; glass and metal are not.
+bool startsViewIndependent(const CompiledScene& scene, const SurfaceHit& first) {
+  if (first.object < 0) return true;
+  const MaterialType type = scene.materialOf(first.object).type;
+  return type == MaterialType::Diffuse || type == MaterialType::Emitter;
+}
+
+// With view sharing a pixel that is shared averages about spp x views samples, so a first-pass sample
+// that starts view-independent is prefiltered over that share of the pixel (texture cone spread), the
+// others over their pixel's 1/spp. Also what --debug-pixel uses, so it re-traces the rendered sample.
+float firstPassConeSpread(const CompiledScene& scene, const SurfaceHit& first, float ownSpread, float sharedSpread) {
+  return startsViewIndependent(scene, first) ? sharedSpread : ownSpread;
 }
 
 void renderLabels(const CompiledScene& scene, const LightFieldRig& rig, const RenderSettings& settings, ViewLabels& out,
@@ -206,7 +225,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
 
   const int w = rig.spec().width, h = rig.spec().height, views = rig.viewCount();
   const int spp = std::max(1, settings.spp);
-  if (settings.viewSharing) {  // before anything is allocated
+  const bool sharing = settings.viewSharing && views > 1;  // a view rendered alone has nothing to share
+  if (sharing) {  // before anything is allocated
     const double bytes = double(views) * w * h * spp * sizeof(detail::SharedSample);
     if (bytes > double(kMaxViewSharingBytes))
       fail("render settings", "view sharing keeps every camera sample: {:.1f} GiB for {} views of {}x{} at {} spp, more than the {} GiB allowed "
@@ -230,7 +250,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
   const detail::IrradianceCache* cachePtr = settings.indirect == IndirectLight::Cache ? &cache : nullptr;
   // View sharing keeps every first-pass sample (renderer/src/view_sharing.h).
   const size_t samplesPerView = size_t(w) * h * spp;
-  SharedSampleBuffer sharedBuffer(settings.viewSharing ? samplesPerView * views : 0);
+  SharedSampleBuffer sharedBuffer(sharing ? samplesPerView * views : 0);
   detail::SharedSample* const shared = sharedBuffer.data();
   const bool hasRectLights = std::any_of(scene.lights().begin(), scene.lights().end(), [](const RenderLight& l) { return l.type == LightType::Rect; });
   const int glassSpp = settings.glassSpp > spp ? settings.glassSpp : 0;
@@ -255,10 +275,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
       const ViewCamera& cam = cams[size_t(v)];
       const bool cone = settings.textureFilter == TextureFilter::Cone;
       const float spread = cone ? cam.coneSpread(n) : 0.0f;
-      // A shared pixel averages about n x views samples, so a sample that starts on a diffuse surface
-      // (or an emitter) stands for that share of its area; one that starts on glass or metal keeps
-      // its pixel's share, as its pixel will (refracted textures would alias otherwise).
-      const float sharedSpread = cone && record ? cam.coneSpread(n * views) : spread;
+      const float sharedSpread = cone && record ? cam.coneSpread(n * views) : spread;  // see firstPassConeSpread
       const size_t count = pixels.size() * size_t(n);
       s.origins.assign(count, cam.origin);
       s.dirs.resize(count);
@@ -285,17 +302,16 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
         const SurfaceHit& hit = s.hits[k];
         rec.u = s.positions[k].x();
         rec.v = s.positions[k].y();
-        rec.inverseDepth = hit.object >= 0 ? 1.0f / (hit.t * s.dirs[k].dot(cam.forward)) : 0.0f;
+        const float depthScale = s.dirs[k].dot(cam.forward);  // z-depth per unit of ray distance
+        rec.inverseDepth = hit.object >= 0 ? 1.0f / (hit.t * depthScale) : 0.0f;
         rec.object = hit.object >= 0 ? hit.object : detail::kEnvironment;
-        bool shareable = L != nullptr;
-        if (shareable && hit.object >= 0) {
-          const MaterialType type = scene.materialOf(hit.object).type;
-          shareable = type == MaterialType::Diffuse || type == MaterialType::Emitter;
-        }
+        bool shareable = L != nullptr && startsViewIndependent(scene, hit);
         Rgb Le;
         float tRect, pdfRect;
-        if (shareable && hasRectLights && detail::hitRectLight(scene, cam.origin, s.dirs[k], hit.object >= 0 ? hit.t : kInfinity, Le, tRect, pdfRect))
+        if (hasRectLights && detail::hitRectLight(scene, cam.origin, s.dirs[k], hit.object >= 0 ? hit.t : kInfinity, Le, tRect, pdfRect)) {
           shareable = false;  // a rect light seen directly: not what the hit behind it records
+          rec.inverseDepth = 1.0f / (tRect * depthScale);  // it marks the pixels where the light lands, not the background's
+        }
         if (!shareable) rec.object = detail::kNotShareable;
         for (int c = 0; c < 3; ++c) rec.radiance[c] = shareable ? (*L)[c] : 0.0f;
       };
@@ -315,10 +331,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
         Rgb sum = Rgb::Zero();
         for (int i = 0; i < n; ++i, ++k) {
           const SurfaceHit& first = s.hits[k];
-          const bool startsDiffuse = first.object >= 0 && scene.materialOf(first.object).type != MaterialType::Dielectric &&
-                                     scene.materialOf(first.object).type != MaterialType::Conductor;
-          const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &first, startsDiffuse ? sharedSpread : spread,
-                                              s.samplers[k], counters);
+          const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &first,
+                                              firstPassConeSpread(scene, first, spread, sharedSpread), s.samplers[k], counters);
           const bool valid = allFinite(L) && (L >= 0.0f).all();
           if (valid)
             sum += L;
@@ -343,7 +357,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           s.glassPixels.clear();
           for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) s.pixels.emplace_back(x, y);
-          renderPixels(v, s.pixels, spp, glassSpp > 0, settings.viewSharing);
+          renderPixels(v, s.pixels, spp, glassSpp > 0, sharing);
           if (!s.glassPixels.empty()) renderPixels(v, s.glassPixels, glassSpp, false, false);
         }
     cameraSamples += samplesLocal;
@@ -353,7 +367,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     invalid += invalidLocal;
   });
 
-  if (settings.viewSharing) {
+  if (sharing) {
     out.stats.sharedPixels = detail::shareAcrossViews(rig, spp, shared, out.views);
   }
 
@@ -392,9 +406,15 @@ Rgb renderSample(const CompiledScene& scene, const LightFieldRig& rig, const Ren
   const Vec2f sub = rng.next2D();
   detail::PathCounters counters;
   const Vec3f d = cam.direction(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
-  return detail::traceRadiance(scene, settings, settings.indirect == IndirectLight::Cache ? &cache : nullptr, cam.origin, d, nullptr,
-                               settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(std::max(1, settings.spp)) : 0.0f, rng,
-                               counters);
+  const int spp = std::max(1, settings.spp);
+  float spread = settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(spp) : 0.0f;
+  if (spread > 0.0f && settings.viewSharing && rig.viewCount() > 1) {  // as the render's first pass spreads it
+    SurfaceHit first;
+    if (!scene.intersect(cam.origin, d, kInfinity, kMaskAll, first)) first.object = -1;
+    spread = firstPassConeSpread(scene, first, spread, cam.coneSpread(spp * rig.viewCount()));
+  }
+  return detail::traceRadiance(scene, settings, settings.indirect == IndirectLight::Cache ? &cache : nullptr, cam.origin, d, nullptr, spread,
+                               rng, counters);
 }
 
 }  // namespace prolit

@@ -16,7 +16,8 @@
 // are shareable and saw the same object, and every other view's sample that lands in it saw that
 // object too at a depth within kDepthTolerance of its own samples' depths; one sample of anything
 // else landing in it (another object, glass, the environment behind an edge) and the pixel keeps its
-// own samples alone, exactly as without sharing. A hidden part of the same object within that
+// own samples alone, as without sharing (bit for bit with point texture lookups; the cone filter's
+// footprints are chosen per sample before: render.h). A hidden part of the same object within that
 // relative depth of the visible surface, and a thin occluder that no sample of any view hit, can
 // leak in: the bias this leaves is stated in docs/rendering.md.
 //

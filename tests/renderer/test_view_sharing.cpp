@@ -8,6 +8,7 @@
 
 #include <prolit/core/error.h>
 #include <prolit/renderer/render.h>
+#include <prolit/renderer/sobol_sampler.h>
 #include <prolit/scenes/shapes.h>
 
 #include <gtest/gtest.h>
@@ -135,10 +136,14 @@ TEST(ViewSharing, TexturedPlanePixelsConvergeToTheirIntegralsAsWithViewsTimesSpp
 }
 
 TEST(ViewSharing, PixelsStraddlingAnotherObjectsSilhouetteKeepTheirOwnSamples) {
-  // The occluder's left edge halves the centre view's pixel column 10 over its rows: another view's
-  // sample of the plane landing there may be hidden by the occluder in this view, so those pixels must
-  // be exactly what they are without sharing, while pixels of the open plane take other views' samples.
-  const PlaneScene s(10.0);
+  // The occluder's left edge crosses the centre view's pixel column 10 a quarter from its right side
+  // (u = 10.25), over its rows. Where one of a pixel's two own samples hit the occluder, the pixel keeps
+  // its own samples by its own rule; where both hit the plane (about half the rows: the sample in the
+  // right half of the pixel misses the occluder's quarter), only the other views' samples of the
+  // occluder that land there can tell that it straddles the edge. Either way its samples of the plane
+  // may be hidden by the occluder in this view, so the whole column must be exactly what it is without
+  // sharing, while pixels of the open plane take other views' samples.
+  const PlaneScene s(10.25);
   const CompiledScene scene(s.desc, 0);
   const LightFieldRig rig = PlaneScene::rig();
   const LightFieldImage own = renderLightField(scene, rig, settings(false));
@@ -147,14 +152,17 @@ TEST(ViewSharing, PixelsStraddlingAnotherObjectsSilhouetteKeepTheirOwnSamples) {
   const std::vector<float>& b = shared.views[size_t(rig.centreView())];
   auto at = [](const std::vector<float>& img, int x, int y) { return img[(size_t(y) * kSize + x) * 3 + 1]; };
   // The occluder is 0.1 m tall at 0.5 m: rows 16 +- 9 px around the centre; use the inner rows.
-  int mixed = 0, changed = 0;
+  int planeOnly = 0, changed = 0;
   for (int y = 10; y < 22; ++y) {
     EXPECT_EQ(at(a, 10, y), at(b, 10, y)) << "row " << y;
-    // Its value stays a mix of both objects where its own samples saw both (not 0.4 or a stripe value).
-    mixed += at(b, 10, y) != 0.4f && at(b, 10, y) != kWhite && at(b, 10, y) != kDark;
+    // Rows whose own samples both saw the plane: both sub-pixel positions left of the edge (the
+    // render's sampler, dimension 0, is the sub-pixel position: render.h).
+    bool bothOnPlane = true;
+    for (uint32_t i = 0; i < 2; ++i) bothOnPlane &= 10 - 0.5 + SobolSampler(0, rig.centreView(), 10, y, i).next2D().x() < 10.25;
+    planeOnly += bothOnPlane;
     for (int x = 0; x < 7; ++x) changed += at(a, x, y) != at(b, x, y);  // the plane alone, far from the edge
   }
-  EXPECT_GT(mixed, 0);
+  EXPECT_GT(planeOnly, 0) << "no row exercises the rule that another view's sample closes a pixel";
   EXPECT_GT(changed, 12 * 7 / 3);  // every pixel there is shared; those inside one stripe keep their value
   // The occluder's silhouette and its surroundings are a small part of the light field.
   EXPECT_GT(shared.stats.sharedPixels, uint64_t(0.9 * rig.viewCount() * kSize * kSize));

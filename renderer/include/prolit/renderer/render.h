@@ -73,10 +73,13 @@ struct RenderSettings {
   /// other view's sample of anything else lands, becomes the mean of its own samples and of every other
   /// view's samples that land in it (about spp x views of them). Textures and delta-light shadows are
   /// then anti-aliased as by views x spp samples, at the cost of one pass over the samples; glass, metal
-  /// and silhouettes keep their own. With it, first-pass texture footprints are 1/sqrt(spp x views)
-  /// pixel wide (the samples a shared pixel averages). Biased only where a hidden part of the same
-  /// object lies within 5 % of the visible one's depth (docs/rendering.md). Keeps every first-pass
-  /// sample in memory (28 bytes each), in a buffer that the calling thread keeps for its next render.
+  /// and silhouettes keep their own. With it, the texture footprints of first-pass samples that start
+  /// on a diffuse surface or emitter are 1/sqrt(spp x views) pixel wide (the samples a shared pixel
+  /// averages), also in pixels that end up keeping their own samples; those that start on glass or
+  /// metal keep 1/sqrt(spp). Biased only where a hidden part of the same object lies within 5 % of the
+  /// visible one's depth (docs/rendering.md). Keeps every first-pass sample in memory (28 bytes each),
+  /// in a buffer that the calling thread keeps for its next render (up to 512 MB). Does nothing for a
+  /// rig of one view.
   bool viewSharing = false;
   int maxDepth = 16;     ///< maximum scattering events per path (>= 16 recommended for glass)
   /// path: diffuse/glossy scatterings whose continuation gathers indirect light (Cycles' "diffuse
