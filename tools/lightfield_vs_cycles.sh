@@ -112,14 +112,8 @@ configs=(
 )
 for c in "${configs[@]}"; do
   name=${c%%|*} opts=${c#*|}
-  best=
-  for run in 1 2; do
-    rm -rf "$out/prolit"
-    # shellcheck disable=SC2086 # opts is a list of options
-    s=$(./build/tools/prolit render "$out/prolit_scene.json" $opts --labels-all-views --out "$out/prolit" |
-      awk '/^rendered/{for (i = 1; i <= NF; ++i) if ($i == "in") print $(i + 1)}')
-    best=$(/usr/bin/python3 -c "print(min(float(x) for x in '$best $s'.split()))")
-  done
+  # shellcheck disable=SC2086 # opts is a list of options
+  best=$(faster_render_seconds "$out/prolit" "$out/prolit_scene.json" $opts --labels-all-views)
   for v in $views; do
     glass=$(bash tools/psnr_by_label.sh "$out/ref/$v.png" "$out/prolit/$v.png" "$out/prolit/labels/${v}_segmentation.png" | awk '{print $5}')
     echo "prolit,$name,$best,$v,$(psnr "$out/prolit/$v.png" "$out/ref/$v.png"),$glass" >>"$csv"

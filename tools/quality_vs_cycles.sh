@@ -71,13 +71,8 @@ configs=(
 for c in "${configs[@]}"; do
   name=${c%%|*} rest=${c#*|}
   dir=$out/prolit-${rest%%|*} opts=${rest#*|}
-  best=
-  for run in 1 2; do
-    rm -rf "$dir"
-    # shellcheck disable=SC2086 # opts is a list of options
-    s=$(./build/tools/prolit render "$out/export/prolit_scene.json" $opts --out "$dir" | awk '/^rendered/{for (i = 1; i <= NF; ++i) if ($i == "in") print $(i + 1)}')
-    best=$(/usr/bin/python3 -c "print(min(float(x) for x in '$best $s'.split()))")
-  done
+  # shellcheck disable=SC2086 # opts is a list of options
+  best=$(faster_render_seconds "$dir" "$out/export/prolit_scene.json" $opts)
   split=$(by_label "$dir/view_r2_c2.png")
   echo "prolit,$name,$best,$(psnr "$dir/view_r2_c2.png" "$ref"),$split" >>"$csv"
 done

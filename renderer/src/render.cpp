@@ -28,7 +28,6 @@ namespace {
 
 constexpr int kTile = 8;
 constexpr int64_t kMaxViewSharingBytes = int64_t(4) << 30;  // the first-pass samples view sharing keeps
-constexpr float kInfinity = std::numeric_limits<float>::infinity();
 
 // Per-view camera constants hoisted out of the pixel loop.
 struct ViewCamera {
@@ -308,7 +307,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
         bool shareable = L != nullptr && startsViewIndependent(scene, hit);
         Rgb Le;
         float tRect, pdfRect;
-        if (hasRectLights && detail::hitRectLight(scene, cam.origin, s.dirs[k], hit.object >= 0 ? hit.t : kInfinity, Le, tRect, pdfRect)) {
+        if (hasRectLights && detail::hitRectLight(scene, cam.origin, s.dirs[k], hit.object >= 0 ? hit.t : detail::kInf, Le, tRect, pdfRect)) {
           shareable = false;  // a rect light seen directly: not what the hit behind it records
           rec.inverseDepth = 1.0f / (tRect * depthScale);  // it marks the pixels where the light lands, not the background's
         }
@@ -332,7 +331,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
         for (int i = 0; i < n; ++i, ++k) {
           const SurfaceHit& first = s.hits[k];
           const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &first,
-                                              firstPassConeSpread(scene, first, spread, sharedSpread), s.samplers[k], counters);
+                                              record ? firstPassConeSpread(scene, first, spread, sharedSpread) : spread, s.samplers[k],
+                                              counters);
           const bool valid = allFinite(L) && (L >= 0.0f).all();
           if (valid)
             sum += L;
@@ -410,7 +410,7 @@ Rgb renderSample(const CompiledScene& scene, const LightFieldRig& rig, const Ren
   float spread = settings.textureFilter == TextureFilter::Cone ? cam.coneSpread(spp) : 0.0f;
   if (spread > 0.0f && settings.viewSharing && rig.viewCount() > 1) {  // as the render's first pass spreads it
     SurfaceHit first;
-    if (!scene.intersect(cam.origin, d, kInfinity, kMaskAll, first)) first.object = -1;
+    if (!scene.intersect(cam.origin, d, detail::kInf, kMaskAll, first)) first.object = -1;
     spread = firstPassConeSpread(scene, first, spread, cam.coneSpread(spp * rig.viewCount()));
   }
   return detail::traceRadiance(scene, settings, settings.indirect == IndirectLight::Cache ? &cache : nullptr, cam.origin, d, nullptr, spread,

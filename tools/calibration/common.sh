@@ -8,6 +8,9 @@
 #     exit status 2, so no user file is ever deleted or overwritten.
 #   json_of FILE KEY...: the value at that key path of a JSON file, as JSON.
 #   psnr A B: PSNR in dB of two images of the same size (oiiotool --diff).
+#   faster_render_seconds DIR ARGS...: runs `prolit render ARGS... --out DIR` twice (DIR deleted before
+#     each: callers pass a folder inside their own marked output folder) and prints the faster run's
+#     own "rendered ... in S s" time; DIR keeps the second run's output.
 #   write_prolit_scene FILE GLB WORLD_RGB: the 5-line prolit scene wrapper of a Blender-exported glTF
 #     (radiometric light units, the uniform world colour, the 5x5 rig of lf_scene.py centred on its
 #     view_r2_c2 camera).
@@ -26,6 +29,16 @@ cmp_out_dir() {
 }
 json_of() { /usr/bin/python3 -c 'import functools,json,sys; print(json.dumps(functools.reduce(lambda v, k: v[k], sys.argv[2:], json.load(open(sys.argv[1])))))' "$@"; }
 psnr() { oiiotool "$1" "$2" --diff 2>&1 | awk '/Peak SNR/{print $NF; exit}'; }
+faster_render_seconds() {
+  local dir=$1 best='' s _
+  shift
+  for _ in 1 2; do
+    rm -rf "$dir"
+    s=$(./build/tools/prolit render "$@" --out "$dir" | awk '/^rendered/{for (i = 1; i <= NF; ++i) if ($i == "in") print $(i + 1)}')
+    best=$(/usr/bin/python3 -c "print(min(float(x) for x in '$best $s'.split()))")
+  done
+  echo "$best"
+}
 write_prolit_scene() {
   cat >"$1" <<JSON
 {
