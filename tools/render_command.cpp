@@ -33,7 +33,7 @@ void addRenderOptions(CLI::App& app, RenderOptions& o) {
       ->capture_default_str();
   app.add_option("--max-depth", o.maxDepth, "maximum scattering events per path")->check(CLI::Range(1, 1024))->capture_default_str();
   app.add_option("--max-diffuse-bounces", o.maxDiffuseBounces,
-                 "path integrator: bounces continued from diffuse/glossy surfaces (Cycles' 'diffuse bounces'; default unlimited)")
+                 "path integrator and the irradiance cache's paths: bounces continued from diffuse/glossy surfaces (Cycles' 'diffuse bounces'; default unlimited)")
       ->check(CLI::Range(0, 1 << 20));
   app.add_option("--split-depth", o.splitDepth, "specular integrator: deterministic reflection/refraction splits per sample (0-8)")
       ->check(CLI::Range(0, 8))
@@ -139,6 +139,9 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
   if (app.count("--cache-samples")) r.cacheSamples = o.cacheSamples;
   if (app.count("--texture-filter")) r.textureFilter = o.textureFilter == "point" ? TextureFilter::Point : TextureFilter::Cone;
   if (app.count("--view-sharing")) r.viewSharing = o.viewSharing == "on";
+  if (r.integrator == IntegratorType::Path && r.splitDepth)  // RenderSettingsOverride::refuseInapplicable cannot tell it from a preset's
+    fail("command line", "--split-depth applies to the specular integrator; the path integrator chooses reflection or refraction by "
+                         "Fresnel per sample");
   return o.quality.empty() ? r : r.over(qualityPreset(o.quality, "--quality"));
 }
 
@@ -183,6 +186,7 @@ RenderSettings makeSettings(const CLI::App& app, const RenderOptions& o) {
   if (s.indirect != IndirectLight::Cache)
     refuseGiven(app, {"--cache-spacing", "--cache-samples"}, "needs --indirect cache (or --quality default or high)");
   validateRenderSettings(s, "command line");
+  renderOverridesGiven(app, o).refuseInapplicable(s, "command line");
   return s;
 }
 

@@ -63,6 +63,15 @@ RenderSettingsOverride RenderSettingsOverride::over(const RenderSettingsOverride
   return r;
 }
 
+void RenderSettingsOverride::refuseInapplicable(const RenderSettings& final, const std::string& where) const {
+  if (splitDepth && !quality && final.integrator == IntegratorType::Path)
+    fail(where, "split_depth (--split-depth) applies to the specular integrator; the path integrator chooses reflection or refraction by Fresnel "
+                "per sample");
+  if (maxDiffuseBounces && final.integrator == IntegratorType::Specular && final.indirect != IndirectLight::Cache)
+    fail(where, "max_diffuse_bounces (--max-diffuse-bounces) applies to the path integrator and to the irradiance cache's paths; this render has neither "
+                "(the specular integrator without the cache traces no diffuse bounce)");
+}
+
 const std::vector<std::string>& qualityPresetNames() {
   static const std::vector<std::string> names{"draft", "default", "high"};
   return names;
@@ -108,6 +117,7 @@ RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t fr
   if (const std::vector<std::string> keys = options.settings.keys(); !keys.empty()) {
     options.settings.applyTo(r.sample.settings);
     validateRenderSettings(r.sample.settings, "command line");
+    options.settings.refuseInapplicable(r.sample.settings, "command line");
     if ((options.settings.cacheSpacing || options.settings.cacheSamples) && r.sample.settings.indirect != IndirectLight::Cache)
       fail("command line", "--cache-spacing/--cache-samples need the irradiance cache (--indirect cache, or a scenario with it)");
     r.sample.record["render_overrides"] = keys;

@@ -129,6 +129,12 @@ TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   EXPECT_FALSE(unshared.render.viewSharing);
   EXPECT_EQ(unshared.render.spp, 4);
   EXPECT_NE(errorOf(minimal(R"(, "render": {"view_sharing": 1})")).find("/render/view_sharing"), std::string::npos);
+  // A key that cannot change the render is refused, not ignored: the path integrator has no splits;
+  // a preset's own split depth under "integrator": "path" is not the block's key and passes.
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"integrator": "path", "split_depth": 3})")).find("/render/split_depth: applies to the specular"),
+            std::string::npos);
+  const Scenario pathOverPreset = loadScenario(writeTemp("quality_path", minimal(R"(, "render": {"quality": "draft", "integrator": "path"})")));
+  EXPECT_EQ(pathOverPreset.render.integrator, IntegratorType::Path);
 }
 
 TEST(Color, BlackbodyChromaticityFollowsThePlanckianLocus) {

@@ -96,6 +96,19 @@ expect_error "--png-level with --debug-pixel" "--png-level does not apply to --d
 expect_error "transparent shadows with the path integrator" "count it twice" render "$src/scenes/demo/wine_cup.json" --integrator path --transparent-shadows
 expect_error "transparent shadows with the path integrator (scenario override)" "count it twice" render --scenario "$scn" --integrator path --transparent-shadows
 expect_error "cache options without the cache" "--cache-spacing needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --cache-spacing 8
+expect_error "--split-depth with the path integrator (it has no splits)" "--split-depth applies to the specular integrator" render "$src/scenes/demo/wine_cup.json" --integrator path --split-depth 4
+expect_error "--split-depth with --integrator path over a preset" "--split-depth applies to the specular integrator" render "$src/scenes/demo/wine_cup.json" --quality high --integrator path --split-depth 3
+expect_error "--max-diffuse-bounces with the specular integrator without the cache" "max_diffuse_bounces \(--max-diffuse-bounces\) applies to the path integrator" render "$src/scenes/demo/wine_cup.json" --max-diffuse-bounces 2
+expect_error "--max-diffuse-bounces over a scenario whose cache --indirect none turns off" "max_diffuse_bounces \(--max-diffuse-bounces\) applies" render --scenario "$scn" --indirect none --max-diffuse-bounces 2
+python3 -c "
+import json
+j = json.load(open('$scn'))
+j['render'] = {'integrator': 'path', 'spp': 1}
+json.dump(j, open('$tmp/path_scenario.json', 'w'))"
+expect_error "--split-depth over a scenario of the path integrator" "split_depth \(--split-depth\) applies to the specular integrator" render --scenario "$tmp/path_scenario.json" --split-depth 3
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/mdb0" --width 32 --height 24 --spp 1 --indirect cache --cache-samples 16 --max-diffuse-bounces 0 >/dev/null 2>&1
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/mdb9" --width 32 --height 24 --spp 1 --indirect cache --cache-samples 16 >/dev/null 2>&1
+check "--max-diffuse-bounces applies to the cache's paths (0 bounces: different pixels)" bash -c "test -f '$tmp/mdb0/view_r2_c2.png' && ! cmp -s '$tmp/mdb0/view_r2_c2.png' '$tmp/mdb9/view_r2_c2.png'"
 expect_error "an unknown quality preset" "--quality" render "$src/scenes/demo/wine_cup.json" --quality ultra
 expect_error "cache options with the draft preset (no cache)" "--cache-samples needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --quality draft --cache-samples 8
 "$prolit" render --scenario "$scn" --seed 3 --frame 1 --quality draft --spp 2 --centre-view-only --out "$tmp/s5" >/dev/null

@@ -34,6 +34,13 @@ struct RenderSettingsOverride {
   void applyTo(RenderSettings& settings) const;
   /// These fields over `base`'s: a set field here wins, an unset one keeps base's.
   RenderSettingsOverride over(const RenderSettingsOverride& base) const;
+  /// Throws prolit::Error naming `where` if a field the user set cannot change `final` (these
+  /// overrides applied to the scenario's settings), so that no option is silently ignored:
+  /// split_depth under the path integrator (it chooses reflection or refraction by Fresnel per
+  /// sample), max_diffuse_bounces under the specular integrator without the irradiance cache (it
+  /// traces no diffuse bounce). A preset's own split_depth is not the user's: with `quality` set it is
+  /// not checked here (the command line refuses `--split-depth` given with `--integrator path`).
+  void refuseInapplicable(const RenderSettings& final, const std::string& where) const;
 };
 
 /// Quality presets of the dataset integrator (docs/rendering.md, figures in docs/performance.md):
