@@ -12,8 +12,10 @@
 #     time per light field (its five views are scored too); prolit's time is its own 'rendered ... in
 #     S s' of the whole light field (the faster of two runs).
 # Scenes as tools/quality_vs_cycles.sh: lf_scene (the peer's scene; Cycles' full_scene case of
-# tools/calibration/cycles_case.py, 8-bit textures as Cycles reads them) or second_scene (the jar, a
-# red box seen through it; float textures). Configurations: the path integrator at several spp (unbiased),
+# tools/calibration/cycles_case.py, 8-bit textures as Cycles reads them), lf_scene_float (the same
+# scene with the texels given to Cycles as linear floats: prolit's texels, so that the two renderers
+# converge to the same image; with the 8-bit rule they stay 37.6 dB apart, docs/performance.md) or
+# second_scene (the jar, a red box seen through it; float textures). Configurations: the path integrator at several spp (unbiased),
 # and the dataset integrator with the irradiance cache shared by the 25 views (biased: see
 # docs/rendering.md) at the default and high presets and in between (spp powers of two: the sampler's
 # points are best stratified there, 6 spp measured far below 8, little above 4), with view sharing
@@ -22,7 +24,7 @@
 # configuration the seconds per light field, the lowest PSNR over the five views (all / glass), and its
 # ratio to Cycles' time for 35 dB. Cycles' renders (references in OUT/ref, the curve in OUT/cyclesN) are
 # kept and reused by a second run (delete them to render them again). Outside the default suite (needs Blender; ~25 min per scene).
-#   bash tools/lightfield_vs_cycles.sh [OUT] [lf_scene|second_scene]
+#   bash tools/lightfield_vs_cycles.sh [OUT] [lf_scene|lf_scene_float|second_scene]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 # shellcheck source=tools/calibration/common.sh
@@ -32,8 +34,9 @@ cd "$here/.."
 scene=${2:-lf_scene}
 case "$scene" in
   lf_scene) cal_case=full_scene textures=byte ;;
+  lf_scene_float) cal_case=full_scene textures=float ;;
   second_scene) cal_case=second_scene textures=float ;;
-  *) echo "lightfield_vs_cycles: the scene must be lf_scene or second_scene, not '$scene'" >&2; exit 2 ;;
+  *) echo "lightfield_vs_cycles: the scene must be lf_scene, lf_scene_float or second_scene, not '$scene'" >&2; exit 2 ;;
 esac
 peer=../shared/bench/blender/lf_scene.py
 [ -f "$peer" ] || { echo "lightfield_vs_cycles: the peer scene $peer is missing" >&2; exit 2; }
@@ -102,6 +105,10 @@ configs=(
   "path 96 spp|--integrator path --spp 96"
   "path 16 spp shared|--integrator path --spp 16 --view-sharing on"
   "path 32 spp shared|--integrator path --spp 32 --view-sharing on"
+  "path 2 spp glass 16 shared|--integrator path --spp 2 --glass-spp 16 --view-sharing on"
+  "path 4 spp glass 16 shared|--integrator path --spp 4 --glass-spp 16 --view-sharing on"
+  "path 4 spp glass 32 shared|--integrator path --spp 4 --glass-spp 32 --view-sharing on"
+  "path 8 spp glass 32 shared|--integrator path --spp 8 --glass-spp 32 --view-sharing on"
   "cache default (2 spp shared)|--quality default"
   "cache default 4 spp glass 16 shared|--quality default --spp 4 --glass-spp 16"
   "cache high (4 spp glass 32 shared)|--quality high"

@@ -33,7 +33,7 @@ void addRenderOptions(CLI::App& app, RenderOptions& o) {
       ->capture_default_str();
   app.add_option("--max-depth", o.maxDepth, "maximum scattering events per path")->check(CLI::Range(1, 1024))->capture_default_str();
   app.add_option("--max-diffuse-bounces", o.maxDiffuseBounces,
-                 "path integrator and the irradiance cache's paths: bounces continued from diffuse/glossy surfaces (Cycles' 'diffuse bounces'; default unlimited)")
+                 "path integrator and the irradiance cache's paths (N + 1 bounces with the cache): bounces continued from diffuse/glossy surfaces (Cycles' 'diffuse bounces'; default unlimited)")
       ->check(CLI::Range(0, 1 << 20));
   app.add_option("--split-depth", o.splitDepth, "specular integrator: deterministic reflection/refraction splits per sample (0-8)")
       ->check(CLI::Range(0, 8))

@@ -108,7 +108,9 @@ json.dump(j, open('$tmp/path_scenario.json', 'w'))"
 expect_error "--split-depth over a scenario of the path integrator" "split_depth \(--split-depth\) applies to the specular integrator" render --scenario "$tmp/path_scenario.json" --split-depth 3
 "$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/mdb0" --width 32 --height 24 --spp 1 --indirect cache --cache-samples 16 --max-diffuse-bounces 0 >/dev/null 2>&1
 "$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/mdb9" --width 32 --height 24 --spp 1 --indirect cache --cache-samples 16 >/dev/null 2>&1
-check "--max-diffuse-bounces applies to the cache's paths (0 bounces: different pixels)" bash -c "test -f '$tmp/mdb0/view_r2_c2.png' && ! cmp -s '$tmp/mdb0/view_r2_c2.png' '$tmp/mdb9/view_r2_c2.png'"
+check "--max-diffuse-bounces applies to the cache's paths (0 bounces: different pixels)" bash -c "test -f '$tmp/mdb0/view_r2_c2.png' -a -f '$tmp/mdb9/view_r2_c2.png' && ! cmp -s '$tmp/mdb0/view_r2_c2.png' '$tmp/mdb9/view_r2_c2.png'"
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/qpath" --width 16 --height 16 --quality default --integrator path --spp 1 >"$tmp/qpath.log" 2>&1
+check "--quality default --integrator path renders (the preset's split depth and cache give way, not refused)" bash -c "test -f '$tmp/qpath/view_r2_c2.png' && grep -q '\"integrator\": \"path\"' '$tmp/qpath/frame.json'"
 expect_error "an unknown quality preset" "--quality" render "$src/scenes/demo/wine_cup.json" --quality ultra
 expect_error "cache options with the draft preset (no cache)" "--cache-samples needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --quality draft --cache-samples 8
 "$prolit" render --scenario "$scn" --seed 3 --frame 1 --quality draft --spp 2 --centre-view-only --out "$tmp/s5" >/dev/null
