@@ -140,8 +140,7 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
   if (app.count("--texture-filter")) r.textureFilter = o.textureFilter == "point" ? TextureFilter::Point : TextureFilter::Cone;
   if (app.count("--view-sharing")) r.viewSharing = o.viewSharing == "on";
   if (r.integrator == IntegratorType::Path && r.splitDepth)  // RenderSettingsOverride::refuseInapplicable cannot tell it from a preset's
-    fail("command line", "--split-depth applies to the specular integrator; the path integrator chooses reflection or refraction by "
-                         "Fresnel per sample");
+    fail("command line", "--split-depth {}", kSplitDepthNeedsSpecular);
   return o.quality.empty() ? r : r.over(qualityPreset(o.quality, "--quality"));
 }
 

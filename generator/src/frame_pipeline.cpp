@@ -65,8 +65,7 @@ RenderSettingsOverride RenderSettingsOverride::over(const RenderSettingsOverride
 
 void RenderSettingsOverride::refuseInapplicable(const RenderSettings& final, const std::string& where) const {
   if (splitDepth && !quality && final.integrator == IntegratorType::Path)
-    fail(where, "split_depth (--split-depth) applies to the specular integrator; the path integrator chooses reflection or refraction by Fresnel "
-                "per sample");
+    fail(where, "split_depth (--split-depth) {}", kSplitDepthNeedsSpecular);
   if (maxDiffuseBounces && final.integrator == IntegratorType::Specular && final.indirect != IndirectLight::Cache)
     fail(where, "max_diffuse_bounces (--max-diffuse-bounces) applies to the path integrator and to the irradiance cache's paths; this render has neither "
                 "(the specular integrator without the cache traces no diffuse bounce)");

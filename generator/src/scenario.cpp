@@ -134,8 +134,7 @@ class ScenarioReader {
     if (j.contains("transparent_shadows")) r.transparentShadows = boolean(j["transparent_shadows"], c.at("transparent_shadows"));
     if (j.contains("view_sharing")) r.viewSharing = boolean(j["view_sharing"], c.at("view_sharing"));
     if (j.contains("split_depth") && r.integrator == IntegratorType::Path)
-      fail(c.at("split_depth").where(), "applies to the specular integrator; the path integrator chooses reflection or refraction by "
-                                        "Fresnel per sample");
+      fail(c.at("split_depth").where(), "{}", kSplitDepthNeedsSpecular);
     validateRenderSettings(r, c.where());
   }
 

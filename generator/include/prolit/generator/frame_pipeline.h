@@ -43,6 +43,11 @@ struct RenderSettingsOverride {
   void refuseInapplicable(const RenderSettings& final, const std::string& where) const;
 };
 
+/// Why split_depth is refused with the path integrator, as each refusal says it after naming the key
+/// or option: the scenario reader, RenderSettingsOverride::refuseInapplicable and the command line.
+inline constexpr const char* kSplitDepthNeedsSpecular =
+    "applies to the specular integrator; the path integrator chooses reflection or refraction by Fresnel per sample";
+
 /// Quality presets of the dataset integrator (docs/rendering.md, figures in docs/performance.md):
 ///   draft    specular, direct light only (no cache), 1 spp, 1 split, no view sharing: the fastest
 ///   default  specular, irradiance cache (4 px, 128 samples), 2 spp, 2 splits, view sharing: the bundled scenarios
