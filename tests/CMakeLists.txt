@@ -35,3 +35,9 @@ add_test(NAME cli.outputs_match_golden_bytes
 add_test(NAME cli.install_and_find_package_consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_install.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.install_and_find_package_consumer PROPERTIES LABELS install TIMEOUT 900)
+# The README's `setup.sh demo` then `setup.sh test` on one folder: the test command reconfigures
+# the demo's test-less cache (configure only, into scratch folders). Label "install" with the
+# other packaging test: the sanitizer pass has nothing to add to it.
+add_test(NAME cli.setup_test_after_demo_configures_the_suite
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_setup.sh $<TARGET_FILE:prolit> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.setup_test_after_demo_configures_the_suite PROPERTIES LABELS install TIMEOUT 600)

@@ -37,41 +37,86 @@ if ! dpkg-query -W -f='${Status}' blender-data 2>/dev/null | grep -q "install ok
     echo "setup: blender-data could not be installed; scenes/scenarios/prolit-hdri.json will be refused until it is"
 fi
 
-build() {  # build <dir> <extra cmake args...>
+# Every command sets every option it relies on, whatever an earlier configure left in a folder's
+# CMake cache: `demo` then `test` in one clone (the README's order) must build and run the whole suite.
+release_options=(-DCMAKE_BUILD_TYPE=Release -DPROLIT_SANITIZE=OFF -DPROLIT_WITH_TORCH=ON)
+asan_options=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DPROLIT_SANITIZE=ON -DPROLIT_WITH_TORCH=OFF -DPROLIT_BUILD_TESTS=ON)
+# PROLIT_SETUP_BUILD_DIR / PROLIT_SETUP_ASAN_DIR name the build folders (default build, build-asan);
+# PROLIT_SETUP_CONFIGURE_ONLY=1 stops after configuring (tests/tools/test_setup.sh uses both).
+release_dir=${PROLIT_SETUP_BUILD_DIR:-build}
+asan_dir=${PROLIT_SETUP_ASAN_DIR:-build-asan}
+configure_only=${PROLIT_SETUP_CONFIGURE_ONLY:-0}
+
+build() {  # build <dir> <cmake args...>
   local dir=$1
   shift
-  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >"$dir/configure.log" 2>&1 || { cat "$dir/configure.log"; exit 1; }
+  mkdir -p "$dir"
+  cmake -S . -B "$dir" -G Ninja "$@" >"$dir/configure.log" 2>&1 || { cat "$dir/configure.log"; exit 1; }
+  [ "$configure_only" = 1 ] && return 0
   cmake --build "$dir" -j "$jobs"
+}
+
+# The number of tests ctest finds in <dir> with the extra ctest arguments (labels).
+count_tests() {
+  local dir=$1
+  shift
+  (cd "$dir" && ctest -N "$@" | sed -n 's/^Total Tests: *//p')
+}
+
+# Runs one pass; a pass that finds no test, or fewer than <expected>, fails (never "all passed").
+run_pass() {  # run_pass <dir> <name> <expected> <ctest args...>
+  local dir=$1 name=$2 expected=$3
+  shift 3
+  local found
+  found=$(count_tests "$dir" "$@")
+  if [ -z "$found" ] || [ "$found" -lt 1 ] || [ "$found" -lt "$expected" ]; then
+    echo "setup: the $name pass finds ${found:-no} tests, expected at least $expected: refusing to report success" >&2
+    exit 1
+  fi
+  # ctest's report goes to stderr: stdout carries only the count, for the summary.
+  (cd "$dir" && env "${pass_env[@]}" ctest --output-on-failure --no-tests=error -j "$jobs" "$@") >&2
+  echo "$found"
 }
 
 case "$mode" in
   demo)
-    mkdir -p build
-    build build -DPROLIT_BUILD_TESTS=OFF
+    build "$release_dir" "${release_options[@]}" -DPROLIT_BUILD_TESTS=OFF
+    [ "$configure_only" = 1 ] && exit 0
     rm -rf out/demo out/dataset
-    ./build/tools/prolit render scenes/demo/wine_cup.json --out out/demo
+    ./"$release_dir"/tools/prolit render scenes/demo/wine_cup.json --out out/demo
     # The main job on the bundled ProLIT scenario: a small dataset (one 8-frame sequence), checked and previewed.
-    ./build/tools/prolit generate --scenario scenes/scenarios/prolit.json --frames 8 --seed 1 --out out/dataset
-    ./build/tools/prolit validate out/dataset
-    ./build/tools/prolit preview out/dataset
+    ./"$release_dir"/tools/prolit generate --scenario scenes/scenarios/prolit.json --frames 8 --seed 1 --out out/dataset
+    ./"$release_dir"/tools/prolit validate out/dataset
+    ./"$release_dir"/tools/prolit preview out/dataset
     # The bundled LIT-S network (assets/models/lit-s) on the dataset: segmentation, votes, overlays.
     rm -rf out/segment
-    ./build/tools/prolit segment out/dataset --out out/segment
+    ./"$release_dir"/tools/prolit segment out/dataset --out out/segment
     echo "demo light field (25 views, labels, frame.json): $(pwd)/out/demo"
     echo "demo dataset (8 ProLIT frames, manifest, checksums): $(pwd)/out/dataset, preview: $(pwd)/out/dataset/preview/index.html"
     echo "stage-1 network on it (bundled LIT-S): $(pwd)/out/segment/frames/*/overlay.png"
     ;;
   test)
-    mkdir -p build build-asan
-    build build
-    (cd build && ctest --output-on-failure -j "$jobs")
+    build "$release_dir" "${release_options[@]}" -DPROLIT_BUILD_TESTS=ON
     # Sanitizer build of the tests: ASan + UBSan, any report fails the run. It leaves libtorch out
-    # (PROLIT_WITH_TORCH defaults to OFF there: Debian's libtorch has no sanitizer build), so the
-    # network's tests (label torch) run in the Release pass above only.
-    build build-asan -DPROLIT_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
-    (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-      ctest --output-on-failure -j "$jobs" -LE "slow|cluster|install")
-    echo "setup: all tests passed (Release and ASan+UBSan)"
+    # (Debian's libtorch has no sanitizer build), so the network's tests (label torch) run in the
+    # Release pass only; the slow, cluster (Slurm) and install tests also run there only.
+    build "$asan_dir" "${asan_options[@]}"
+    [ "$configure_only" = 1 ] && exit 0
+    pass_env=()
+    release_total=$(count_tests "$release_dir")
+    torch_total=$(count_tests "$release_dir" -L torch)
+    if [ "${torch_total:-0}" -lt 1 ]; then
+      echo "setup: the Release build registers no network (torch) tests: libtorch is missing from it" >&2
+      exit 1
+    fi
+    excluded='slow|cluster|install|torch'
+    asan_expected=$(count_tests "$release_dir" -LE "$excluded")
+    release_ran=$(run_pass "$release_dir" Release "$release_total")
+    pass_env=(ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1)
+    asan_ran=$(run_pass "$asan_dir" ASan+UBSan "$asan_expected" -LE "$excluded")
+    echo "setup: all tests passed: Release $release_ran tests (of them $torch_total network tests, label torch);" \
+      "ASan+UBSan $asan_ran tests (the Release pass's $asan_expected without the labels slow, cluster, install and torch:" \
+      "libtorch has no sanitizer build, and the slow, Slurm and install tests repeat Release work)"
     ;;
   *)
     echo "usage: bash tools/setup.sh demo|test" >&2
