@@ -1,4 +1,4 @@
-add_executable(prolit prolit.cpp render_command.cpp bench_command.cpp assets_command.cpp dataset_commands.cpp estimator_commands.cpp network_commands.cpp data_paths.cpp)
+add_executable(prolit prolit.cpp render_command.cpp bench_command.cpp assets_command.cpp dataset_commands.cpp estimator_commands.cpp network_commands.cpp data_paths.cpp strict_numbers.cpp)
 target_link_libraries(prolit PRIVATE prolit::estimator prolit::generator prolit::renderer prolit::scenes CLI11::CLI11 TBB::tbb)
 # Only the build-tree fallback of dataPath (tools/data_paths.cpp): an installed prolit finds its
 # data in PREFIX/share/prolit.

@@ -75,6 +75,15 @@ std::string demoScenePath();
 std::string defaultScenarioPath();
 /// The bundled LIT-S model folder (assets/models/lit-s).
 std::string bundledModelPath();
+/// Refuses (naming `option`) a path that is or lies inside the bundled data's assets/ or scenes/
+/// folder: commands never write into the data prolit ships.
+void refuseBundledData(const std::filesystem::path& path, const char* option);
+/// Adds to every option of `app` and its subcommands that reads numbers the checks CLI11 leaves
+/// out: a floating-point value must be finite (NaN passes CLI11's ranges and would switch a check
+/// off; 1e999 overflows to infinity), an unsigned one must not be negative (CLI11 wraps "-1" to
+/// 2^64 - 1), and an integer one is digits only (CLI11 reads "6.5" and "1e12" through a double and
+/// then reports a range).
+void checkNumbersStrictly(CLI::App& app);
 
 /// Threads when --threads is not given: SLURM_CPUS_PER_TASK, else the cgroup CPU quota, else 0
 /// (= every core).

@@ -3,6 +3,7 @@
 
 #include <prolit/core/error.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <system_error>
@@ -32,5 +33,21 @@ std::string dataPath(const std::string& relative) {
 std::string demoScenePath() { return dataPath("scenes/demo/wine_cup.json"); }
 std::string defaultScenarioPath() { return dataPath("scenes/scenarios/prolit.json"); }
 std::string bundledModelPath() { return dataPath("assets/models/lit-s"); }
+
+void refuseBundledData(const fs::path& path, const char* option) {
+  std::error_code ec;
+  const fs::path p = fs::weakly_canonical(fs::absolute(path), ec);
+  for (const char* folder : {"assets", "scenes"}) {
+    fs::path data;
+    try {
+      data = fs::weakly_canonical(fs::absolute(dataPath(folder)), ec);
+    } catch (const Error&) {
+      continue;  // no bundled data found: nothing to protect
+    }
+    auto [a, b] = std::mismatch(data.begin(), data.end(), p.begin(), p.end());
+    if (a == data.end())
+      fail(path.string(), "{}: lies in prolit's bundled data ({}): refusing to write there; copy it elsewhere first", option, data.string());
+  }
+}
 
 }  // namespace prolit::cli

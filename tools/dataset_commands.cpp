@@ -167,7 +167,7 @@ void registerDataset(CLI::App& app) {
   e->add_option("dir", exp->dir, "dataset folder")->required()->check(CLI::ExistingDirectory);
   e->add_option("--format", exp->format, exportFormatHelp())->required()->check(CLI::IsMember(exportFormats()));
   e->add_option("--out", exp->out, "output folder (created atomically)")->required();
-  e->add_flag("--overwrite", exp->options.overwrite, "replace an existing export folder (one prolit wrote: it holds prolit-export.json)");
+  e->add_flag("--overwrite", exp->options.overwrite, "replace an existing export folder, only one `prolit export` wrote (its prolit-output.json lists every file in it)");
   e->add_flag("--no-validate", [exp](int64_t) { exp->options.validate = false; }, "skip validating the dataset first (faster; a broken dataset may then export wrongly)");
   e->add_option("--frames-per-shard", exp->options.framesPerShard, "webdataset: frames per tar shard")->check(CLI::Range(1, 1 << 20))->capture_default_str();
   e->add_option("--frames-per-scene", exp->options.framesPerScene, "bop: frames per scene folder")->check(CLI::Range(1, 1 << 20))->capture_default_str();

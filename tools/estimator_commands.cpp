@@ -265,8 +265,44 @@ struct Input {
   std::vector<std::pair<int64_t, fs::path>> frames;
   lit::ModelSet models;
   std::optional<io::FrameRecord> capture;  ///< read once, when the input is a capture
+  std::map<int64_t, io::FrameRecord> captures;  ///< eval --captures: frame index -> capture with its truth
   io::FrameRecord read(const fs::path& dir) const { return capture ? *capture : io::readFrameRecord(dir); }
+  io::FrameRecord read(int64_t k, const fs::path& dir) const {
+    const auto it = captures.find(k);
+    return it != captures.end() ? it->second : read(dir);
+  }
 };
+
+// The captures of `eval --captures DIR`: DIR itself when it holds camera.json, else every sub-folder
+// (in name order; frame index = position), each holding its views, camera.json and truth.json
+// (docs/estimator.md "Captures with ground truth"). A sub-folder that is not a capture, and a truth
+// class that no built-in model has, are refused naming them.
+Input openCaptures(const fs::path& dir) {
+  Input r;
+  r.models = lit::ModelSet::builtin();
+  std::vector<fs::path> folders;
+  if (fs::exists(dir / "camera.json")) {
+    folders.push_back(dir);
+  } else {
+    for (const auto& e : fs::directory_iterator(dir))
+      if (fs::is_directory(e.symlink_status())) folders.push_back(e.path());
+    std::sort(folders.begin(), folders.end());
+    if (folders.empty()) fail(dir.string(), "holds no capture (a folder of views with camera.json and truth.json, or sub-folders of them)");
+  }
+  for (const fs::path& f : folders) {
+    if (!io::isRegularFileNotLink(f / "camera.json") || !io::isRegularFileNotLink(f / "truth.json"))
+      fail(f.string(), "is not a capture with ground truth: camera.json and truth.json (regular files) are required");
+    io::FrameRecord rec = io::readCaptureFolder(f, f / "camera.json");
+    io::readCaptureTruth(rec, f / "truth.json");
+    for (const io::FrameObject& o : rec.objects)
+      if (!r.models.contains(o.className))
+        fail((f / "truth.json").string(), "names class '{}', which has no built-in model to score it with", o.className);
+    const int64_t k = int64_t(r.frames.size());
+    r.frames.emplace_back(k, f);
+    r.captures.emplace(k, std::move(rec));
+  }
+  return r;
+}
 
 Input openInput(const fs::path& in, const fs::path& camera = {}) {
   Input r;
@@ -323,7 +359,7 @@ struct EstimateCommand {
     std::vector<fs::path> inputs = stage1.inputs();
     inputs.push_back(input);
     if (!camera.empty()) inputs.push_back(camera);
-    io::OutputFolder folder(out, overwrite, inputs, "estimates.json");
+    io::OutputFolder folder(out, overwrite, inputs, "estimate");
     json frames = json::array();
     std::string csv = "scene_id,im_id,obj_id,score,R,t,time\n";
     fs::create_directories(folder.staging() / "overlays");
@@ -361,7 +397,7 @@ struct EstimateCommand {
 };
 
 struct EvalCommand {
-  std::string dataset, scenario, out, baseline;
+  std::string dataset, scenario, captures, out, baseline;
   uint64_t scenarioSeed = 1;
   int64_t frames = 8;
   double tolerance = 0.02;
@@ -371,33 +407,29 @@ struct EvalCommand {
   void run(const CLI::App& app) {
     checkMethod(o, app);
     Stage1 stage1(o);
-    if (dataset.empty() == scenario.empty()) fail("eval", "give exactly one of --dataset DIR or --scenario FILE");
-    if (!dataset.empty())
+    if (int(!dataset.empty()) + int(!scenario.empty()) + int(!captures.empty()) != 1)
+      fail("eval", "give exactly one of --dataset DIR, --scenario FILE or --captures DIR");
+    if (scenario.empty())
       for (const char* name : {"--seed", "--frames"})
-        if (app.count(name)) fail(name, "applies to --scenario only (the frames of --dataset {} are already rendered)", dataset);
+        if (app.count(name)) fail(name, "applies to --scenario only (the frames of {} are already rendered)", dataset.empty() ? captures : dataset);
+    if (!captures.empty() && o.stage1 == "oracle")
+      fail("--stage1", "captures have no labels for the oracle: give --stage1 MODEL_DIR (a model folder of `prolit train`)");
     std::unique_ptr<tbb::global_control> threads;
     if (o.threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
     std::vector<fs::path> inputs;
     if (!dataset.empty()) inputs.push_back(dataset);
     if (!scenario.empty()) inputs.push_back(scenario);
+    if (!captures.empty()) inputs.push_back(captures);
+    // Captures are read (and their truth checked) before anything is written.
+    std::optional<Input> captureInput;
+    if (!captures.empty()) captureInput = openCaptures(captures);
     for (const fs::path& p : stage1.inputs()) inputs.push_back(p);
     json baselineReport;
     if (!baseline.empty()) {
-      try {
-        baselineReport = json::parse(io::readFile(baseline, uint64_t(64) << 20));
-      } catch (const json::exception& e) {
-        fail(baseline, "malformed JSON: {}", e.what());
-      }
-      if (!baselineReport.contains("pose") || !baselineReport["pose"].contains("all") || !baselineReport["pose"]["all"].contains("adds_auc") ||
-          !baselineReport["pose"]["all"]["adds_auc"].is_number())
-        fail(baseline, "not a prolit eval report (no pose/all/adds_auc)");
-      if (baselineReport.contains("segmentation") && !baselineReport["segmentation"].is_null() &&
-          !(baselineReport["segmentation"].is_object() && baselineReport["segmentation"].contains("miou") &&
-            (baselineReport["segmentation"]["miou"].is_number() || baselineReport["segmentation"]["miou"].is_null())))
-        fail(baseline, "malformed segmentation block (no number segmentation/miou)");
+      baselineReport = lit::readEvalBaseline(baseline);
       inputs.push_back(baseline);
     }
-    io::OutputFolder folder(out, overwrite, inputs, "report.json");
+    io::OutputFolder folder(out, overwrite, inputs, "eval");
     fs::path data = dataset;
     if (!scenario.empty()) {  // render the test frames into the report folder first
       GenerateOptions g;
@@ -409,7 +441,8 @@ struct EvalCommand {
       generateDataset(g);
       data = g.out;
     }
-    const Input in = openInput(data);
+    const Input in = captureInput ? std::move(*captureInput) : openInput(data);
+    int64_t framesWithoutMasks = 0;
     std::vector<lit::InstanceResult> results;
     json perInstance = json::array();
     int64_t estimateCount = 0, matched = 0;
@@ -419,14 +452,20 @@ struct EvalCommand {
     double stage1Seconds = 0.0;  // wall time of stage 1 (network inference and detection, or the oracle's label reading)
     for (const auto& [k, dir] : in.frames) {
       frameDirs[k] = dir;
-      const io::FrameRecord frame = io::readFrameRecord(dir);
+      const io::FrameRecord frame = in.read(k, dir);
       const auto stage1Start = std::chrono::steady_clock::now();
-      const auto detections = stage1.detections(frame, in.models, o.est, true);
+      // A capture has no segmentation labels to score stage 1 against.
+      const auto detections = stage1.detections(frame, in.models, o.est, !frame.isCapture());
       stage1Seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - stage1Start).count();
       const auto estimates = runMethod(o, frame, k, detections, in.models);
       estimateCount += int64_t(estimates.size());
-      detectionAp.addImage(lit::truthBoxes(frame, o.est.minAreaFraction), lit::estimateBoxes(estimates));
-      for (lit::ClassDecision& d : lit::classDecisions(frame, estimates, o.est.minAreaFraction)) classDecisions.push_back(std::move(d));
+      // Detection AP and the class decisions compare masks: a capture needs its instance mask for them.
+      if (frame.isCapture() && frame.truthInstanceMask.empty()) {
+        ++framesWithoutMasks;
+      } else {
+        detectionAp.addImage(lit::truthBoxes(frame, o.est.minAreaFraction), lit::estimateBoxes(estimates));
+        for (lit::ClassDecision& d : lit::classDecisions(frame, estimates, o.est.minAreaFraction)) classDecisions.push_back(std::move(d));
+      }
       for (const lit::InstanceResult& r : lit::scoreFrame(k, frame, estimates, in.models, o.est.minAreaFraction)) {
         results.push_back(r);
         matched += std::isfinite(r.addS);
@@ -440,10 +479,14 @@ struct EvalCommand {
       }
       fmt::print(stderr, "eval: frame {} done ({} instances so far)\n", k, results.size());
     }
+    if (results.empty()) fail(data.string(), "its frames list no labelled objects: nothing to score");
     const json pose = lit::poseSummary(results);
     const json segmentation = stage1.segmentationReport();
     json report = {{"format", "prolit-eval-report"}, {"prolit_version", PROLIT_VERSION}, {"method", o.method}, {"stage1", o.stage1},
-                   {"stage1_weights", stage1.weights()}, {"input", !scenario.empty() ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}} : json{{"dataset", dataset}}},
+                   {"stage1_weights", stage1.weights()},
+                   {"input", !scenario.empty()   ? json{{"scenario", scenario}, {"seed", scenarioSeed}, {"frames", frames}}
+                             : !captures.empty() ? json{{"captures", captures}, {"frames", in.frames.size()}}
+                                                 : json{{"dataset", dataset}}},
                    {"options", optionsJson(o, stage1.classes(), stage1.fitClasses(), stage1.minFitProbability())},
                    {"pmcl", o.method == "pmcl" ? json{{"search_size_m", o.pmcl.searchSize}, {"depth_step_m", o.pmcl.depthStep}} : json(nullptr)},
                    {"pose", pose},
@@ -453,6 +496,7 @@ struct EvalCommand {
                                   {"recall", results.empty() ? json(nullptr) : json(double(matched) / double(results.size()))},
                                   {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)},
                                   {"voc_ap", detectionAp.report()},
+                                  {"frames_without_instance_masks", framesWithoutMasks},
                                   {"classes", lit::classDecisionSummary(classDecisions)}}},
                    {"instances", perInstance}};
     fmt::print("{:<18} {:>9} {:>9} {:>13} {:>11} {:>8} {:>8} {:>8} {:>8} {:>9}\n", "class", "instances", "ADD-S AUC", "95 % interval", "ADD-S<2cm",
@@ -487,12 +531,17 @@ struct EvalCommand {
       report["baseline"] = {{"file", baseline}, {"adds_auc", old}, {"tolerance", tolerance}};
       report["baseline"]["paired"] = lit::pairedAucComparison(baselineReport, results);
       const json& paired = report["baseline"]["paired"];
-      if (paired.contains("adds_auc_difference"))
+      // A regression check against another test set would compare nothing: refused, nothing written.
+      if (paired.contains("why_not"))
+        fail(baseline, "cannot be compared with this run: {}; evaluate the same frames (scenario, seed and --frames, or dataset)",
+             paired["why_not"].get<std::string>());
+      if (paired["ci95"].is_array())
         fmt::print("against the baseline: pooled ADD-S AUC {:+.4f}, 95 % interval {:+.4f} to {:+.4f} (paired bootstrap over the same {} instances)\n",
                    paired["adds_auc_difference"].get<double>(), paired["ci95"][0].get<double>(), paired["ci95"][1].get<double>(),
                    results.size());
       else
-        fmt::print("against the baseline: no paired interval ({})\n", paired["why_not"].get<std::string>());
+        fmt::print("against the baseline: pooled ADD-S AUC {:+.4f} over the same {} instances; no interval ({})\n",
+                   paired["adds_auc_difference"].get<double>(), results.size(), paired["ci95_why_not"].get<std::string>());
       if (now < old - tolerance) regressions.push_back(fmt::format("pooled ADD-S AUC fell from {:.4f} to {:.4f}", old, now));
       const json oldSeg = baselineReport.value("segmentation", json(nullptr));
       if (oldSeg.is_object() && oldSeg["miou"].is_number() && segmentation.is_object() && segmentation["miou"].is_number()) {
@@ -509,7 +558,7 @@ struct EvalCommand {
     std::vector<lit::WorstCase> worst;
     fs::create_directories(folder.staging() / "worst");
     for (const lit::InstanceResult& r : lit::worstInstances(results, 8)) {
-      const io::FrameRecord frame = io::readFrameRecord(frameDirs.at(r.frame));
+      const io::FrameRecord frame = in.read(r.frame, frameDirs.at(r.frame));
       const lit::ObjectModel& model = in.models.get(r.className);
       std::vector<lit::OverlayOutline> outlines{{&model, r.truth, {0, 200, 0}}};
       if (std::isfinite(r.addS)) outlines.push_back({&model, r.estimate, {230, 20, 20}});
@@ -541,7 +590,7 @@ void registerEstimator(CLI::App& app) {
                 "rows, cols; docs/estimator.md)")
       ->check(CLI::ExistingFile);
   e->add_option("--out", est->out, "output folder: estimates.json and bop_results.csv")->required();
-  e->add_flag("--overwrite", est->overwrite, "replace an existing estimates folder (one holding estimates.json)");
+  e->add_flag("--overwrite", est->overwrite, "replace an existing estimates folder, only one `prolit estimate` wrote (its prolit-output.json lists every file in it)");
   addEstimatorOptions(e, est->o, "--seed");
   e->callback([est, e] { est->run(*e); });
 
@@ -549,10 +598,14 @@ void registerEstimator(CLI::App& app) {
   CLI::App* v = app.add_subcommand("eval", "Closed loop: render or read test frames, run the estimator, score ADD-S AUC; --baseline makes it a regression check.");
   v->add_option("--dataset", ev->dataset, "evaluate the frames of this dataset")->check(CLI::ExistingDirectory);
   v->add_option("--scenario", ev->scenario, "render test frames of this scenario first (into REPORT_DIR/dataset)")->check(CLI::ExistingFile);
+  v->add_option("--captures", ev->captures,
+                "evaluate captures with ground truth: a folder of sub-aperture views with camera.json and truth.json, or a folder of such "
+                "folders (docs/estimator.md); needs a network --stage1")
+      ->check(CLI::ExistingDirectory);
   v->add_option("--seed", ev->scenarioSeed, "scenario seed of the test frames (use one no training set used)")->capture_default_str();
   v->add_option("--frames", ev->frames, "test frames to render with --scenario")->check(CLI::Range(int64_t(1), int64_t(1) << 20))->capture_default_str();
   v->add_option("--out", ev->out, "report folder (report.json)")->required();
-  v->add_flag("--overwrite", ev->overwrite, "replace an existing report folder (one holding report.json)");
+  v->add_flag("--overwrite", ev->overwrite, "replace an existing report folder, only one `prolit eval` wrote (its prolit-output.json lists every file in it)");
   v->add_option("--baseline", ev->baseline, "an earlier report.json: exit 1 when pooled ADD-S AUC (or, with a network stage 1 in both, mIoU) fell by more than --tolerance")->check(CLI::ExistingFile);
   v->add_option("--tolerance", ev->tolerance, "allowed drop of pooled AUC and of mIoU against --baseline")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   addEstimatorOptions(v, ev->o, "--filter-seed");

@@ -131,7 +131,7 @@ struct SegmentCommand {
     lit::LoadedModel m = lit::loadModel(model);
     const torch::Device dev = lit::parseDevice(device);
     const auto inputs = segmentInputs(input);
-    io::OutputFolder folder(out, overwrite, {fs::path(input), fs::path(model)}, "segment.json");
+    io::OutputFolder folder(out, overwrite, {fs::path(input), fs::path(model)}, "segment");
     json frames = json::array();
     for (const SegmentInput& in : inputs) {
       lit::LightFieldExample ex;
@@ -204,14 +204,21 @@ struct EvalSegCommand {
     fs::path target;
     if (!out.empty()) {
       target = out;
-      if (fs::is_symlink(target) || (fs::exists(target) && !fs::is_regular_file(target))) fail(out, "is not a regular file");
-      if (fs::exists(target) && !overwrite) fail(out, "already exists (use --overwrite to replace it)");
+      // Everything about the report file is checked before the evaluation runs: its folder exists,
+      // and an existing file is replaced only with --overwrite and only if it is an eval-seg report.
+      std::error_code ec;
+      const fs::path parent = fs::absolute(target).parent_path();
+      if (!fs::is_directory(parent, ec)) fail(out, "its folder {} does not exist", parent.string());
+      if (fs::exists(fs::symlink_status(target, ec))) {
+        if (!overwrite) fail(out, "already exists (use --overwrite to replace it)");
+        io::checkReportFile(target, "prolit-segmentation-report");
+      }
       // Never into the dataset or the model folder: an unlisted file would make the dataset fail
       // `prolit validate`, and a model folder is checked by its sidecar.
-      const fs::path parent = fs::weakly_canonical(fs::absolute(target).parent_path());
+      const fs::path canonicalParent = fs::weakly_canonical(parent);
       for (const fs::path& in : {fs::path(dataset), fs::path(model)}) {
         const fs::path c = fs::weakly_canonical(fs::absolute(in));
-        auto [a, b] = std::mismatch(c.begin(), c.end(), parent.begin(), parent.end());
+        auto [a, b] = std::mismatch(c.begin(), c.end(), canonicalParent.begin(), canonicalParent.end());
         if (a == c.end()) fail(out, "lies inside the input {}; write the report elsewhere", in.string());
       }
     }
@@ -337,6 +344,7 @@ void registerNetwork(CLI::App& app) {
   c->add_option("datasets", *clData, "prolit datasets with labels")->required()->check(CLI::ExistingDirectory);
   c->add_option("--model", *clModel, "model folder of `prolit train` (classifier.pt and classifier.json are written into it)")
       ->required()->check(CLI::ExistingDirectory);
+  c->add_flag("--overwrite", cl->overwrite, "replace the model's existing classifier (only one train-classifier wrote)");
   c->add_option("--epochs", cl->epochs, "epochs")->check(CLI::Range(1, 10000))->capture_default_str();
   c->add_option("--batch", cl->batch, "masks per step")->check(CLI::Range(1, 65536))->capture_default_str();
   c->add_option("--seed", cl->seed, "seed")->capture_default_str();
@@ -351,6 +359,7 @@ void registerNetwork(CLI::App& app) {
     cl->datasets.assign(clData->begin(), clData->end());
     cl->threads = torchThreads(cl->threads);
     cl->modelDir = *clModel;
+    refuseBundledData(cl->modelDir, "--model");
     const double acc = lit::trainMaskClassifier(*cl);
     fmt::print("classifier: {} (training accuracy {:.4f})\n", (cl->modelDir / "classifier.json").string(), acc);
   });
@@ -361,7 +370,7 @@ void registerNetwork(CLI::App& app) {
   s->add_option("--model", sg->model, "model folder of `prolit train` (default: the bundled LIT-S, assets/models/lit-s)")
       ->check(CLI::ExistingDirectory);
   s->add_option("--out", sg->out, "output folder")->required();
-  s->add_flag("--overwrite", sg->overwrite, "replace an existing segmentation folder (one holding segment.json)");
+  s->add_flag("--overwrite", sg->overwrite, "replace an existing segmentation folder, only one `prolit segment` wrote (its prolit-output.json lists every file in it)");
   s->add_option("--device", sg->device, "cpu or cuda[:N]")->capture_default_str();
   addTtaOptions(s, sg->tta);
   s->add_option("--threads", sg->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));
@@ -377,7 +386,7 @@ void registerNetwork(CLI::App& app) {
   e->add_option("--model", es->model, "model folder of `prolit train` (default: the bundled LIT-S, assets/models/lit-s)")
       ->check(CLI::ExistingDirectory);
   e->add_option("--out", es->out, "write the report JSON here");
-  e->add_flag("--overwrite", es->overwrite, "replace an existing report file");
+  e->add_flag("--overwrite", es->overwrite, "replace an existing report file, only a report of `prolit eval-seg` (format prolit-segmentation-report)");
   e->add_option("--device", es->device, "cpu or cuda[:N]")->capture_default_str();
   addTtaOptions(e, es->tta);
   e->add_option("--threads", es->threads, "torch threads (0 = default)")->check(CLI::Range(0, 1024));

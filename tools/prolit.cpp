@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   prolit::cli::registerDataset(app);
   prolit::cli::registerEstimator(app);
   prolit::cli::registerNetwork(app);
+  prolit::cli::checkNumbersStrictly(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -141,6 +141,10 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
   if (app.count("--view-sharing")) r.viewSharing = o.viewSharing == "on";
   if (r.integrator == IntegratorType::Path && r.splitDepth)  // RenderSettingsOverride::refuseInapplicable cannot tell it from a preset's
     fail("command line", "--split-depth {}", kSplitDepthNeedsSpecular);
+  // The same for cache options given with a preset: only what the user gave is blamed.
+  if ((r.cacheSpacing || r.cacheSamples) && r.indirect && *r.indirect != IndirectLight::Cache)
+    fail("command line", "--cache-spacing/--cache-samples need the irradiance cache ({})",
+         r.integrator == IntegratorType::Path ? "the path integrator has none" : "--indirect none has none");
   return o.quality.empty() ? r : r.over(qualityPreset(o.quality, "--quality"));
 }
 
@@ -329,7 +333,7 @@ void registerRender(CLI::App& app) {
                 "with --scenario: render the sample's centre view alone (a 1x1 rig with the same camera), e.g. for a high-spp reference");
   sub->add_flag("--labels-all-views", cmd->allLabels, "write labels for every view (default: centre view only)");
   sub->add_flag("--no-labels", cmd->noLabels, "skip the label pass");
-  sub->add_flag("--overwrite", cmd->overwrite, "replace an existing output folder");
+  sub->add_flag("--overwrite", cmd->overwrite, "replace an existing output folder, only one `prolit render` wrote (its prolit-output.json lists every file in it)");
   sub->add_option("--debug-pixel", cmd->debugPixel, "trace one camera sample and print its radiance: view x y sample")->expected(4);
   sub->callback([cmd] { cmd->run(); });
 }

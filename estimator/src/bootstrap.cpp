@@ -34,7 +34,7 @@ BootstrapInterval clusterBootstrapInterval(const std::vector<int64_t>& clusterOf
   if (!(options.level > 0.0 && options.level < 1.0)) fail("bootstrap", "level {} is not in (0, 1)", options.level);
   std::map<int64_t, std::vector<size_t>> members;  // ascending cluster id: the numbering the draws use
   for (size_t i = 0; i < clusterOfItem.size(); ++i) members[clusterOfItem[i]].push_back(i);
-  if (members.empty()) return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  if (members.size() < 2) return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   std::vector<const std::vector<size_t>*> clusters;
   for (const auto& [id, items] : members) clusters.push_back(&items);
   std::mt19937_64 engine(options.seed);

@@ -1,4 +1,5 @@
 #include <prolit/estimator/eval_report.h>
+#include <prolit/io/checked_json.h>
 
 #include <fmt/format.h>
 
@@ -100,6 +101,34 @@ std::vector<InstanceResult> worstInstances(const std::vector<InstanceResult>& re
   return sorted;
 }
 
+nlohmann::json readEvalBaseline(const std::filesystem::path& path) {
+  const nlohmann::json j = io::readJsonFile(path, uint64_t(64) << 20);
+  const io::Reader r{path.string()};
+  if (!j.is_object() || j.value("format", nlohmann::json()) != "prolit-eval-report")
+    fail(path.string(), "is not a report of `prolit eval` (its \"format\" is not \"prolit-eval-report\")");
+  auto fraction = [&](const nlohmann::json& v, const std::string& key) {
+    const double x = r.number(v, key);
+    if (x < 0.0 || x > 1.0) fail(r.where(key), "{} is not in [0, 1]", x);
+  };
+  fraction(r.at(r.at(r.at(j, "pose", "pose"), "all", "pose/all"), "adds_auc", "pose/all/adds_auc"), "pose/all/adds_auc");
+  if (j.contains("segmentation") && !j["segmentation"].is_null()) {
+    const nlohmann::json& miou = r.at(j["segmentation"], "miou", "segmentation/miou");
+    if (!miou.is_null()) fraction(miou, "segmentation/miou");
+  }
+  const nlohmann::json& instances = r.at(j, "instances", "instances");
+  if (!instances.is_array()) fail(r.where("instances"), "expected an array");
+  for (size_t k = 0; k < instances.size(); ++k) {
+    const std::string at = fmt::format("instances/{}", k);
+    const nlohmann::json& i = instances[k];
+    r.integer(r.at(i, "frame", at + "/frame"), at + "/frame", 0, int64_t(1) << 52);
+    r.integer(r.at(i, "instance_id", at + "/instance_id"), at + "/instance_id", 0, 65535);
+    r.string(r.at(i, "class", at + "/class"), at + "/class");
+    const nlohmann::json& adds = r.at(i, "adds_m", at + "/adds_m");
+    if (!adds.is_null() && r.number(adds, at + "/adds_m") < 0.0) fail(r.where(at + "/adds_m"), "{} is negative", adds.get<double>());
+  }
+  return j;
+}
+
 nlohmann::json pairedAucComparison(const nlohmann::json& baselineReport, const std::vector<InstanceResult>& results, const BootstrapOptions& options) {
   auto whyNot = [](const std::string& reason) { return nlohmann::json{{"why_not", reason}}; };
   if (!baselineReport.is_object() || !baselineReport.contains("instances") || !baselineReport["instances"].is_array())
@@ -134,8 +163,13 @@ nlohmann::json pairedAucComparison(const nlohmann::json& baselineReport, const s
   }
   if (results.empty()) return whyNot("no instances");
   const BootstrapInterval ci = pairedAucDifferenceInterval(now, before, clusters, options);
-  return {{"adds_auc_difference", vocapAuc(now) - vocapAuc(before)}, {"ci95", {ci.low, ci.high}}, {"instances", results.size()},
-          {"clusters", clusterCount(clusters)}};
+  nlohmann::json block = {{"adds_auc_difference", vocapAuc(now) - vocapAuc(before)}, {"ci95", {ci.low, ci.high}}, {"instances", results.size()},
+                          {"clusters", clusterCount(clusters)}};
+  if (!std::isfinite(ci.low)) {
+    block["ci95"] = nullptr;
+    block["ci95_why_not"] = "one cluster (sequence): no spread to resample";
+  }
+  return block;
 }
 
 std::string reportHtml(const nlohmann::json& report, const std::string& plotImage, const std::vector<WorstCase>& worst) {

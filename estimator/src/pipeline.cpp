@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <tuple>
@@ -335,7 +336,23 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
   std::map<int, size_t> matched;  // instance id -> estimate
   bool unmatched = false;
   for (const ObjectEstimate& e : estimates) unmatched = unmatched || e.detection.instanceId == 0;
-  if (unmatched) {
+  // A capture's truth without an instance mask has no pixels to compare masks with: estimates are
+  // matched to the truth of their class by ADD-S instead, the smallest error first, each once.
+  const bool poseMatching = frame.isCapture() && frame.truthInstanceMask.empty();
+  if (unmatched && poseMatching) {
+    std::vector<std::tuple<double, int, size_t>> pairs;
+    for (const io::FrameObject& o : frame.objects)
+      for (size_t k = 0; k < estimates.size(); ++k)
+        if (estimates[k].detection.className == o.className)
+          pairs.emplace_back(addSError(models.get(o.className).points, o.cameraFromObject(), estimates[k].pose.cameraFromObject), o.instanceId, k);
+    std::sort(pairs.begin(), pairs.end());
+    std::vector<bool> used(estimates.size(), false);
+    for (const auto& [error, id, k] : pairs)
+      if (!used[k] && !matched.count(id)) {
+        matched[id] = k;
+        used[k] = true;
+      }
+  } else if (unmatched) {
     const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
     std::vector<std::tuple<double, int, size_t>> pairs;
     for (const io::FrameObject& o : frame.objects)
@@ -357,6 +374,17 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
   // the BOP export stores it, read once and only when some estimate is scored.
   std::vector<float> testDepth;
   auto sceneDepth = [&]() -> const std::vector<float>& {
+    if (testDepth.empty() && frame.isCapture() && frame.truthDepth.empty()) {
+      // A capture without a depth image: the truth objects' own surfaces (the nearest of them).
+      testDepth.assign(size_t(w) * h, std::numeric_limits<float>::infinity());
+      for (const io::FrameObject& o : frame.objects) {
+        const ObjectModel& m = models.get(o.className);
+        const std::vector<float> d = renderModelDepth(m.points, m.pointTriangles, o.cameraFromObject(), K, w, h);
+        for (size_t i = 0; i < d.size(); ++i)
+          if (d[i] > 0.0f) testDepth[i] = std::min(testDepth[i], d[i]);  // 0: the model is not seen there
+      }
+      for (float& z : testDepth) z = float(io::bopDepthMetres(io::bopDepthUnits(z)));
+    }
     if (testDepth.empty()) {
       const io::Image<float> d = io::readImage<float>(frame.labelImage(c, "depth"), 1);
       if (d.width != w || d.height != h) fail(frame.labelImage(c, "depth").string(), "is {}x{}, the view {}x{}", d.width, d.height, w, h);
@@ -366,8 +394,15 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
     return testDepth;
   };
   for (const io::FrameObject& o : frame.objects) {
-    // The ground truth: every labelled instance visible enough in the centre view, whatever stage 1 found.
-    if (double(o.visiblePixelsIn(c)) < minPixels) continue;
+    // The ground truth: every labelled instance visible enough in the centre view, whatever stage 1
+    // found. A capture's truth without a mask counts its model's projected silhouette instead.
+    int64_t visible = o.visiblePixelsIn(c);
+    if (poseMatching) {
+      const ObjectModel& m = models.get(o.className);
+      visible = 0;
+      for (float z : renderModelDepth(m.points, m.pointTriangles, o.cameraFromObject(), K, w, h)) visible += z > 0.0f;
+    }
+    if (double(visible) < minPixels) continue;
     InstanceResult r;
     r.frame = frameIndex;
     r.sequence = frame.sequence;
@@ -427,7 +462,7 @@ nlohmann::json poseSummary(const std::vector<InstanceResult>& results, const Boo
     const BootstrapInterval ci = aucInterval(errors, clusters, bootstrap);
     return nlohmann::json{{"instances", rs.size()},     {"estimated", detected},
                           {"adds_auc", vocapAuc(errors)},
-                          {"adds_auc_ci95", rs.empty() ? nlohmann::json(nullptr) : nlohmann::json::array({ci.low, ci.high})},
+                          {"adds_auc_ci95", !std::isfinite(ci.low) ? nlohmann::json(nullptr) : nlohmann::json::array({ci.low, ci.high})},
                           {"adds_below_2cm", accuracyBelow(errors, 0.02)},
                           {"seconds_per_object", detected ? seconds / detected : 0.0},
                           {"bop", {{"ar_vsd", arVsd}, {"ar_mssd", arMssd}, {"ar_mspd", arMspd}, {"ar", (arVsd + arMssd + arMspd) / 3.0}}}};

@@ -117,7 +117,10 @@ RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t fr
     options.settings.applyTo(r.sample.settings);
     validateRenderSettings(r.sample.settings, "command line");
     options.settings.refuseInapplicable(r.sample.settings, "command line");
-    if ((options.settings.cacheSpacing || options.settings.cacheSamples) && r.sample.settings.indirect != IndirectLight::Cache)
+    // A preset's own cache values are not the user's to be blamed for (the command line checks
+    // what the user gave itself); without a preset they were given.
+    if (!options.settings.quality && (options.settings.cacheSpacing || options.settings.cacheSamples) &&
+        r.sample.settings.indirect != IndirectLight::Cache)
       fail("command line", "--cache-spacing/--cache-samples need the irradiance cache (--indirect cache, or a scenario with it)");
     r.sample.record["render_overrides"] = keys;
   }

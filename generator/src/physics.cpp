@@ -4,7 +4,6 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
-#include <chrono>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -259,15 +258,14 @@ DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings&
   };
   DropResult result;
   int calm = 0;
-  const auto started = std::chrono::steady_clock::now();
-  int overBudgetAt = 0;
   for (int step = 1; step <= settings.maxSteps; ++step) {
     world.stepSimulation(btScalar(settings.timeStep), 0, btScalar(settings.timeStep));  // exactly one fixed substep
-    if (step % 64 == 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() > settings.maxSeconds) {
-      overBudgetAt = step;  // fail after the bodies are out of the world (their destructors need that)
+    result.steps = step;
+    result.contactPairSteps += dispatcher.getNumManifolds();
+    if (result.contactPairSteps > settings.maxContactPairSteps) {
+      result.overBudget = true;  // finalPoses are those after this step
       break;
     }
-    result.steps = step;
     if (settings.captureEvery > 0 && step % settings.captureEvery == 0) result.captured.push_back(poses());
     bool still = true;
     for (const auto& body : rigid)
@@ -282,9 +280,6 @@ DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings&
   result.finalPoses = poses();
   for (const auto& body : rigid) world.removeRigidBody(body.get());
   world.removeRigidBody(&support);
-  if (overBudgetAt > 0)
-    fail("physics", "{} falling bodies need more than {:.0f} s of simulation (stopped at step {} of {}): lower objects.count or distractors.count",
-         bodies.size(), settings.maxSeconds, overBudgetAt, settings.maxSteps);
   return result;
 }
 

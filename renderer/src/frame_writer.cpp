@@ -191,10 +191,10 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
 
 void writeFrame(const std::string& outDir, const SceneDesc& scene, const LightFieldRig& rig, const LightFieldImage& image,
                 const RenderSettings& settings, const FrameWriteOptions& options) {
-  // Replaced only if it looks like a frame folder (has frame.json), never the scene's own folder.
+  // Replaced only if it is a frame folder of the same command (io::OutputFolder), never the scene's own folder.
   std::vector<fs::path> inputs;
   if (!scene.source.empty() && fs::exists(scene.source)) inputs.push_back(scene.source);
-  io::OutputFolder folder(outDir, options.overwrite, inputs, "frame.json");
+  io::OutputFolder folder(outDir, options.overwrite, inputs, options.command);
   const fs::path tmp = folder.staging();
   std::error_code ec;
   fs::create_directories(tmp / "labels", ec);

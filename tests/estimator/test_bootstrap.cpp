@@ -99,9 +99,9 @@ TEST(Bootstrap, IsDeterministicAndOneClusterHasNoSpread) {
   EXPECT_EQ(a.high, b.high);
   EXPECT_LT(a.low, 4.5);
   EXPECT_GT(a.high, 4.5);
+  // One cluster has no spread to resample: the interval cannot be computed (NaN, not [4.5, 4.5]).
   const BootstrapInterval one = clusterBootstrapInterval(std::vector<int64_t>(v.size(), 5), meanOf(v));
-  EXPECT_DOUBLE_EQ(one.low, 4.5);
-  EXPECT_DOUBLE_EQ(one.high, 4.5);
+  EXPECT_TRUE(std::isnan(one.low) && std::isnan(one.high));
   const BootstrapInterval none = clusterBootstrapInterval({}, meanOf(v));
   EXPECT_TRUE(std::isnan(none.low) && std::isnan(none.high));
 }

@@ -407,13 +407,14 @@ TEST(SegmentationScores, TheMiouIntervalResamplesClustersOfImages) {
   const BootstrapInterval ci = two.meanIouInterval();
   EXPECT_DOUBLE_EQ(ci.low, (6.0 / 8.0 + 8.0 / 10.0) / 2.0);
   EXPECT_DOUBLE_EQ(ci.high, 1.0);
-  // The same two images as one sequence: every resample is the pair, so the interval is the point.
+  // The same two images as one sequence: one cluster has no spread to resample, so there is no
+  // interval (NaN; the report writes null), never a zero-width one.
   SegmentationScores one;
   one.add(pa, ta, {}, 4);
   one.add(pb, tb, {}, 4);
   const BootstrapInterval point = one.meanIouInterval();
-  EXPECT_DOUBLE_EQ(point.low, one.confusion().meanIou());
-  EXPECT_DOUBLE_EQ(point.high, one.confusion().meanIou());
+  EXPECT_TRUE(std::isnan(point.low) && std::isnan(point.high));
+  EXPECT_TRUE(one.report()["miou_ci95"].is_null());
   // Without a cluster each image is its own; the report carries the interval.
   SegmentationScores own;
   own.add(pa, ta);

@@ -24,6 +24,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 namespace prolit::lit {
 namespace {
@@ -635,6 +636,100 @@ TEST_F(DemoFixture, CaptureFolderReadsAsTheFramesRigAndViews) {
   fs::remove(cap / "Sub0_1.png");
   fs::remove(cap / "Sub3_3.png");
   EXPECT_NE(errorOf(good).find("do not fill a 5x5 grid"), std::string::npos);
+  fs::remove_all(cap);
+}
+
+// A capture with ground truth (docs/estimator.md "Captures with ground truth") made from the demo
+// frame, its truth.json the frame's object and pose, its instance mask the frame's instance label
+// renumbered 1..n and its depth the frame's: scoring an estimate on it gives what scoring it on the
+// frame gives, with the mask (matched by IoU) and without (matched by ADD-S, silhouette visibility);
+// hostile truth files are refused naming the file and the key.
+TEST_F(DemoFixture, CaptureTruthScoresAsTheFrameItWasMadeFrom) {
+  const fs::path cap = demoFrame().parent_path() / "capture_truth";
+  fs::remove_all(cap);
+  fs::create_directories(cap);
+  const RigSpec& spec = frame.rig.spec();
+  for (int v = 0; v < frame.rig.viewCount(); ++v) fs::copy_file(frame.viewImage(v), cap / (frame.rig.viewName(v) + ".png"));
+  const int c = frame.rig.centreView();
+  const Mat3d Kc = frame.rig.intrinsics(c);
+  std::ofstream(cap / "camera.json") << nlohmann::json{{"prolit_camera", 1}, {"baseline_m", spec.baseline}, {"fx", spec.fx}, {"fy", spec.fy},
+                                                       {"cx", Kc(0, 2)}, {"cy", Kc(1, 2)}}.dump();
+  const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
+  std::vector<uint16_t> mask(instance.pixels.size(), 0);
+  for (size_t i = 0; i < mask.size(); ++i) mask[i] = instance.pixels[i] == frame.objects[0].instanceId ? 1 : 0;
+  io::writeImage(cap / "mask.png", spec.width, spec.height, 1, mask.data());
+  fs::copy_file(frame.labelImage(c, "depth"), cap / "depth.exr");
+  const Mat4d truth = frame.objects[0].cameraFromObject();
+  nlohmann::json pose = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) pose.push_back({truth(r, 0), truth(r, 1), truth(r, 2), truth(r, 3)});
+  const nlohmann::json good = {{"prolit_capture_truth", 1},
+                               {"objects", {{{"class", frame.objects[0].className}, {"class_id", frame.objects[0].classId}, {"camera_from_object", pose}}}},
+                               {"instance_mask", "mask.png"},
+                               {"depth", "depth.exr"}};
+  auto readWith = [&](const nlohmann::json& j) {
+    std::ofstream(cap / "truth.json") << j.dump();
+    io::FrameRecord rec = io::readCaptureFolder(cap, cap / "camera.json");
+    io::readCaptureTruth(rec, cap / "truth.json");
+    return rec;
+  };
+  const io::FrameRecord capture = readWith(good);
+  ASSERT_EQ(capture.objects.size(), 1u);
+  EXPECT_EQ(capture.objects[0].visiblePixelsIn(c), frame.objects[0].visiblePixelsIn(c));
+  EXPECT_LT((capture.objects[0].cameraFromObject() - truth).cwiseAbs().maxCoeff(), 1e-12);
+  // An estimate a little off, as a network's detection (no instance id).
+  auto det = oracleDetections(frame, models, options);
+  ASSERT_EQ(det.size(), 1u);
+  ObjectEstimate e;
+  e.detection = det[0];
+  e.detection.instanceId = 0;
+  e.pose.cameraFromObject = truth;
+  e.pose.cameraFromObject(0, 3) += 0.004;
+  const InstanceResult onFrame = scoreFrame(0, frame, {e}, models)[0];
+  ASSERT_TRUE(onFrame.addS > 0.0005 && onFrame.addS < 0.004) << onFrame.addS;  // ADD-S: closest points, under the 4 mm shift
+  const InstanceResult withMask = scoreFrame(0, capture, {e}, models)[0];
+  EXPECT_EQ(withMask.addS, onFrame.addS);
+  EXPECT_EQ(withMask.vsd, onFrame.vsd);
+  EXPECT_EQ(withMask.mssd, onFrame.mssd);
+  nlohmann::json bare = good;
+  bare.erase("instance_mask");
+  bare.erase("depth");
+  const InstanceResult byPose = scoreFrame(0, readWith(bare), {e}, models)[0];
+  EXPECT_EQ(byPose.addS, onFrame.addS);
+  EXPECT_EQ(byPose.vsd.size(), onFrame.vsd.size());
+
+  auto errorOf = [&](const nlohmann::json& j) {
+    try {
+      readWith(j);
+    } catch (const Error& err) {
+      return std::string(err.what());
+    }
+    return std::string();
+  };
+  nlohmann::json j = good;
+  j["objects"][0]["camera_from_object"][0][0] = 2.0;
+  EXPECT_NE(errorOf(j).find("truth.json at /objects/0/camera_from_object"), std::string::npos) << "not a rotation";
+  j = good;
+  j["objects"][0]["camera_from_object"][2][3] = -0.5;
+  EXPECT_NE(errorOf(j).find("in front of the centre view"), std::string::npos);
+  j = good;
+  j["objects"][0]["class_id"] = 4294967297.0;
+  EXPECT_NE(errorOf(j).find("/objects/0/class_id"), std::string::npos);
+  j = good;
+  j["instance_mask"] = "../mask.png";
+  EXPECT_NE(errorOf(j).find("not a plain file name"), std::string::npos);
+  j = good;
+  j["objects"][0]["camera_from_object"][1][1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(errorOf(j).find("/objects/0/camera_from_object"), std::string::npos) << "NaN (written as null)";
+  j = good;
+  j["pose"] = 1;
+  EXPECT_NE(errorOf(j).find("unknown key 'pose'"), std::string::npos);
+  std::vector<uint16_t> tooMany = mask;
+  tooMany[0] = 2;
+  io::writeImage(cap / "mask.png", spec.width, spec.height, 1, tooMany.data());
+  EXPECT_NE(errorOf(good).find("has value 2"), std::string::npos);
+  std::vector<uint8_t> eight(mask.begin(), mask.end());
+  io::writeImage(cap / "mask.png", spec.width, spec.height, 1, eight.data());
+  EXPECT_NE(errorOf(good).find("16-bit"), std::string::npos);
   fs::remove_all(cap);
 }
 

@@ -107,5 +107,30 @@ TEST(Drop, SameInputsGiveIdenticalPoses) {
   EXPECT_EQ(a.finalPoses[0], b.finalPoses[0]);
 }
 
+// The work budget: a drop stops at a contact-pair count, not at a time, so where it stops is a
+// function of the inputs alone. A tipped cup landing on the support costs contact work every step
+// it touches; a budget of half its full drop's work stops it at the same step with the same poses
+// every time (and a heap of glass on glass, the case the budget is for, reaches it the same way).
+TEST(Drop, WorkBudgetStopsAtTheSameStepEveryTime) {
+  DropBody a;
+  a.profile = glassware("wine_cup").profile;
+  a.worldFromObject = pose(Vec3d(0, 0.15, 0), 1.2, Vec3d(0.3, 0, 1));
+  a.angularVelocity = Vec3d(0.5, 1.0, -0.3);
+  const DropResult full = simulateDrop({a}, DropSettings{});
+  ASSERT_FALSE(full.overBudget);
+  ASSERT_TRUE(full.settled);
+  ASSERT_GT(full.contactPairSteps, 1000);
+  DropSettings tight;
+  tight.maxContactPairSteps = full.contactPairSteps / 2;
+  const DropResult first = simulateDrop({a}, tight), second = simulateDrop({a}, tight);
+  EXPECT_TRUE(first.overBudget);
+  EXPECT_FALSE(first.settled);
+  EXPECT_LT(first.steps, full.steps);
+  EXPECT_GT(first.contactPairSteps, tight.maxContactPairSteps);
+  EXPECT_EQ(first.steps, second.steps);
+  EXPECT_EQ(first.contactPairSteps, second.contactPairSteps);
+  EXPECT_EQ(first.finalPoses[0], second.finalPoses[0]);
+}
+
 }  // namespace
 }  // namespace prolit

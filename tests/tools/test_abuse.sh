@@ -59,12 +59,33 @@ check "export --out / is refused" refused log "root" "$prolit" export ds --forma
 check "export --out the dataset itself is refused" refused log "input" "$prolit" export ds --format coco --out ds --overwrite
 check "export --out inside the dataset is refused" refused log "input" "$prolit" export ds --format coco --out ds/coco
 mkdir foreign && echo mine >foreign/notes.txt
-check "export --overwrite of a folder prolit did not write is refused" refused log "does not look like prolit output" "$prolit" export ds --format coco --out foreign --overwrite
+check "export --overwrite of a folder prolit did not write is refused" refused log "is not output of \`prolit export\`" "$prolit" export ds --format coco --out foreign --overwrite
 check "the dataset, its neighbours and the foreign folder are intact" bash -c "test -f ds/manifest.json && test -f keep.txt && test -f foreign/notes.txt"
 check "export writes a marked folder" bash -c "'$prolit' export ds --format coco --out coco >/dev/null 2>&1 && test -f coco/prolit-export.json"
 check "export --overwrite replaces its own earlier export" bash -c "'$prolit' export ds --format coco --out coco --overwrite >/dev/null 2>&1 && test -f coco/prolit-export.json"
+# Authorship is proved by the manifest's content, and --overwrite replaces only what the command wrote.
+rend() { "$prolit" render "$src/scenes/demo/wine_cup.json" --width 8 --height 8 --spp 1 "$@"; }
+export -f rend
+export prolit src
+mkdir decoy && echo canary >decoy/canary.txt && echo '{"not": "prolit"}' >decoy/frame.json && echo '{"not": "prolit"}' >decoy/prolit-output.json
+check "render --overwrite of a folder whose frame.json and manifest are not prolit's is refused" refused log "not a prolit output manifest" rend --out decoy --overwrite
+check "...and the decoy's canary survives" bash -c "test -f decoy/canary.txt && grep -q canary decoy/canary.txt"
+rend --out mine >/dev/null 2>&1
+check "render writes its output manifest listing every file it wrote" python3 -c "
+import json, os, sys
+m = json.load(open('mine/prolit-output.json'))
+files = sorted(os.path.relpath(os.path.join(d, f), 'mine') for d, _, fs in os.walk('mine') for f in fs if f != 'prolit-output.json')
+sys.exit(0 if m['format'] == 'prolit-output' and m['command'] == 'render' and m['files'] == files and len(files) > 25 else 1)"
+check "render --overwrite replaces its own output" bash -c "rend --out mine --overwrite >/dev/null 2>&1 && test -f mine/frame.json"
+echo canary >mine/canary.txt
+check "render --overwrite of its own output with a user's file added is refused, naming the file" refused log "canary.txt, which prolit did not write" rend --out mine --overwrite
+check "...and the user's file survives" test -f mine/canary.txt
+rm mine/canary.txt && ln -s ../keep.txt mine/link.txt
+check "render --overwrite of its own output holding a link is refused" refused log "link.txt, which prolit did not write" rend --out mine --overwrite
+rm mine/link.txt
+check "export --overwrite of a render folder is refused (another command's output)" refused log "it was written by \`prolit render\`" "$prolit" export ds --format coco --out mine --overwrite
 check "render --out . --overwrite is refused" refused log "working directory" "$prolit" render "$src/scenes/demo/wine_cup.json" --width 8 --height 8 --out . --overwrite
-check "render --overwrite of a non-frame folder is refused" refused log "does not look like prolit output" "$prolit" render "$src/scenes/demo/wine_cup.json" --width 8 --height 8 --out foreign --overwrite
+check "render --overwrite of a non-frame folder is refused" refused log "is not output of \`prolit render\`" "$prolit" render "$src/scenes/demo/wine_cup.json" --width 8 --height 8 --out foreign --overwrite
 check "export --no-validate of a frame.json whose view name climbs out writes nothing outside --out" bash -c "rm -rf ds_climb ndds_climb && cp -r ds ds_climb && python3 -c \"
 import json; p='ds_climb/frames/000000/frame.json'; j=json.load(open(p)); j['views'][12]['name']='../../../climbed'; json.dump(j, open(p, 'w'))\" && '$prolit' export ds_climb --format ndds --out ndds_climb --no-validate >/dev/null 2>&1; test ! -e ../climbed && test ! -e ../../climbed && test ! -e climbed && test ! -e climbed.png && test -f ndds_climb/rig000/view_r2_c2/000000.json"
 check "export of a tampered dataset is refused (validates first)" bash -c "cp -r ds ds_bad && rm ds_bad/frames/000001/labels/view_r2_c2_instance.png && ! '$prolit' export ds_bad --format coco --out coco_bad >log 2>&1 && grep -q 'not a valid dataset' log && test ! -e coco_bad"
@@ -202,6 +223,37 @@ ln -sf "$PWD/sheet_target.txt" sheet_link.png
 check "contact sheet --out a symlink with --overwrite replaces the link" bash -c "sheet() { \"$prolit\" render --scenario \"$src/tests/generator/data/tiny.json\" --contact-sheet 1 \"\$@\"; }; sheet --out sheet_link.png --overwrite >/dev/null 2>&1 && test ! -L sheet_link.png"
 check "and never writes through it" grep -qx secret sheet_target.txt
 check "nothing partial is left" bash -c "! ls -a | grep -q partial"
+
+# 10. numbers that would switch a check off: NaN and infinity in any floating-point option, a
+#     negative seed (CLI11 would wrap it to 2^64 - 1)
+check "generate --seed -1 is refused" refused log "must not be negative" "$prolit" generate --scenario base.json --frames 1 --seed -1 --out ds_neg
+check "render --hfov nan is refused" refused log "not a finite number" rend --out r_nan --hfov nan
+check "render --baseline 1e999 (infinity) is refused" refused log "1e999" rend --out r_inf --baseline 1e999
+check "eval --tolerance nan is refused before anything runs" refused log "not a finite number" "$prolit" eval --dataset ds --out e_nan --baseline "$PWD/keep.txt" --tolerance nan
+check "eval --stop-score inf is refused" refused log "inf" "$prolit" eval --dataset ds --out e_inf --stop-score inf
+check "...and none of them left an output" bash -c "test ! -e ds_neg && test ! -e r_nan && test ! -e r_inf && test ! -e e_nan && test ! -e e_inf"
+
+# 10b. options blamed only when the user gave them; what a kill -9 left is cleaned up
+check "render --scenario --quality default --integrator path renders (the preset's cache values are not blamed)" \
+  bash -c "'$prolit' render --scenario '$src/tests/generator/data/tiny.json' --quality default --integrator path --spp 1 --centre-view-only --out r_path >log 2>&1 && test -f r_path/frame.json"
+check "render --scenario --integrator path --cache-spacing 3 is refused naming it" refused log "--cache-spacing" "$prolit" render --scenario "$src/tests/generator/data/tiny.json" --integrator path --cache-spacing 3 --out r_path2
+mkdir .mine.partial-0badf00d && echo "999999999 1" >.mine.partial-0badf00d.owner && echo x >.mine.partial-0badf00d/view.png
+mkdir .mine.partial-0000cafe && echo "$$ $(cut -d' ' -f22 /proc/$$/stat)" >.mine.partial-0000cafe.owner
+check "a staging folder whose writer is gone (kill -9) is removed by the next run of the same output" \
+  bash -c "rend --out mine --overwrite >/dev/null 2>&1 && test ! -e .mine.partial-0badf00d && test ! -e .mine.partial-0badf00d.owner"
+check "...and one whose writer still runs is left alone" test -d .mine.partial-0000cafe
+rm -rf .mine.partial-0000cafe .mine.partial-0000cafe.owner
+
+# 11. generation never depends on the clock: the same seed gives the same bytes while another
+#     process keeps both cores busy (physics is budgeted by work, not seconds)
+"$prolit" generate --scenario "$src/tests/generator/data/small.json" --frames 2 --seed 11 --out quiet --threads 2 >/dev/null 2>&1
+hog() { for _ in 1 2 3 4; do (while :; do :; done) & done; }
+hog
+"$prolit" generate --scenario "$src/tests/generator/data/small.json" --frames 2 --seed 11 --out loaded --threads 2 >/dev/null 2>&1
+kill $(jobs -p) 2>/dev/null
+wait 2>/dev/null
+check "a dataset generated beside a CPU hog is byte-identical to one generated on a quiet machine" \
+  bash -c "cd quiet && find frames -type f | sort | xargs sha256sum >../quiet.sha && cd ../loaded && sha256sum -c --quiet ../quiet.sha && test -s ../quiet.sha"
 
 [ "$fails" -eq 0 ] && echo "all abuse checks passed" || echo "$fails abuse checks failed"
 exit "$fails"

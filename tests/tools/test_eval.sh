@@ -39,14 +39,19 @@ PY"
 rc=$?
 check "same configuration against its own baseline exits 0 (rc $rc)" [ "$rc" -eq 0 ]
 check "1 and 2 threads give the same pose numbers" bash -c "python3 -c \"import json,sys;a=json.load(open('r1/report.json'));b=json.load(open('r2/report.json'));sys.exit(0 if a['pose']['all']['adds_auc']==b['pose']['all']['adds_auc'] and [i['adds_m'] for i in a['instances']]==[i['adds_m'] for i in b['instances']] else 1)\""
-check "a run against its own baseline: paired change 0 with a 0-width interval, over the dataset's sequences" python3 - <<'PY'
+check "a run against its own baseline: paired change 0 (a 0-width interval, or none for one sequence), over the dataset's sequences" python3 - <<'PY'
 import json, glob, sys
 r = json.load(open('r2/report.json'))
 p = r['baseline']['paired']
 seqs = {json.load(open(f))['sample']['sequence'] for f in glob.glob('ds/frames/*/frame.json')}
 a = r['pose']['all']
-ok = p['adds_auc_difference'] == 0 and p['ci95'] == [0, 0] and p['instances'] == len(r['instances']) and p['clusters'] == len(seqs)
-ok = ok and r['pose']['uncertainty']['clusters'] == len(seqs) and a['adds_auc_ci95'][0] <= a['adds_auc'] <= a['adds_auc_ci95'][1]
+# One sequence has no spread to resample: no interval (null, with the reason), never a 0-width one.
+if len(seqs) == 1:
+    ok = p['ci95'] is None and 'cluster' in p['ci95_why_not'] and a['adds_auc_ci95'] is None
+else:
+    ok = p['ci95'] == [0, 0] and a['adds_auc_ci95'][0] <= a['adds_auc'] <= a['adds_auc_ci95'][1]
+ok = ok and p['adds_auc_difference'] == 0 and p['instances'] == len(r['instances']) and p['clusters'] == len(seqs)
+ok = ok and r['pose']['uncertainty']['clusters'] == len(seqs)
 ok = ok and all(i['sequence'] in seqs and len(i['truth_t_m']) == 3 for i in r['instances'])
 sys.exit(0 if ok else 1)
 PY
@@ -58,7 +63,8 @@ check "its report gives the paired change, the difference of the two AUCs, insid
 import json,sys
 a=json.load(open('r1/report.json'));b=json.load(open('r3/report.json'));p=b['baseline']['paired']
 d=b['pose']['all']['adds_auc']-a['pose']['all']['adds_auc']
-sys.exit(0 if d < 0 and abs(p['adds_auc_difference']-d) < 1e-12 and p['ci95'][0] <= d <= p['ci95'][1] else 1)"
+inside = p['ci95'][0] <= d <= p['ci95'][1] if p['ci95'] is not None else 'cluster' in p['ci95_why_not']  # one sequence: no interval
+sys.exit(0 if d < 0 and abs(p['adds_auc_difference']-d) < 1e-12 and inside else 1)"
 check "--stage1 with something that is no model folder is refused, not ignored" bash -c "! '$prolit' estimate ds --out e2 --stage1 somewhere >log 2>&1 && grep -Eq \"only 'oracle'|expected 'oracle' or a model folder\" log && test ! -e e2"
 check "--method pmcl with a network stage 1 is refused, not ignored" bash -c "! '$prolit' eval --dataset ds --out e3 --method pmcl --stage1 somewhere >log 2>&1 && grep -q \"stage1 oracle\" log && test ! -e e3"
 "$prolit" eval --dataset ds --out pm --method pmcl "${fast[@]}" >log 2>&1
@@ -92,5 +98,35 @@ echo '{"prolit_camera": 1, "baseline_m": 1e308, "hfov_deg": 40}' >bad_cam.json
 check "a camera file with a 1e308 m baseline is refused" bash -c "! '$prolit' estimate cap --camera bad_cam.json --stage1 oracle --out e8 >log 2>&1 && grep -q 'baseline' log"
 ln -s /dev/zero zero_cam.json
 check "a camera file that is a link to /dev/zero is refused at once" bash -c "! timeout 20 '$prolit' estimate cap --camera zero_cam.json --stage1 oracle --out e8 >log 2>&1 && grep -q 'zero_cam.json' log"
+# --overwrite replaces only a folder the same command wrote, and only what it wrote; a baseline is
+# read strictly (reliability round 3).
+mkdir decoy && echo canary >decoy/canary.txt && echo '{"not": "prolit"}' >decoy/report.json && cp decoy/report.json decoy/estimates.json
+check "eval --overwrite of a folder holding report.json {\"not\": \"prolit\"} is refused" bash -c "! '$prolit' eval --dataset ds --out decoy --overwrite ${fast[*]} >log 2>&1 && grep -q 'is not output of .prolit eval.' log"
+check "estimate --overwrite of a folder holding estimates.json {\"not\": \"prolit\"} is refused" bash -c "! '$prolit' estimate ds --out decoy --overwrite ${fast[*]} >log 2>&1 && grep -q 'is not output of .prolit estimate.' log"
+check "...and the decoy's canary survives" grep -qx canary decoy/canary.txt
+echo canary >r2/canary.txt
+check "eval --overwrite of its own report folder with a user's file in it is refused, naming the file" bash -c "! '$prolit' eval --dataset ds --out r2 --overwrite ${fast[*]} >log 2>&1 && grep -q 'canary.txt, which prolit did not write' log && test -f r2/canary.txt"
+rm r2/canary.txt
+check "eval --overwrite replaces its own report folder" bash -c "'$prolit' eval --dataset ds --out r2 --overwrite ${fast[*]} >log 2>&1 && python3 -c \"import json,sys;sys.exit(0 if json.load(open('r2/prolit-output.json'))['command']=='eval' else 1)\""
+check "estimate --overwrite of an eval folder is refused (another command's output)" bash -c "! '$prolit' estimate ds --out r2 --overwrite ${fast[*]} >log 2>&1 && grep -q 'written by .prolit eval.' log && test -f r2/report.json"
+bad_baseline() {  # bad_baseline <python edit of r> <text in the message>
+  python3 - "$1" <<'PY'
+import json, sys
+r = json.load(open('r1/report.json'))
+exec(sys.argv[1])
+json.dump(r, open('bad_base.json', 'w'))
+PY
+  ! "$prolit" eval --dataset ds --out e_base ${fast[*]} --baseline bad_base.json >log 2>&1 && grep -q -- "$2" log && test ! -e e_base
+}
+check "a baseline with a negative ADD-S is refused naming the key" bad_baseline "r['instances'][0]['adds_m'] = -37.5" "bad_base.json at instances/0/adds_m"
+check "a baseline AUC of 1.5 is refused" bad_baseline "r['pose']['all']['adds_auc'] = 1.5" "pose/all/adds_auc"
+check "a baseline that is not an eval report is refused" bad_baseline "r['format'] = 'prolit-segmentation-report'" "not a report of .prolit eval."
+check "a baseline of another test set is refused: no meaningless paired change" bad_baseline "r['instances'] = r['instances'][1:]" "cannot be compared with this run"
+cp -r ds ds_empty && python3 -c "
+import glob, json
+for p in glob.glob('ds_empty/frames/*/frame.json'):
+    j = json.load(open(p)); j['objects'] = []; json.dump(j, open(p, 'w'))"
+check "eval on frames that list no objects says there is nothing to score and exits non-zero" bash -c "! '$prolit' eval --dataset ds_empty --out e_empty ${fast[*]} >log 2>&1 && grep -q 'nothing to score' log && test ! -e e_empty"
+check "--seed -1 is refused, not wrapped to 2^64 - 1" bash -c "! '$prolit' eval --scenario '$src/tests/generator/data/small.json' --seed -1 --frames 1 --out e_seed >log 2>&1 && grep -q 'must not be negative' log && test ! -e e_seed"
 [ "$fails" -eq 0 ] && echo "all eval checks passed" || echo "$fails eval checks failed"
 exit "$fails"

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Golden bytes: a demo render, a scenario render, a contact sheet, a small generated dataset with
 # its preview and all five exports, and `prolit assets` hash to the SHA-256 list committed in
-# tests/golden/outputs.sha256 (list made with the binary of commit eb6abc3). A refactor that should not
+# tests/golden/outputs.sha256 (regenerated 2026-12-24 when the physics work budget replaced the wall clock: the scenario render's first drop goes over it and is redrawn). A refactor that should not
 # change outputs must keep this green; a change that means to alter them regenerates the list with
 #   PROLIT_GOLDEN_UPDATE=1 bash tests/tools/test_golden.sh BUILD/tools/prolit .
-# and says why in its commit. Files that record wall-clock time or the program version are left out
+# and says why in its commit. Files that record wall-clock time or the program version (the output
+# manifest prolit-output.json names it) are left out
 # (listed in `volatile` below); everything else must match byte for byte.
 # Usage: test_golden.sh PROLIT_BINARY SOURCE_DIR
 set -u
@@ -26,7 +27,7 @@ for f in bop coco ndds hci webdataset; do
   run export "$out/dataset" --format $f --out "$out/export_$f" --frames-per-scene 2 --frames-per-shard 2
 done
 # Time and version fields (not outputs of the computation).
-volatile='(^|/)(prolit-export\.json|dataset\.json|generate\.log|timing\.json)$'
+volatile='(^|/)(prolit-export\.json|prolit-output\.json|dataset\.json|generate\.log|timing\.json)$'
 (cd "$out" && find . -type f | LC_ALL=C sort | grep -vE "$volatile" | xargs -d '\n' sha256sum) >"$tmp/actual.sha256"
 if [ "${PROLIT_GOLDEN_UPDATE:-0}" = 1 ]; then
   cp "$tmp/actual.sha256" "$golden"

@@ -204,5 +204,118 @@ objs=[o for f in j['frames'] for o in f['objects']]
 sys.exit(0 if objs and all(o['class'] in names and o['proposed_class'] in names for o in objs) else 1)"
 "$prolit" segment bundled/frames/000001 --out segb >/dev/null 2>&1
 check "segment works without --model (the bundled one)" test -f segb/overlay.png
+# eval --captures: a capture with ground truth made from bundled frame 0 (its views, its rig as a
+# camera file, its object and pose as truth.json, its instance label renumbered as the mask, its
+# depth) scores the same instances, with the same errors, as the frame itself.
+mkdir -p caps/c0
+python3 - <<'PY'
+import json, shutil, struct, zlib
+f = 'bundled/frames/000000'
+j = json.load(open(f + '/frame.json'))
+r = j['rig']; c = r['centre_view']; K = j['views'][c]['K']
+for v in j['views']:
+    shutil.copy(f'{f}/{v["name"]}.png', f'caps/c0/{v["name"]}.png')
+json.dump({'prolit_camera': 1, 'baseline_m': r['baseline_m'], 'fx': r['fx'], 'fy': r['fy'], 'cx': K[0][2], 'cy': K[1][2],
+           'focus_distance_m': r['focus_distance_m']}, open('caps/c0/camera.json', 'w'))
+objs = []
+for o in j['objects']:
+    p = o['pose_camera_from_object']
+    objs.append({'class': o['class'], 'class_id': o['class_id'], 'camera_from_object': [row + [t] for row, t in zip(p['R'], p['t_m'])] + [[0, 0, 0, 1]]})
+json.dump({'prolit_capture_truth': 1, 'objects': objs, 'instance_mask': 'mask.png', 'depth': 'depth.exr', 'sequence': j['sample']['sequence']},
+          open('caps/c0/truth.json', 'w'))
+# The mask: the centre view's 16-bit instance label with each object's id renumbered to its index + 1.
+def png16(path):
+    d = open(path, 'rb').read(); i = 8; idat = b''
+    while i < len(d):
+        n, t = struct.unpack('>I4s', d[i:i + 8]); body = d[i + 8:i + 8 + n]; i += 12 + n
+        if t == b'IHDR': w, h, bd, ct, _, _, il = struct.unpack('>IIBBBBB', body)
+        elif t == b'IDAT': idat += body
+    assert bd == 16 and ct == 0 and il == 0
+    raw = zlib.decompress(idat); stride = 2 * w; rows = []; prev = bytearray(stride); k = 0
+    for y in range(h):
+        ft = raw[k]; line = bytearray(raw[k + 1:k + 1 + stride]); k += 1 + stride
+        for x in range(stride):
+            a = line[x - 2] if x >= 2 else 0; b = prev[x]; cc = prev[x - 2] if x >= 2 else 0
+            if ft == 1: line[x] = (line[x] + a) & 255
+            elif ft == 2: line[x] = (line[x] + b) & 255
+            elif ft == 3: line[x] = (line[x] + (a + b) // 2) & 255
+            elif ft == 4:
+                pa, pb, pc = abs(b - cc), abs(a - cc), abs(a + b - 2 * cc)
+                line[x] = (line[x] + (a if pa <= pb and pa <= pc else b if pb <= pc else cc)) & 255
+        rows.append([line[2 * x] << 8 | line[2 * x + 1] for x in range(w)]); prev = line
+    return w, h, rows
+name = j['views'][c]['name']
+w, h, rows = png16(f'{f}/labels/{name}_instance.png')
+ids = {o['instance_id']: k + 1 for k, o in enumerate(j['objects'])}
+raw = b''.join(b'\0' + b''.join(struct.pack('>H', ids.get(v, 0)) for v in row) for row in rows)
+chunk = lambda t, b: struct.pack('>I', len(b)) + t + b + struct.pack('>I', zlib.crc32(t + b) & 0xffffffff)
+open('caps/c0/mask.png', 'wb').write(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', w, h, 16, 0, 0, 0, 0)) + chunk(b'IDAT', zlib.compress(raw)) + chunk(b'IEND', b''))
+shutil.copy(f'{f}/labels/{name}_depth.exr', 'caps/c0/depth.exr')
+PY
+bundled_model="$src/assets/models/lit-s"
+"$prolit" eval --dataset bundled --stage1 "$bundled_model" --out ev_frames --particles 20 --iterations 3 >/dev/null 2>&1
+"$prolit" eval --captures caps --stage1 "$bundled_model" --out ev_caps --particles 20 --iterations 3 >log 2>&1
+check "eval --captures scores a capture made from a frame as the frame (same instances, same ADD-S, VSD, MSSD)" python3 -c "
+import json, sys
+a = [i for i in json.load(open('ev_frames/report.json'))['instances'] if i['frame'] == 0]
+b = json.load(open('ev_caps/report.json'))['instances']
+key = lambda i: (i['class'], i['adds_m'], i['mssd_m'], i['vsd'])
+sys.exit(0 if a and sorted(map(key, a)) == sorted(map(key, b)) and json.load(open('ev_caps/report.json'))['input']['captures'] == 'caps' else 1)"
+check "eval --captures with the oracle is refused (a capture has no labels)" bash -c "! '$prolit' eval --captures caps --out ev_o >log 2>&1 && grep -q 'no labels for the oracle' log && test ! -e ev_o"
+cp -r caps caps_bad && python3 -c "
+import json; p = 'caps_bad/c0/truth.json'; j = json.load(open(p)); j['objects'][0]['class'] = 'teapot'; json.dump(j, open(p, 'w'))"
+check "a truth file naming a class without a model is refused before anything is written" bash -c "! '$prolit' eval --captures caps_bad --stage1 '$bundled_model' --out ev_b >log 2>&1 && grep -q \"class 'teapot'\" log && test ! -e ev_b"
+rm -rf caps_bad && cp -r caps caps_bad && mkdir caps_bad/c1
+check "a sub-folder that is not a capture is refused naming it" bash -c "! '$prolit' eval --captures caps_bad --stage1 '$bundled_model' --out ev_b >log 2>&1 && grep -q 'c1: is not a capture' log"
+
+# Reliability round 3: nothing prolit did not write is replaced or deleted, numbers are checked
+# before anything is created, a model's sidecar is read strictly and bound to its weights.
+mkdir other && echo mine >other/my_weights.pt
+cp -r model model_link && rm -rf model_link/checkpoint && ln -s "$PWD/other" model_link/checkpoint
+check "train --resume through a checkpoint link is refused" bash -c "! '$prolit' train ds --out model_link --resume --arch lit-xs --epochs 3 --batch 2 --crop 32 --val-fraction 0.34 --threads 1 >log 2>&1 && grep -q 'checkpoint: is a link' log"
+check "...and the link's target is untouched" bash -c "test \"\$(ls other)\" = my_weights.pt && grep -qx mine other/my_weights.pt"
+mkdir decoy && echo canary >decoy/canary.txt && echo '{"not": "prolit"}' >decoy/segment.json
+check "segment --overwrite of a folder holding segment.json {\"not\": \"prolit\"} is refused" bash -c "! '$prolit' segment ds/frames/000000 --model model --out decoy --overwrite >log 2>&1 && grep -q 'is not output of .prolit segment.' log && grep -qx canary decoy/canary.txt"
+"$prolit" generate --scenario "$src/tests/generator/data/tiny.json" --frames 1 --seed 2 --out ds_other >/dev/null 2>&1
+cp ds_other/dataset.json dataset_before.json
+check "eval-seg --out another dataset's dataset.json --overwrite is refused" bash -c "! '$prolit' eval-seg ds --model model --out ds_other/dataset.json --overwrite >log 2>&1 && grep -q 'prolit-segmentation-report' log && cmp ds_other/dataset.json dataset_before.json"
+check "eval-seg --out in a missing folder is refused before evaluating" bash -c "! '$prolit' eval-seg ds --model model --out missing/r.json >log 2>&1 && grep -q 'does not exist' log && ! grep -q partial log"
+check "eval-seg --overwrite replaces its own report" bash -c "'$prolit' eval-seg ds --model model --out report.json --overwrite >log 2>&1"
+cp model/classifier.json classifier_before.json
+check "train-classifier refuses to replace a classifier without --overwrite" bash -c "! '$prolit' train-classifier ds --model model --epochs 1 --threads 1 >log 2>&1 && grep -q 'use --overwrite' log && cmp model/classifier.json classifier_before.json"
+check "train-classifier --overwrite replaces it" bash -c "'$prolit' train-classifier ds --model model --epochs 1 --threads 1 --overwrite >log 2>&1 && ! cmp -s model/classifier.json classifier_before.json"
+bundled_sum=$(cat "$src"/assets/models/lit-s/* | sha256sum)
+check "train-classifier never writes into the bundled model" bash -c "! '$prolit' train-classifier ds --model '$src/assets/models/lit-s' --epochs 1 --overwrite >log 2>&1 && grep -q 'bundled data' log && test \"\$(cat '$src'/assets/models/lit-s/* | sha256sum)\" = '$bundled_sum'"
+check "train with a dataset named twice is refused" bash -c "! '$prolit' train ds ./ds/ --out m_dup --epochs 1 >log 2>&1 && grep -q 'same dataset' log && test ! -e m_dup"
+check "train --final-lr nan and --lr 1e300 are refused before anything is created" bash -c "! '$prolit' train ds --out m_nan --final-lr nan >log 2>&1 && grep -q 'not a finite number' log && ! '$prolit' train ds --out m_nan --lr 1e300 >log 2>&1 && grep -q -- '--lr' log && test ! -e m_nan"
+check "train --seed -1 is refused" bash -c "! '$prolit' train ds --out m_seed --seed -1 >log 2>&1 && grep -q 'must not be negative' log && test ! -e m_seed"
+# edited_model <python edit of j> <rebind 0|1> <text>: a copy of model/ whose sidecar was edited
+# (with rebind 1 its sidecar_sha256 recomputed as prolit does: SHA-256 of the compact, key-sorted
+# JSON without that key, so the field checks themselves are reached); segment must refuse it.
+edited_model() {
+  rm -rf m_edit && cp -r model m_edit
+  python3 - "$1" "$2" <<'PY'
+import hashlib, json, sys
+j = json.load(open('m_edit/model.json'))
+exec(sys.argv[1])
+if sys.argv[2] == '1':
+    j.pop('sidecar_sha256', None)
+    j['sidecar_sha256'] = hashlib.sha256(json.dumps(j, separators=(',', ':'), sort_keys=True, ensure_ascii=False).encode()).hexdigest()
+json.dump(j, open('m_edit/model.json', 'w'))
+PY
+  ! "$prolit" segment ds/frames/000000 --model m_edit --out seg_edit >log 2>&1 && grep -q "m_edit/model.json" log && grep -q -- "$3" log && test ! -e seg_edit
+}
+check "the test's digest is prolit's: a rebound, unedited sidecar loads" bash -c "rm -rf m_same && cp -r model m_same && python3 -c \"
+import hashlib, json
+j = json.load(open('m_same/model.json')); d = j.pop('sidecar_sha256')
+assert d == hashlib.sha256(json.dumps(j, separators=(',', ':'), sort_keys=True, ensure_ascii=False).encode()).hexdigest()\" && '$prolit' segment ds/frames/000000 --model m_same --out seg_same >/dev/null 2>&1"
+check "a sidecar whose rig rows are 4294967301 is refused" edited_model "j['rig']['rows'] = 4294967301" 1 "rig/rows"
+check "a sidecar whose rig rows are 5.9 is refused" edited_model "j['rig']['rows'] = 5.9" 1 "rig/rows"
+check "a sidecar with format_version 1.7 is refused" edited_model "j['format_version'] = 1.7" 1 "format_version"
+check "a sidecar with a width of 2^32 + 224 is refused" edited_model "j['input']['width'] = 2**32 + 224" 1 "input/width"
+check "a sidecar with class_id 0 is refused" edited_model "j['object_classes'] = [{'name': 'x', 'class_id': 0}]" 1 "class_id"
+check "a format 1 sidecar (no digest) is refused, saying why" edited_model "j['format_version'] = 1; j.pop('sidecar_sha256')" 0 "no digest"
+check "an edited class_id is refused: the digest binds it" edited_model "j.setdefault('object_classes', [{'name': 'x', 'class_id': 1}]); j['object_classes'][0]['class_id'] = 99" 0 "sidecar_sha256 does not match"
+check "swapped class names are refused: the digest binds them" edited_model "j['classes'] = list(reversed(j['classes']))" 0 "sidecar_sha256 does not match"
 [ "$fails" -eq 0 ] && echo "all network checks passed" || echo "$fails network checks failed"
 exit "$fails"

@@ -4,6 +4,7 @@
 #include <prolit/core/sha256.h>
 #include <prolit/estimator/detection.h>
 #include <prolit/io/files.h>
+#include <prolit/io/output_folder.h>
 #include <prolit/io/frame_record.h>
 #include <prolit/io/image_io.h>
 #include <prolit/version.h>
@@ -118,6 +119,21 @@ double maskIou(const Mask& a, const Mask& b) {
 
 double trainMaskClassifier(const ClassifierTrainOptions& o) {
   if (o.epochs < 1 || o.batch < 1) throw Error("train-classifier", "--epochs and --batch must be >= 1");
+  // Before any work: an existing classifier is replaced only when asked, only if it is one (its
+  // sidecar says so), and never through a link.
+  {
+    std::error_code ec;
+    if (!fs::is_directory(fs::symlink_status(o.modelDir, ec)) && !fs::is_directory(o.modelDir, ec))
+      throw Error(o.modelDir.string(), "is not a folder");
+    const fs::path sidecar = o.modelDir / "classifier.json", weights = o.modelDir / "classifier.pt";
+    for (const fs::path& p : {sidecar, weights}) {
+      const fs::file_status st = fs::symlink_status(p, ec);
+      if (!fs::exists(st)) continue;
+      if (!o.overwrite) throw Error(p.string(), "exists: the model already has a classifier (use --overwrite to replace it)");
+      if (!fs::is_regular_file(st)) throw Error(p.string(), "is a link or not a regular file: refusing to replace it");
+    }
+    if (fs::exists(fs::symlink_status(sidecar, ec))) io::checkReportFile(sidecar, "prolit-mask-classifier");
+  }
   std::optional<LoadedModel> stage1;
   if (o.usePredictions) stage1 = loadModel(o.modelDir);
   else if (!fs::is_directory(o.modelDir)) throw Error(o.modelDir.string(), "is not a folder");

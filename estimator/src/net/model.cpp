@@ -2,6 +2,7 @@
 
 #include <prolit/core/error.h>
 #include <prolit/core/sha256.h>
+#include <prolit/io/checked_json.h>
 #include <prolit/io/files.h>
 #include <prolit/version.h>
 
@@ -56,11 +57,19 @@ void loadModuleBytes(torch::nn::Module& module, const std::string& bytes, const 
   }
 }
 
+std::string sidecarDigest(const nlohmann::json& sidecar) {
+  json rest = sidecar;
+  if (rest.is_object()) rest.erase("sidecar_sha256");
+  Sha256 h;
+  h.update(rest.dump());
+  return h.hexDigest();
+}
+
 namespace {
 
 json sidecarJson(const ModelInfo& info, int64_t parameters) {
   json j = {{"format", "prolit-lit-model"},
-          {"format_version", 1},
+          {"format_version", kModelFormatVersion},
           {"prolit_version", PROLIT_VERSION},
           {"arch", info.net.arch},
           {"front_end", info.net.frontEnd},
@@ -76,18 +85,18 @@ json sidecarJson(const ModelInfo& info, int64_t parameters) {
     for (const ObjectClass& c : info.objectClasses) classes.push_back({{"name", c.name}, {"class_id", c.classId}});
     j["object_classes"] = classes;
   }
+  j["sidecar_sha256"] = sidecarDigest(j);
   return j;
 }
 
 // Strict reads of the sidecar: the error names the file and the key.
-template <typename T>
-T field(const json& j, const json::json_pointer& key, const fs::path& file) {
-  if (!j.contains(key)) throw Error("", fmt::format("{}: missing {}", file.string(), key.to_string()));
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception&) {
-    throw Error("", fmt::format("{}: {} has the wrong type", file.string(), key.to_string()));
-  }
+std::string text(const json& j, const json::json_pointer& key, const io::Reader& r) {
+  if (!j.contains(key)) fail(r.where(key.to_string()), "missing");
+  return r.string(j.at(key), key.to_string());
+}
+int integer(const json& j, const json::json_pointer& key, const io::Reader& r, int lo, int hi) {
+  if (!j.contains(key)) fail(r.where(key.to_string()), "missing");
+  return int(r.integer(j.at(key), key.to_string(), lo, hi));
 }
 
 }  // namespace
@@ -104,29 +113,35 @@ void saveModel(const fs::path& dir, ModelInfo& info, LitNetwork& net) {
 LoadedModel loadModel(const fs::path& dir) {
   const fs::path sidecarPath = dir / kModelSidecarFile, weightsPath = dir / kModelWeightsFile;
   if (!fs::is_directory(dir)) throw Error("", fmt::format("{}: not a model folder (expected {} and {})", dir.string(), kModelSidecarFile, kModelWeightsFile));
-  json j;
-  try {
-    j = json::parse(io::readFile(sidecarPath, 1 << 20));
-  } catch (const json::exception& e) {
-    throw Error("", fmt::format("{}: not valid JSON ({})", sidecarPath.string(), e.what()));
-  }
+  const json j = io::readJsonFile(sidecarPath, 1 << 20);
+  const io::Reader r{sidecarPath.string()};
   if (!j.is_object() || j.value("format", "") != "prolit-lit-model")
     throw Error("", fmt::format("{}: not a prolit model sidecar (format is not \"prolit-lit-model\")", sidecarPath.string()));
-  if (field<int>(j, "/format_version"_json_pointer, sidecarPath) != 1)
-    throw Error("", fmt::format("{}: format_version {} is not supported (this prolit reads 1)", sidecarPath.string(), j["format_version"].dump()));
+  const int version = integer(j, "/format_version"_json_pointer, r, 0, 1 << 20);
+  if (version != kModelFormatVersion)
+    fail(sidecarPath.string(), "format_version {} is not supported (this prolit reads {}{})", version, kModelFormatVersion,
+         version == 1 ? ": version 1 has no digest binding it to its weights; train the model again with this prolit" : "");
+  // The sidecar's own digest binds every field (rig, input size, classes, the weights' digest): an
+  // edited sidecar is caught here instead of going out as wrong class ids or a misread rig.
+  if (sidecarDigest(j) != text(j, "/sidecar_sha256"_json_pointer, r))
+    fail(sidecarPath.string(), "its sidecar_sha256 does not match its content: the file was edited after `prolit train` wrote it");
   LoadedModel m;
   ModelInfo& info = m.info;
-  info.net.arch = field<std::string>(j, "/arch"_json_pointer, sidecarPath);
-  info.net.frontEnd = field<std::string>(j, "/front_end"_json_pointer, sidecarPath);
-  info.net.rigRows = field<int>(j, "/rig/rows"_json_pointer, sidecarPath);
-  info.net.rigCols = field<int>(j, "/rig/cols"_json_pointer, sidecarPath);
+  info.net.arch = text(j, "/arch"_json_pointer, r);
+  info.net.frontEnd = text(j, "/front_end"_json_pointer, r);
+  info.net.rigRows = integer(j, "/rig/rows"_json_pointer, r, 1, 64);
+  info.net.rigCols = integer(j, "/rig/cols"_json_pointer, r, 1, 64);
   info.net.check(sidecarPath.string());
-  info.imageWidth = field<int>(j, "/input/width"_json_pointer, sidecarPath);
-  info.imageHeight = field<int>(j, "/input/height"_json_pointer, sidecarPath);
-  if (info.imageWidth < 1 || info.imageHeight < 1 || info.imageWidth > 65536 || info.imageHeight > 65536)
-    throw Error("", fmt::format("{}: input size {}x{} is out of range", sidecarPath.string(), info.imageWidth, info.imageHeight));
-  info.classWeights = field<std::array<float, kSegClasses>>(j, "/class_weights"_json_pointer, sidecarPath);
-  info.weightsSha256 = field<std::string>(j, "/weights/sha256"_json_pointer, sidecarPath);
+  info.imageWidth = integer(j, "/input/width"_json_pointer, r, 1, 65536);
+  info.imageHeight = integer(j, "/input/height"_json_pointer, r, 1, 65536);
+  const json& weights = j.contains("class_weights") ? j["class_weights"] : json();
+  if (!weights.is_array() || weights.size() != kSegClasses) fail(r.where("class_weights"), "expected {} numbers", kSegClasses);
+  for (int k = 0; k < kSegClasses; ++k) {
+    const double w = r.number(weights[size_t(k)], fmt::format("class_weights/{}", k));
+    if (w < 0.0 || w > 1e6) fail(r.where(fmt::format("class_weights/{}", k)), "{} is not in [0, 1e6]", w);
+    info.classWeights[size_t(k)] = float(w);
+  }
+  info.weightsSha256 = text(j, "/weights/sha256"_json_pointer, r);
   if (j.contains("training")) info.training = j["training"];
   if (j.contains("object_classes")) {
     const json& classes = j["object_classes"];
@@ -134,9 +149,8 @@ LoadedModel loadModel(const fs::path& dir) {
       throw Error("", fmt::format("{}: object_classes must be a list of 1..1000 classes", sidecarPath.string()));
     for (size_t k = 0; k < classes.size(); ++k) {
       const json::json_pointer at("/object_classes/" + std::to_string(k));
-      ObjectClass c{field<std::string>(j, at / "name", sidecarPath), field<int>(j, at / "class_id", sidecarPath)};
-      if (c.name.empty() || c.classId < 1)
-        throw Error("", fmt::format("{}: {} needs a name and a class_id >= 1", sidecarPath.string(), at.to_string()));
+      ObjectClass c{text(j, at / "name", r), integer(j, at / "class_id", r, 1, 65535)};
+      if (c.name.empty()) throw Error("", fmt::format("{}: {} needs a name", sidecarPath.string(), at.to_string()));
       for (const ObjectClass& o : info.objectClasses)
         if (o.name == c.name || o.classId == c.classId)
           throw Error("", fmt::format("{}: {} repeats class '{}' (id {})", sidecarPath.string(), at.to_string(), c.name, c.classId));

@@ -112,6 +112,7 @@ namespace {
 nlohmann::json miouInterval(const SegmentationScores& s) {
   if (s.images() == 0) return nullptr;
   const BootstrapInterval ci = s.meanIouInterval();
+  if (!std::isfinite(ci.low)) return nullptr;  // one cluster: no interval
   return {number(ci.low), number(ci.high)};
 }
 }  // namespace
@@ -154,8 +155,11 @@ std::string SegmentationScores::table() const {
                    confusion_.globalAccuracy(), confusion_.meanAccuracy(), confusion_.meanIou(), confusion_.weightedIou(), meanBf());
   if (images() > 0) {
     const BootstrapInterval ci = meanIouInterval();
-    s += fmt::format("mIoU 95 % interval {:.4f} - {:.4f} (cluster bootstrap over {} clusters: a scenario sequence's frames are one)\n", ci.low,
-                     ci.high, clusters());
+    if (std::isfinite(ci.low))
+      s += fmt::format("mIoU 95 % interval {:.4f} - {:.4f} (cluster bootstrap over {} clusters: a scenario sequence's frames are one)\n", ci.low,
+                       ci.high, clusters());
+    else
+      s += "mIoU 95 % interval: cannot be computed from one cluster (a scenario sequence's frames are one)\n";
   }
   s += fmt::format("2-class (boundary as glass): mIoU {:.4f}, glass IoU {:.4f}\n", twoClass_.meanIou(), twoClass_.iou(1));
   s += fmt::format("centre error: {} objects, {} without votes, mean {:.2f} px, median {:.2f} px\n", objects_, objectsWithoutVotes_,

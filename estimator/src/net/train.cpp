@@ -4,6 +4,7 @@
 #include <prolit/core/sha256.h>
 #include <prolit/estimator/net/model.h>
 #include <prolit/estimator/net/seg_eval.h>
+#include <prolit/io/checked_json.h>
 #include <prolit/io/files.h>
 #include <prolit/io/frame_record.h>
 #include <prolit/version.h>
@@ -15,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <optional>
 
@@ -72,14 +74,33 @@ struct TrainingSet {
 
 TrainingSet openTrainingSet(const TrainOptions& o) {
   TrainingSet s;
+  // A dataset is known by its identity (the bytes of its dataset.json), a frame by its content (the
+  // digest of its checksums file, else its resolved folder): the same data named twice, by
+  // another spelling or as a copy, would put validation frames into training.
+  std::map<std::string, fs::path> datasetByIdentity, frameByContent;
   for (const fs::path& d : o.datasets) {
     const io::DatasetRecord ds = io::readDatasetRecord(d);
     Sha256 h;
     h.update(io::readFile(d / "dataset.json", 64 << 20));
-    s.datasets.push_back({{"path", d.string()}, {"dataset_json_sha256", h.hexDigest()}, {"frames", ds.frames.size()}});
+    const std::string identity = h.hexDigest();
+    if (auto [it, fresh] = datasetByIdentity.emplace(identity, d); !fresh)
+      throw Error(d.string(), fmt::format("is the same dataset as {} (identical dataset.json): give each dataset once", it->second.string()));
+    s.datasets.push_back({{"path", d.string()}, {"dataset_json_sha256", identity}, {"frames", ds.frames.size()}});
     for (int64_t k : ds.frames) {
       if (o.maxFrames > 0 && int64_t(s.frames.size()) >= o.maxFrames) break;
-      s.frames.push_back({ds.frameDir(k), std::nullopt});
+      const fs::path dir = ds.frameDir(k);
+      std::string key;
+      if (io::isRegularFileNotLink(dir / "checksums.sha256")) {
+        Sha256 f;
+        f.update(io::readFile(dir / "checksums.sha256", 64 << 20));
+        key = "content " + f.hexDigest();
+      } else {
+        key = "folder " + fs::weakly_canonical(fs::absolute(dir)).string();
+      }
+      if (auto [it, fresh] = frameByContent.emplace(key, dir); !fresh)
+        throw Error(dir.string(), fmt::format("is the same frame as {}: a frame given twice could be both a training and a validation frame",
+                                              it->second.string()));
+      s.frames.push_back({dir, std::nullopt});
     }
   }
   if (s.frames.empty()) throw Error("", "train: the datasets list no frames");
@@ -178,7 +199,48 @@ std::string duration(double s) {
 
 }  // namespace
 
+// Every file `train` writes in the model folder (besides epoch-NNNNN.pt in checkpoint/).
+constexpr const char* kTrainOutputs[] = {"train.json", "model.pt", "model.json", "train.csv", "train.png", "checkpoint/state.json"};
+
+bool isCheckpointName(const std::string& name) {
+  if (name.size() != 14 || name.rfind("epoch-", 0) != 0 || name.substr(11) != ".pt") return false;
+  return std::all_of(name.begin() + 6, name.begin() + 11, [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// Nothing prolit writes or deletes in a model folder may be reached through a link it did not
+// make, or replace something that is not a regular file: the folder, checkpoint/ and every output
+// are checked before anything is written.
+void checkModelFolderForResume(const fs::path& out, const std::string& shown) {
+  std::error_code ec;
+  if (!fs::is_directory(fs::symlink_status(out, ec))) throw Error(shown, "--resume: is not a folder (or is a link)");
+  const fs::file_status ck = fs::symlink_status(out / "checkpoint", ec);
+  if (fs::exists(ck) && !fs::is_directory(ck))
+    throw Error((out / "checkpoint").string(), "is a link or not a folder: refusing to write or delete through it");
+  for (const char* name : kTrainOutputs) {
+    const fs::file_status st = fs::symlink_status(out / name, ec);
+    if (fs::exists(st) && !fs::is_regular_file(st))
+      throw Error((out / name).string(), "is a link or not a regular file: refusing to replace it");
+  }
+  if (fs::is_directory(ck))
+    for (const auto& e : fs::directory_iterator(out / "checkpoint"))
+      if (isCheckpointName(e.path().filename().string()) && !fs::is_regular_file(e.symlink_status()))
+        throw Error(e.path().string(), "is a link or not a regular file: refusing to replace or delete it");
+}
+
+// A number the optimiser reads: finite and in [lo, hi].
+void checkFinite(double v, double lo, double hi, const char* name) {
+  if (!std::isfinite(v) || v < lo || v > hi) throw Error("", fmt::format("{} {}: expected a finite number in [{}, {}]", name, v, lo, hi));
+}
+
 std::vector<EpochRecord> trainModel(const TrainOptions& o) {
+  // Every option is checked before anything is created, so a refused run leaves nothing behind.
+  checkFinite(o.learningRate, 1e-12, 10.0, "--lr");
+  checkFinite(o.finalLearningRate, 0.0, o.learningRate, "--final-lr (at most --lr)");
+  checkFinite(o.weightDecay, 0.0, 1.0, "weight decay");
+  if (o.crop < 0 || o.crop > 65536) throw Error("", fmt::format("--crop {}: expected 0..65536", o.crop));
+  if (o.maxFrames < 0) throw Error("", fmt::format("--max-frames {}: expected >= 0", o.maxFrames));
+  if (o.cacheMegabytes < 0) throw Error("", fmt::format("--cache-mb {}: expected >= 0", o.cacheMegabytes));
+  if (o.stopAfterEpochs < 0) throw Error("", fmt::format("--stop-after {}: expected >= 0", o.stopAfterEpochs));
   if (o.epochs < 1 || o.epochs > 100000) throw Error("", fmt::format("--epochs {}: expected 1..100000", o.epochs));
   if (o.batch < 1 || o.batch > 4096) throw Error("", fmt::format("--batch {}: expected 1..4096", o.batch));
   if (!(o.valFraction >= 0 && o.valFraction < 1)) throw Error("", fmt::format("--val-fraction {}: expected [0, 1)", o.valFraction));
@@ -200,8 +262,9 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
   std::error_code ec;
   if (fs::is_symlink(out, ec)) throw Error("", fmt::format("--out {}: is a symbolic link", o.out.string()));
   if (o.resume) {
-    if (!fs::is_regular_file(out / kTrainMarker))
+    if (!io::isRegularFileNotLink(out / kTrainMarker))
       throw Error("", fmt::format("--resume: {} is not a model folder of `prolit train` (no {})", o.out.string(), kTrainMarker));
+    checkModelFolderForResume(out, o.out.string());
   } else if (fs::exists(out, ec)) {
     throw Error("", fmt::format("--out {}: already exists (use --resume to continue its training, or choose a new folder)", o.out.string()));
   }
@@ -247,7 +310,9 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
 
   const fs::path checkpointDir = out / "checkpoint";
   if (o.resume) {
-    const json marker = json::parse(io::readFile(out / kTrainMarker, 16 << 20));
+    const json marker = io::readJsonFile(out / kTrainMarker, 16 << 20);
+    if (!marker.is_object() || marker.value("format", json()) != "prolit-train" || !marker.contains("options"))
+      throw Error((out / kTrainMarker).string(), "is not the record of `prolit train` (format prolit-train with its options)");
     json expected = options;
     if (marker.value("options", json()) != expected) {
       std::string diff;
@@ -258,12 +323,17 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
     }
     const fs::path statePath = checkpointDir / "state.json";
     if (fs::exists(statePath)) {
-      const json state = json::parse(io::readFile(statePath, 64 << 20));
-      const fs::path ckpt = checkpointDir / state.at("file").get<std::string>();
+      const json state = io::readJsonFile(statePath, 64 << 20);
+      const io::Reader r{statePath.string()};
+      const std::string file = r.string(r.at(state, "file", "file"), "file");
+      if (!isCheckpointName(file)) throw Error(r.where("file"), fmt::format("'{}' is not a checkpoint name (epoch-NNNNN.pt)", file));
+      const std::string sha = r.string(r.at(state, "sha256", "sha256"), "sha256");
+      const fs::path ckpt = checkpointDir / file;
+      if (!io::isRegularFileNotLink(ckpt)) throw Error(ckpt.string(), "missing, a link or not a regular file");
       const std::string bytes = io::readFile(ckpt, uint64_t(4) << 30);
       Sha256 h;
       h.update(bytes);
-      if (h.hexDigest() != state.at("sha256").get<std::string>())
+      if (h.hexDigest() != sha)
         throw Error("", fmt::format("{}: does not match {} (interrupted write or tampering)", ckpt.string(), statePath.string()));
       try {
         torch::serialize::InputArchive archive, modelArchive, optimizerArchive;
@@ -275,7 +345,11 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
       } catch (const c10::Error& e) {
         throw Error("", fmt::format("{}: cannot be read ({})", ckpt.string(), std::string(e.what_without_backtrace()).substr(0, 200)));
       }
-      history = historyFrom(state.at("history"));
+      try {
+        history = historyFrom(state.at("history"));
+      } catch (const json::exception& e) {
+        throw Error(statePath.string(), fmt::format("malformed history ({})", e.what()));
+      }
       if (!o.quiet) fmt::print(stderr, "train: resuming {} after epoch {}\n", o.out.string(), history.size());
     }
   } else {
@@ -405,8 +479,10 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
     h.update(bytes.str());
     io::writeFileAtomic(checkpointDir / "state.json",
                         json{{"file", file}, {"sha256", h.hexDigest()}, {"history", historyJson(history)}}.dump(2) + "\n");
+    // Only this run's own older checkpoints go: regular files named epoch-NNNNN.pt.
     for (const auto& entry : fs::directory_iterator(checkpointDir))
-      if (entry.path().extension() == ".pt" && entry.path().filename() != file) fs::remove(entry.path());
+      if (isCheckpointName(entry.path().filename().string()) && entry.path().filename() != file && fs::is_regular_file(entry.symlink_status()))
+        fs::remove(entry.path());
     info.training["epochs_done"] = rec.epoch;
     info.training["history"] = historyJson(history);
     net->to(torch::kCPU);

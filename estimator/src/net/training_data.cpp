@@ -40,9 +40,15 @@ LightFieldExample readExample(const io::FrameRecord& frame, bool withTargets) {
   ex.rgb.resize(viewSize * ex.views());
   for (int k = 0; k < ex.views(); ++k) {
     const fs::path path = frame.viewImage(k);
+    // The size from the header first: a wrong-sized view is refused before it is decoded. A capture
+    // has no frame.json; its size is its first view's.
+    const io::ImageShape shape = io::readImageShape(path);
+    const std::string expected = !frame.isCapture() ? "frame.json says" : fmt::format("the first view {} is", frame.viewImage(0).filename().string());
+    if (shape.width != ex.width || shape.height != ex.height)
+      throw Error("", fmt::format("{}: image is {}x{} but {} {}x{}", path.string(), shape.width, shape.height, expected, ex.width, ex.height));
     const io::Image<uint8_t> img = io::readImage<uint8_t>(path, 3);
     if (img.width != ex.width || img.height != ex.height)
-      throw Error("", fmt::format("{}: image is {}x{} but frame.json says {}x{}", path.string(), img.width, img.height, ex.width, ex.height));
+      throw Error("", fmt::format("{}: image is {}x{} but {} {}x{}", path.string(), img.width, img.height, expected, ex.width, ex.height));
     std::copy(img.pixels.begin(), img.pixels.end(), ex.rgb.begin() + ptrdiff_t(viewSize * k));
   }
   const int centre = frame.rig.centreView();

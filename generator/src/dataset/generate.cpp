@@ -350,6 +350,7 @@ GenerateReport generateDataset(const GenerateOptions& o) {
         wo.sample = sample.record;
         wo.sample["scenario"] = "scenario.json";
         wo.checksums = true;
+        wo.command = "";  // the dataset manages its frames: no output manifest
         writeFrame((root / "frames" / frameFolderName(p->frame)).string(), sample.scene, sample.rig, p->rendered.image, sample.settings, wo);
       } catch (const std::exception& e) {
         std::lock_guard lock(errorMutex);

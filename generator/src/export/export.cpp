@@ -130,7 +130,7 @@ void exportDataset(const std::string& dir, const std::string& format, const std:
   for (const exporters::ExportFormat& f : exporters::kFormats)
     if (format == f.name) chosen = &f;
   if (!chosen) fail("export", "unknown format '{}' ({})", format, fmt::join(exportFormats(), ", "));
-  io::OutputFolder folder(out, options.overwrite, {fs::path(dir)}, kExportMarker);
+  io::OutputFolder folder(out, options.overwrite, {fs::path(dir)}, "export");
   if (options.validate) {
     const std::vector<ValidationProblem> problems = validateDataset(dir);
     if (!problems.empty()) {
@@ -143,7 +143,7 @@ void exportDataset(const std::string& dir, const std::string& format, const std:
   const exporters::ExportDataset dataset(dir);
   const fs::path staging = folder.staging();
   chosen->write(dataset, staging, options);
-  // The marker says "prolit wrote this folder": only such a folder is ever replaced by --overwrite.
+  // What was exported from what; the OutputFolder's manifest, written at commit, proves authorship.
   const nlohmann::json marker = {{"format", "prolit-export"}, {"export_format", format}, {"generator_version", PROLIT_VERSION},
                                  {"dataset_sha256", sha256File((fs::path(dir) / "dataset.json").string())}};
   io::writeFileAtomic(staging / kExportMarker, marker.dump(2) + "\n");

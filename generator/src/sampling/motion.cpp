@@ -175,7 +175,10 @@ bool drawMotion(const Scenario& s, uint64_t seed, int64_t index, int draw, const
     ds.profileTolerance = 5e-4;
     best = simulateDrop(drop, ds);
     bool onSupport = best.settled;
-    if (!best.settled) reasons += fmt::format(" try {}: still moving after {:.1f} s;", attempt + 1, s.motion.falling.maxSettleSeconds);
+    if (best.overBudget)
+      reasons += fmt::format(" try {}: more than {} contact-pair steps of simulation (glass resting on glass);", attempt + 1,
+                             ds.maxContactPairSteps);
+    else if (!best.settled) reasons += fmt::format(" try {}: still moving after {:.1f} s;", attempt + 1, s.motion.falling.maxSettleSeconds);
     for (size_t i = 0; i < bodies.size() && onSupport; ++i) {
       const Vec3d c = (best.finalPoses[i] * bodies[i].centre.homogeneous()).head<3>();
       onSupport = std::abs(c.x() - support.topCentre.x()) < support.halfExtent.x() && std::abs(c.z() - support.topCentre.z()) < support.halfExtent.y();

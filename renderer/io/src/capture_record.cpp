@@ -5,7 +5,7 @@
 #include <prolit/io/frame_record.h>
 #include <prolit/io/image_io.h>
 
-#include "checked_json.h"
+#include <prolit/io/checked_json.h>
 
 #include <map>
 #include <regex>
@@ -14,7 +14,9 @@ namespace prolit::io {
 
 SubApertureFolder findSubApertureViews(const fs::path& dir) {
   if (!fs::is_directory(dir)) fail(dir.string(), "is not a folder");
-  const std::regex prolitName(R"(view_r(\d{1,2})_c(\d{1,2})\.png)"), lytroName(R"(Sub(\d{1,2})_(\d{1,2})\.png)");
+  // Any number of digits: a name that looks like a view is read or refused, never skipped.
+  const std::regex prolitName(R"(view_r(\d+)_c(\d+)\.png)"), lytroName(R"(Sub(\d+)_(\d+)\.png)");
+  auto index = [](const std::ssub_match& digits) { return digits.length() > 6 ? 1 << 20 : std::stoi(digits.str()); };
   std::map<std::pair<int, int>, fs::path> views;
   SubApertureFolder f;
   bool prolitNames = false, lytroNames = false;
@@ -23,13 +25,13 @@ SubApertureFolder findSubApertureViews(const fs::path& dir) {
     std::smatch m;
     int r = -1, c = -1;
     if (std::regex_match(n, m, prolitName)) {
-      r = std::stoi(m[1]);
-      c = std::stoi(m[2]);
+      r = index(m[1]);
+      c = index(m[2]);
       prolitNames = true;
     } else if (std::regex_match(n, m, lytroName)) {
       lytroNames = true;
-      r = std::stoi(m[1]) - 1;
-      c = std::stoi(m[2]) - 1;
+      r = index(m[1]) - 1;
+      c = index(m[2]) - 1;
       if (r < 0 || c < 0) fail(e.path().string(), "Sub{{i}}_{{j}} names are 1-based");
     } else {
       continue;
@@ -45,6 +47,15 @@ SubApertureFolder findSubApertureViews(const fs::path& dir) {
   if (f.rows * f.cols > 1024) fail(dir.string(), "a {} x {} grid has more than the 1,024 views a rig may have", f.rows, f.cols);
   if (int(views.size()) != f.rows * f.cols) fail(dir.string(), "{} sub-aperture images do not fill a {}x{} grid", views.size(), f.rows, f.cols);
   for (const auto& [rc, path] : views) f.views.push_back(path);  // map order is row-major
+  // Every view's size from its header before any is decoded: one that differs is refused at once,
+  // naming it and the first view, instead of being decoded whole and then refused.
+  const ImageShape first = readImageShape(f.views.front());
+  for (const fs::path& v : f.views) {
+    const ImageShape shape = readImageShape(v);
+    if (shape.width != first.width || shape.height != first.height)
+      fail(v.string(), "is {} x {} px, but the first view {} is {} x {}: every view must have one size", shape.width, shape.height,
+           f.views.front().filename().string(), first.width, first.height);
+  }
   return f;
 }
 
@@ -106,6 +117,74 @@ FrameRecord readCaptureFolder(const fs::path& dir, const fs::path& cameraFile) {
             {"camera", {{"rows", s.rows}, {"cols", s.cols}, {"baseline_m", s.baseline}, {"fx", s.fx}, {"fy", s.fy}, {"cx", s.cx}, {"cy", s.cy},
                         {"focus_distance_m", s.focusDistance}}}};
   return f;
+}
+
+void readCaptureTruth(FrameRecord& f, const fs::path& truthFile) {
+  const json j = readJsonFile(truthFile, uint64_t(16) << 20);
+  const Reader rd{truthFile.string()};
+  if (!j.is_object() || !j.contains("prolit_capture_truth") || j["prolit_capture_truth"] != 1)
+    fail(truthFile.string(), "not a prolit capture truth file (\"prolit_capture_truth\": 1)");
+  for (const auto& [key, value] : j.items())
+    if (key != "prolit_capture_truth" && key != "objects" && key != "instance_mask" && key != "depth" && key != "sequence" && key != "description")
+      fail(rd.where("/" + key), "unknown key '{}'", key);
+  const json& objects = rd.at(j, "objects", "/");
+  if (!objects.is_array() || objects.size() > 255) fail(rd.where("/objects"), "expected a list of at most 255 objects");
+  const int c = f.rig.centreView(), w = f.rig.spec().width, h = f.rig.spec().height;
+  f.objects.clear();
+  for (size_t k = 0; k < objects.size(); ++k) {
+    const std::string at = fmt::format("/objects/{}", k);
+    const json& o = objects[k];
+    for (const auto& [key, value] : o.items())
+      if (key != "class" && key != "class_id" && key != "camera_from_object") fail(rd.where(at + "/" + key), "unknown key '{}'", key);
+    FrameObject ob;
+    ob.className = rd.string(rd.at(o, "class", at), at + "/class");
+    if (ob.className.empty() || ob.className.size() > 64) fail(rd.where(at + "/class"), "expected a class name of 1-64 characters");
+    ob.name = ob.className;
+    ob.classId = int(rd.integer(rd.at(o, "class_id", at), at + "/class_id", 1, 65535));
+    ob.instanceId = int(k + 1);
+    const Mat4d m = rd.matrix<4, 4>(rd.at(o, "camera_from_object", at), at + "/camera_from_object");
+    const Mat3d R = m.topLeftCorner<3, 3>();
+    if (m.row(3) != Eigen::RowVector4d(0, 0, 0, 1) || (R * R.transpose() - Mat3d::Identity()).norm() > 1e-6 || R.determinant() < 0.0)
+      fail(rd.where(at + "/camera_from_object"), "is not a rigid transform (rotation orthonormal to 1e-6 with determinant +1, last row 0 0 0 1)");
+    ob.cameraRotationFromObject = R;
+    ob.cameraFromObjectT = m.topRightCorner<3, 1>();
+    if (!(ob.cameraFromObjectT.z() > 0.0) || ob.cameraFromObjectT.norm() > 1e4)
+      fail(rd.where(at + "/camera_from_object"), "puts the object at z = {} m: it must lie in front of the centre view, within 10 km", ob.cameraFromObjectT.z());
+    f.objects.push_back(std::move(ob));
+  }
+  // Optional images, named relative to the truth file's folder: one safe name each, never a path.
+  auto image = [&](const char* key) -> fs::path {
+    if (!j.contains(key)) return {};
+    const std::string name = rd.string(j[key], std::string("/") + key);
+    if (!isSafeFileName(name)) fail(rd.where(std::string("/") + key), "'{}' is not a plain file name (no folders, no leading dot)", name);
+    const fs::path p = truthFile.parent_path() / name;
+    if (!isRegularFileNotLink(p)) fail(p.string(), "is missing or not a regular file (named by {} at /{})", truthFile.string(), key);
+    const ImageShape shape = readImageShape(p);
+    if (shape.width != w || shape.height != h || shape.channels != 1)
+      fail(p.string(), "is {} x {} px with {} channels; the centre view is {} x {}, one channel expected", shape.width, shape.height, shape.channels, w, h);
+    return p;
+  };
+  f.truthInstanceMask = image("instance_mask");
+  f.truthDepth = image("depth");
+  if (!f.truthDepth.empty() && f.truthDepth.extension() != ".exr")
+    fail(f.truthDepth.string(), "the depth is a float EXR (z-depth in metres, as prolit's labels/*_depth.exr)");
+  if (!f.truthInstanceMask.empty()) {
+    // 16-bit, as prolit's own instance labels (an 8-bit one would be scaled by 257 when read as 16).
+    const int bits = readImageShape(f.truthInstanceMask).bitsPerChannel;
+    if (bits != 16 || f.truthInstanceMask.extension() != ".png")
+      fail(f.truthInstanceMask.string(), "an instance mask is a 16-bit grey PNG, as prolit's labels/*_instance.png (this one has {}-bit samples)", bits);
+    const std::vector<uint16_t> values = readImage<uint16_t>(f.truthInstanceMask, 1).pixels;
+    std::vector<int64_t> count(f.objects.size() + 1, 0);
+    for (uint16_t v : values) {
+      if (v > f.objects.size())
+        fail(f.truthInstanceMask.string(), "has value {}, but {} lists {} objects (value k is objects[k - 1], 0 none)", v, truthFile.string(), f.objects.size());
+      ++count[v];
+    }
+    for (size_t k = 0; k < f.objects.size(); ++k) f.objects[k].visiblePixels = {{c, count[k + 1]}};
+  }
+  if (j.contains("sequence")) f.sequence = rd.integer(j["sequence"], "/sequence", 0, int64_t(1) << 52);
+  f.hasTruth = true;
+  f.json["truth"] = truthFile.string();
 }
 
 }  // namespace prolit::io

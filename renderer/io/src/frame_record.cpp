@@ -2,7 +2,7 @@
 #include <prolit/io/files.h>
 #include <prolit/io/frame_record.h>
 
-#include "checked_json.h"
+#include <prolit/io/checked_json.h>
 
 #include <fmt/format.h>
 
@@ -113,6 +113,10 @@ fs::path FrameRecord::viewImage(int view) const {
 }
 
 fs::path FrameRecord::labelImage(int view, const std::string& kind) const {
+  if (isCapture() && view == rig.centreView()) {
+    if (kind == "instance" && !truthInstanceMask.empty()) return truthInstanceMask;
+    if (kind == "depth" && !truthDepth.empty()) return truthDepth;
+  }
   const bool exr = kind == "depth" || kind == "depth_opaque" || kind == "normal";
   return dir / "labels" / (rig.viewName(view) + "_" + kind + (exr ? ".exr" : ".png"));
 }

@@ -41,6 +41,11 @@ std::unique_ptr<OIIO::ImageInput> openChecked(const fs::path& path) {
   requireRegularFile(path, "image file");
   auto in = OIIO::ImageInput::open(path.string());
   if (!in) fail(path.string(), "cannot read image: {}", OIIO::geterror());
+  // The content must be what the name says: OpenImageIO opens by content, so a JPEG named .png
+  // would otherwise be read (with JPEG's losses) where a lossless PNG is promised.
+  const std::string ext = path.extension().string(), format = in->format_name();
+  if ((ext == ".png" && format != "png") || (ext == ".exr" && format != "openexr"))
+    fail(path.string(), "is named {} but holds a {} image: refused", ext, format);
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1)
     fail(path.string(), "unsupported image shape {}x{}x{} (depth {})", spec.width, spec.height, spec.nchannels, spec.depth);
@@ -53,7 +58,7 @@ std::unique_ptr<OIIO::ImageInput> openChecked(const fs::path& path) {
 
 ImageShape readImageShape(const fs::path& path) {
   const auto in = openChecked(path);
-  return {in->spec().width, in->spec().height, in->spec().nchannels};
+  return {in->spec().width, in->spec().height, in->spec().nchannels, int(in->spec().format.size() * 8)};
 }
 
 template <typename T>

@@ -41,7 +41,9 @@ size_t clusterCount(const std::vector<int64_t>& clusterOfItem);
 /// The percentile interval of `statistic` over `options.resamples` cluster resamples: each resample
 /// draws as many clusters as there are, with replacement, and passes the items of the drawn clusters
 /// (in draw order; within a cluster in item order). Clusters are numbered in ascending order of
-/// their id. Throws prolit::Error for resamples or a level out of range.
+/// their id. With fewer than two clusters there is no spread to resample: the interval cannot be
+/// computed and both ends are NaN (never a zero-width "95 % interval"; writers give null). Throws
+/// prolit::Error for resamples or a level out of range.
 BootstrapInterval clusterBootstrapInterval(const std::vector<int64_t>& clusterOfItem, const BootstrapStatistic& statistic,
                                            const BootstrapOptions& options = {});
 

@@ -36,6 +36,13 @@ struct WorstCase {
 /// The `n` instances with the largest ADD-S (undetected first), ties by frame and instance id.
 std::vector<InstanceResult> worstInstances(const std::vector<InstanceResult>& results, size_t n);
 
+/// An earlier `prolit eval` report.json read strictly, for --baseline (every error names the file
+/// and the key): "format" must be "prolit-eval-report", pose/all/adds_auc a number in [0, 1],
+/// segmentation null or an object whose "miou" is null or in [0, 1], and "instances" an array of
+/// objects with integer frame and instance_id, a string class and adds_m null (undetected) or a
+/// finite number >= 0. Returns the document as read.
+nlohmann::json readEvalBaseline(const std::filesystem::path& path);
+
 /// report.json's "baseline"/"paired" block: how the pooled ADD-S AUC changed against an earlier
 /// report on the same instances, with the paired cluster-bootstrap interval of that change
 /// (bootstrap.h): {"adds_auc_difference", "ci95": [low, high], "instances", "clusters"}. The

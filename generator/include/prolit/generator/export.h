@@ -10,11 +10,12 @@
 
 namespace prolit {
 
-/// Written into every export folder; --overwrite replaces only a folder that has it.
+/// Written into every export folder (format, options, dataset digest); authorship itself is proved by
+/// io::kOutputManifestFile, which --overwrite checks.
 inline constexpr const char* kExportMarker = "prolit-export.json";
 
 struct ExportOptions {
-  bool overwrite = false;  ///< replace an existing export folder (one with kExportMarker; never an input)
+  bool overwrite = false;  ///< replace an existing export folder (only one `prolit export` wrote: io::OutputFolder; never an input)
   bool validate = true;    ///< validate the dataset first and refuse an invalid one
   int framesPerShard = 100;  ///< webdataset: frames per tar shard
   int framesPerScene = 40;   ///< bop: frames per BOP scene folder (40 x 25 views = 1000 images)

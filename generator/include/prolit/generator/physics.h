@@ -55,20 +55,24 @@ struct DropSettings {
   double linearDamping = 0.02, angularDamping = 0.2;  ///< per second (Bullet's damping factors)
   double rollingFriction = 0.01;  ///< Bullet rolling/spinning friction: rolling bodies stop within ~1 s
   int captureEvery = 0;                      ///< > 0: record poses every this many steps (the fall)
-  /// Wall-clock budget (s) of one simulation. Exceeding it throws prolit::Error naming the body count
-  /// (never a silently different result: the step budget above is what keeps results deterministic;
-  /// this only stops a scene so heavy, e.g. 32 stacked bodies, that the steps would take minutes).
-  double maxSeconds = 60.0;
+  /// Work budget of one simulation: the sum over steps of the contact pairs Bullet's narrow phase
+  /// keeps (persistent manifolds, one per touching or nearly touching pair of convex pieces), the
+  /// quantity its time grows with. A drop that needs more stops with DropResult::overBudget set;
+  /// callers treat it as a drop to redraw. Work, not seconds: the same bodies and settings give the
+  /// same result whatever the machine's load (a wall-clock limit made generate's output depend on it).
+  int64_t maxContactPairSteps = 2'000'000;
 };
 
 struct DropResult {
   std::vector<Mat4d> finalPoses;                 ///< worldFromObject per body
   std::vector<std::vector<Mat4d>> captured;      ///< per capture: poses per body
   bool settled = false;
+  bool overBudget = false;        ///< stopped at maxContactPairSteps (then settled is false)
   int steps = 0;
+  int64_t contactPairSteps = 0;   ///< the work done (see DropSettings::maxContactPairSteps)
 };
 
-/// Drops the bodies onto the support and runs until everything rests or maxSteps.
+/// Drops the bodies onto the support and runs until everything rests, maxSteps or the work budget.
 DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings& settings);
 
 }  // namespace prolit

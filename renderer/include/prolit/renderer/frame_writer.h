@@ -10,7 +10,7 @@
 //   frame.json                     cameras, object poses, 2D centres/boxes, lights, seed, hashes
 // The folder appears atomically: everything is written to a hidden sibling and renamed into
 // place at the end, so an error or a kill never leaves a partial output folder. An existing
-// folder is never overwritten unless `overwrite` is set.
+// folder is never overwritten unless `overwrite` is set and it is output of the same command.
 #include <prolit/core/rig.h>
 #include <prolit/io/image_io.h>
 #include <prolit/renderer/render.h>
@@ -24,7 +24,10 @@ namespace prolit {
 
 struct FrameWriteOptions {
   bool exr = false;        ///< also write linear EXR views
-  bool overwrite = false;  ///< replace an existing output folder
+  bool overwrite = false;  ///< replace an existing output folder (only one this command wrote: io::OutputFolder)
+  /// The command named in the folder's io::kOutputManifestFile, which proves prolit wrote it; "" for
+  /// a frame inside a dataset, which its dataset manages (no manifest, never replaced).
+  std::string command = "render";
   /// List only labelled objects (class id > 0) under "objects"; background geometry is counted in
   /// "background_objects". Environments have hundreds of background pieces nobody needs poses of.
   bool labelledObjectsOnly = false;

@@ -82,6 +82,7 @@ struct MaskClassifier {
 struct ClassifierTrainOptions {
   std::vector<fs::path> datasets;
   fs::path modelDir;          ///< stage-1 model folder; the classifier is written into it
+  bool overwrite = false;     ///< replace an existing classifier.{pt,json} (refused otherwise)
   bool usePredictions = true;  ///< add the stage-1 model's detections as training masks
   ClassifierInput input = ClassifierInput::Mask;  // mask+colour overfitted the backgrounds of 320 frames (docs/estimator.md)
   int epochs = 15;

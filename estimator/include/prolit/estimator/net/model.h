@@ -23,6 +23,12 @@ namespace fs = std::filesystem;
 
 inline constexpr const char* kModelWeightsFile = "model.pt";
 inline constexpr const char* kModelSidecarFile = "model.json";
+/// Sidecar format 2 adds "sidecar_sha256" (sidecarDigest), which binds every field of the sidecar,
+/// the weights' digest included; version 1 sidecars, which lack it, are refused.
+inline constexpr int kModelFormatVersion = 2;
+
+/// SHA-256 (hex) of the sidecar's compact JSON dump without its "sidecar_sha256" key.
+std::string sidecarDigest(const nlohmann::json& sidecar);
 
 struct ModelInfo {
   NetworkConfig net;

@@ -1,8 +1,10 @@
 #pragma once
-// Checked reads of JSON values for prolit::io's typed readers (private to the library): every
-// number finite, integers whole and in range, and every error naming the file and the JSON key.
+// Checked reads of JSON values, for every typed reader of a prolit file (frames, captures, models,
+// checkpoints, reports): every number finite, integers whole and in range, and every error naming
+// the file and the JSON key. Thread safety: stateless.
 #include <prolit/core/error.h>
 #include <prolit/core/math.h>
+#include <prolit/io/files.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -14,6 +16,16 @@
 namespace prolit::io {
 
 using json = nlohmann::json;
+
+/// The JSON document in `path` (a regular file of at most `maxBytes`); a parse error names the file.
+inline json readJsonFile(const fs::path& path, uint64_t maxBytes = 64 << 20) {
+  const std::string bytes = readFile(path, maxBytes);
+  try {
+    return json::parse(bytes);
+  } catch (const json::exception& e) {
+    fail(path.string(), "is not valid JSON ({})", e.what());
+  }
+}
 
 struct Reader {
   std::string file;
@@ -33,6 +45,10 @@ struct Reader {
     const double v = number(j, path);
     if (v != std::floor(v) || v < double(lo) || v > double(hi)) fail(where(path), "expected an integer in [{}, {}]", lo, hi);
     return int64_t(v);
+  }
+  bool boolean(const json& j, const std::string& path) const {
+    if (!j.is_boolean()) fail(where(path), "expected true or false");
+    return j.get<bool>();
   }
   std::string string(const json& j, const std::string& path) const {
     if (!j.is_string()) fail(where(path), "expected a string");

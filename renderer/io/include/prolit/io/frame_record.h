@@ -59,6 +59,11 @@ struct FrameRecord {
   nlohmann::json json;        ///< the whole document, for fields without a typed reader yet
   /// A capture's view images, k = row * cols + col (readCaptureFolder); empty for prolit frames.
   std::vector<fs::path> viewPaths;
+  /// A capture's ground truth (readCaptureTruth): whether it has any, and its optional centre-view
+  /// instance mask (value k = objects[k - 1], 0 = none) and first-surface depth (metres), which
+  /// labelImage(centre, "instance" / "depth") then names.
+  bool hasTruth = false;
+  fs::path truthInstanceMask, truthDepth;
 
   bool isCapture() const { return !viewPaths.empty(); }
   fs::path viewImage(int view) const;        ///< DIR/view_rR_cC.png, or a capture's own file
@@ -71,7 +76,8 @@ FrameRecord readFrameRecord(const fs::path& frameDir);
 
 /// The sub-aperture images of a plain folder: view_r{row}_c{col}.png (0-based, prolit's names) or
 /// Sub{i}_{j}.png (1-based, i the row, as decoded Lytro light fields), one scheme per folder.
-/// Other files are ignored; the images must fill a full rows x cols grid of at most 1,024 views.
+/// Other files are ignored; the images must fill a full rows x cols grid of at most 1,024 views
+/// (indices of any number of digits), all of one size (checked from the headers, nothing decoded).
 struct SubApertureFolder {
   int rows = 0, cols = 0;
   std::vector<fs::path> views;  ///< k = row * cols + col
@@ -84,6 +90,15 @@ SubApertureFolder findSubApertureViews(const fs::path& dir);
 /// (checked against the folder)). The record holds the rig (centre view at the identity pose) and
 /// the view paths; it has no labels and no objects. Every view must be an RGB image of one size.
 FrameRecord readCaptureFolder(const fs::path& dir, const fs::path& cameraFile);
+
+/// Adds a capture's ground truth (docs/estimator.md "Captures with ground truth") from `truthFile`:
+/// JSON {"prolit_capture_truth": 1, "objects": [{"class", "class_id", "camera_from_object": 4x4,
+/// metres, OpenCV frame of the centre view}], optional "instance_mask" and "depth" (file names in
+/// the truth file's folder, the centre view's size), optional "sequence" (evaluation cluster)}.
+/// Strict: unknown keys, non-rigid poses, objects behind the camera, unsafe names, masks of another
+/// size or with values beyond the objects are refused naming the file and the key. Objects get
+/// instance ids 1..n in order and, with a mask, their centre-view pixel counts.
+void readCaptureTruth(FrameRecord& capture, const fs::path& truthFile);
 
 /// A native dataset's identity and the frames its manifest lists.
 struct DatasetRecord {

@@ -29,6 +29,7 @@ Image<T> readImage(const fs::path& path, int channels = 0);
 /// Width, height and channels from the file's header alone (nothing decoded), with readImage's checks.
 struct ImageShape {
   int width = 0, height = 0, channels = 0;
+  int bitsPerChannel = 0;  ///< as stored: 8 or 16 for PNG, 16 or 32 for EXR
 };
 ImageShape readImageShape(const fs::path& path);
 
