@@ -107,6 +107,10 @@ void addEstimatorOptions(CLI::App* sub, EstimatorCliOptions& o, const std::strin
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   sub->add_option(seedOption, o.est.filter.seed, "particle-filter seed")->capture_default_str();
+  sub->add_option("--max-detections", o.est.maxDetections,
+                  "most detections stage 2 fits per light field: the strongest by mask pixels x vote confidence")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   sub->add_option("--particles", o.est.filter.particles, "particles per object (--method pmcl: 400 unless given)")->check(CLI::Range(1, 100000))->capture_default_str();
   sub->add_option("--iterations", o.est.filter.iterations, "iteration limit")->check(CLI::Range(1, 10000))->capture_default_str();
   sub->add_option("--stop-score", o.est.filter.stopScore, "stop once the best score reaches this (--method pmcl: 0.7 unless given)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
@@ -133,7 +137,7 @@ json optionsJson(const EstimatorCliOptions& o, const std::string& classes, int f
   const bool net = o.stage1 != "oracle";
   return {{"particles", o.est.filter.particles}, {"iterations", o.est.filter.iterations}, {"seed", o.est.filter.seed},
           {"stop_score", o.est.filter.stopScore}, {"stall_iterations", o.est.filter.stallIterations},
-          {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware},
+          {"size_prior", o.est.sizePrior}, {"occlusion_aware", o.est.occlusionAware}, {"max_detections", o.est.maxDetections},
           {"fit_classes", net ? json(fitClasses) : json(nullptr)},
           {"race_iterations", net ? json(o.est.raceIterations) : json(nullptr)},
           {"reject_above", net ? json(o.rejectAbove) : json(nullptr)},
@@ -207,11 +211,14 @@ class Stage1 {
       // The same minimum area as the oracle's.
       const double minPixels = o.minAreaFraction * frame.rig.spec().width * frame.rig.spec().height;
       d.erase(std::remove_if(d.begin(), d.end(), [&](const lit::Detection& x) { return double(x.mask.count()) < minPixels; }), d.end());
+      lit::keepStrongestDetections(d, o.maxDetections);
       return d;
     }
 #endif
     (void)scoreSegmentation;  // the oracle's segmentation is the label itself
-    return lit::oracleDetections(frame, models, o);
+    std::vector<lit::Detection> d = lit::oracleDetections(frame, models, o);
+    lit::keepStrongestDetections(d, o.maxDetections);
+    return d;
   }
   /// The stage-1 metrics (seg_eval.h) of the frames scored so far; null for the oracle, whose
   /// segmentation is the ground truth.
@@ -450,6 +457,7 @@ struct EvalCommand {
     std::vector<lit::ClassDecision> classDecisions;
     std::map<int64_t, fs::path> frameDirs;
     double stage1Seconds = 0.0;  // wall time of stage 1 (network inference and detection, or the oracle's label reading)
+    double stage2Seconds = 0.0, stage2MaxSeconds = 0.0;  // wall time of stage 2 per light field: measured, never deciding
     for (const auto& [k, dir] : in.frames) {
       frameDirs[k] = dir;
       const io::FrameRecord frame = in.read(k, dir);
@@ -457,7 +465,11 @@ struct EvalCommand {
       // A capture has no segmentation labels to score stage 1 against.
       const auto detections = stage1.detections(frame, in.models, o.est, !frame.isCapture());
       stage1Seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - stage1Start).count();
+      const auto stage2Start = std::chrono::steady_clock::now();
       const auto estimates = runMethod(o, frame, k, detections, in.models);
+      const double stage2 = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage2Start).count();
+      stage2Seconds += stage2;
+      stage2MaxSeconds = std::max(stage2MaxSeconds, stage2);
       estimateCount += int64_t(estimates.size());
       // Detection AP and the class decisions compare masks: a capture needs its instance mask for them.
       if (frame.isCapture() && frame.truthInstanceMask.empty()) {
@@ -492,6 +504,8 @@ struct EvalCommand {
                    {"pose", pose},
                    {"segmentation", segmentation},
                    {"stage1_seconds_per_frame", in.frames.empty() ? json(nullptr) : json(stage1Seconds / double(in.frames.size()))},
+                   {"stage2_seconds_per_frame", in.frames.empty() ? json(nullptr) : json(stage2Seconds / double(in.frames.size()))},
+                   {"stage2_max_seconds_per_frame", in.frames.empty() ? json(nullptr) : json(stage2MaxSeconds)},
                    {"detection", {{"estimates", estimateCount}, {"matched", matched},
                                   {"recall", results.empty() ? json(nullptr) : json(double(matched) / double(results.size()))},
                                   {"precision", estimateCount ? json(double(matched) / double(estimateCount)) : json(nullptr)},
@@ -517,7 +531,9 @@ struct EvalCommand {
                pose["uncertainty"]["resamples"].get<int>());
     const json& ap = report["detection"]["voc_ap"]["map"];
     fmt::print("detection: {} estimates, {} matched; VOC mAP@0.5 {}\n", estimateCount, matched, ap.is_null() ? std::string("-") : fmt::format("{:.3f}", ap.get<double>()));
-    if (!in.frames.empty()) fmt::print("stage 1: {:.2f} s per frame\n", stage1Seconds / double(in.frames.size()));
+    if (!in.frames.empty())
+      fmt::print("stage 1: {:.2f} s per frame; stage 2: {:.2f} s per frame (at most {:.2f} s)\n", stage1Seconds / double(in.frames.size()),
+                 stage2Seconds / double(in.frames.size()), stage2MaxSeconds);
     const json& cls = report["detection"]["classes"];
     auto percent = [](const json& v) { return v.is_null() ? std::string("-") : fmt::format("{:.0f} %", 100.0 * v.get<double>()); };
     fmt::print("classes: {} of {} instances segmented as one object (mask IoU >= 0.5); of those, stage 1's class right {}, after the race {}\n",

@@ -434,6 +434,21 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
   return out;
 }
 
+void keepStrongestDetections(std::vector<Detection>& detections, int maxDetections) {
+  if (maxDetections < 1) fail("max detections", "{} is not >= 1", maxDetections);
+  if (detections.size() <= size_t(maxDetections)) return;
+  std::vector<size_t> order(detections.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto strength = [&](size_t i) { return double(detections[i].mask.count()) * detections[i].confidence; };
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return strength(a) > strength(b); });
+  order.resize(size_t(maxDetections));
+  std::sort(order.begin(), order.end());
+  std::vector<Detection> kept;
+  kept.reserve(order.size());
+  for (size_t i : order) kept.push_back(std::move(detections[i]));
+  detections = std::move(kept);
+}
+
 nlohmann::json poseSummary(const std::vector<InstanceResult>& results, const BootstrapOptions& bootstrap) {
   std::map<std::string, std::vector<const InstanceResult*>> byClass;
   for (const InstanceResult& r : results) byClass[r.className].push_back(&r);

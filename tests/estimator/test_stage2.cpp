@@ -733,6 +733,28 @@ TEST_F(DemoFixture, CaptureTruthScoresAsTheFrameItWasMadeFrom) {
   fs::remove_all(cap);
 }
 
+// Stage 2 stays bounded: of many detections, the strongest (mask pixels x confidence) are kept, in
+// their original order, whatever stage 1 finds.
+TEST(StageTwoBound, KeepsTheStrongestDetectionsInTheirOrder) {
+  std::vector<Detection> d(6);
+  const int sizes[6] = {5, 40, 10, 30, 40, 1};
+  const double confidence[6] = {1.0, 0.5, 1.0, 1.0, 1.0, 100.0};  // strengths 5, 20, 10, 30, 40, 100
+  for (int i = 0; i < 6; ++i) {
+    d[size_t(i)].mask = Mask(10, 10);
+    for (int k = 0; k < sizes[i]; ++k) d[size_t(i)].mask.pixels[size_t(k)] = 1;
+    d[size_t(i)].confidence = confidence[i];
+    d[size_t(i)].classId = i;
+  }
+  keepStrongestDetections(d, 3);
+  ASSERT_EQ(d.size(), 3u);
+  EXPECT_EQ(d[0].classId, 3);
+  EXPECT_EQ(d[1].classId, 4);
+  EXPECT_EQ(d[2].classId, 5);
+  keepStrongestDetections(d, 8);
+  EXPECT_EQ(d.size(), 3u);
+  EXPECT_THROW(keepStrongestDetections(d, 0), Error);
+}
+
 // Estimates without an instance id (a network's detections) are matched to the truth by mask IoU
 // and class: the one covering the object scores its pose, one of another class or one far away
 // scores nothing (the instance counts as missed).

@@ -127,6 +127,12 @@ import glob, json
 for p in glob.glob('ds_empty/frames/*/frame.json'):
     j = json.load(open(p)); j['objects'] = []; json.dump(j, open(p, 'w'))"
 check "eval on frames that list no objects says there is nothing to score and exits non-zero" bash -c "! '$prolit' eval --dataset ds_empty --out e_empty ${fast[*]} >log 2>&1 && grep -q 'nothing to score' log && test ! -e e_empty"
+"$prolit" eval --dataset ds --out e_cap --max-detections 1 ${fast[*]} >log 2>&1
+check "--max-detections is applied and recorded, with stage 2's time per light field" python3 -c "
+import json, sys
+r = json.load(open('e_cap/report.json'))
+sys.exit(0 if r['options']['max_detections'] == 1 and r['detection']['estimates'] <= 3 and r['stage2_max_seconds_per_frame'] >= r['stage2_seconds_per_frame'] > 0 else 1)"
+check "--max-detections 0 is refused" bash -c "! '$prolit' eval --dataset ds --out e_cap0 --max-detections 0 >log 2>&1 && grep -q 'max-detections' log && test ! -e e_cap0"
 check "--seed -1 is refused, not wrapped to 2^64 - 1" bash -c "! '$prolit' eval --scenario '$src/tests/generator/data/small.json' --seed -1 --frames 1 --out e_seed >log 2>&1 && grep -q 'must not be negative' log && test ! -e e_seed"
 [ "$fails" -eq 0 ] && echo "all eval checks passed" || echo "$fails eval checks failed"
 exit "$fails"

@@ -55,10 +55,17 @@ struct EstimatorOptions {
   double boxOnlyFraction = 0.5;
   bool occlusionAware = true;    ///< leave the detection's occluders out of the silhouette score (Detection::occluders)
   double minAreaFraction = 0.001;  ///< detections smaller than this fraction of the image are dropped
+  /// Most detections stage 2 fits per light field (keepStrongestDetections): a stage 1 that marks a
+  /// busy wall as glass finds tens of components, and each costs a full particle filter.
+  int maxDetections = 8;
   /// With alternatives, every class is fitted for this many iterations and only the best goes on
   /// (estimatePoseAmong).
   int raceIterations = 20;
 };
+
+/// Keeps the `maxDetections` detections with the largest mask pixels x confidence (ties: the
+/// earlier), in their original order; throws prolit::Error for maxDetections < 1.
+void keepStrongestDetections(std::vector<Detection>& detections, int maxDetections);
 
 /// Detections from the frame's ground-truth centre-view labels (the upper bound of stage 1),
 /// with occluders from the instance and depth labels.
