@@ -68,6 +68,11 @@ double pmclScore(const SurfacePoints& surface, const DepthLikelihoodVolume& vol,
 std::vector<ObjectEstimate> estimateFramePmcl(const io::FrameRecord& frame, int64_t frameIndex, const std::vector<Detection>& detections,
                                               const ModelSet& models, const EstimatorOptions& options, const PmclOptions& pmcl) {
   pmcl.check();
+  // PMCL scores poses by the light field's depth likelihood, which parallax alone gives: one view
+  // has none, and every pose would score the same (1.0 was reported).
+  if (frame.rig.viewCount() < 2)
+    fail(frame.dir.string(), "PMCL needs a light field of at least two views (its depth likelihood comes from parallax); this one has {}",
+         frame.rig.viewCount());
   std::vector<ObjectEstimate> out;
   if (detections.empty()) return out;
   const LightFieldImages lf = loadLightField(frame);

@@ -133,6 +133,8 @@ import json, sys
 r = json.load(open('e_cap/report.json'))
 sys.exit(0 if r['options']['max_detections'] == 1 and r['detection']['estimates'] <= 3 and r['stage2_max_seconds_per_frame'] >= r['stage2_seconds_per_frame'] > 0 else 1)"
 check "--max-detections 0 is refused" bash -c "! '$prolit' eval --dataset ds --out e_cap0 --max-detections 0 >log 2>&1 && grep -q 'max-detections' log && test ! -e e_cap0"
+"$prolit" render --scenario "$src/tests/generator/data/small.json" --seed 5 --frame 0 --centre-view-only --out one_view >/dev/null 2>&1
+check "PMCL on a one-view light field (no parallax, every pose would score 1) is refused" bash -c "test -f one_view/frame.json && ! '$prolit' estimate one_view --method pmcl --out e_one >log 2>&1 && grep -q 'at least two views' log && test ! -e e_one"
 check "--seed -1 is refused, not wrapped to 2^64 - 1" bash -c "! '$prolit' eval --scenario '$src/tests/generator/data/small.json' --seed -1 --frames 1 --out e_seed >log 2>&1 && grep -q 'must not be negative' log && test ! -e e_seed"
 [ "$fails" -eq 0 ] && echo "all eval checks passed" || echo "$fails eval checks failed"
 exit "$fails"
