@@ -81,8 +81,8 @@ void refuseBundledData(const std::filesystem::path& path, const char* option);
 /// Adds to every option of `app` and its subcommands that reads numbers the checks CLI11 leaves
 /// out: a floating-point value must be finite (NaN passes CLI11's ranges and would switch a check
 /// off; 1e999 overflows to infinity), an unsigned one must not be negative (CLI11 wraps "-1" to
-/// 2^64 - 1), and an integer one is digits only (CLI11 reads "6.5" and "1e12" through a double and
-/// then reports a range).
+/// 2^64 - 1), and an integer one is decimal digits without leading zeros (CLI11 2.1 reads base 0:
+/// "010" would be octal 8).
 void checkNumbersStrictly(CLI::App& app);
 
 /// Threads when --threads is not given: SLURM_CPUS_PER_TASK, else the cgroup CPU quota, else 0

@@ -6,6 +6,8 @@
 #   bash tools/setup.sh test   install what is missing, build Release and ASan+UBSan, run all tests
 # Idempotent: packages already present are not reinstalled; builds are incremental.
 set -euo pipefail
+# A failing command inside $(...) (run_pass below) must stop the script too, not only outside it.
+shopt -s inherit_errexit
 cd "$(dirname "$0")/.."
 mode=${1:-demo}
 jobs=$(nproc)
@@ -17,6 +19,8 @@ packages=(build-essential cmake ninja-build pkg-config
 # The test command also runs a one-node Slurm cluster (tests/tools/test_slurm.sh).
 if [ "$mode" = test ]; then packages+=(slurm-wlm munge); fi
 missing=()
+# PROLIT_SETUP_CONFIGURE_ONLY=1 (tests/tools/test_setup.sh) configures only: nothing is installed.
+[ "${PROLIT_SETUP_CONFIGURE_ONLY:-0}" = 1 ] && packages=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
@@ -29,7 +33,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 # Optional data: the CC0 HDR maps of scenes/scenarios/prolit-hdri.json (Debian's blender-data). Its
 # absence only makes that scenario refuse to load, naming the package; nothing else needs it.
-if ! dpkg-query -W -f='${Status}' blender-data 2>/dev/null | grep -q "install ok installed"; then
+if [ "${PROLIT_SETUP_CONFIGURE_ONLY:-0}" != 1 ] && ! dpkg-query -W -f='${Status}' blender-data 2>/dev/null | grep -q "install ok installed"; then
   sudo_cmd=""
   [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
   echo "setup: installing blender-data (HDR maps for scenes/scenarios/prolit-hdri.json)"
@@ -74,7 +78,7 @@ run_pass() {  # run_pass <dir> <name> <expected> <ctest args...>
     exit 1
   fi
   # ctest's report goes to stderr: stdout carries only the count, for the summary.
-  (cd "$dir" && env "${pass_env[@]}" ctest --output-on-failure --no-tests=error -j "$jobs" "$@") >&2
+  (cd "$dir" && env "${pass_env[@]}" ctest --output-on-failure --no-tests=error -j "$jobs" "$@") >&2 || exit 1
   echo "$found"
 }
 

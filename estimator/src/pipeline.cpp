@@ -339,10 +339,22 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
   // A capture's truth without an instance mask has no pixels to compare masks with: estimates are
   // matched to the truth of their class by ADD-S instead, the smallest error first, each once.
   const bool poseMatching = frame.isCapture() && frame.truthInstanceMask.empty();
+  // Centre-view pixels of each truth instance: the labels' counts, or for a capture's truth without
+  // a mask its model's projected silhouette (occlusion between objects not counted).
+  std::map<int, int64_t> visibleOf;
+  for (const io::FrameObject& o : frame.objects) {
+    int64_t visible = o.visiblePixelsIn(c);
+    if (poseMatching) {
+      const ObjectModel& m = models.get(o.className);
+      visible = 0;
+      for (float z : renderModelDepth(m.points, m.pointTriangles, o.cameraFromObject(), K, w, h)) visible += z > 0.0f;
+    }
+    visibleOf[o.instanceId] = visible;
+  }
   if (unmatched && poseMatching) {
     std::vector<std::tuple<double, int, size_t>> pairs;
     for (const io::FrameObject& o : frame.objects)
-      for (size_t k = 0; k < estimates.size(); ++k)
+      for (size_t k = 0; k < estimates.size() && double(visibleOf[o.instanceId]) >= minPixels; ++k)  // only the instances scored below
         if (estimates[k].detection.className == o.className)
           pairs.emplace_back(addSError(models.get(o.className).points, o.cameraFromObject(), estimates[k].pose.cameraFromObject), o.instanceId, k);
     std::sort(pairs.begin(), pairs.end());
@@ -394,15 +406,8 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
     return testDepth;
   };
   for (const io::FrameObject& o : frame.objects) {
-    // The ground truth: every labelled instance visible enough in the centre view, whatever stage 1
-    // found. A capture's truth without a mask counts its model's projected silhouette instead.
-    int64_t visible = o.visiblePixelsIn(c);
-    if (poseMatching) {
-      const ObjectModel& m = models.get(o.className);
-      visible = 0;
-      for (float z : renderModelDepth(m.points, m.pointTriangles, o.cameraFromObject(), K, w, h)) visible += z > 0.0f;
-    }
-    if (double(visible) < minPixels) continue;
+    // The ground truth: every labelled instance visible enough in the centre view, whatever stage 1 found.
+    if (double(visibleOf[o.instanceId]) < minPixels) continue;
     InstanceResult r;
     r.frame = frameIndex;
     r.sequence = frame.sequence;

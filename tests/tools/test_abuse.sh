@@ -228,21 +228,28 @@ check "nothing partial is left" bash -c "! ls -a | grep -q partial"
 #     negative seed (CLI11 would wrap it to 2^64 - 1)
 check "generate --seed -1 is refused" refused log "must not be negative" "$prolit" generate --scenario base.json --frames 1 --seed -1 --out ds_neg
 check "render --hfov nan is refused" refused log "not a finite number" rend --out r_nan --hfov nan
-check "render --baseline 1e999 (infinity) is refused" refused log "1e999" rend --out r_inf --baseline 1e999
+check "render --baseline 1e999 (infinity) is refused" refused log "not a finite number: 1e999" rend --out r_inf --baseline 1e999
 check "eval --tolerance nan is refused before anything runs" refused log "not a finite number" "$prolit" eval --dataset ds --out e_nan --baseline "$PWD/keep.txt" --tolerance nan
-check "eval --stop-score inf is refused" refused log "inf" "$prolit" eval --dataset ds --out e_inf --stop-score inf
-check "...and none of them left an output" bash -c "test ! -e ds_neg && test ! -e r_nan && test ! -e r_inf && test ! -e e_nan && test ! -e e_inf"
+check "eval --stop-score inf is refused" refused log "not a finite number: inf" "$prolit" eval --dataset ds --out e_inf --stop-score inf
+check "generate --frames 010 (octal 8 to CLI11) is refused" refused log "no leading zeros" "$prolit" generate --scenario base.json --frames 010 --seed 1 --out ds_oct
+check "render --png-level 6.5 is refused as no integer" refused log "not an integer" rend --out r_png --png-level 6.5
+check "...and none of them left an output" bash -c "test ! -e ds_neg && test ! -e r_nan && test ! -e r_inf && test ! -e e_nan && test ! -e e_inf && test ! -e ds_oct && test ! -e r_png"
 
 # 10b. options blamed only when the user gave them; what a kill -9 left is cleaned up
 check "render --scenario --quality default --integrator path renders (the preset's cache values are not blamed)" \
   bash -c "'$prolit' render --scenario '$src/tests/generator/data/tiny.json' --quality default --integrator path --spp 1 --centre-view-only --out r_path >log 2>&1 && test -f r_path/frame.json"
 check "render --scenario --integrator path --cache-spacing 3 is refused naming it" refused log "--cache-spacing" "$prolit" render --scenario "$src/tests/generator/data/tiny.json" --integrator path --cache-spacing 3 --out r_path2
-mkdir .mine.partial-0badf00d && echo "999999999 1" >.mine.partial-0badf00d.owner && echo x >.mine.partial-0badf00d/view.png
-mkdir .mine.partial-0000cafe && echo "$$ $(cut -d' ' -f22 /proc/$$/stat)" >.mine.partial-0000cafe.owner
+me="$(hostname) $(cat /proc/sys/kernel/random/boot_id)"
+mkdir .mine.partial-0badf00d && echo "$me 999999999 1" >.mine.partial-0badf00d.owner && echo x >.mine.partial-0badf00d/view.png
+mkdir .mine.partial-0000cafe && echo "$me $$ $(cut -d' ' -f22 /proc/$$/stat)" >.mine.partial-0000cafe.owner
+mkdir .mine.partial-0000beef && echo "another-host $(cat /proc/sys/kernel/random/boot_id) 999999999 1" >.mine.partial-0000beef.owner
 check "a staging folder whose writer is gone (kill -9) is removed by the next run of the same output" \
   bash -c "rend --out mine --overwrite >/dev/null 2>&1 && test ! -e .mine.partial-0badf00d && test ! -e .mine.partial-0badf00d.owner"
 check "...and one whose writer still runs is left alone" test -d .mine.partial-0000cafe
-rm -rf .mine.partial-0000cafe .mine.partial-0000cafe.owner
+check "...and one written on another host is left alone" test -d .mine.partial-0000beef
+rm -rf .mine.partial-0000cafe .mine.partial-0000cafe.owner .mine.partial-0000beef .mine.partial-0000beef.owner
+check "render --no-labels (an empty labels/ folder) can be overwritten by its own command" \
+  bash -c "rend --out nolab --no-labels >/dev/null 2>&1 && rend --out nolab --no-labels --overwrite >/dev/null 2>&1 && test -d nolab/labels"
 
 # 11. generation never depends on the clock: the same seed gives the same bytes while another
 #     process keeps both cores busy (physics is budgeted by work, not seconds)

@@ -202,9 +202,10 @@ std::string duration(double s) {
 // Every file `train` writes in the model folder (besides epoch-NNNNN.pt in checkpoint/).
 constexpr const char* kTrainOutputs[] = {"train.json", "model.pt", "model.json", "train.csv", "train.png", "checkpoint/state.json"};
 
+// epoch-NNNNN.pt as the checkpoint writer names it ({:05}: five digits, six for epoch 100000).
 bool isCheckpointName(const std::string& name) {
-  if (name.size() != 14 || name.rfind("epoch-", 0) != 0 || name.substr(11) != ".pt") return false;
-  return std::all_of(name.begin() + 6, name.begin() + 11, [](char c) { return c >= '0' && c <= '9'; });
+  if (name.size() < 14 || name.size() > 15 || name.rfind("epoch-", 0) != 0 || name.substr(name.size() - 3) != ".pt") return false;
+  return std::all_of(name.begin() + 6, name.end() - 3, [](char c) { return c >= '0' && c <= '9'; });
 }
 
 // Nothing prolit writes or deletes in a model folder may be reached through a link it did not
@@ -235,7 +236,7 @@ void checkFinite(double v, double lo, double hi, const char* name) {
 std::vector<EpochRecord> trainModel(const TrainOptions& o) {
   // Every option is checked before anything is created, so a refused run leaves nothing behind.
   checkFinite(o.learningRate, 1e-12, 10.0, "--lr");
-  checkFinite(o.finalLearningRate, 0.0, o.learningRate, "--final-lr (at most --lr)");
+  checkFinite(o.finalLearningRate, 0.0, 10.0, "--final-lr");
   checkFinite(o.weightDecay, 0.0, 1.0, "weight decay");
   if (o.crop < 0 || o.crop > 65536) throw Error("", fmt::format("--crop {}: expected 0..65536", o.crop));
   if (o.maxFrames < 0) throw Error("", fmt::format("--max-frames {}: expected >= 0", o.maxFrames));

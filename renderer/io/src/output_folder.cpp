@@ -7,7 +7,11 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cctype>
+#include <cerrno>
 
 #include <algorithm>
 #include <random>
@@ -41,73 +45,102 @@ std::string hiddenSibling(const fs::path& target, const char* tag) {
   return (target.parent_path() / fmt::format(".{}.{}-{:08x}", target.filename().string(), tag, rd())).string();
 }
 
-// Every regular file under `root` (relative, generic, sorted); anything else is refused.
-std::vector<std::string> listedFiles(const fs::path& root) {
-  std::vector<std::string> files;
+// Every regular file and every folder under `root` (relative, generic, sorted); anything else is
+// refused. Folders are listed too: an output may hold an empty one (labels/ of --no-labels).
+struct Listing {
+  std::vector<std::string> files, folders;
+};
+Listing listedEntries(const fs::path& root) {
+  Listing l;
   for (const auto& e : fs::recursive_directory_iterator(root)) {
     const fs::file_status st = e.symlink_status();
+    const std::string rel = e.path().lexically_relative(root).generic_string();
     if (fs::is_regular_file(st))
-      files.push_back(e.path().lexically_relative(root).generic_string());
-    else if (!fs::is_directory(st))
+      l.files.push_back(rel);
+    else if (fs::is_directory(st))
+      l.folders.push_back(rel);
+    else
       fail(e.path().string(), "is not a regular file or folder (a link or special file) in an output being written");
   }
-  std::sort(files.begin(), files.end());
-  return files;
+  std::sort(l.files.begin(), l.files.end());
+  std::sort(l.folders.begin(), l.folders.end());
+  return l;
 }
 
 // The staging folder's owner, in a sibling file "<staging>.owner" (outside the staging folder, whose
-// content is exactly the output): this process, by pid and start time (field 22 of /proc/PID/stat,
-// clock ticks since boot), so a recycled pid is not mistaken for the writer. Linux only; elsewhere
-// "" (no stale staging folder is ever recognised, so none is removed).
+// content is exactly the output): "HOST BOOT_ID PID START" with START the process's start time
+// (field 22 of /proc/PID/stat, clock ticks since boot), so a recycled pid is not mistaken for the
+// writer. "" where any part cannot be read (then no owner file is written, and such a staging
+// folder is never removed by another run).
 fs::path ownerFileOf(const fs::path& staging) { return staging.string() + ".owner"; }
 
-std::string processIdentity(long pid) {
-  std::error_code ec;
-  const fs::path stat = fmt::format("/proc/{}/stat", pid);
-  if (!fs::is_regular_file(stat, ec)) return "";
-  std::string text;
+std::string firstLine(const fs::path& p) {
   try {
-    text = readFile(stat, 1 << 16);
+    std::string s = readFile(p, 1 << 16);
+    return s.substr(0, s.find('\n'));
   } catch (const Error&) {
     return "";
   }
+}
+
+std::string startTimeOf(long pid) {
+  const std::string text = firstLine(fmt::format("/proc/{}/stat", pid));
   const size_t close = text.rfind(')');  // the command name may hold spaces and parentheses
-  if (close == std::string::npos) return "";
+  if (close == std::string::npos || close + 2 > text.size()) return "";
   std::istringstream rest(text.substr(close + 2));
   std::string field;
   for (int k = 3; k <= 22 && rest >> field; ++k)
-    if (k == 22) return fmt::format("{} {}", pid, field);
+    if (k == 22) return field;
   return "";
 }
 
-// Removes hidden staging folders of `target` (".NAME.partial-XXXXXXXX") whose owner process is
-// gone: what a kill -9 left. A folder without a readable owner file, a link, or one whose owner
-// still runs is left alone (another prolit may be writing it now).
+std::string hostName() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0) return "";
+  return name;
+}
+
+std::string myIdentity() {
+  const std::string host = hostName(), boot = firstLine("/proc/sys/kernel/random/boot_id"), start = startTimeOf(long(getpid()));
+  if (host.empty() || boot.empty() || start.empty() || host.find(' ') != std::string::npos) return "";
+  return fmt::format("{} {} {} {}", host, boot, long(getpid()), start);
+}
+
+bool isStagingName(const std::string& name, const std::string& prefix) {
+  if (name.size() != prefix.size() + 8 || name.rfind(prefix, 0) != 0) return false;
+  return std::all_of(name.begin() + ptrdiff_t(prefix.size()), name.end(), [](char c) { return std::isxdigit(static_cast<unsigned char>(c)); });
+}
+
+// True only when the owner recorded in `owner` is certainly gone: the same host, and either another
+// boot, or no process with that pid (ESRCH), or one that started at another time (a reused pid).
+// Anything unreadable or on another host is treated as alive.
+bool ownerIsGone(const fs::path& owner) {
+  if (!isRegularFileNotLink(owner)) return false;
+  std::istringstream in(firstLine(owner));
+  std::string host, boot, start, extra;
+  long pid = 0;
+  if (!(in >> host >> boot >> pid >> start) || (in >> extra) || pid <= 0) return false;
+  if (host != hostName()) return false;
+  if (boot != firstLine("/proc/sys/kernel/random/boot_id")) return true;
+  if (kill(pid_t(pid), 0) == -1 && errno == ESRCH) return true;
+  const std::string now = startTimeOf(pid);
+  return !now.empty() && now != start;
+}
+
+// Removes hidden staging folders of `target` (".NAME.partial-XXXXXXXX") whose owner is gone (what a
+// kill -9 left), with their owner files. A folder without an owner file, a link, or one whose owner
+// may still run is left alone (another prolit may be writing it now).
 void removeStaleStaging(const fs::path& target) {
   std::error_code ec;
   const std::string prefix = fmt::format(".{}.partial-", target.filename().string());
-  for (auto it = fs::directory_iterator(target.parent_path(), ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
-    const std::string name = it->path().filename().string();
-    if (name.rfind(prefix, 0) != 0 || !fs::is_directory(it->symlink_status())) continue;
-    const fs::path owner = ownerFileOf(it->path());
-    if (!isRegularFileNotLink(owner)) continue;
-    std::string who;
-    try {
-      who = readFile(owner, 256);
-    } catch (const Error&) {
-      continue;
-    }
-    while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
-    long pid = 0;
-    try {
-      pid = std::stol(who);
-    } catch (...) {
-      continue;
-    }
-    if (pid <= 0 || processIdentity(pid) == who) continue;  // still running (or unreadable): not ours to remove
+  std::vector<fs::path> stale;
+  for (auto it = fs::directory_iterator(target.parent_path(), ec); !ec && it != fs::directory_iterator(); it.increment(ec))
+    if (isStagingName(it->path().filename().string(), prefix) && fs::is_directory(it->symlink_status()) && ownerIsGone(ownerFileOf(it->path())))
+      stale.push_back(it->path());
+  for (const fs::path& p : stale) {
     std::error_code rm;
-    fs::remove_all(it->path(), rm);
-    if (!rm) fs::remove(owner, rm);
+    fs::remove_all(p, rm);
+    if (!rm) fs::remove(ownerFileOf(p), rm);
   }
 }
 
@@ -122,7 +155,7 @@ void checkWrittenBy(const fs::path& folder, const std::string& command, const st
   if (!isRegularFileNotLink(manifest)) notOurs(fmt::format("no {} inside", kOutputManifestFile));
   json j;
   try {
-    j = json::parse(readFile(manifest, 64 << 20));
+    j = json::parse(readFile(manifest, uint64_t(1) << 30));
   } catch (const json::exception&) {
     notOurs(fmt::format("its {} is not JSON", kOutputManifestFile));
   }
@@ -141,6 +174,13 @@ void checkWrittenBy(const fs::path& folder, const std::string& command, const st
     const std::string name = f.get<std::string>();
     listed.insert(name);
     for (fs::path p = fs::path(name).parent_path(); !p.empty(); p = p.parent_path()) folders.insert(p.generic_string());
+  }
+  if (j.contains("folders")) {
+    if (!j["folders"].is_array()) notOurs(fmt::format("its {} has a folders entry that is not a list", kOutputManifestFile));
+    for (const json& f : j["folders"]) {
+      if (!f.is_string()) notOurs(fmt::format("its {} lists a folder name that is not a string", kOutputManifestFile));
+      folders.insert(f.get<std::string>());
+    }
   }
   std::error_code ec;
   for (auto it = fs::recursive_directory_iterator(folder, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
@@ -193,11 +233,21 @@ OutputFolder::OutputFolder(const fs::path& target, bool overwrite, const std::ve
   for (fs::path p = target_.parent_path(); !p.empty() && !fs::exists(p, ec) && p != p.root_path(); p = p.parent_path()) createdParents_.push_back(p);
   fs::create_directories(target_.parent_path(), ec);
   if (ec) fail(target_.parent_path().string(), "cannot create folder: {}", ec.message());
-  removeStaleStaging(target_);
+  // Folders the caller manages (no manifest) clean up after their own runs (generate's --resume);
+  // scanning a dataset's frames/ for every frame would cost O(frames^2).
+  if (!command_.empty()) removeStaleStaging(target_);
   staging_ = hiddenSibling(target_, "partial");
   fs::create_directories(staging_, ec);
   if (ec) fail(staging_.string(), "cannot create folder: {}", ec.message());
-  if (const std::string me = processIdentity(long(getpid())); !me.empty()) writeFileAtomic(ownerFileOf(staging_), me);
+  if (!command_.empty()) {
+    try {
+      if (const std::string me = myIdentity(); !me.empty()) writeFileAtomic(ownerFileOf(staging_), me + "\n");
+    } catch (...) {
+      std::error_code rm;
+      fs::remove_all(staging_, rm);
+      throw;
+    }
+  }
 }
 
 void OutputFolder::checkReplaceable() const {
@@ -212,19 +262,23 @@ void OutputFolder::checkReplaceable() const {
 
 OutputFolder::~OutputFolder() {
   std::error_code ec;
-  if (!staging_.empty()) fs::remove(ownerFileOf(staging_), ec);
   if (committed_) return;
+  // Staging first, then its owner file: a kill between the two leaves an owner file without a
+  // folder (harmless), never a folder without its owner (which no later run would remove).
   if (!staging_.empty()) fs::remove_all(staging_, ec);
+  if (!staging_.empty()) fs::remove(ownerFileOf(staging_), ec);
   for (const fs::path& p : createdParents_) fs::remove(p, ec);  // deepest first; only if still empty
 }
 
 void OutputFolder::commit() {
   if (!command_.empty()) {
+    const Listing written = listedEntries(staging_);
     const nlohmann::json manifest = {{"format", "prolit-output"},
                                      {"format_version", kOutputManifestVersion},
                                      {"command", command_},
                                      {"prolit_version", PROLIT_VERSION},
-                                     {"files", listedFiles(staging_)}};
+                                     {"files", written.files},
+                                     {"folders", written.folders}};
     writeFileAtomic(staging_ / kOutputManifestFile, manifest.dump(1) + "\n");
   }
   checkReplaceable();  // again: something may have appeared at the target while the output was written
@@ -242,6 +296,7 @@ void OutputFolder::commit() {
     fail(target_.string(), "cannot rename the new output into place: {}", ec.message());
   }
   committed_ = true;
+  fs::remove(ownerFileOf(staging_), ec);  // the staging folder is the output now
   if (!old.empty()) fs::remove_all(old, ec);
 }
 

@@ -10,10 +10,12 @@
 // existing non-folder, or an existing folder when `overwrite` is false or when it is not output of
 // the same command. Authorship is proved by content, not by a file name: commit() writes
 // kOutputManifestFile (format "prolit-output", its format_version, the command, the prolit version
-// and the sorted list of every file the command wrote), and a folder is replaced only if that file is
-// a regular file (not a link) in exactly this format, names the same command, and the folder holds
-// nothing but the files it lists (and their folders): a file a user added, a link or a FIFO inside
-// makes the folder not ours to delete. A `command` of "" writes no manifest and never replaces
+// and the sorted lists of every file and folder the command wrote), and a folder is replaced only if
+// that file is a regular file (not a link) in exactly this format, names the same command, and the
+// folder holds nothing but the files and folders it lists: a file a user added, a link or a FIFO
+// inside makes the folder not ours to delete. (A listed file the user edited is replaced: contents
+// are not hashed.) A staging folder has an owner file beside it (host, boot, pid, start time); the
+// next run of the same output removes staging folders whose owner is certainly gone (a kill -9). A `command` of "" writes no manifest and never replaces
 // anything (overwrite must be false): for folders managed by their owner, e.g. a dataset's frames.
 // Content is staged in a hidden sibling; commit() renames the old folder aside, the new one into
 // place and only then removes the old one, so a failure at any moment leaves the old output or the
