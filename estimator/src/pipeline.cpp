@@ -323,6 +323,20 @@ std::vector<double> arange(double start, double step, int count) {
 const std::vector<double> kBopFractions = arange(0.05, 0.05, 10);  // MSSD's thresholds, VSD's taus and thresholds
 const std::vector<double> kBopMspdThresholds = arange(5.0, 5.0, 10);
 constexpr double kBopVsdDelta = 0.015;  // metres
+
+// Greedy one-to-one matching of truth instances to estimates: (cost, instance id, estimate) pairs
+// taken in ascending cost (then id, then estimate), each instance and each estimate used once.
+std::map<int, size_t> matchGreedily(std::vector<std::tuple<double, int, size_t>> pairs, size_t estimates) {
+  std::sort(pairs.begin(), pairs.end());
+  std::map<int, size_t> matched;
+  std::vector<bool> used(estimates, false);
+  for (const auto& [cost, id, k] : pairs)
+    if (!used[k] && !matched.count(id)) {
+      matched[id] = k;
+      used[k] = true;
+    }
+  return matched;
+}
 }  // namespace
 
 std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord& frame, const std::vector<ObjectEstimate>& estimates,
@@ -355,15 +369,9 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
     std::vector<std::tuple<double, int, size_t>> pairs;
     for (const io::FrameObject& o : frame.objects)
       for (size_t k = 0; k < estimates.size() && double(visibleOf[o.instanceId]) >= minPixels; ++k)  // only the instances scored below
-        if (estimates[k].detection.className == o.className)
+        if (estimates[k].detection.instanceId == 0 && estimates[k].detection.className == o.className)
           pairs.emplace_back(addSError(models.get(o.className).points, o.cameraFromObject(), estimates[k].pose.cameraFromObject), o.instanceId, k);
-    std::sort(pairs.begin(), pairs.end());
-    std::vector<bool> used(estimates.size(), false);
-    for (const auto& [error, id, k] : pairs)
-      if (!used[k] && !matched.count(id)) {
-        matched[id] = k;
-        used[k] = true;
-      }
+    matched = matchGreedily(pairs, estimates.size());
   } else if (unmatched) {
     const io::Image<uint16_t> instance = io::readImage<uint16_t>(frame.labelImage(c, "instance"), 1);
     std::vector<std::tuple<double, int, size_t>> pairs;
@@ -374,13 +382,7 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
         const double iou = instanceMaskIou(instance, o.instanceId, d.mask);
         if (iou >= 0.1) pairs.emplace_back(-iou, o.instanceId, k);
       }
-    std::sort(pairs.begin(), pairs.end());
-    std::vector<bool> used(estimates.size(), false);
-    for (const auto& [negIou, id, k] : pairs)
-      if (!used[k] && !matched.count(id)) {
-        matched[id] = k;
-        used[k] = true;
-      }
+    matched = matchGreedily(pairs, estimates.size());
   }
   // VSD's test depth: the centre view's first-surface depth (the glass itself where it is seen) as
   // the BOP export stores it, read once and only when some estimate is scored.
