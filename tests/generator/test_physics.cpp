@@ -85,12 +85,17 @@ TEST(Drop, UprightCupComesToRestStandingOnItsBase) {
   EXPECT_LT(base, 0.001) << "floats above the support";
 }
 
-TEST(Drop, TippedWineCupRestsOnTheSupportWithoutSinking) {
+// A wine cup released 15 cm up, tipped 1.2 rad and spinning: it lands on its rim and rolls.
+DropBody tippedWineCup() {
   DropBody body;
   body.profile = glassware("wine_cup").profile;
   body.worldFromObject = pose(Vec3d(0, 0.15, 0), 1.2, Vec3d(0.3, 0, 1));
   body.angularVelocity = Vec3d(0.5, 1.0, -0.3);
-  const DropResult r = simulateDrop({body}, DropSettings{});
+  return body;
+}
+
+TEST(Drop, TippedWineCupRestsOnTheSupportWithoutSinking) {
+  const DropResult r = simulateDrop({tippedWineCup()}, DropSettings{});
   EXPECT_TRUE(r.settled);
   const double lowest = minWorldY(makeGlassware("wine_cup", 128), r.finalPoses[0]);
   EXPECT_GT(lowest, -0.001);
@@ -112,10 +117,7 @@ TEST(Drop, SameInputsGiveIdenticalPoses) {
 // it touches; a budget of half its full drop's work stops it at the same step with the same poses
 // every time (and a heap of glass on glass, the case the budget is for, reaches it the same way).
 TEST(Drop, WorkBudgetStopsAtTheSameStepEveryTime) {
-  DropBody a;
-  a.profile = glassware("wine_cup").profile;
-  a.worldFromObject = pose(Vec3d(0, 0.15, 0), 1.2, Vec3d(0.3, 0, 1));
-  a.angularVelocity = Vec3d(0.5, 1.0, -0.3);
+  const DropBody a = tippedWineCup();
   const DropResult full = simulateDrop({a}, DropSettings{});
   ASSERT_FALSE(full.overBudget);
   ASSERT_TRUE(full.settled);
