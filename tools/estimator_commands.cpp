@@ -205,19 +205,20 @@ class Stage1 {
   // the frame's labels; segmentationReport() then holds the stage-1 metrics.
   std::vector<lit::Detection> detections(const io::FrameRecord& frame, const lit::ModelSet& models, const lit::EstimatorOptions& o,
                                          bool scoreSegmentation = false) {
+    std::vector<lit::Detection> d;
+    bool network = false;
 #ifdef PROLIT_WITH_TORCH
     if (net_) {
-      std::vector<lit::Detection> d = lit::networkDetections(*net_, frame, models, scoreSegmentation ? &scores_ : nullptr);
+      network = true;
+      d = lit::networkDetections(*net_, frame, models, scoreSegmentation ? &scores_ : nullptr);
       // The same minimum area as the oracle's.
       const double minPixels = o.minAreaFraction * frame.rig.spec().width * frame.rig.spec().height;
       d.erase(std::remove_if(d.begin(), d.end(), [&](const lit::Detection& x) { return double(x.mask.count()) < minPixels; }), d.end());
-      lit::keepStrongestDetections(d, o.maxDetections);
-      return d;
     }
 #endif
     (void)scoreSegmentation;  // the oracle's segmentation is the label itself
-    std::vector<lit::Detection> d = lit::oracleDetections(frame, models, o);
-    lit::keepStrongestDetections(d, o.maxDetections);
+    if (!network) d = lit::oracleDetections(frame, models, o);
+    lit::keepStrongestDetections(d, o.maxDetections);  // whatever stage 1 found, stage 2 stays bounded
     return d;
   }
   /// The stage-1 metrics (seg_eval.h) of the frames scored so far; null for the oracle, whose
@@ -472,7 +473,7 @@ struct EvalCommand {
       stage2MaxSeconds = std::max(stage2MaxSeconds, stage2);
       estimateCount += int64_t(estimates.size());
       // Detection AP and the class decisions compare masks: a capture needs its instance mask for them.
-      if (frame.isCapture() && frame.truthInstanceMask.empty()) {
+      if (!frame.hasInstanceLabels()) {
         ++framesWithoutMasks;
       } else {
         detectionAp.addImage(lit::truthBoxes(frame, o.est.minAreaFraction), lit::estimateBoxes(estimates));

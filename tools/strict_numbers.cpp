@@ -45,10 +45,11 @@ std::string plainInteger(std::string& s) {
 }
 
 // Puts `first` before every validator `opt` already has (CLI11 runs them in the order added, and a
-// range check would otherwise answer "not in range" for NaN's neighbours or for "6.5"), and adds it
-// once more for an option that has none.
+// range check would otherwise answer "not in range" for "1e999" or "6.5"), or adds it as the only
+// one to an option that has none.
 void checkFirst(CLI::Option* opt, const std::function<std::string(std::string&)>& first, const char* name) {
-  for (int i = 0;; ++i) {
+  int i = 0;
+  for (;; ++i) {
     CLI::Validator* v = nullptr;
     try {
       v = opt->get_validator(i);
@@ -61,7 +62,7 @@ void checkFirst(CLI::Option* opt, const std::function<std::string(std::string&)>
       return why.empty() ? theirs(value) : why;
     });
   }
-  opt->check(CLI::Validator(first, "", name));
+  if (i == 0) opt->check(CLI::Validator(first, "", name));
 }
 
 std::string unsignedInteger(std::string& s) {

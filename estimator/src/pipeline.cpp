@@ -352,7 +352,7 @@ std::vector<InstanceResult> scoreFrame(int64_t frameIndex, const io::FrameRecord
   for (const ObjectEstimate& e : estimates) unmatched = unmatched || e.detection.instanceId == 0;
   // A capture's truth without an instance mask has no pixels to compare masks with: estimates are
   // matched to the truth of their class by ADD-S instead, the smallest error first, each once.
-  const bool poseMatching = frame.isCapture() && frame.truthInstanceMask.empty();
+  const bool poseMatching = !frame.hasInstanceLabels();
   // Centre-view pixels of each truth instance: the labels' counts, or for a capture's truth without
   // a mask its model's projected silhouette (occlusion between objects not counted).
   std::map<int, int64_t> visibleOf;

@@ -153,7 +153,7 @@ json optionsJson(const TrainOptions& o, const TrainingSet& s, const json& init) 
   return j;
 }
 
-const char* kTrainMarker = "train.json";
+constexpr const char* kTrainMarker = "train.json";
 
 std::string csvOf(const std::vector<EpochRecord>& h) {
   std::string s =
@@ -200,7 +200,7 @@ std::string duration(double s) {
 }  // namespace
 
 // Every file `train` writes in the model folder (besides epoch-NNNNN.pt in checkpoint/).
-constexpr const char* kTrainOutputs[] = {"train.json", "model.pt", "model.json", "train.csv", "train.png", "checkpoint/state.json"};
+constexpr const char* kTrainOutputs[] = {kTrainMarker, kModelWeightsFile, kModelSidecarFile, "train.csv", "train.png", "checkpoint/state.json"};
 
 // epoch-NNNNN.pt as the checkpoint writer names it ({:05}: five digits, six for epoch 100000).
 bool isCheckpointName(const std::string& name) {

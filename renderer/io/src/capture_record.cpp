@@ -153,7 +153,8 @@ void readCaptureTruth(FrameRecord& f, const fs::path& truthFile) {
     f.objects.push_back(std::move(ob));
   }
   // Optional images, named relative to the truth file's folder: one safe name each, never a path.
-  auto image = [&](const char* key) -> fs::path {
+  ImageShape maskShape;
+  auto image = [&](const char* key, ImageShape* shapeOut = nullptr) -> fs::path {
     if (!j.contains(key)) return {};
     const std::string name = rd.string(j[key], std::string("/") + key);
     if (!isSafeFileName(name)) fail(rd.where(std::string("/") + key), "'{}' is not a plain file name (no folders, no leading dot)", name);
@@ -162,15 +163,16 @@ void readCaptureTruth(FrameRecord& f, const fs::path& truthFile) {
     const ImageShape shape = readImageShape(p);
     if (shape.width != w || shape.height != h || shape.channels != 1)
       fail(p.string(), "is {} x {} px with {} channels; the centre view is {} x {}, one channel expected", shape.width, shape.height, shape.channels, w, h);
+    if (shapeOut) *shapeOut = shape;
     return p;
   };
-  f.truthInstanceMask = image("instance_mask");
+  f.truthInstanceMask = image("instance_mask", &maskShape);
   f.truthDepth = image("depth");
   if (!f.truthDepth.empty() && f.truthDepth.extension() != ".exr")
     fail(f.truthDepth.string(), "the depth is a float EXR (z-depth in metres, as prolit's labels/*_depth.exr)");
   if (!f.truthInstanceMask.empty()) {
     // 16-bit, as prolit's own instance labels (an 8-bit one would be scaled by 257 when read as 16).
-    const int bits = readImageShape(f.truthInstanceMask).bitsPerChannel;
+    const int bits = maskShape.bitsPerChannel;
     if (bits != 16 || f.truthInstanceMask.extension() != ".png")
       fail(f.truthInstanceMask.string(), "an instance mask is a 16-bit grey PNG, as prolit's labels/*_instance.png (this one has {}-bit samples)", bits);
     const std::vector<uint16_t> values = readImage<uint16_t>(f.truthInstanceMask, 1).pixels;
@@ -183,7 +185,6 @@ void readCaptureTruth(FrameRecord& f, const fs::path& truthFile) {
     for (size_t k = 0; k < f.objects.size(); ++k) f.objects[k].visiblePixels = {{c, count[k + 1]}};
   }
   if (j.contains("sequence")) f.sequence = rd.integer(j["sequence"], "/sequence", 0, int64_t(1) << 52);
-  f.hasTruth = true;
   f.json["truth"] = truthFile.string();
 }
 

@@ -59,13 +59,14 @@ struct FrameRecord {
   nlohmann::json json;        ///< the whole document, for fields without a typed reader yet
   /// A capture's view images, k = row * cols + col (readCaptureFolder); empty for prolit frames.
   std::vector<fs::path> viewPaths;
-  /// A capture's ground truth (readCaptureTruth): whether it has any, and its optional centre-view
-  /// instance mask (value k = objects[k - 1], 0 = none) and first-surface depth (metres), which
-  /// labelImage(centre, "instance" / "depth") then names.
-  bool hasTruth = false;
+  /// A capture's optional ground-truth centre-view instance mask (value k = objects[k - 1], 0 =
+  /// none) and first-surface depth (metres) (readCaptureTruth), which labelImage(centre, "instance"
+  /// / "depth") then names.
   fs::path truthInstanceMask, truthDepth;
 
   bool isCapture() const { return !viewPaths.empty(); }
+  /// A centre-view instance image exists: every prolit frame, and a capture whose truth has a mask.
+  bool hasInstanceLabels() const { return !isCapture() || !truthInstanceMask.empty(); }
   fs::path viewImage(int view) const;        ///< DIR/view_rR_cC.png, or a capture's own file
   fs::path labelImage(int view, const std::string& kind) const;  ///< DIR/labels/view_rR_cC_<kind>.<png|exr>
   bool hasLabels(int view) const;
