@@ -247,6 +247,10 @@ check "a staging folder whose writer is gone (kill -9) is removed by the next ru
   bash -c "rend --out mine --overwrite >/dev/null 2>&1 && test ! -e .mine.partial-0badf00d && test ! -e .mine.partial-0badf00d.owner"
 check "...and one whose writer still runs is left alone" test -d .mine.partial-0000cafe
 check "...and one written on another host is left alone" test -d .mine.partial-0000beef
+mkdir decoy_stale && echo canary >decoy_stale/canary.txt && ln -s "$PWD/decoy_stale" .mine.partial-0000dead && echo "$me 999999999 1" >.mine.partial-0000dead.owner
+check "a staging-named link to another folder, with a dead owner, is never followed or removed" \
+  bash -c "rend --out mine --overwrite >/dev/null 2>&1 && test -L .mine.partial-0000dead && grep -qx canary decoy_stale/canary.txt"
+rm -f .mine.partial-0000dead .mine.partial-0000dead.owner
 rm -rf .mine.partial-0000cafe .mine.partial-0000cafe.owner .mine.partial-0000beef .mine.partial-0000beef.owner
 check "render --no-labels (an empty labels/ folder) can be overwritten by its own command" \
   bash -c "rend --out nolab --no-labels >/dev/null 2>&1 && rend --out nolab --no-labels --overwrite >/dev/null 2>&1 && test -d nolab/labels"
