@@ -63,6 +63,7 @@ configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/prolit/version.h
 
 add_subdirectory(renderer/core)
 add_subdirectory(renderer/io)
+add_subdirectory(renderer/sensor)
 add_subdirectory(scenes)
 add_subdirectory(renderer)
 add_subdirectory(assets)

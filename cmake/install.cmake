@@ -7,7 +7,7 @@
 # The installed prolit finds its data next to itself (bin/../share/prolit); see tools/data_paths.cpp.
 include(CMakePackageConfigHelpers)
 
-set(prolit_libraries prolit_core prolit_io prolit_scenes prolit_renderer prolit_generator prolit_estimator)
+set(prolit_libraries prolit_core prolit_io prolit_sensor prolit_scenes prolit_renderer prolit_generator prolit_estimator)
 if(PROLIT_WITH_TORCH)
   list(APPEND prolit_libraries prolit_estimator_net)
 endif()
@@ -23,7 +23,7 @@ install(TARGETS prolit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS ${prolit_libraries} prolit_oiio EXPORT prolitTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-foreach(dir renderer/core/include renderer/io/include scenes/include renderer/include generator/include estimator/include)
+foreach(dir renderer/core/include renderer/io/include renderer/sensor/include scenes/include renderer/include generator/include estimator/include)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
 endforeach()
 install(FILES ${CMAKE_BINARY_DIR}/generated/prolit/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/prolit)

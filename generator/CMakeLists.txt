@@ -13,4 +13,4 @@ target_include_directories(prolit_generator PUBLIC $<BUILD_INTERFACE:${CMAKE_CUR
 target_include_directories(prolit_generator SYSTEM PRIVATE ${BULLET_INCLUDE_DIR})
 # The float64 build of Debian's Bullet: millimetre contacts on decimetre objects need doubles.
 set_source_files_properties(src/physics.cpp PROPERTIES COMPILE_DEFINITIONS BT_USE_DOUBLE_PRECISION)
-target_link_libraries(prolit_generator PUBLIC prolit::core prolit::io prolit::scenes prolit::renderer PRIVATE ${PROLIT_BULLET_LIBRARIES})
+target_link_libraries(prolit_generator PUBLIC prolit::core prolit::io prolit::sensor prolit::scenes prolit::renderer PRIVATE ${PROLIT_BULLET_LIBRARIES})

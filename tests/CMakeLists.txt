@@ -5,6 +5,7 @@ target_include_directories(prolit_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_
 add_subdirectory(core)
 add_subdirectory(scenes)
 add_subdirectory(renderer)
+add_subdirectory(sensor)
 add_subdirectory(generator)
 add_subdirectory(estimator)
 add_test(NAME cli.render_outputs_and_bad_input

@@ -2,6 +2,7 @@
 #include <prolit/io/files.h>
 #include <prolit/io/image_io.h>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
@@ -108,6 +109,38 @@ void writeImageAtomic(const fs::path& path, int w, int h, int c, const uint8_t* 
     fs::remove(tmp, ec);
     fail(path.string(), "cannot rename into place: {}", ec.message());
   }
+}
+
+std::vector<uint8_t> jpegRoundTrip(const std::vector<uint8_t>& rgb, int width, int height, int quality) {
+  if (quality < 1 || quality > 100) fail("JPEG", "quality {} outside [1, 100]", quality);
+  if (width <= 0 || height <= 0 || int64_t(width) * height > kMaxImagePixels || rgb.size() != size_t(width) * size_t(height) * 3)
+    fail("JPEG", "image of {}x{} with {} values is not an RGB image", width, height, rgb.size());
+  std::vector<unsigned char> encoded;
+  {
+    OIIO::Filesystem::IOVecOutput sink(encoded);
+    auto out = OIIO::ImageOutput::create("jpg");
+    if (!out) fail("JPEG", "cannot create the JPEG writer: {}", OIIO::geterror());
+    OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
+    spec.attribute("Compression", fmt::format("jpeg:{}", quality));
+    spec.attribute("jpeg:subsampling", "4:2:0");
+    void* proxy = &sink;
+    spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+    if (!out->open("memory.jpg", spec)) fail("JPEG", "cannot start the encoder: {}", out->geterror());
+    if (!out->write_image(OIIO::TypeDesc::UINT8, rgb.data())) fail("JPEG", "encoding failed: {}", out->geterror());
+    if (!out->close()) fail("JPEG", "encoding failed: {}", out->geterror());
+  }
+  OIIO::Filesystem::IOMemReader source(encoded.data(), encoded.size());
+  void* proxy = &source;
+  OIIO::ImageSpec config;
+  config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+  auto in = OIIO::ImageInput::open("memory.jpg", &config);
+  if (!in) fail("JPEG", "cannot decode what was encoded: {}", OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width != width || spec.height != height || spec.nchannels != 3) fail("JPEG", "decoded {}x{}x{}, not the {}x{}x3 encoded", spec.width, spec.height, spec.nchannels, width, height);
+  std::vector<uint8_t> decoded(rgb.size());
+  if (!in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, decoded.data())) fail("JPEG", "decoding failed: {}", in->geterror());
+  in->close();
+  return decoded;
 }
 
 }  // namespace prolit::io

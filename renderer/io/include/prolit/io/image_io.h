@@ -48,4 +48,10 @@ void writeImage(const fs::path& path, int width, int height, int channels, const
 /// one, never a partial one (a failed write leaves no file behind).
 void writeImageAtomic(const fs::path& path, int width, int height, int channels, const uint8_t* pixels);
 
+/// Compresses 8-bit RGB pixels to JPEG at `quality` (1-100, libjpeg's scale; 4:2:0 chroma
+/// subsampling, as cameras write) and decodes them again, in memory: what a camera that saves JPEG
+/// does to an image. Deterministic (libjpeg's integer DCT). Throws prolit::Error naming "JPEG" for
+/// a quality outside 1-100, an empty or mis-sized image, or a codec failure.
+std::vector<uint8_t> jpegRoundTrip(const std::vector<uint8_t>& rgb, int width, int height, int quality);
+
 }  // namespace prolit::io
