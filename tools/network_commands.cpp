@@ -318,6 +318,12 @@ void registerNetwork(CLI::App& app) {
   t->add_option("--class-weights", tr->classWeighting, "cross-entropy class weights: authors (1/frequency, boundary 50x background), sqrt (their square roots), none")
       ->check(CLI::IsMember({"authors", "sqrt", "none"}))->capture_default_str();
   t->add_flag("!--no-augment", tr->augment, "no flips, transpose or photometric jitter (crops stay)");
+  auto sensorAugment = std::make_shared<std::string>("on");
+  t->add_option("--sensor-augment", *sensorAugment,
+                "on: a second camera over most training light fields (exposure, vignetting, blur, shot and read noise, white balance, "
+                "tone curve, JPEG; the same optics for every view, noise per view: docs/estimator.md), so the network does not learn "
+                "one renderer's grain; off: the frames as they are")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   t->add_option("--cache-mb", tr->cacheMegabytes, "decoded light fields kept in memory (MB); the rest are re-read")->check(CLI::Range(int64_t(0), int64_t(1) << 30))->capture_default_str();
   t->add_option("--device", tr->device, "cpu, or cuda[:N] with a CUDA build of libtorch")->capture_default_str();
   t->add_option("--stop-after", tr->stopAfterEpochs, "end this run after N epochs (checkpointed; continue with --resume), to fit time slots")
@@ -328,8 +334,9 @@ void registerNetwork(CLI::App& app) {
   t->add_option("--init", tr->init, "start from this model folder's weights (same arch, front end and rig; a class head may be added)")
       ->check(CLI::ExistingDirectory);
   t->add_flag("--resume", tr->resume, "continue the training in --out from its last checkpoint (same options and data)");
-  t->callback([tr, datasets, outDir] {
+  t->callback([tr, datasets, outDir, sensorAugment] {
     tr->datasets.assign(datasets->begin(), datasets->end());
+    if (*sensorAugment == "on") tr->sensorAugment = lit::defaultSensorAugmentation();
     tr->out = *outDir;
     tr->threads = torchThreads(tr->threads);
     const auto history = lit::trainModel(*tr);

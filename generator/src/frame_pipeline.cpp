@@ -133,6 +133,11 @@ RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t fr
   const CompiledScene compiled(r.sample.scene, options.threads);
   r.compileSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.image = renderLightField(compiled, r.sample.rig, r.sample.settings);
+  if (r.sample.sensor) {
+    const auto t1 = std::chrono::steady_clock::now();
+    applyCameraSensor(r.image.views, r.image.width, r.image.height, *r.sample.sensor, r.sample.sensorNoiseKey);
+    r.sensorSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  }
   return r;
 }
 

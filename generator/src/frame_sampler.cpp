@@ -312,6 +312,16 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   out.settings = s.render;
   out.settings.seed = hashCombine(hashCombine(seed, uint64_t(frame)), kRenderSeed);
   out.record = seq->record;
+  const AppearanceSpec& look = s.appearance;
+  if (look.sensor || look.spp || look.glassSpp || look.cacheSamples) {
+    const AppearanceDraw drawn = drawAppearance(s, seed, out.sequence);
+    if (drawn.spp) out.settings.spp = *drawn.spp;
+    if (drawn.glassSpp) out.settings.glassSpp = *drawn.glassSpp;
+    if (drawn.cacheSamples) out.settings.cacheSamples = *drawn.cacheSamples;
+    out.sensor = drawn.sensor;
+    out.sensorNoiseKey = hashCombine(hashCombine(seed, uint64_t(frame)), kSensorNoise);
+    out.record["appearance"] = drawn.record;
+  }
   out.record["scenario"] = s.source;
   out.record["scenario_hash"] = fmt::format("{:016x}", s.hash);
   out.record["seed"] = seed;

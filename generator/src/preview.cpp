@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -35,6 +36,31 @@ std::string html(const std::string& s) {
 
 }  // namespace
 
+/// The glass's grain against the rest (docs/dataset-format.md "prolit preview"): the mean absolute
+/// 4-neighbour Laplacian of the centre view's luma (Rec. 601 weights over the 8-bit codes) over
+/// interior pixels of one segmentation class, i.e. pixels whose 3 x 3 neighbourhood has that class
+/// alone (no silhouette edge counts). NaN for a class with no such pixel.
+std::pair<double, double> grainOfGlassAndBackground(const std::vector<uint8_t>& rgb, const std::vector<uint8_t>& seg, int w, int h) {
+  std::vector<float> luma(size_t(w) * h);
+  for (size_t i = 0; i < luma.size(); ++i) luma[i] = 0.299f * rgb[3 * i] + 0.587f * rgb[3 * i + 1] + 0.114f * rgb[3 * i + 2];
+  double sum[2] = {0.0, 0.0};
+  int64_t count[2] = {0, 0};
+  for (int y = 1; y + 1 < h; ++y)
+    for (int x = 1; x + 1 < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      const uint8_t label = seg[i];
+      if (label > 1) continue;
+      bool interior = true;
+      for (int dy = -1; dy <= 1 && interior; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) interior &= seg[i + size_t(dy * w + dx)] == label;
+      if (!interior) continue;
+      sum[label] += std::abs(4.0 * luma[i] - luma[i - 1] - luma[i + 1] - luma[i - size_t(w)] - luma[i + size_t(w)]);
+      ++count[label];
+    }
+  auto mean = [&](int k) { return count[k] ? sum[k] / double(count[k]) : std::nan(""); };
+  return {mean(1), mean(0)};
+}
+
 // What a network trained on the dataset sees, in numbers: where the 2D centres fall (a heat map over
 // the image and the fraction per quadrant), how large the objects are (visible pixels), how far
 // (metres, rig frame) and from which camera elevation (degrees).
@@ -55,6 +81,20 @@ class LabelDistribution {
     ++centres_;
   }
   int64_t count() const { return count_; }
+  /// Per frame: its glass and background grain, and the appearance it drew (sample.appearance).
+  void addFrame(std::pair<double, double> grain, const json& appearance) {
+    if (std::isfinite(grain.first)) glassGrain_.push_back(grain.first);
+    if (std::isfinite(grain.second)) backgroundGrain_.push_back(grain.second);
+    if (!appearance.is_object()) return;
+    auto take = [&](const json& block, const char* key) {
+      if (block.is_object() && block.contains(key) && block[key].is_number()) appearance_[key].push_back(block[key].get<double>());
+    };
+    const json render = appearance.value("render", json()), sensor = appearance.value("sensor", json());
+    for (const char* key : {"spp", "glass_spp", "cache_samples"}) take(render, key);
+    for (const char* key : {"exposure_ev", "vignetting", "blur_sigma_px", "shot_noise", "read_noise", "gamma", "jpeg_quality"}) take(sensor, key);
+    ++appearanceFrames_;
+    if (sensor.is_null()) ++withoutSensor_;
+  }
   void write(const std::filesystem::path& dst) const {
     auto histogram = [](const std::vector<double>& v, const char* unit) {
       json j = {{"unit", unit}, {"count", v.size()}};
@@ -71,7 +111,12 @@ class LabelDistribution {
       return j;
     };
     const double n = double(std::max<int64_t>(1, centres_));
+    json look = {{"frames", appearanceFrames_}, {"without_sensor", withoutSensor_}};
+    for (const auto& [key, values] : appearance_) look[key] = histogram(values, "");
     const json j = {{"instances", count_},
+                    {"grain", {{"glass", histogram(glassGrain_, "mean |Laplacian| of luma codes")},
+                               {"background", histogram(backgroundGrain_, "mean |Laplacian| of luma codes")}}},
+                    {"appearance", look},
                     {"centre_heatmap", {{"bins", kBins}, {"counts_row_major", heat_}}},
                     {"centre_quadrant_fraction", {{"top_left", quadrant_[0] / n}, {"top_right", quadrant_[1] / n},
                                                   {"bottom_left", quadrant_[2] / n}, {"bottom_right", quadrant_[3] / n}}},
@@ -99,6 +144,9 @@ class LabelDistribution {
   int64_t count_ = 0, centres_ = 0, quadrant_[4] = {0, 0, 0, 0};
   std::vector<int64_t> heat_;
   std::vector<double> pixels_, distance_, elevation_;
+  std::vector<double> glassGrain_, backgroundGrain_;
+  std::map<std::string, std::vector<double>> appearance_;
+  int64_t appearanceFrames_ = 0, withoutSensor_ = 0;
 };
 
 void writeDatasetPreview(const std::string& datasetDir, const std::string& out, int perSheet, int columns) {
@@ -172,6 +220,7 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
       axes.push_back(a);
       names += (names.empty() ? "" : ", ") + o.name;
     }
+    stats.addFrame(grainOfGlassAndBackground(t.rgb, seg, w, h), fj.contains("sample") ? fj["sample"].value("appearance", json()) : json());
     tiles.push_back(overlayLabels(std::move(t), seg, K, axes));
     // EPI of the centre row of views at the middle image row; 8 px per view so the slope shows.
     const int midRow = rows / 2, y = h / 2, repeat = 8;

@@ -62,7 +62,7 @@ class ScenarioReader {
   void read(const json& root) {
     const Ctx c{s_.source, ""};
     checkKeys(root, c, {"prolit_scenario", "description", "rig", "render", "sequence", "objects", "distractors", "environments",
-                        "environment", "lights", "motion", "camera"});
+                        "environment", "lights", "motion", "camera", "appearance"});
     if (!root.contains("prolit_scenario")) fail(c.where(), "missing 'prolit_scenario': 1 (format version)");
     if (root["prolit_scenario"] != 1) fail(c.at("prolit_scenario").where(), "unsupported format version (this build reads 1)");
     if (root.contains("description")) s_.description = string(root["description"], c.at("description"));
@@ -79,6 +79,7 @@ class ScenarioReader {
     if (root.contains("lights")) readLights(root["lights"], c.at("lights"));
     if (root.contains("motion")) readMotion(root["motion"], c.at("motion"));
     if (root.contains("camera")) readCamera(root["camera"], c.at("camera"));
+    if (root.contains("appearance")) readAppearance(root["appearance"], c.at("appearance"));
   }
 
  private:
@@ -367,6 +368,52 @@ class ScenarioReader {
     // Negative: labelled parts may reach that many pixels past the border (truncated objects).
     if (j.contains("margin_px")) k.marginPx = range(j["margin_px"], c.at("margin_px"), -1000.0, 1000.0).max;
     if (j.contains("clearance_m")) k.clearance = range(j["clearance_m"], c.at("clearance_m"), 0.0, 10.0).max;
+  }
+
+  void readAppearance(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"render", "sensor"});
+    AppearanceSpec& a = s_.appearance;
+    if (j.contains("render")) {
+      const json& r = j["render"];
+      const Ctx rc = c.at("render");
+      checkKeys(r, rc, {"spp", "glass_spp", "cache_samples"});
+      if (r.contains("spp")) a.spp = intRange(r["spp"], rc.at("spp"), 1, 1 << 16);
+      if (r.contains("glass_spp")) a.glassSpp = intRange(r["glass_spp"], rc.at("glass_spp"), 0, 1 << 16);
+      if (r.contains("cache_samples")) {
+        if (s_.render.indirect != IndirectLight::Cache)
+          fail(rc.at("cache_samples").where(), "applies to the irradiance cache; this scenario's render block has \"indirect\": \"none\"");
+        a.cacheSamples = intRange(r["cache_samples"], rc.at("cache_samples"), 1, 65536);
+      }
+    }
+    if (j.contains("sensor")) {
+      const json& r = j["sensor"];
+      const Ctx sc = c.at("sensor");
+      checkKeys(r, sc, {"probability", "exposure_ev", "vignetting", "blur_sigma_px", "shot_noise", "read_noise", "white_balance",
+                        "srgb_probability", "gamma", "jpeg_probability", "jpeg_quality"});
+      a.sensor = true;
+      // The limits are validateCameraSensor's, so that every value drawn can be applied.
+      CameraSensorRanges& g = a.sensorRanges;
+      auto span = [&](const char* key, CameraSensorRanges::Span& out, double lo, double hi) {
+        if (!r.contains(key)) return;
+        const Range v = range(r[key], sc.at(key), lo, hi);
+        out = {v.min, v.max};
+      };
+      if (r.contains("probability")) g.probability = probability(r["probability"], sc.at("probability"));
+      span("exposure_ev", g.exposureEv, -16.0, 16.0);
+      span("vignetting", g.vignetting, 0.0, 0.99);
+      span("blur_sigma_px", g.blurSigmaPx, 0.0, 16.0);
+      span("shot_noise", g.shotNoise, 0.0, 1.0);
+      span("read_noise", g.readNoise, 0.0, 1.0);
+      span("white_balance", g.whiteBalance, 0.05, 20.0);
+      if (r.contains("srgb_probability")) g.srgbProbability = probability(r["srgb_probability"], sc.at("srgb_probability"));
+      span("gamma", g.gamma, 0.2, 10.0);
+      if (r.contains("jpeg_probability")) g.jpegProbability = probability(r["jpeg_probability"], sc.at("jpeg_probability"));
+      if (r.contains("jpeg_quality")) {
+        const IntRange q = intRange(r["jpeg_quality"], sc.at("jpeg_quality"), 1, 100);
+        g.jpegQualityMin = q.min;
+        g.jpegQualityMax = q.max;
+      }
+    }
   }
 
   Scenario& s_;

@@ -5,4 +5,4 @@
 add_library(prolit_sensor src/camera_sensor.cpp)
 add_library(prolit::sensor ALIAS prolit_sensor)
 target_include_directories(prolit_sensor PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(prolit_sensor PUBLIC prolit::core PRIVATE prolit::io TBB::tbb)
+target_link_libraries(prolit_sensor PUBLIC prolit::core nlohmann_json::nlohmann_json PRIVATE prolit::io TBB::tbb)

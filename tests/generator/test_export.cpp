@@ -561,7 +561,28 @@ TEST_F(Export, PreviewDistributionCountsEveryLabelledCentreOnce) {
   const double n = double(std::max<int64_t>(1, quadrant[0] + quadrant[1] + quadrant[2] + quadrant[3]));
   EXPECT_DOUBLE_EQ(d["centre_quadrant_fraction"]["bottom_right"].get<double>(), quadrant[3] / n);
   EXPECT_EQ(d["visible_pixels"]["count"].get<int64_t>(), instances);
+  EXPECT_EQ(d["grain"]["glass"]["count"].get<int64_t>() + d["grain"]["background"]["count"].get<int64_t>() > 0, true);
   EXPECT_TRUE(fs::is_regular_file(root_ / "preview/distribution.png"));
+}
+
+// The grain statistic against an image whose Laplacian is known: a +-a checker on glass has
+// |4 v - neighbours| = 8 a at every pixel, a flat background 0, a linear ramp 0; pixels next to a
+// silhouette edge and boundary pixels are not counted.
+TEST(Preview, GrainIsTheMeanAbsoluteLaplacianOfInteriorPixels) {
+  const int w = 40, h = 30;
+  std::vector<uint8_t> rgb(size_t(w) * h * 3), seg(size_t(w) * h, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool glass = x >= 10 && x < 30 && y >= 5 && y < 25;
+      seg[size_t(y) * w + x] = glass ? 1 : (x == 9 ? 2 : 0);
+      const int v = glass ? ((x + y) % 2 ? 110 : 90) : 20 + x;  // checker of a = 10; a ramp outside
+      for (int c = 0; c < 3; ++c) rgb[(size_t(y) * w + x) * 3 + c] = uint8_t(v);
+    }
+  const auto [glass, background] = grainOfGlassAndBackground(rgb, seg, w, h);
+  EXPECT_NEAR(glass, 80.0, 1e-3);
+  EXPECT_NEAR(background, 0.0, 1e-3);
+  std::fill(seg.begin(), seg.end(), uint8_t(0));
+  EXPECT_TRUE(std::isnan(grainOfGlassAndBackground(rgb, seg, w, h).first));
 }
 
 TEST_F(Export, IncompleteDatasetsAndExistingOutputsAreRefused) {

@@ -7,6 +7,7 @@
 #include <prolit/generator/frame_sampler.h>
 #include <prolit/generator/scenario.h>
 #include <prolit/renderer/compiled_scene.h>
+#include <prolit/renderer/frame_writer.h>
 #include <prolit/scenes/environments.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/mesh_export.h>
@@ -732,6 +733,81 @@ TEST(Scenario, HdriScenarioLightsEachEnvironmentWithItsBlenderDataMap) {
     EXPECT_TRUE(everyLabelledPartInEveryView(fs)) << "frame " << f;
   }
   EXPECT_EQ(maps.size(), 5u) << "twenty sequences meet all five maps";
+}
+
+}  // namespace
+}  // namespace prolit
+
+namespace prolit {
+namespace {
+
+// Appearance randomisation: drawn per sequence inside its ranges and recorded; a scenario without
+// it samples no sensor and records nothing new; rendered views are identical for any thread count
+// and differ per frame by their noise alone; bad values are refused naming the key.
+TEST(Scenario, AppearanceIsDrawnPerSequenceRecordedAndAppliedAlike) {
+  const std::string base = R"({"prolit_scenario": 1, "rig": {"rows": 3, "cols": 3, "width": 48, "height": 40}, "sequence": {"frames": 2},
+      "render": {"spp": 1, "indirect": "cache", "cache_samples": 16, "cache_spacing": 8}, "objects": {"classes": ["tall_cup"]},
+      "environments": ["room"], "motion": {"modes": {"flying": 1, "falling": 0}} REST})";
+  auto with = [&](const std::string& rest) {
+    std::string s = base;
+    return s.replace(s.find("REST"), 4, rest);
+  };
+  const FrameSampler plain(loadScenario(writeTemp("appearance_none", with(""))));
+  EXPECT_FALSE(plain.sample(1, 0).sensor.has_value());
+  EXPECT_FALSE(plain.sample(1, 0).record.contains("appearance"));
+
+  const FrameSampler drawn(loadScenario(writeTemp(
+      "appearance_on", with(R"(, "appearance": {"render": {"spp": [1, 3], "glass_spp": [0, 8], "cache_samples": [8, 24]},
+      "sensor": {"exposure_ev": [-0.5, 0.5], "vignetting": [0, 0.3], "blur_sigma_px": [0.2, 0.8], "shot_noise": [0.001, 0.003],
+                 "read_noise": [0, 0.01], "white_balance": [0.9, 1.1], "srgb_probability": 0.5, "gamma": [1.8, 2.6],
+                 "jpeg_probability": 0.5, "jpeg_quality": [60, 90]}})"))));
+  std::set<int> spps;
+  std::set<std::string> tones;
+  for (int64_t frame = 0; frame < 24; frame += 2) {
+    const FrameSample a = drawn.sample(2, frame), b = drawn.sample(2, frame + 1);
+    ASSERT_TRUE(a.sensor.has_value());
+    const CameraSensor& c = *a.sensor;
+    EXPECT_EQ(a.record["appearance"].dump(), b.record["appearance"].dump()) << "one appearance per sequence";
+    EXPECT_NE(a.sensorNoiseKey, b.sensorNoiseKey) << "noise of its own per frame";
+    EXPECT_GE(a.settings.spp, 1);
+    EXPECT_LE(a.settings.spp, 3);
+    EXPECT_LE(a.settings.glassSpp, 8);
+    EXPECT_GE(a.settings.cacheSamples, 8);
+    EXPECT_LE(a.settings.cacheSamples, 24);
+    EXPECT_EQ(a.record["appearance"]["render"]["spp"], a.settings.spp);
+    EXPECT_GE(c.blurSigmaPx, 0.2);
+    EXPECT_LE(c.blurSigmaPx, 0.8);
+    EXPECT_GE(c.shotNoise, 0.001);
+    EXPECT_LE(c.vignetting, 0.3);
+    EXPECT_EQ(c.whiteBalance[1], 1.0);
+    EXPECT_GE(c.whiteBalance[0], 0.9);
+    EXPECT_LE(c.whiteBalance[2], 1.1);
+    EXPECT_TRUE(c.gamma == 0.0 || (c.gamma >= 1.8 && c.gamma <= 2.6));
+    EXPECT_TRUE(c.jpegQuality == 0 || (c.jpegQuality >= 60 && c.jpegQuality <= 90));
+    EXPECT_EQ(a.record["appearance"]["sensor"]["blur_sigma_px"].get<double>(), c.blurSigmaPx);
+    spps.insert(a.settings.spp);
+    tones.insert(a.record["appearance"]["sensor"]["tone"].get<std::string>());
+  }
+  EXPECT_EQ(spps.size(), 3u);
+  EXPECT_EQ(tones.size(), 2u);
+
+  // Rendered: the same bytes for one thread and two; the sensor's output is 8-bit codes.
+  FrameRenderOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const RenderedFrame x = renderFrame(drawn, 2, 0, one), y = renderFrame(drawn, 2, 0, two), z = renderFrame(drawn, 2, 1, two);
+  EXPECT_EQ(x.image.views, y.image.views);
+  EXPECT_NE(x.image.views, z.image.views);
+  for (float v : x.image.views[4]) ASSERT_FLOAT_EQ(v, linearFromSrgb(float(encodeSrgb8(v)) / 255.0f));
+
+  EXPECT_NE(errorOf(minimal(R"(, "appearance": {"render": {"cache_samples": [8, 16]}})")).find("/appearance/render/cache_samples: applies to the irradiance cache"),
+            std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "appearance": {"sensor": {"jpeg_quality": [0, 90]}})")).find("/appearance/sensor/jpeg_quality"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "appearance": {"sensor": {"vignetting": [0, 1]}})")).find("/appearance/sensor/vignetting"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "appearance": {"sensor": {"shot_noise": -1e-300}})")).find("/appearance/sensor/shot_noise"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "appearance": {"sensor": {"gamma": 1e308}})")).find("/appearance/sensor/gamma"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "appearance": {"sensor": {"noise": 1}})")).find("unknown key 'noise'"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "appearance": {"render": {"spp": [0, 2]}})")).find("/appearance/render/spp"), std::string::npos);
 }
 
 }  // namespace

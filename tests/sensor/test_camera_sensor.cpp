@@ -177,6 +177,59 @@ TEST(CameraSensor, JpegLosesMoreAtLowerQualityOnSizesThatAreNotBlocks) {
   EXPECT_LT(e100, 1.0);  // the colour conversion's rounding alone
 }
 
+TEST(CameraSensor, EightBitViewsGiveTheCodesTheLinearViewsEncodeTo) {
+  const int w = 31, h = 17;
+  CameraSensor s;
+  s.shotNoise = 0.002;
+  s.blurSigmaPx = 0.6;
+  s.gamma = 2.0;
+  s.jpegQuality = 80;
+  std::vector<std::vector<uint8_t>> codes(3, std::vector<uint8_t>(size_t(w) * h * 3));
+  Views linear(3, std::vector<float>(codes[0].size()));
+  for (size_t v = 0; v < codes.size(); ++v)
+    for (size_t i = 0; i < codes[v].size(); ++i) {
+      codes[v][i] = uint8_t((i * 13 + v * 7) % 256);
+      linear[v][i] = linearFromSrgb(float(codes[v][i]) / 255.0f);
+    }
+  applyCameraSensor(codes, w, h, s, 9);
+  applyCameraSensor(linear, w, h, s, 9);
+  for (size_t v = 0; v < codes.size(); ++v)
+    for (size_t i = 0; i < codes[v].size(); ++i) ASSERT_EQ(int(codes[v][i]), code(linear[v][i])) << v << " " << i;
+}
+
+TEST(CameraSensor, ADrawUsesAFixedNumberOfValuesAndTheIdentityRangesDrawNone) {
+  int calls = 0;
+  double next = 0.0;
+  auto uniform = [&] {
+    ++calls;
+    next = std::fmod(next + 0.37, 1.0);
+    return next;
+  };
+  CameraSensorRanges identity;
+  EXPECT_FALSE(drawCameraSensor(identity, uniform).has_value());
+  EXPECT_EQ(calls, kCameraSensorDraws);
+  CameraSensorRanges r;
+  r.shotNoise = {0.001, 0.002};
+  r.jpegProbability = 1.0;
+  r.jpegQualityMin = 40;
+  r.jpegQualityMax = 60;
+  r.srgbProbability = 0.0;
+  r.gamma = {2.0, 2.0};
+  calls = 0;
+  const std::optional<CameraSensor> c = drawCameraSensor(r, uniform);
+  EXPECT_EQ(calls, kCameraSensorDraws);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_GE(c->shotNoise, 0.001);
+  EXPECT_LE(c->shotNoise, 0.002);
+  EXPECT_GE(c->jpegQuality, 40);
+  EXPECT_LE(c->jpegQuality, 60);
+  EXPECT_EQ(c->gamma, 2.0);
+  EXPECT_EQ(cameraSensorRecord(c)["tone"], "gamma");
+  EXPECT_TRUE(cameraSensorRecord(std::nullopt).is_null());
+  r.probability = 0.0;
+  EXPECT_FALSE(drawCameraSensor(r, uniform).has_value());
+}
+
 TEST(CameraSensor, RefusesValuesOutsideTheirRangesNaNAndInfinityIncluded) {
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   auto refused = [](CameraSensor s) {

@@ -13,6 +13,15 @@ cd "$tmp"
 check "test dataset generated" test -f ds/manifest.json
 "$prolit" train ds --out model --arch lit-xs --epochs 2 --batch 2 --crop 32 --val-fraction 0.34 --threads 1 >log 2>&1
 check "train writes the model folder" bash -c "for f in model.pt model.json train.csv train.png train.json checkpoint/state.json; do test -f model/\$f || exit 1; done"
+check "train records its sensor augmentation, on by default, in train.json" python3 -c "
+import json,sys
+a=json.load(open('model/train.json'))['options']['sensor_augment']
+sys.exit(0 if a['probability']==0.8 and a['jpeg_quality']==[50,95] and a['shot_noise']==[0,0.003] else 1)"
+"$prolit" train ds --out model_plain --arch lit-xs --epochs 2 --batch 2 --crop 32 --val-fraction 0.34 --threads 1 --sensor-augment off >log 2>&1
+check "train --sensor-augment off records none and trains other weights" bash -c "python3 -c \"
+import json,sys
+sys.exit(0 if 'sensor_augment' not in json.load(open('model_plain/train.json'))['options'] else 1)\" && ! cmp -s model/model.pt model_plain/model.pt"
+check "train --sensor-augment with another value is refused before writing" bash -c "! '$prolit' train ds --out model_bad --epochs 1 --sensor-augment maybe >log 2>&1 && grep -q 'sensor-augment' log && test ! -e model_bad"
 check "the sidecar names arch, front end, rig and the weights' hash" python3 -c "
 import json,hashlib,sys
 j=json.load(open('model/model.json'))
@@ -141,10 +150,17 @@ json.dump(j, open('better_seg.json','w'))"
 "$prolit" eval --dataset ds --stage1 model --out ev2 --particles 40 --iterations 10 --baseline better_seg.json --tolerance 0.1 >log 2>&1
 rc=$?
 check "a baseline with a better mIoU fails the check naming mIoU (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'mIoU fell' log && ! grep -q 'AUC fell' log"
-# The bundled LIT-S (assets/models/lit-s, the default model) on frames of the bundled scenario it
-# never saw (seed 77; it was trained on seeds 1-3): a regression guard below its measured 0.77 mIoU,
-# 0.98 gAcc and 0.85 2-class glass IoU on these frames (the model bundled before: 0.75, 0.97, 0.81).
-"$prolit" generate --scenario "$src/scenes/scenarios/prolit.json" --frames 3 --seed 77 --out bundled >/dev/null 2>&1
+# The bundled LIT-S (assets/models/lit-s, the default model) on frames of the scenario it was
+# trained on that it never saw (seed 77; it was trained on seeds 1-3 of the bundled scenario before
+# its appearance block: the same scenario without that block samples exactly those frames): a
+# regression guard below its measured 0.77 mIoU, 0.98 gAcc and 0.85 2-class glass IoU on these frames
+# (the model bundled before: 0.75, 0.97, 0.81).
+python3 -c "
+import json
+s=json.load(open('$src/scenes/scenarios/prolit.json'))
+s.pop('appearance')
+json.dump(s,open('trained_on.json','w'))"
+"$prolit" generate --scenario trained_on.json --frames 3 --seed 77 --out bundled >/dev/null 2>&1
 "$prolit" eval-seg bundled --out bundled.json --threads 2 >log 2>&1
 check "the bundled model segments unseen bundled-scenario frames (mIoU > 0.6, gAcc > 0.9, glass IoU > 0.65)" python3 -c "
 import json,sys

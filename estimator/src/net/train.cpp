@@ -149,6 +149,7 @@ json optionsJson(const TrainOptions& o, const TrainingSet& s, const json& init) 
           {"datasets", s.datasets},     {"frames", {{"training", s.training.size()}, {"validation", s.validation.size()}}}};
   // Keys added after 2026-12-20 appear only when used, so that --resume accepts older folders.
   if (o.classHead) j["class_head"] = true;
+  if (o.sensorAugment) j["sensor_augment"] = cameraSensorRangesRecord(*o.sensorAugment);
   if (!init.is_null()) j["init"] = init;
   return j;
 }
@@ -387,7 +388,7 @@ std::vector<EpochRecord> trainModel(const TrainOptions& o) {
         const size_t frame = order[begin + j];
         const LightFieldExample ex = set.frames[frame].load();
         std::mt19937_64 rng(mix(o.seed, uint64_t(epoch) + 1, frame));
-        const Augmentation a = Augmentation::draw(ex, o.crop, o.augment, o.augment, rng);
+        const Augmentation a = Augmentation::draw(ex, o.crop, o.augment, o.augment, rng, o.sensorAugment ? &*o.sensorAugment : nullptr);
         inputs[j] = augmentedInput(ex, a);
         targets[j] = augmentedTargets(ex, a, set.width, set.height, set.classes);
       });

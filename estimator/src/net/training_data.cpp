@@ -152,7 +152,25 @@ Augmentation Augmentation::identity(const LightFieldExample& ex) {
   return a;
 }
 
-Augmentation Augmentation::draw(const LightFieldExample& ex, int crop, bool geometric, bool photometric, std::mt19937_64& rng) {
+CameraSensorRanges defaultSensorAugmentation() {
+  CameraSensorRanges r;
+  r.probability = 0.8;
+  r.exposureEv = {-0.5, 0.5};
+  r.vignetting = {0.0, 0.3};
+  r.blurSigmaPx = {0.0, 0.8};
+  r.shotNoise = {0.0, 0.003};
+  r.readNoise = {0.0, 0.008};
+  r.whiteBalance = {0.9, 1.1};
+  r.srgbProbability = 0.5;
+  r.gamma = {1.8, 2.6};
+  r.jpegProbability = 0.3;
+  r.jpegQualityMin = 50;
+  r.jpegQualityMax = 95;
+  return r;
+}
+
+Augmentation Augmentation::draw(const LightFieldExample& ex, int crop, bool geometric, bool photometric, std::mt19937_64& rng,
+                                const CameraSensorRanges* sensorRanges) {
   Augmentation a = identity(ex);
   if (crop > 0 && crop < ex.width) {
     a.cropWidth = crop;
@@ -175,31 +193,40 @@ Augmentation Augmentation::draw(const LightFieldExample& ex, int crop, bool geom
     for (float& g : a.gain) g = float(brightness * uniform(rng, 0.9, 1.1));
     a.offset = float(uniform(rng, -0.08, 0.08));
   }
+  if (sensorRanges) {
+    a.sensor = drawCameraSensor(*sensorRanges, [&rng] { return uniform(rng, 0.0, 1.0); });
+    a.sensorNoiseKey = rng();
+  }
   return a;
 }
 
 torch::Tensor augmentedInput(const LightFieldExample& ex, const Augmentation& a) {
   const Mapping m(ex, a);
   const int views = ex.views();
-  torch::Tensor t = torch::empty({3, views, m.oh, m.ow}, torch::kFloat32);
-  float* out = t.data_ptr<float>();
-  const size_t plane = size_t(m.oh) * m.ow;
+  // The output views' 8-bit pixels (crop, flips, transpose), then the second camera over them.
+  std::vector<std::vector<uint8_t>> codes(size_t(views), std::vector<uint8_t>(size_t(m.oh) * m.ow * 3));
   const size_t viewSize = size_t(ex.width) * ex.height * 3;
   for (int r = 0; r < m.orows; ++r)
     for (int c = 0; c < m.ocols; ++c) {
-      const int k = r * m.ocols + c;
       const uint8_t* src = ex.rgb.data() + viewSize * size_t(m.view(r, c));
+      uint8_t* dst = codes[size_t(r * m.ocols + c)].data();
       for (int y = 0; y < m.oh; ++y)
         for (int x = 0; x < m.ow; ++x) {
           int sx, sy;
           m.pixel(x, y, sx, sy);
-          const uint8_t* p = src + (size_t(sy) * ex.width + sx) * 3;
-          for (int ch = 0; ch < 3; ++ch) {
-            const float v = float(p[ch]) / 255.0f * a.gain[size_t(ch)] + a.offset;
-            out[(size_t(ch) * views + size_t(k)) * plane + size_t(y) * m.ow + x] = std::clamp(v, 0.0f, 1.0f);
-          }
+          std::copy_n(src + (size_t(sy) * ex.width + sx) * 3, 3, dst + (size_t(y) * m.ow + x) * 3);
         }
     }
+  if (a.sensor) applyCameraSensor(codes, m.ow, m.oh, *a.sensor, a.sensorNoiseKey);
+  torch::Tensor t = torch::empty({3, views, m.oh, m.ow}, torch::kFloat32);
+  float* out = t.data_ptr<float>();
+  const size_t plane = size_t(m.oh) * m.ow;
+  for (int k = 0; k < views; ++k)
+    for (size_t p = 0; p < plane; ++p)
+      for (int ch = 0; ch < 3; ++ch) {
+        const float v = float(codes[size_t(k)][p * 3 + size_t(ch)]) / 255.0f * a.gain[size_t(ch)] + a.offset;
+        out[(size_t(ch) * views + size_t(k)) * plane + p] = std::clamp(v, 0.0f, 1.0f);
+      }
   return t;
 }
 

@@ -7,6 +7,7 @@
 //   motion.cpp         flying paths and Bullet drops (the motion draws)
 //   lights.cpp         the sequence's lights
 //   rig_placement.cpp  the sequence's camera path, the rig of each frame and the framing check
+//   appearance.cpp     the sequence's render quality and camera sensor (appearance randomisation)
 // Every function draws from its own stream keyed by (seed, sequence, aspect[, draw]), so a change in
 // one aspect's ranges never shifts another's. Units: metres, seconds; angles in degrees unless named.
 #include <prolit/core/color.h>
@@ -17,6 +18,7 @@
 #include <prolit/renderer/compiled_scene.h>
 #include <prolit/scenes/environments.h>
 #include <prolit/scenes/scene_desc.h>
+#include <prolit/sensor/camera_sensor.h>
 
 #include <nlohmann/json.hpp>
 
@@ -36,7 +38,7 @@ constexpr double kPiD = std::numbers::pi;
 inline double rad(double deg) { return radiansFromDegrees(deg); }
 
 // Independent random streams per aspect of a sample (so one range change does not shift others).
-enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset, kFieldOfView };
+enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset, kFieldOfView, kAppearance, kSensorNoise };
 
 class Stream {
  public:
@@ -175,5 +177,15 @@ RigPlacement placeRig(const Scenario& s, const std::vector<Body>& bodies, const 
 /// the scenario's margin.
 const char* framingProblem(const Scenario& s, const CompiledScene& env, const EnvironmentInfo& info, const std::vector<Body>& bodies,
                            const std::vector<Mat4d>& poses, const RigPlacement& p);
+
+/// The appearance of a sequence (stream kAppearance): its render quality over the scenario's render
+/// block and its camera sensor, with the record of both for frame.json "sample" "appearance".
+/// Every value is drawn whether or not it is used, so one range's change never shifts another's.
+struct AppearanceDraw {
+  std::optional<int> spp, glassSpp, cacheSamples;
+  std::optional<CameraSensor> sensor;  ///< unset: no sensor block, or this sequence drew the identity
+  json record;
+};
+AppearanceDraw drawAppearance(const Scenario& s, uint64_t seed, int64_t index);
 
 }  // namespace prolit::sampling

@@ -68,11 +68,11 @@ class Normal {
       have_ = false;
       return spare_;
     }
-    const double u1 = (double(rng_.nextU32()) + 0.5) * 0x1p-32, u2 = double(rng_.nextU32()) * 0x1p-32;
-    const double r = std::sqrt(-2.0 * std::log(u1)), phi = 2.0 * std::numbers::pi * u2;
-    spare_ = float(r * std::sin(phi));
+    const float u1 = (float(rng_.nextU32() >> 8) + 0.5f) * 0x1p-24f, u2 = float(rng_.nextU32() >> 8) * 0x1p-24f;
+    const float r = std::sqrt(-2.0f * std::log(u1)), phi = 2.0f * std::numbers::pi_v<float> * u2;
+    spare_ = r * std::sin(phi);
     have_ = true;
-    return float(r * std::cos(phi));
+    return r * std::cos(phi);
   }
 
  private:
@@ -81,7 +81,8 @@ class Normal {
   bool have_ = false;
 };
 
-void applyToView(std::vector<float>& px, int w, int h, const CameraSensor& s, uint64_t viewKey, const std::vector<float>& taps) {
+// The camera's 8-bit codes of one view of linear pixels `px` (changed on the way).
+std::vector<uint8_t> codesOfView(std::vector<float>& px, int w, int h, const CameraSensor& s, uint64_t viewKey, const std::vector<float>& taps) {
   const double gain = std::exp2(s.exposureEv);
   const double cx = 0.5 * w, cy = 0.5 * h, cornerSq = cx * cx + cy * cy;
   for (int y = 0; y < h; ++y)
@@ -94,22 +95,50 @@ void applyToView(std::vector<float>& px, int w, int h, const CameraSensor& s, ui
       }
     }
   if (s.blurSigmaPx > 0.0) blur(px, w, h, taps);
+  // The tone curve as the 255 linear values where the code steps up (code c from
+  // curve^-1((c - 0.5) / 255) on): a search instead of a pow per value.
+  std::array<double, 255> steps{};
+  for (int c = 1; c < 256; ++c) {
+    const double display = (c - 0.5) / 255.0;
+    steps[size_t(c - 1)] = s.gamma > 0.0 ? std::pow(display, s.gamma) : double(linearFromSrgb(float(display)));
+  }
+  // Where to start looking: the code at the start of each of kCells equal cells of [0, 1]; a
+  // value then needs a step or two at most (several only near 0 on a steep curve).
+  constexpr int kCells = 16384;
+  std::vector<uint8_t> codeAtCell(kCells + 1);
+  for (int k = 0; k <= kCells; ++k)
+    codeAtCell[size_t(k)] = uint8_t(std::upper_bound(steps.begin(), steps.end(), double(k) / kCells) - steps.begin());
+  auto codeOf = [&](double v) {
+    if (!(v > 0.0)) return uint8_t(std::upper_bound(steps.begin(), steps.end(), 0.0) - steps.begin());
+    if (v >= 1.0) return uint8_t(255);
+    int code = codeAtCell[size_t(v * kCells)];
+    while (code < 255 && v >= steps[size_t(code)]) ++code;
+    return uint8_t(code);
+  };
   std::vector<uint8_t> codes(px.size());
+  const bool noisy = s.shotNoise > 0.0 || s.readNoise > 0.0;
+  const double readVariance = s.readNoise * s.readNoise;
   for (int y = 0; y < h; ++y) {
     Normal noise(hashCombine(viewKey, uint64_t(y)));
     for (int x = 0; x < w; ++x)
       for (int c = 0; c < 3; ++c) {
         const size_t i = (size_t(y) * w + x) * 3 + c;
         double v = px[i];
-        if (s.shotNoise > 0.0 || s.readNoise > 0.0) v += std::sqrt(s.shotNoise * std::max(v, 0.0) + s.readNoise * s.readNoise) * noise.next();
-        v = std::clamp(v * s.whiteBalance[c], 0.0, 1.0);
-        const double toned = s.gamma > 0.0 ? std::pow(v, 1.0 / s.gamma) : double(srgbFromLinear(float(v)));
-        codes[i] = uint8_t(std::lround(std::clamp(toned, 0.0, 1.0) * 255.0));
+        if (noisy) v += std::sqrt(s.shotNoise * std::max(v, 0.0) + readVariance) * noise.next();
+        v *= s.whiteBalance[c];
+        codes[i] = codeOf(v);
       }
   }
   if (s.jpegQuality > 0) codes = io::jpegRoundTrip(codes, w, h, s.jpegQuality);
-  const std::array<float, 256>& linear = linearOfCode();
-  for (size_t i = 0; i < px.size(); ++i) px[i] = linear[codes[i]];
+  return codes;
+}
+
+template <class T>
+void checkViews(const std::vector<std::vector<T>>& views, int width, int height, const CameraSensor& sensor) {
+  validateCameraSensor(sensor, "camera sensor");
+  if (width <= 0 || height <= 0) fail("camera sensor", "image of {}x{} pixels", width, height);
+  for (const std::vector<T>& v : views)
+    if (v.size() != size_t(width) * size_t(height) * 3) fail("camera sensor", "a view holds {} values, not {}x{}x3", v.size(), width, height);
 }
 
 }  // namespace
@@ -131,14 +160,74 @@ void validateCameraSensor(const CameraSensor& s, const std::string& where) {
   check(s.jpegQuality >= 0 && s.jpegQuality <= 100, where, "jpeg_quality", s.jpegQuality, "0 (none) or [1, 100]");
 }
 
+std::optional<CameraSensor> drawCameraSensor(const CameraSensorRanges& r, const std::function<double()>& uniform) {
+  // Every draw its own statement: the order of evaluation of operands is unspecified.
+  auto in = [&](const CameraSensorRanges::Span& span) {
+    const double u = uniform();
+    return span.min + (span.max - span.min) * u;
+  };
+  const bool on = uniform() < r.probability;
+  CameraSensor c;
+  c.exposureEv = in(r.exposureEv);
+  c.vignetting = in(r.vignetting);
+  c.blurSigmaPx = in(r.blurSigmaPx);
+  c.shotNoise = in(r.shotNoise);
+  c.readNoise = in(r.readNoise);
+  c.whiteBalance[0] = in(r.whiteBalance);
+  c.whiteBalance[2] = in(r.whiteBalance);
+  const bool srgb = uniform() < r.srgbProbability;
+  const double gamma = in(r.gamma);
+  c.gamma = srgb ? 0.0 : gamma;
+  const bool jpeg = uniform() < r.jpegProbability;
+  const double uq = uniform();
+  const int span = r.jpegQualityMax - r.jpegQualityMin;
+  const int quality = r.jpegQualityMin + std::min(span, int(std::floor(uq * (span + 1))));
+  c.jpegQuality = jpeg ? quality : 0;
+  if (!on || c.isIdentity()) return std::nullopt;
+  return c;
+}
+
+nlohmann::json cameraSensorRecord(const std::optional<CameraSensor>& sensor) {
+  if (!sensor) return nullptr;
+  const CameraSensor& c = *sensor;
+  return {{"exposure_ev", c.exposureEv},
+          {"vignetting", c.vignetting},
+          {"blur_sigma_px", c.blurSigmaPx},
+          {"shot_noise", c.shotNoise},
+          {"read_noise", c.readNoise},
+          {"white_balance", {c.whiteBalance[0], c.whiteBalance[1], c.whiteBalance[2]}},
+          {"tone", c.gamma > 0.0 ? "gamma" : "srgb"},
+          {"gamma", c.gamma > 0.0 ? nlohmann::json(c.gamma) : nlohmann::json(nullptr)},
+          {"jpeg_quality", c.jpegQuality > 0 ? nlohmann::json(c.jpegQuality) : nlohmann::json(nullptr)}};
+}
+
+nlohmann::json cameraSensorRangesRecord(const CameraSensorRanges& r) {
+  auto span = [](const CameraSensorRanges::Span& s) { return nlohmann::json{s.min, s.max}; };
+  return {{"probability", r.probability},         {"exposure_ev", span(r.exposureEv)},   {"vignetting", span(r.vignetting)},
+          {"blur_sigma_px", span(r.blurSigmaPx)}, {"shot_noise", span(r.shotNoise)},     {"read_noise", span(r.readNoise)},
+          {"white_balance", span(r.whiteBalance)}, {"srgb_probability", r.srgbProbability}, {"gamma", span(r.gamma)},
+          {"jpeg_probability", r.jpegProbability}, {"jpeg_quality", {r.jpegQualityMin, r.jpegQualityMax}}};
+}
+
 void applyCameraSensor(std::vector<std::vector<float>>& views, int width, int height, const CameraSensor& sensor, uint64_t noiseKey) {
-  validateCameraSensor(sensor, "camera sensor");
-  if (width <= 0 || height <= 0) fail("camera sensor", "image of {}x{} pixels", width, height);
-  for (const std::vector<float>& v : views)
-    if (v.size() != size_t(width) * size_t(height) * 3) fail("camera sensor", "a view holds {} values, not {}x{}x3", v.size(), width, height);
+  checkViews(views, width, height, sensor);
   const std::vector<float> taps = sensor.blurSigmaPx > 0.0 ? gaussianTaps(sensor.blurSigmaPx) : std::vector<float>{};
-  tbb::parallel_for(size_t(0), views.size(),
-                    [&](size_t v) { applyToView(views[v], width, height, sensor, hashCombine(noiseKey, uint64_t(v)), taps); });
+  const std::array<float, 256>& linear = linearOfCode();
+  tbb::parallel_for(size_t(0), views.size(), [&](size_t v) {
+    const std::vector<uint8_t> codes = codesOfView(views[v], width, height, sensor, hashCombine(noiseKey, uint64_t(v)), taps);
+    for (size_t i = 0; i < codes.size(); ++i) views[v][i] = linear[codes[i]];
+  });
+}
+
+void applyCameraSensor(std::vector<std::vector<uint8_t>>& views, int width, int height, const CameraSensor& sensor, uint64_t noiseKey) {
+  checkViews(views, width, height, sensor);
+  const std::vector<float> taps = sensor.blurSigmaPx > 0.0 ? gaussianTaps(sensor.blurSigmaPx) : std::vector<float>{};
+  const std::array<float, 256>& linear = linearOfCode();
+  tbb::parallel_for(size_t(0), views.size(), [&](size_t v) {
+    std::vector<float> px(views[v].size());
+    for (size_t i = 0; i < px.size(); ++i) px[i] = linear[views[v][i]];
+    views[v] = codesOfView(px, width, height, sensor, hashCombine(noiseKey, uint64_t(v)), taps);
+  });
 }
 
 }  // namespace prolit

@@ -73,9 +73,11 @@ struct RenderedFrame {
   FrameSample sample;  ///< settings carry the options above; rig is the centre view alone with centreViewOnly
   LightFieldImage image;
   double compileSeconds = 0.0;  ///< BVH and material compilation (the renderer's set-up), wall clock
+  double sensorSeconds = 0.0;   ///< the camera sensor applied to the views (sample.sensor), wall clock
 };
 
-/// Samples frame `frame` of `seed` and renders it. Throws prolit::Error when the sample cannot be
+/// Samples frame `frame` of `seed`, renders it and applies the sample's camera sensor to its views
+/// (labels are the renderer's, untouched). Throws prolit::Error when the sample cannot be
 /// drawn (the sampler's message) or the overridden settings cannot be rendered
 /// (validateRenderSettings, naming "command line").
 RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t frame, const FrameRenderOptions& options);

@@ -26,12 +26,14 @@
 #include <prolit/generator/scenario.h>
 #include <prolit/renderer/render.h>
 #include <prolit/scenes/scene_desc.h>
+#include <prolit/sensor/camera_sensor.h>
 
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 namespace prolit {
@@ -39,7 +41,11 @@ namespace prolit {
 struct FrameSample {
   SceneDesc scene;  ///< finalized
   LightFieldRig rig;
-  RenderSettings settings;   ///< the scenario's render block; seed derived from (seed, frame)
+  RenderSettings settings;   ///< the scenario's render block (with the sequence's drawn quality); seed derived from (seed, frame)
+  /// The sequence's camera sensor (Scenario::appearance), applied to the rendered views by
+  /// renderFrame with sensorNoiseKey; unset = the renderer's views as they are.
+  std::optional<CameraSensor> sensor;
+  uint64_t sensorNoiseKey = 0;  ///< derived from (seed, frame): every frame and view has noise of its own
   std::vector<int> targets;  ///< indices into scene.objects of the labelled (glass) objects
   int64_t sequence = 0;
   int phase = 0;  ///< frame = sequence * framesPerSequence + phase

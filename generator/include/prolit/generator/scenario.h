@@ -10,8 +10,10 @@
 #include <prolit/core/rig.h>
 #include <prolit/renderer/render.h>
 #include <prolit/scenes/environments.h>
+#include <prolit/sensor/camera_sensor.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -130,6 +132,16 @@ struct CameraSpec {
   double clearance = 0.05;  ///< m, closest allowed distance from the rig to any geometry
 };
 
+/// Appearance randomisation (docs/scenario-format.md "appearance"), drawn per sequence from its own
+/// stream so that no render noise level, tone curve or sharpness is the same in every frame (a
+/// network would learn it as a label). Unset render ranges keep the render block's value; without a
+/// sensor block the views are the renderer's own (only the 8-bit encoding of every PNG).
+struct AppearanceSpec {
+  std::optional<IntRange> spp, glassSpp, cacheSamples;  ///< over the render block's spp, glass_spp, cache_samples
+  bool sensor = false;         ///< the block has a sensor: one is drawn per sequence
+  CameraSensorRanges sensorRanges;
+};
+
 struct Scenario {
   std::string source;  ///< file it was read from
   uint64_t hash = 0;   ///< of the file's canonical JSON (key order independent)
@@ -150,6 +162,7 @@ struct Scenario {
   LightsSpec lights;
   MotionSpec motion;
   CameraSpec camera;
+  AppearanceSpec appearance;
 };
 
 /// Reads and validates a scenario file. Throws prolit::Error naming the file and the JSON pointer

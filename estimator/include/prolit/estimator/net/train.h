@@ -16,6 +16,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,9 @@ struct TrainOptions {
   uint64_t seed = 1;
   bool resume = false;
   bool augment = true;
+  /// The second camera of Augmentation::sensor (e.g. defaultSensorAugmentation()); unset: none.
+  /// Drawn with the other augmentation; recorded in train.json as "sensor_augment".
+  std::optional<CameraSensorRanges> sensorAugment;
   bool classHead = false;        ///< add a class head over the datasets' labelled classes
   fs::path init;                 ///< start from this model's weights (initialiseFrom); empty: He init
   std::string classWeighting = "sqrt";  ///< "authors", "sqrt" or "none" (training_data.h); see docs/estimator.md

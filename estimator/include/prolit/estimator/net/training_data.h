@@ -14,6 +14,7 @@
 // the functions share no state.
 #include <prolit/estimator/segmentation.h>
 #include <prolit/io/frame_record.h>
+#include <prolit/sensor/camera_sensor.h>
 
 #include <torch/torch.h>
 
@@ -69,12 +70,25 @@ struct Augmentation {
   bool flipX = false, flipY = false, transpose = false;
   std::array<float, 3> gain{1, 1, 1};  ///< per colour channel, the same for every view
   float offset = 0.0f;                 ///< added after the gain (value / 255 units)
+  /// A second camera over the views (prolit::CameraSensor, one for all views, noise per view from
+  /// sensorNoiseKey), applied to the cropped views before the jitter: the network must not rely on
+  /// one renderer's noise, sharpness or tone curve. Vignetting is then the crop's own.
+  std::optional<CameraSensor> sensor;
+  uint64_t sensorNoiseKey = 0;
 
-  /// Draws crop position, flips, transpose (only for square rigs) and jitter.
-  static Augmentation draw(const LightFieldExample& ex, int crop, bool geometric, bool photometric, std::mt19937_64& rng);
+  /// Draws crop position, flips, transpose (only for square rigs) and jitter, then, with
+  /// `sensorRanges`, a sensor (after every other draw, so the others are what they were without).
+  static Augmentation draw(const LightFieldExample& ex, int crop, bool geometric, bool photometric, std::mt19937_64& rng,
+                           const CameraSensorRanges* sensorRanges = nullptr);
   /// The whole image, unchanged.
   static Augmentation identity(const LightFieldExample& ex);
 };
+
+/// The sensor augmentation `prolit train` applies unless --sensor-augment off (docs/estimator.md):
+/// 80 % of light fields get a camera with exposure within +-0.5 EV, vignetting to 0.3, blur to
+/// 0.8 px, shot noise to 0.003, read noise to 0.008, white-balance gains 0.9-1.1, sRGB or gamma
+/// 1.8-2.6 (half each), JPEG at quality 50-95 for 30 %.
+CameraSensorRanges defaultSensorAugmentation();
 
 /// Network input [3, V, h, w] (value / 255 after jitter, clamped to [0, 1]) of one augmented
 /// example: output view (r, c) pixel (x, y) is source view/pixel after the inverse flips and the

@@ -16,7 +16,11 @@
 //
 // Determinism: the noise of view v is a pure function of (noiseKey, v, pixel); the result does
 // not depend on the number of threads (rows and views are independent work items).
+#include <nlohmann/json.hpp>
+
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +47,35 @@ struct CameraSensor {
   bool isIdentity() const;
 };
 
+/// Where each value of a CameraSensor is drawn from (uniform in [min, max]; min == max is fixed), as
+/// scenario files' appearance.sensor and `prolit train`'s sensor augmentation give them. The
+/// defaults draw the identity.
+struct CameraSensorRanges {
+  struct Span {
+    double min = 0.0, max = 0.0;
+  };
+  double probability = 1.0;  ///< of a draw being a sensor at all (else the identity)
+  Span exposureEv, vignetting, blurSigmaPx, shotNoise, readNoise;
+  Span whiteBalance{1.0, 1.0};   ///< red and blue gains, drawn apart; green stays 1
+  double srgbProbability = 1.0;  ///< of the sRGB curve; otherwise gamma drawn from `gamma`
+  Span gamma{2.2, 2.2};
+  double jpegProbability = 0.0;
+  int jpegQualityMin = 90, jpegQualityMax = 90;
+};
+
+/// One draw: calls `uniform` (values in [0, 1)) exactly kCameraSensorDraws times in a fixed order,
+/// whatever comes up, so that one range's change never shifts the others' values. Unset when the
+/// draw is the identity (probability not met, or every range at its identity value).
+inline constexpr int kCameraSensorDraws = 12;
+std::optional<CameraSensor> drawCameraSensor(const CameraSensorRanges& ranges, const std::function<double()>& uniform);
+
+/// The record of a draw (frame.json sample.appearance.sensor, train.json): null for none, else
+/// exposure_ev, vignetting, blur_sigma_px, shot_noise, read_noise, white_balance [r, g, b], tone
+/// ("srgb" or "gamma"), gamma (null for sRGB), jpeg_quality (null for none).
+nlohmann::json cameraSensorRecord(const std::optional<CameraSensor>& sensor);
+/// The ranges as JSON with the scenario format's keys (train.json records its augmentation so).
+nlohmann::json cameraSensorRangesRecord(const CameraSensorRanges& ranges);
+
 /// Throws prolit::Error naming `where` for a value outside its documented range (NaN and
 /// infinities included): exposure outside [-16, 16] EV, vignetting outside [0, 1), blur outside
 /// [0, 16] px, noise outside [0, 1], white-balance gains outside [0.05, 20], gamma outside
@@ -52,5 +85,9 @@ void validateCameraSensor(const CameraSensor& sensor, const std::string& where);
 /// Applies `sensor` to every view in place (validateCameraSensor first, naming "camera sensor").
 /// All views must hold width*height*3 values. Uses the calling thread and TBB's workers.
 void applyCameraSensor(std::vector<std::vector<float>>& views, int width, int height, const CameraSensor& sensor, uint64_t noiseKey);
+/// The same on 8-bit sRGB views (as PNG frames hold them): each code decoded to linear, the sensor
+/// applied, the camera's codes written back. Same key, same pixels: the float overload's output
+/// encodes to exactly these codes.
+void applyCameraSensor(std::vector<std::vector<uint8_t>>& views, int width, int height, const CameraSensor& sensor, uint64_t noiseKey);
 
 }  // namespace prolit
