@@ -23,6 +23,22 @@ check "a rerun of one Slurm task without --shard-count in an empty folder is ref
 SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_MIN=1 SLURM_ARRAY_TASK_MAX=1 SLURM_ARRAY_TASK_COUNT=1 gen --out "$tmp/sharded"
 check "3 shards (one a Slurm rerun of task 1 alone) equal one process byte for byte" same_dataset "$tmp/one" "$tmp/sharded"
 
+# The appearance block (render quality and a camera sensor per sequence, noise per frame and view,
+# JPEG) keeps the bytes independent of sharding and threads too, and every frame records its draw.
+python3 -c "
+import json
+s=json.load(open('$scn'))
+s['appearance']={'render':{'spp':[1,2]},'sensor':{'shot_noise':[0.001,0.003],'read_noise':[0,0.01],'blur_sigma_px':[0,0.8],'vignetting':[0,0.3],
+  'srgb_probability':0.5,'gamma':[1.8,2.6],'jpeg_probability':0.5,'jpeg_quality':[60,90]}}
+json.dump(s,open('$tmp/look.json','w'))"
+"$prolit" generate --scenario "$tmp/look.json" --frames 6 --seed 3 --out "$tmp/look_one" --threads 1 >/dev/null 2>&1
+"$prolit" generate --scenario "$tmp/look.json" --frames 6 --seed 3 --out "$tmp/look_sharded" --shard-index 1 --shard-count 2 --threads 2 >/dev/null 2>&1
+"$prolit" generate --scenario "$tmp/look.json" --frames 6 --seed 3 --out "$tmp/look_sharded" --shard-index 0 --shard-count 2 --threads 2 >/dev/null 2>&1
+check "with appearance randomisation, 2 shards on 2 threads equal one process on 1 thread byte for byte" same_dataset "$tmp/look_one" "$tmp/look_sharded"
+check "every frame records its appearance draw, and sequences differ" python3 -c "
+import json,sys
+a=[json.load(open('$tmp/look_one/frames/%06d/frame.json'%k))['sample']['appearance'] for k in range(6)]
+sys.exit(0 if all('sensor' in x and 'render' in x for x in a) and a[0]!=a[4] and a[0]==a[1] else 1)"
 gen --out "$tmp/a" --shard-index 0 --shard-count 2
 gen --out "$tmp/b" --shard-index 1 --shard-count 2
 "$prolit" merge "$tmp/merged" "$tmp/a" "$tmp/b" >/dev/null
