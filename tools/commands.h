@@ -15,6 +15,8 @@
 namespace prolit::cli {
 
 /// Options shared by `render` and `bench` that pick the integrator and place and shape the rig.
+// The defaults are the `default` quality preset's (qualityPreset): a scene rendered without
+// options is rendered as the bundled scenarios render (docs/rendering.md).
 struct RenderOptions {
   std::string quality;  // a preset (qualityPreset) or empty
   std::string integrator = "specular";
@@ -24,10 +26,10 @@ struct RenderOptions {
   int splitDepth = 2;
   int maxDiffuseBounces = 1 << 20;
   bool transparentShadows = false;
-  std::string indirect = "none";
+  std::string indirect = "cache";
   int cacheSpacing = 4, cacheSamples = 128;
   std::string textureFilter = "cone";
-  std::string viewSharing = "off";
+  std::string viewSharing = "on";
   int threads = 0;
   uint64_t seed = 0;
   int boundaryWidth = 2;

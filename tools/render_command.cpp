@@ -18,9 +18,9 @@ namespace prolit::cli {
 
 void addRenderOptions(CLI::App& app, RenderOptions& o) {
   app.add_option("--quality", o.quality,
-                 "render preset: draft (direct light, 1 spp), default (irradiance cache, 2 spp, view sharing: the bundled scenarios) "
-                 "or high (cache, 4 spp, 32 where a pixel sees glass, view sharing); options given with it override its values "
-                 "(docs/rendering.md)")
+                 "render preset: draft (direct light, 1 spp), default (irradiance cache, 2 spp, view sharing: the bundled scenarios, "
+                 "and what a scene renders with when no option is given) or high (cache, 4 spp, 32 where a pixel sees glass, view "
+                 "sharing); options given with it override its values (docs/rendering.md)")
       ->check(CLI::IsMember(qualityPresetNames()));
   app.add_option("--integrator", o.integrator, "specular (dataset default: deterministic R/T splitting, direct light) or path (unbiased path tracer)")
       ->check(CLI::IsMember({"specular", "path"}))
@@ -40,7 +40,7 @@ void addRenderOptions(CLI::App& app, RenderOptions& o) {
       ->capture_default_str();
   app.add_option("--indirect", o.indirect,
                  "specular integrator: none (direct light only) or cache (per-light-field irradiance cache: sky, area lights and "
-                 "interreflections, computed once and shared by all views)")
+                 "interreflections, computed once and shared by all views); with --integrator path the default is none")
       ->check(CLI::IsMember({"none", "cache"}))
       ->capture_default_str();
   app.add_option("--cache-spacing", o.cacheSpacing, "--indirect cache: centre-view pixels between irradiance records")
@@ -177,7 +177,10 @@ RenderSettings makeSettings(const CLI::App& app, const RenderOptions& o) {
   s.splitDepth = o.splitDepth;
   s.maxDiffuseBounces = o.maxDiffuseBounces;
   s.transparentShadows = o.transparentShadows;
-  s.indirect = o.indirect == "cache" ? IndirectLight::Cache : IndirectLight::None;
+  // The default's cache is the specular integrator's: --integrator path alone computes its own
+  // indirect light (given together, --indirect cache is refused by validateRenderSettings).
+  const bool pathAlone = s.integrator == IntegratorType::Path && !app.count("--indirect");
+  s.indirect = o.indirect == "cache" && !pathAlone ? IndirectLight::Cache : IndirectLight::None;
   s.cacheSpacing = o.cacheSpacing;
   s.cacheSamples = o.cacheSamples;
   s.textureFilter = o.textureFilter == "point" ? TextureFilter::Point : TextureFilter::Cone;

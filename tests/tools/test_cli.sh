@@ -95,10 +95,10 @@ expect_error "--png-level with a contact sheet" "--png-level does not apply to a
 expect_error "--png-level with --debug-pixel" "--png-level does not apply to --debug-pixel" render "$src/scenes/demo/wine_cup.json" --debug-pixel 12 16 16 3 --png-level 1
 expect_error "transparent shadows with the path integrator" "count it twice" render "$src/scenes/demo/wine_cup.json" --integrator path --transparent-shadows
 expect_error "transparent shadows with the path integrator (scenario override)" "count it twice" render --scenario "$scn" --integrator path --transparent-shadows
-expect_error "cache options without the cache" "--cache-spacing needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --cache-spacing 8
+expect_error "cache options without the cache" "--cache-spacing needs --indirect cache" render "$src/scenes/demo/wine_cup.json" --indirect none --cache-spacing 8
 expect_error "--split-depth with the path integrator (it has no splits)" "--split-depth applies to the specular integrator" render "$src/scenes/demo/wine_cup.json" --integrator path --split-depth 4
 expect_error "--split-depth with --integrator path over a preset" "--split-depth applies to the specular integrator" render "$src/scenes/demo/wine_cup.json" --quality high --integrator path --split-depth 3
-expect_error "--max-diffuse-bounces with the specular integrator without the cache" "max_diffuse_bounces \(--max-diffuse-bounces\) applies to the path integrator" render "$src/scenes/demo/wine_cup.json" --max-diffuse-bounces 2
+expect_error "--max-diffuse-bounces with the specular integrator without the cache" "max_diffuse_bounces \(--max-diffuse-bounces\) applies to the path integrator" render "$src/scenes/demo/wine_cup.json" --indirect none --max-diffuse-bounces 2
 expect_error "--max-diffuse-bounces over a scenario whose cache --indirect none turns off" "max_diffuse_bounces \(--max-diffuse-bounces\) applies" render --scenario "$scn" --indirect none --max-diffuse-bounces 2
 python3 -c "
 import json
@@ -156,4 +156,16 @@ check "invalid scenario error names the file and key" grep -q "bad_scenario.json
 check "invalid scenario writes nothing" test ! -e "$tmp/bad_out"
 
 echo "$fails failure(s)"
+# --- one default: a scene rendered without options is rendered as --quality default renders it ---
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/plain" --width 32 --height 24 >/dev/null 2>&1
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/preset" --width 32 --height 24 --quality default >/dev/null 2>&1
+check "render without options uses the default preset (cache, view sharing) and gives its bytes" bash -c "python3 -c \"
+import json,sys
+r=json.load(open('$tmp/plain/frame.json'))['render']
+sys.exit(0 if r['indirect']=='cache' and r['view_sharing'] and r['spp']==2 else 1)\" && for v in '$tmp'/plain/view_*.png; do cmp -s \"\$v\" '$tmp'/preset/\$(basename \"\$v\") || exit 1; done"
+"$prolit" render "$src/scenes/demo/wine_cup.json" --out "$tmp/pathalone" --width 16 --height 12 --integrator path --spp 1 >/dev/null 2>&1
+check "--integrator path alone drops the default's cache" python3 -c "
+import json,sys
+sys.exit(0 if json.load(open('$tmp/pathalone/frame.json'))['render']['indirect']=='none' else 1)"
+
 exit $((fails > 0))

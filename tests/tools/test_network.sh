@@ -151,16 +151,11 @@ json.dump(j, open('better_seg.json','w'))"
 rc=$?
 check "a baseline with a better mIoU fails the check naming mIoU (rc $rc)" bash -c "[ $rc -eq 1 ] && grep -q 'mIoU fell' log && ! grep -q 'AUC fell' log"
 # The bundled LIT-S (assets/models/lit-s, the default model) on frames of the scenario it was
-# trained on that it never saw (seed 77; it was trained on seeds 1-3 of the bundled scenario before
-# its appearance block: the same scenario without that block samples exactly those frames): a
+# trained on that it never saw (seed 77; it was trained on seeds 1-3 of its training-scenario.json, the
+# bundled scenario before its appearance block): a
 # regression guard below its measured 0.77 mIoU, 0.98 gAcc and 0.85 2-class glass IoU on these frames
 # (the model bundled before: 0.75, 0.97, 0.81).
-python3 -c "
-import json
-s=json.load(open('$src/scenes/scenarios/prolit.json'))
-s.pop('appearance')
-json.dump(s,open('trained_on.json','w'))"
-"$prolit" generate --scenario trained_on.json --frames 3 --seed 77 --out bundled >/dev/null 2>&1
+"$prolit" generate --scenario "$src/assets/models/lit-s/training-scenario.json" --frames 3 --seed 77 --out bundled >/dev/null 2>&1
 "$prolit" eval-seg bundled --out bundled.json --threads 2 >log 2>&1
 check "the bundled model segments unseen bundled-scenario frames (mIoU > 0.6, gAcc > 0.9, glass IoU > 0.65)" python3 -c "
 import json,sys
