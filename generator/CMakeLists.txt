@@ -6,7 +6,7 @@ foreach(lib BulletDynamics BulletCollision LinearMath)
   list(APPEND PROLIT_BULLET_LIBRARIES ${BULLET_${lib}_LIBRARY})
 endforeach()
 add_library(prolit_generator src/physics.cpp src/scenario.cpp src/frame_sampler.cpp src/frame_pipeline.cpp
-            src/sampling/bodies.cpp src/sampling/liquid.cpp src/sampling/motion.cpp src/sampling/lights.cpp src/sampling/rig_placement.cpp src/sampling/appearance.cpp src/contact_sheet.cpp src/preview.cpp src/dataset/generate.cpp src/dataset/manifest.cpp src/dataset/validate.cpp
+            src/sampling/bodies.cpp src/sampling/liquid.cpp src/sampling/motion.cpp src/sampling/lights.cpp src/sampling/rig_placement.cpp src/sampling/appearance.cpp src/sampling/textures.cpp src/contact_sheet.cpp src/preview.cpp src/dataset/generate.cpp src/dataset/manifest.cpp src/dataset/validate.cpp
             src/export/export.cpp src/export/bop.cpp src/export/coco.cpp src/export/ndds.cpp src/export/hci.cpp src/export/webdataset.cpp)
 add_library(prolit::generator ALIAS prolit_generator)
 target_include_directories(prolit_generator PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

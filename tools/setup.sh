@@ -15,7 +15,10 @@ jobs=$(nproc)
 packages=(build-essential cmake ninja-build pkg-config
   libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev libassimp-dev assimp-testmodels
   libtinygltf-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev libfmt-dev
-  libbullet-dev libgtest-dev libgmock-dev libbenchmark-dev libnanoflann-dev libtorch-dev)
+  libbullet-dev libgtest-dev libgmock-dev libbenchmark-dev libnanoflann-dev libtorch-dev
+  mate-backgrounds)
+# mate-backgrounds: the photographs (GPL-2+) the bundled scenario's texture randomisation draws from
+# (scenes/scenarios/prolit.json "textures"; without them that scenario is refused, naming the package).
 # The test command also runs a one-node Slurm cluster (tests/tools/test_slurm.sh).
 if [ "$mode" = test ]; then packages+=(slurm-wlm munge); fi
 missing=()

@@ -8,6 +8,7 @@
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/mesh_measure.h>
+#include <prolit/scenes/procedural_texture.h>
 #include <prolit/scenes/scene_json.h>
 
 #include <fmt/format.h>
@@ -37,6 +38,7 @@ struct FrameSampler::Sequence {
   std::vector<Body> bodies;
   std::vector<std::vector<Mat4d>> poses;  // [phase][body], worldFromObject
   std::vector<LightDesc> lights;
+  std::vector<std::pair<int, TextureData>> textureSwaps;  // (environment texture, replacement): texture randomisation
   SequenceCamera camera;  // the one camera path that frames every frame of the sequence
   int objectDraws = 1, motionDraws = 1, cameraDraws = 1;  // draws tried until one fitted (1 = the first)
   int rejectedDraws = 0;  // object, motion and camera draws rejected before one fitted
@@ -134,6 +136,21 @@ std::shared_ptr<const FrameSampler::BuiltEnvironment> FrameSampler::environment(
   return built;
 }
 
+std::shared_ptr<const TextureData> FrameSampler::photo(const std::string& path) const {
+  {
+    std::lock_guard lock(mutex_);
+    for (auto& [k, v] : photos_)
+      if (k == path) return v;
+  }
+  auto decoded = std::make_shared<const TextureData>(downsampled(loadTexture(path, /*srgb=*/true), kPhotoSide));
+  std::lock_guard lock(mutex_);
+  for (auto& [k, v] : photos_)
+    if (k == path) return v;
+  photos_.emplace_back(path, decoded);
+  if (photos_.size() > kMaxPhotos) photos_.erase(photos_.begin());
+  return decoded;
+}
+
 std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t seed, int64_t index) const {
   const auto key = std::make_pair(seed, index);
   {
@@ -164,6 +181,11 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
     rec["environment"] = {{"name", s.environments.choices[choiceIndex].name}, {"style_seed", styleSeed}, {"map_intensity", seq->skyIntensity},
                           {"map_rotation_deg", seq->skyRotationDeg}};
     if (variant >= 0) rec["environment"]["style_variant"] = variant;
+    if (s.textures.enabled) {
+      TextureDraw drawn = drawTextures(s, seed, index, seq->built->scene, [this](const std::string& path) { return photo(path); });
+      seq->textureSwaps = std::move(drawn.swaps);
+      rec["textures"] = std::move(drawn.record);
+    }
   }
   const SupportSurface& support = seq->env().supports.front();
 
@@ -269,6 +291,7 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   // Scene: the environment plus this frame's bodies and the sequence's lights.
   SceneDesc& scene = out.scene;
   scene = seq->built->scene;
+  for (const auto& [index, texture] : seq->textureSwaps) scene.textures[size_t(index)] = texture;
   scene.environment.intensity = seq->skyIntensity;
   scene.environment.rotationDeg = seq->skyRotationDeg;
   scene.source = s.source;

@@ -3,9 +3,12 @@
 #include <prolit/generator/frame_pipeline.h>
 #include <prolit/generator/scenario.h>
 #include <prolit/io/files.h>
+#include <prolit/io/image_io.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/json_read.h>
 
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <set>
 
@@ -62,7 +65,7 @@ class ScenarioReader {
   void read(const json& root) {
     const Ctx c{s_.source, ""};
     checkKeys(root, c, {"prolit_scenario", "description", "rig", "render", "sequence", "objects", "distractors", "environments",
-                        "environment", "lights", "motion", "camera", "appearance"});
+                        "environment", "lights", "motion", "camera", "appearance", "textures"});
     if (!root.contains("prolit_scenario")) fail(c.where(), "missing 'prolit_scenario': 1 (format version)");
     if (root["prolit_scenario"] != 1) fail(c.at("prolit_scenario").where(), "unsupported format version (this build reads 1)");
     if (root.contains("description")) s_.description = string(root["description"], c.at("description"));
@@ -80,6 +83,7 @@ class ScenarioReader {
     if (root.contains("motion")) readMotion(root["motion"], c.at("motion"));
     if (root.contains("camera")) readCamera(root["camera"], c.at("camera"));
     if (root.contains("appearance")) readAppearance(root["appearance"], c.at("appearance"));
+    if (root.contains("textures")) readTextures(root["textures"], c.at("textures"));
   }
 
  private:
@@ -414,6 +418,75 @@ class ScenarioReader {
         g.jpegQualityMax = q.max;
       }
     }
+  }
+
+  void readTextures(const json& j, const Ctx& c) {
+    checkKeys(j, c, {"probability", "procedural_weight", "sets", "repeats", "rotation_deg", "saturation", "busy_frequency"});
+    TexturesSpec& t = s_.textures;
+    t.enabled = true;
+    if (j.contains("probability")) t.probability = probability(j["probability"], c.at("probability"));
+    if (j.contains("procedural_weight")) {
+      t.proceduralWeight = number(j["procedural_weight"], c.at("procedural_weight"));
+      if (!(t.proceduralWeight >= 0.0 && t.proceduralWeight <= 1e6)) fail(c.at("procedural_weight").where(), "weight must be in [0, 1e6]");
+    }
+    if (j.contains("repeats")) t.repeats = range(j["repeats"], c.at("repeats"), 0.05, 64.0);
+    if (j.contains("rotation_deg")) t.rotationDeg = range(j["rotation_deg"], c.at("rotation_deg"), -360.0, 720.0);
+    if (j.contains("saturation")) t.saturation = range(j["saturation"], c.at("saturation"), 0.0, 4.0);
+    if (j.contains("busy_frequency")) t.busyFrequency = intRange(j["busy_frequency"], c.at("busy_frequency"), 1, 256);
+    double total = t.proceduralWeight;
+    if (j.contains("sets")) {
+      const Ctx sc = c.at("sets");
+      if (!j["sets"].is_array()) fail(sc.where(), "expected an array of {{name, folder, package, licence, weight}}");
+      std::set<std::string> names;
+      for (size_t i = 0; i < j["sets"].size(); ++i) {
+        const json& e = j["sets"][i];
+        const Ctx ec = sc.at(i);
+        checkKeys(e, ec, {"name", "folder", "package", "licence", "weight"});
+        TextureSetSpec set;
+        for (const char* key : {"name", "folder", "package", "licence"})
+          if (!e.contains(key)) fail(ec.where(), "missing '{}'", key);
+        set.name = string(e["name"], ec.at("name"));
+        if (!io::isSafeFileName(set.name)) fail(ec.at("name").where(), "set name '{}' must be 1-64 characters of A-Z a-z 0-9 _ - .", escapedName(set.name));
+        if (!names.insert(set.name).second) fail(ec.at("name").where(), "set '{}' listed twice", set.name);
+        set.package = string(e["package"], ec.at("package"));
+        set.licence = string(e["licence"], ec.at("licence"));
+        if (e.contains("weight")) {
+          set.weight = number(e["weight"], ec.at("weight"));
+          if (!(set.weight >= 0.0 && set.weight <= 1e6)) fail(ec.at("weight").where(), "weight must be in [0, 1e6]");
+        }
+        set.folder = string(e["folder"], ec.at("folder"));
+        set.files = texturePhotos(set, ec.at("folder"));
+        total += set.weight;
+        t.sets.push_back(std::move(set));
+      }
+    }
+    if (!(total > 0.0)) fail(c.where(), "no texture source has a weight > 0 (procedural_weight and the sets' weights)");
+  }
+
+  // The set's photos: regular .jpg/.jpeg/.png files under the folder (links and special files are
+  // not followed), sorted so every machine draws the same file for the same number.
+  static std::vector<std::string> texturePhotos(const TextureSetSpec& set, const Ctx& c) {
+    const fs::path folder = fs::path(set.folder).is_absolute() ? fs::path(set.folder) : fs::path(c.file).parent_path() / set.folder;
+    std::error_code ec;
+    if (!fs::is_directory(fs::symlink_status(folder, ec)))
+      fail(c.where(), "{} is not a folder (texture set '{}' comes with Debian's {} package: apt-get install {}, or bash tools/setup.sh, which installs it)",
+           folder.string(), set.name, set.package, set.package);
+    std::vector<std::string> files;
+    for (fs::recursive_directory_iterator it(folder, fs::directory_options::none, ec), end; !ec && it != end; it.increment(ec)) {
+      if (!it->is_regular_file(ec) || it->is_symlink(ec)) continue;
+      std::string ext = it->path().extension().string();
+      for (char& ch : ext) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+      if (ext != ".jpg" && ext != ".jpeg" && ext != ".png") continue;
+      const io::ImageShape shape = io::readImageShape(it->path());
+      if (std::max(shape.width, shape.height) > kMaxTexturePhotoSide) continue;
+      files.push_back(it->path().lexically_normal().string());
+    }
+    if (ec) fail(c.where(), "cannot list {}: {}", folder.string(), ec.message());
+    std::sort(files.begin(), files.end());
+    if (files.empty())
+      fail(c.where(), "{} holds no .jpg or .png photo of at most {} px a side (texture set '{}', package {})", folder.string(), kMaxTexturePhotoSide,
+           set.name, set.package);
+    return files;
   }
 
   Scenario& s_;

@@ -1,3 +1,4 @@
+#include <prolit/core/error.h>
 #include <prolit/core/rng.h>
 #include <prolit/scenes/procedural_texture.h>
 
@@ -135,6 +136,104 @@ TextureData makeSkyTexture(const Rgb& zenith, const Rgb& horizon, const Rgb& gro
       p[2] = c.z();
     }
   }
+  return t;
+}
+
+TextureData makeBusyTexture(BusyPattern pattern, const std::vector<Rgb>& colours, int frequency, double angleDeg, uint64_t seed, int size) {
+  if (colours.size() < 2) fail("busy texture", "needs at least 2 colours, got {}", colours.size());
+  if (frequency < 1 || frequency > 256) fail("busy texture", "frequency {} outside 1..256", frequency);
+  TextureData t;
+  t.source = "procedural busy";
+  t.width = t.height = size;
+  t.rgb.resize(size_t(size) * size * 3);
+  const int n = int(colours.size());
+  // Stripes stay tileable when the direction is a whole number of periods along both axes.
+  const double a = radiansFromDegrees(angleDeg);
+  const int ku = int(std::lround(frequency * std::cos(a))), kv = int(std::lround(frequency * std::sin(a)));
+  const int su = (ku == 0 && kv == 0) ? frequency : ku;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const float u = (x + 0.5f) / size, v = (y + 0.5f) / size;
+      Rgb c;
+      switch (pattern) {
+        case BusyPattern::Checker: {
+          const int cell = int(u * frequency) + int(v * frequency);
+          c = colours[size_t(cell % n)];
+          break;
+        }
+        case BusyPattern::Stripes: {
+          const double phase = su * u + kv * v;
+          c = colours[size_t(int(std::floor((phase - std::floor(phase)) * n)) % n)];
+          break;
+        }
+        case BusyPattern::ColourNoise: {
+          const float f = std::clamp(tileableFbm(u, v, frequency, 4, seed) * 1.6f - 0.3f, 0.0f, 0.9999f) * float(n - 1);
+          const int k = int(f);
+          const float w = f - float(k);
+          c = colours[size_t(k)] * (1.0f - w) + colours[size_t(std::min(k + 1, n - 1))] * w;
+          break;
+        }
+      }
+      float* p = &t.rgb[(size_t(y) * size + x) * 3];
+      p[0] = c.x();
+      p[1] = c.y();
+      p[2] = c.z();
+    }
+  return t;
+}
+
+TextureData downsampled(const TextureData& image, int maxSide) {
+  const int factor = std::max(1, (std::max(image.width, image.height) + maxSide - 1) / std::max(1, maxSide));
+  if (factor == 1) return image;
+  TextureData out;
+  out.source = image.source;
+  out.width = std::max(1, image.width / factor);
+  out.height = std::max(1, image.height / factor);
+  out.rgb.assign(size_t(out.width) * out.height * 3, 0.0f);
+  const float norm = 1.0f / float(factor * factor);
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x)
+      for (int dy = 0; dy < factor; ++dy)
+        for (int dx = 0; dx < factor; ++dx)
+          for (int c = 0; c < 3; ++c)
+            out.rgb[(size_t(y) * out.width + x) * 3 + c] +=
+                norm * image.rgb[(size_t(y * factor + dy) * image.width + size_t(x * factor + dx)) * 3 + c];
+  return out;
+}
+
+TextureData remixPhoto(const TextureData& photo, double repeats, double rotationDeg, double offsetU, double offsetV, double saturation,
+                       int size) {
+  if (photo.width <= 0 || photo.height <= 0 || photo.rgb.size() != size_t(photo.width) * photo.height * 3)
+    fail(photo.source, "empty or mis-sized image");
+  if (!(repeats > 0.0 && repeats <= 64.0)) fail(photo.source, "repeats {} outside (0, 64]", repeats);
+  // The photo's longer side spans 1 / repeats of the tile: one output texel covers `step` photo texels.
+  const int longer = std::max(photo.width, photo.height);
+  const double step = longer * repeats / size;
+  const TextureData src = downsampled(photo, std::max(1, int(std::ceil(longer / std::max(1.0, step)))));
+  const double scale = double(std::max(src.width, src.height)) * repeats;  // source texels per tile
+  const double ca = std::cos(radiansFromDegrees(rotationDeg)), sa = std::sin(radiansFromDegrees(rotationDeg));
+  auto texel = [&](int x, int y, int c) {
+    x = ((x % src.width) + src.width) % src.width;
+    y = ((y % src.height) + src.height) % src.height;
+    return src.rgb[(size_t(y) * src.width + x) * 3 + c];
+  };
+  TextureData t;
+  t.source = photo.source;
+  t.width = t.height = size;
+  t.rgb.resize(size_t(size) * size * 3);
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const double u = (x + 0.5) / size - 0.5, v = (y + 0.5) / size - 0.5;
+      const double ru = ca * u - sa * v + offsetU, rv = sa * u + ca * v + offsetV;
+      const double sx = ru * scale - 0.5, sy = rv * scale - 0.5;
+      const int x0 = int(std::floor(sx)), y0 = int(std::floor(sy));
+      const float fx = float(sx - x0), fy = float(sy - y0);
+      float rgb[3];
+      for (int c = 0; c < 3; ++c)
+        rgb[c] = (texel(x0, y0, c) * (1 - fx) + texel(x0 + 1, y0, c) * fx) * (1 - fy) + (texel(x0, y0 + 1, c) * (1 - fx) + texel(x0 + 1, y0 + 1, c) * fx) * fy;
+      const float luma = 0.2126f * rgb[0] + 0.7152f * rgb[1] + 0.0722f * rgb[2];
+      for (int c = 0; c < 3; ++c) t.rgb[(size_t(y) * size + x) * 3 + c] = std::clamp(luma + float(saturation) * (rgb[c] - luma), 0.0f, 1.0f);
+    }
   return t;
 }
 

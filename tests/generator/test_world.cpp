@@ -11,7 +11,9 @@
 #include <prolit/scenes/environments.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/mesh_export.h>
+#include <prolit/scenes/procedural_texture.h>
 #include <prolit/scenes/shapes.h>
+#include <prolit/io/image_io.h>
 #include <prolit/testing/temp_dir.h>
 
 #include <gtest/gtest.h>
@@ -808,6 +810,101 @@ TEST(Scenario, AppearanceIsDrawnPerSequenceRecordedAndAppliedAlike) {
   EXPECT_NE(errorOf(minimal(R"(, "appearance": {"sensor": {"gamma": 1e308}})")).find("/appearance/sensor/gamma"), std::string::npos);
   EXPECT_NE(errorOf(minimal(R"(, "appearance": {"sensor": {"noise": 1}})")).find("unknown key 'noise'"), std::string::npos);
   EXPECT_NE(errorOf(minimal(R"(, "appearance": {"render": {"spp": [0, 2]}})")).find("/appearance/render/spp"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace prolit
+
+namespace prolit {
+namespace {
+
+// Busy patterns and photo remixes against the texels they must hold; texture randomisation against
+// a set of two one-colour photos (every swapped surface holds exactly one of the two colours), its
+// record and its refusals.
+TEST(Textures, BusyPatternsAndPhotoRemixesHoldTheirTexels) {
+  const std::vector<Rgb> two{Rgb(1, 0, 0), Rgb(0, 0, 1)};
+  const TextureData checker = makeBusyTexture(BusyPattern::Checker, two, 4, 0.0, 1, 256);
+  for (const auto& [x, y] : {std::pair{10, 10}, std::pair{70, 10}, std::pair{70, 70}, std::pair{200, 130}})
+    EXPECT_EQ(checker.rgb[(size_t(y) * 256 + x) * 3], ((x / 64 + y / 64) % 2) ? 0.0f : 1.0f) << x << "," << y;
+  const TextureData stripes = makeBusyTexture(BusyPattern::Stripes, two, 8, 0.0, 1, 256);  // 8 periods along u
+  for (int x : {3, 20, 40, 60, 100})
+    EXPECT_EQ(stripes.rgb[(size_t(77) * 256 + x) * 3], (x % 32) < 16 ? 1.0f : 0.0f) << x;
+  EXPECT_THROW(makeBusyTexture(BusyPattern::Checker, {Rgb(1, 1, 1)}, 4, 0.0, 1), Error);
+
+  // A 64 x 64 photo, red left half, blue right half; two copies across the tile: bands of 64 texels.
+  TextureData photo;
+  photo.source = "test";
+  photo.width = photo.height = 64;
+  photo.rgb.assign(64 * 64 * 3, 0.0f);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) photo.rgb[(size_t(y) * 64 + x) * 3 + (x < 32 ? 0 : 2)] = 1.0f;
+  const TextureData tiled = remixPhoto(photo, 2.0, 0.0, 0.5, 0.5, 1.0, 256);  // offset 0.5: the tile starts at the photo's corner
+  for (int x : {16, 48, 80, 112, 144, 176, 208, 240}) {
+    const bool red = (x / 64) % 2 == 0;
+    EXPECT_NEAR(tiled.rgb[(size_t(100) * 256 + x) * 3 + 0], red ? 1.0f : 0.0f, 1e-5) << x;
+    EXPECT_NEAR(tiled.rgb[(size_t(100) * 256 + x) * 3 + 2], red ? 0.0f : 1.0f, 1e-5) << x;
+  }
+  const TextureData grey = remixPhoto(photo, 2.0, 30.0, 0.1, 0.2, 0.0, 64);  // saturation 0: luminance alone
+  for (size_t i = 0; i < grey.rgb.size(); i += 3) ASSERT_FLOAT_EQ(grey.rgb[i], grey.rgb[i + 2]);
+  EXPECT_THROW(remixPhoto(photo, 0.0, 0.0, 0.0, 0.0, 1.0), Error);
+  const TextureData half = downsampled(photo, 16);
+  EXPECT_EQ(half.width, 16);
+  EXPECT_FLOAT_EQ(half.rgb[0], 1.0f);
+}
+
+TEST(Scenario, TextureSetsReplaceSurfacesWithTheirPhotosRecordedAndRefusedWhenMissing) {
+  namespace fs = std::filesystem;
+  using json = nlohmann::json;
+  const testing::TempDir dir("texture_sets");
+  fs::create_directories(dir / "photos" / "sub");
+  const std::vector<uint8_t> red(32 * 16 * 3, 0), blue(32 * 16 * 3, 0);
+  std::vector<uint8_t> r = red, b = blue;
+  for (size_t i = 0; i < r.size(); i += 3) r[i] = 255, b[i + 2] = 255;
+  io::writeImage(dir / "photos" / "red.png", 32, 16, 3, r.data());
+  io::writeImage(dir / "photos" / "sub" / "blue.jpg", 32, 16, 3, b.data());
+  std::ofstream(dir / "photos" / "notes.txt") << "not a photo";
+  const std::string base = R"({"prolit_scenario": 1, "rig": {"rows": 1, "cols": 1, "width": 48, "height": 40}, "sequence": {"frames": 2},
+      "render": {"spp": 1}, "objects": {"classes": ["tall_cup"]}, "environments": ["room"],
+      "motion": {"modes": {"flying": 1, "falling": 0}}, "textures": TEXTURES})";
+  auto with = [&](const std::string& textures) {
+    std::string s = base;
+    return s.replace(s.find("TEXTURES"), 8, textures);
+  };
+  const std::string set = R"({"probability": 1, "procedural_weight": 0, "saturation": 1, "sets": [{"name": "two", "package": "test-photos", "folder": ")" +
+                          (dir / "photos").string() + R"(", "licence": "CC0"}]})";
+  const FrameSampler sampler(loadScenario(writeTemp("textures_two", with(set))));
+  ASSERT_EQ(sampler.scenario().textures.sets[0].files.size(), 2u);  // the .txt is not a photo
+  const FrameSample a = sampler.sample(3, 0), again = FrameSampler(sampler.scenario()).sample(3, 0);
+  EXPECT_EQ(sceneHash(a.scene), sceneHash(again.scene));
+  const json& rec = a.record["textures"];
+  ASSERT_GT(rec.size(), 2u);
+  std::set<std::string> files;
+  for (const json& swap : rec) {
+    EXPECT_EQ(swap["source"], "two");
+    EXPECT_EQ(swap["package"], "test-photos");
+    files.insert(swap["file"].get<std::string>());
+    const TextureData& t = a.scene.textures[swap["texture"].get<size_t>()];
+    const bool isRed = swap["file"].get<std::string>().ends_with("red.png");
+    // A JPEG of one colour decodes within a few codes of it; the PNG exactly.
+    for (size_t i = 0; i < t.rgb.size(); i += 3) {
+      ASSERT_NEAR(t.rgb[i], isRed ? 1.0f : 0.0f, 0.02f);
+      ASSERT_NEAR(t.rgb[i + 2], isRed ? 0.0f : 1.0f, 0.02f);
+    }
+  }
+  EXPECT_EQ(files.size(), 2u) << "both photos drawn over the room's surfaces";
+
+  EXPECT_NE(errorOf(with(R"({"sets": [{"name": "x", "package": "mate-backgrounds", "folder": "/nonexistent/mate", "licence": "GPL"}]})"))
+                .find("apt-get install mate-backgrounds"),
+            std::string::npos);
+  fs::create_directories(dir / "empty");
+  EXPECT_NE(errorOf(with(R"({"sets": [{"name": "x", "package": "p", "folder": ")" + (dir / "empty").string() + R"(", "licence": "GPL"}]})"))
+                .find("holds no .jpg or .png photo"),
+            std::string::npos);
+  EXPECT_NE(errorOf(with(R"({"probability": 1.5})")).find("/textures/probability"), std::string::npos);
+  EXPECT_NE(errorOf(with(R"({"procedural_weight": 0})")).find("no texture source has a weight > 0"), std::string::npos);
+  EXPECT_NE(errorOf(with(R"({"sets": [{"name": "x", "folder": "/tmp"}]})")).find("missing 'package'"), std::string::npos);
+  EXPECT_NE(errorOf(with(R"({"sets": [{"name": "../x", "package": "p", "folder": "/tmp", "licence": "l"}]})")).find("set name"), std::string::npos);
+  EXPECT_NE(errorOf(with(R"({"repeats": [0, 2]})")).find("/textures/repeats"), std::string::npos);
 }
 
 }  // namespace

@@ -135,6 +135,14 @@ json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labe
     if (!e.map.empty()) j["map_sha256"] = sha256File(e.map);
     environments.push_back(j);
   }
+  // Texture randomisation's photos: every file a frame may use, with its package and licence
+  // (frame.json sample.textures names the one each surface got).
+  json textureSets = json::array();
+  for (const TextureSetSpec& set : s.textures.sets) {
+    json files = json::array();
+    for (const std::string& f : set.files) files.push_back({{"file", f}, {"sha256", sha256File(f)}});
+    textureSets.push_back({{"name", set.name}, {"package", set.package}, {"licence", set.licence}, {"folder", set.folder}, {"files", files}});
+  }
   const RigSpec& r = s.rig;
   json identity = {{"format", "prolit-dataset"},
           {"format_version", 1},
@@ -154,6 +162,7 @@ json datasetIdentity(const Scenario& s, uint64_t seed, int64_t frames, bool labe
   // Written only when it is not the default, so datasets made before the level was an option keep
   // their identity (and --resume, merge and validate keep working on them): absent means 6.
   if (pngLevel != io::kDefaultPngLevel) identity["png_level"] = pngLevel;
+  if (!textureSets.empty()) identity["texture_sets"] = textureSets;  // only when used: older datasets keep their identity
   return identity;
 }
 

@@ -8,6 +8,7 @@
 //   lights.cpp         the sequence's lights
 //   rig_placement.cpp  the sequence's camera path, the rig of each frame and the framing check
 //   appearance.cpp     the sequence's render quality and camera sensor (appearance randomisation)
+//   textures.cpp       the sequence's texture swaps on the environment's surfaces (texture randomisation)
 // Every function draws from its own stream keyed by (seed, sequence, aspect[, draw]), so a change in
 // one aspect's ranges never shifts another's. Units: metres, seconds; angles in degrees unless named.
 #include <prolit/core/color.h>
@@ -25,6 +26,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <string>
@@ -38,7 +41,7 @@ constexpr double kPiD = std::numbers::pi;
 inline double rad(double deg) { return radiansFromDegrees(deg); }
 
 // Independent random streams per aspect of a sample (so one range change does not shift others).
-enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset, kFieldOfView, kAppearance, kSensorNoise };
+enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset, kFieldOfView, kAppearance, kSensorNoise, kTextures };
 
 class Stream {
  public:
@@ -187,5 +190,16 @@ struct AppearanceDraw {
   json record;
 };
 AppearanceDraw drawAppearance(const Scenario& s, uint64_t seed, int64_t index);
+
+/// The texture swaps of a sequence (stream kTextures): for each texture a diffuse material of `env`
+/// uses (in index order; the sky is not one), kept or replaced by a busy pattern or a set's photo
+/// (Scenario::textures), with the record of every swap. `photo(path)` gives a set's photo decoded
+/// (the caller caches). Every value is drawn for every texture whether it is used or not.
+struct TextureDraw {
+  std::vector<std::pair<int, TextureData>> swaps;  ///< (index into env.textures, its replacement)
+  json record = json::array();
+};
+TextureDraw drawTextures(const Scenario& s, uint64_t seed, int64_t index, const SceneDesc& env,
+                         const std::function<std::shared_ptr<const TextureData>(const std::string&)>& photo);
 
 }  // namespace prolit::sampling

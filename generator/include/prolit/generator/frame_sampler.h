@@ -20,7 +20,8 @@
 // Thread safety: sample() may be called from several threads; the per-sequence state (motion,
 // physics, camera path) is computed once and cached (the last four sequences, first in first
 // out: frames are asked for in sequence order), shared environment style
-// variants once per scenario and seed (bounded), both guarded by a mutex.
+// variants once per scenario and seed (bounded), texture photos once per file (bounded), all guarded
+// by a mutex.
 #include <prolit/core/rig.h>
 #include <prolit/generator/physics.h>
 #include <prolit/generator/scenario.h>
@@ -82,11 +83,16 @@ class FrameSampler {
   /// The environment `choiceIndex` of the scenario built with `styleSeed`; `shared`: kept for
   /// other sequences drawing the same variant.
   std::shared_ptr<const BuiltEnvironment> environment(size_t choiceIndex, uint64_t styleSeed, bool shared) const;
+  /// A texture set's photo, decoded and downsampled to kPhotoSide at most; the last kMaxPhotos kept.
+  std::shared_ptr<const TextureData> photo(const std::string& path) const;
+  static constexpr int kPhotoSide = 1024;
+  static constexpr size_t kMaxPhotos = 64;
 
   Scenario scenario_;
   mutable std::mutex mutex_;
   mutable std::vector<std::pair<std::pair<uint64_t, int64_t>, std::shared_ptr<const Sequence>>> cache_;
   mutable std::vector<std::pair<std::pair<size_t, uint64_t>, std::shared_ptr<const BuiltEnvironment>>> environments_;
+  mutable std::vector<std::pair<std::string, std::shared_ptr<const TextureData>>> photos_;
 };
 
 }  // namespace prolit

@@ -142,6 +142,32 @@ struct AppearanceSpec {
   CameraSensorRanges sensorRanges;
 };
 
+/// One set of photographs the texture randomisation draws from: every .jpg/.jpeg/.png regular file
+/// under `folder` (recursively, sorted; larger than kMaxTexturePhotoSide on a side is left out), from
+/// a Debian package, with its licence, both recorded in dataset.json.
+struct TextureSetSpec {
+  std::string name, package, folder, licence;
+  double weight = 1.0;
+  std::vector<std::string> files;  ///< resolved by the reader
+};
+inline constexpr int kMaxTexturePhotoSide = 4096;
+
+/// Texture randomisation (docs/scenario-format.md "textures"): per sequence, each textured surface
+/// of the environment (walls, floors, tables, props) keeps its procedural texture or, with
+/// `probability`, gets one drawn from the sources by weight: a busy procedural pattern (checker,
+/// stripes, colour noise in saturated colours) or a photo of a set, tiled `repeats` times, rotated
+/// and re-saturated.
+struct TexturesSpec {
+  bool enabled = false;
+  double probability = 0.5;
+  double proceduralWeight = 1.0;
+  std::vector<TextureSetSpec> sets;
+  Range repeats{1.0, 4.0};
+  Range rotationDeg{0.0, 360.0};
+  Range saturation{0.6, 1.6};
+  IntRange busyFrequency{4, 32};  ///< cells, stripes or noise periods across a tile
+};
+
 struct Scenario {
   std::string source;  ///< file it was read from
   uint64_t hash = 0;   ///< of the file's canonical JSON (key order independent)
@@ -163,6 +189,7 @@ struct Scenario {
   MotionSpec motion;
   CameraSpec camera;
   AppearanceSpec appearance;
+  TexturesSpec textures;
 };
 
 /// Reads and validates a scenario file. Throws prolit::Error naming the file and the JSON pointer
