@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 namespace prolit {
@@ -61,6 +62,22 @@ std::pair<double, double> grainOfGlassAndBackground(const std::vector<uint8_t>& 
   return {mean(1), mean(0)};
 }
 
+// Min, max, mean and 10 equal bins over [min, max] of a non-empty list.
+struct Summary {
+  double min = 0.0, max = 0.0, mean = 0.0;
+  std::vector<int64_t> bins;
+};
+Summary summarise(const std::vector<double>& v) {
+  Summary s;
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  s.min = *lo;
+  s.max = *hi;
+  for (double x : v) s.mean += x / double(v.size());
+  s.bins.assign(10, 0);
+  for (double x : v) ++s.bins[size_t(std::clamp(int(s.max > s.min ? (x - s.min) / (s.max - s.min) * 10 : 0), 0, 9))];
+  return s;
+}
+
 // What a network trained on the dataset sees, in numbers: where the 2D centres fall (a heat map over
 // the image and the fraction per quadrant), how large the objects are (visible pixels), how far
 // (metres, rig frame) and from which camera elevation (degrees).
@@ -81,6 +98,23 @@ class LabelDistribution {
     ++centres_;
   }
   int64_t count() const { return count_; }
+  /// HTML: per drawn appearance value and for the grain, min / mean / max and the 10 bins' counts.
+  std::string appearanceTable() const {
+    std::ostringstream t;
+    t << "<h2>Appearance and grain</h2><table><tr><th>value</th><th>frames</th><th>min</th><th>mean</th><th>max</th><th>10 bins over [min, max]</th></tr>";
+    auto row = [&](const std::string& name, const std::vector<double>& v) {
+      if (v.empty()) return;
+      const Summary sum = summarise(v);
+      t << "<tr><td>" << html(name) << "</td><td>" << v.size() << "</td><td>" << fmt::format("{:.4g}", sum.min) << "</td><td>"
+        << fmt::format("{:.4g}", sum.mean) << "</td><td>" << fmt::format("{:.4g}", sum.max) << "</td><td>" << fmt::format("{}", fmt::join(sum.bins, " "))
+        << "</td></tr>";
+    };
+    row("grain on glass", glassGrain_);
+    row("grain on background", backgroundGrain_);
+    for (const auto& [key, values] : appearance_) row(key, values);
+    t << "</table><p>" << appearanceFrames_ << " frames drew an appearance, " << withoutSensor_ << " of them without a camera sensor.</p>";
+    return t.str();
+  }
   /// Per frame: its glass and background grain, and the appearance it drew (sample.appearance).
   void addFrame(std::pair<double, double> grain, const json& appearance) {
     if (std::isfinite(grain.first)) glassGrain_.push_back(grain.first);
@@ -99,15 +133,11 @@ class LabelDistribution {
     auto histogram = [](const std::vector<double>& v, const char* unit) {
       json j = {{"unit", unit}, {"count", v.size()}};
       if (v.empty()) return j;
-      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
-      double mean = 0.0;
-      for (double x : v) mean += x / double(v.size());
-      std::vector<int64_t> bins(10, 0);
-      for (double x : v) ++bins[size_t(std::clamp(int(*hi > *lo ? (x - *lo) / (*hi - *lo) * 10 : 0), 0, 9))];
-      j["min"] = *lo;
-      j["max"] = *hi;
-      j["mean"] = mean;
-      j["bins"] = bins;  // 10 equal bins over [min, max]
+      const Summary sum = summarise(v);
+      j["min"] = sum.min;
+      j["max"] = sum.max;
+      j["mean"] = sum.mean;
+      j["bins"] = sum.bins;  // 10 equal bins over [min, max]
       return j;
     };
     const double n = double(std::max<int64_t>(1, centres_));
@@ -182,6 +212,19 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     page << "<p><img src=\"" << name << "\"></p>";
     tiles.clear();
   };
+  // The same tiles grouped by environment (env_<k>_NNN.png, k in order of first appearance), so a
+  // person sees each world's range of textures and looks side by side.
+  std::vector<std::string> envNames;
+  std::vector<std::vector<SheetTile>> envTiles;
+  std::vector<int> envSheets;
+  std::ostringstream byEnvironment;
+  auto flushEnvironment = [&](size_t e) {
+    if (envTiles[e].empty()) return;
+    const std::string name = fmt::format("env_{}_{:03d}.png", e, envSheets[e]++);
+    writeContactSheet((dst / name).string(), envTiles[e], columns);
+    byEnvironment << "<p>" << html(envNames[e]) << "<br><img src=\"" << name << "\"></p>";
+    envTiles[e].clear();
+  };
   LabelDistribution stats(identity["rig"]["width"].get<int>(), identity["rig"]["height"].get<int>());
   for (int64_t k = 0; k < frames; ++k) {
     const fs::path fd = root / "frames" / fmt::format("{:06d}", k);
@@ -222,6 +265,18 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     }
     stats.addFrame(grainOfGlassAndBackground(t.rgb, seg, w, h), fj.contains("sample") ? fj["sample"].value("appearance", json()) : json());
     tiles.push_back(overlayLabels(std::move(t), seg, K, axes));
+    {
+      const json sampleEnv = fj.contains("sample") ? fj["sample"].value("environment", json()) : json();
+      const std::string env = sampleEnv.is_object() && sampleEnv.value("name", json()).is_string() ? sampleEnv["name"].get<std::string>() : "(not sampled)";
+      size_t e = size_t(std::find(envNames.begin(), envNames.end(), env) - envNames.begin());
+      if (e == envNames.size()) {
+        envNames.push_back(env);
+        envTiles.emplace_back();
+        envSheets.push_back(0);
+      }
+      envTiles[e].push_back(tiles.back());
+      if (int(envTiles[e].size()) == perSheet) flushEnvironment(e);
+    }
     // EPI of the centre row of views at the middle image row; 8 px per view so the slope shows.
     const int midRow = rows / 2, y = h / 2, repeat = 8;
     SheetTile epi;
@@ -249,10 +304,11 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     if (int(tiles.size()) == perSheet) flush();
   }
   flush();
+  for (size_t e = 0; e < envTiles.size(); ++e) flushEnvironment(e);
   stats.write(dst);
   page << "<h2>Label distribution</h2><p>2D centres of the labelled objects in the centre view (" << stats.count()
        << " instances; numbers in distribution.json: quadrant fractions, histograms of pixel size, distance and camera elevation)</p>"
-       << "<p><img src=\"distribution.png\" width=448></p>";
+       << "<p><img src=\"distribution.png\" width=448></p>" << stats.appearanceTable() << "<h2>By environment</h2>" << byEnvironment.str();
   table << "</table>";
   page << table.str() << "\n";
   std::ofstream index(dst / "index.html");

@@ -525,6 +525,22 @@ TEST_F(Export, PreviewShowsEveryFrameWithItsEpipolarPlaneImage) {
   const auto sheet = image<uint8_t>(root_ / "preview/sheet_000.png", OIIO::TypeDesc::UINT8, w, h);
   EXPECT_EQ(w, 2 * 48 + 1);  // two frames side by side, 1 px gap
   EXPECT_EQ(h, 48);
+  // One sheet per environment the frames drew, in order of first appearance, holding its frames.
+  std::vector<std::string> envs;
+  std::map<std::string, int> framesOf;
+  for (int64_t k = 0; k < 2; ++k) {
+    const std::string env = json::parse(slurp(frameDir(k) / "frame.json"))["sample"]["environment"]["name"];
+    if (std::find(envs.begin(), envs.end(), env) == envs.end()) envs.push_back(env);
+    ++framesOf[env];
+  }
+  for (size_t e = 0; e < envs.size(); ++e) {
+    int ew, eh;
+    (void)image<uint8_t>(root_ / "preview" / fmt::format("env_{}_000.png", e), OIIO::TypeDesc::UINT8, ew, eh);
+    EXPECT_EQ(ew, framesOf[envs[e]] * 48 + framesOf[envs[e]] - 1) << envs[e];
+    EXPECT_NE(index.find(fmt::format("env_{}_000.png", e)), std::string::npos);
+  }
+  EXPECT_FALSE(fs::exists(root_ / "preview" / fmt::format("env_{}_000.png", envs.size())));
+  EXPECT_NE(index.find("Appearance and grain"), std::string::npos);
   for (int64_t k = 0; k < 2; ++k) {
     EXPECT_NE(index.find(fmt::format("epi/{:06d}.png", k)), std::string::npos);
     int ew, eh, vw, vh;
