@@ -2,7 +2,10 @@
 #include <prolit/core/error.h>
 #include <prolit/renderer/compiled_scene.h>
 
+#include <tbb/global_control.h>
+
 #include <chrono>
+#include <optional>
 
 namespace prolit {
 
@@ -135,6 +138,8 @@ RenderedFrame renderFrame(const FrameSampler& sampler, uint64_t seed, int64_t fr
   r.image = renderLightField(compiled, r.sample.rig, r.sample.settings);
   if (r.sample.sensor) {
     const auto t1 = std::chrono::steady_clock::now();
+    std::optional<tbb::global_control> threadCap;  // the render's worker count holds for the sensor too
+    if (options.threads > 0) threadCap.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
     applyCameraSensor(r.image.views, r.image.width, r.image.height, *r.sample.sensor, r.sample.sensorNoiseKey);
     r.sensorSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   }
