@@ -863,6 +863,9 @@ TEST(Scenario, TextureSetsReplaceSurfacesWithTheirPhotosRecordedAndRefusedWhenMi
   io::writeImage(dir / "photos" / "red.png", 32, 16, 3, r.data());
   io::writeImage(dir / "photos" / "sub" / "blue.jpg", 32, 16, 3, b.data());
   std::ofstream(dir / "photos" / "notes.txt") << "not a photo";
+  // Links are never followed: one to a photo, one to /dev/zero named like a photo.
+  fs::create_symlink(dir / "photos" / "red.png", dir / "photos" / "link.png");
+  fs::create_symlink("/dev/zero", dir / "photos" / "zero.png");
   const std::string base = R"({"prolit_scenario": 1, "rig": {"rows": 1, "cols": 1, "width": 48, "height": 40}, "sequence": {"frames": 2},
       "render": {"spp": 1}, "objects": {"classes": ["tall_cup"]}, "environments": ["room"],
       "motion": {"modes": {"flying": 1, "falling": 0}}, "textures": TEXTURES})";
@@ -873,7 +876,7 @@ TEST(Scenario, TextureSetsReplaceSurfacesWithTheirPhotosRecordedAndRefusedWhenMi
   const std::string set = R"({"probability": 1, "procedural_weight": 0, "saturation": 1, "sets": [{"name": "two", "package": "test-photos", "folder": ")" +
                           (dir / "photos").string() + R"(", "licence": "CC0"}]})";
   const FrameSampler sampler(loadScenario(writeTemp("textures_two", with(set))));
-  ASSERT_EQ(sampler.scenario().textures.sets[0].files.size(), 2u);  // the .txt is not a photo
+  ASSERT_EQ(sampler.scenario().textures.sets[0].files.size(), 2u);  // the .txt is not a photo, the links are not followed
   const FrameSample a = sampler.sample(3, 0), again = FrameSampler(sampler.scenario()).sample(3, 0);
   EXPECT_EQ(sceneHash(a.scene), sceneHash(again.scene));
   const json& rec = a.record["textures"];
