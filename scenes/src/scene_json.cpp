@@ -144,7 +144,7 @@ class SceneReader {
     for (size_t i = 0; i < j.size(); ++i) {
       const Ctx ci = c.at(i);
       const json& o = j[i];
-      checkKeys(o, ci, {"name", "shape", "mesh", "material", "class", "class_id", "instance_id", "transform"});
+      checkKeys(o, ci, {"name", "shape", "mesh", "material", "class", "class_id", "instance_id", "transform", "part_of"});
       ObjectDesc d;
       d.name = o.contains("name") ? string(o["name"], ci.at("name")) : "object" + std::to_string(i);
       if (o.contains("shape") == o.contains("mesh")) fail(ci.where(), "give exactly one of 'shape' or 'mesh'");
@@ -168,8 +168,26 @@ class SceneReader {
       if (o.contains("class_id")) d.classId = int(integerIn(o["class_id"], ci.at("class_id"), 0, 65535));
       if (o.contains("instance_id")) d.instanceId = int(integerIn(o["instance_id"], ci.at("instance_id"), 1, 65535));
       if (o.contains("transform")) d.worldFromObject = transform(o["transform"], ci.at("transform")).cast<float>();
+      if (o.contains("part_of")) d.labelParent = partOf(o, ci);
       scene_.objects.push_back(d);
     }
+  }
+
+  /// "part_of": the one earlier top-level object of that name whose labels this object carries (a
+  /// bottle's cap, the liquid in a glass); such a part has no class or instance of its own.
+  int partOf(const json& o, const Ctx& ci) {
+    const std::string parent = string(o["part_of"], ci.at("part_of"));
+    for (const char* own : {"class", "class_id", "instance_id"})
+      if (o.contains(own)) fail(ci.at(own).where(), "an object with 'part_of' carries the labels of '{}': it has no '{}' of its own", parent, own);
+    int found = -1;
+    for (int k = 0; k < int(scene_.objects.size()); ++k)
+      if (scene_.objects[k].name == parent) {
+        if (found >= 0) fail(ci.at("part_of").where(), "'{}' names more than one object", parent);
+        found = k;
+      }
+    if (found < 0) fail(ci.at("part_of").where(), "'{}' names no earlier object", parent);
+    if (scene_.objects[found].labelParent >= 0) fail(ci.at("part_of").where(), "'{}' is itself a part of another object", parent);
+    return found;
   }
 
   void readLights(const json& j, const Ctx& c) {

@@ -112,5 +112,25 @@ TEST(SceneJson, TransformsComposeTranslationRotationScale) {
   EXPECT_LT((x - Vec3f(1, 4, 3)).norm(), 1e-5f);  // scale 2, rotate x -> y, translate
 }
 
+// "part_of" makes an object carry another's labels (the bottle's cap is part of the bottle, as the
+// generator builds it); it refuses a name that is missing, ambiguous or later, and a part's own labels.
+TEST(SceneJson, PartOfLabelsAnObjectAsAnEarlierOne) {
+  const std::string head = R"({"prolit_scene": 1, "materials": {"g": {"type": "dielectric"}, "d": {"type": "diffuse"}},
+      "objects": [{"name": "bottle", "shape": {"type": "bottle"}, "material": "g", "class": "bottle", "class_id": 5},
+                  )";
+  const SceneDesc s = loadScene(writeTemp("part.json", head + R"({"name": "cap", "shape": {"type": "bottle_cap"}, "material": "d", "part_of": "bottle"}]})"));
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_EQ(s.objects[1].labelParent, 0);
+  EXPECT_EQ(s.objects[0].labelParent, -1);
+  EXPECT_NE(errorOf(writeTemp("p1.json", head + R"({"shape": {"type": "bottle_cap"}, "material": "d", "part_of": "jar"}]})")).find("/objects/1/part_of: 'jar' names no earlier object"),
+            std::string::npos);
+  EXPECT_NE(errorOf(writeTemp("p2.json", head + R"({"shape": {"type": "bottle_cap"}, "material": "d", "part_of": "bottle", "class_id": 2}]})")).find("/objects/1/class_id"),
+            std::string::npos);
+  EXPECT_NE(errorOf(writeTemp("p3.json", head + R"({"name": "bottle", "shape": {"type": "box", "size": [1,1,1]}, "material": "d"},
+      {"shape": {"type": "bottle_cap"}, "material": "d", "part_of": "bottle"}]})")).find("names more than one object"), std::string::npos);
+  EXPECT_NE(errorOf(writeTemp("p4.json", head + R"({"name": "cap", "shape": {"type": "bottle_cap"}, "material": "d", "part_of": "bottle"},
+      {"shape": {"type": "box", "size": [1,1,1]}, "material": "d", "part_of": "cap"}]})")).find("'cap' is itself a part"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace prolit
