@@ -22,6 +22,8 @@ struct RenderOptions {
   std::string integrator = "specular";
   int spp = 2;
   int glassSpp = 0;
+  int glassMaxSpp = 0;
+  float glassNoise = 0.01f;
   int maxDepth = 16;
   int splitDepth = 2;
   int maxDiffuseBounces = 1 << 20;

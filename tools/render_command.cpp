@@ -31,6 +31,15 @@ void addRenderOptions(CLI::App& app, RenderOptions& o) {
                  "0 = spp everywhere (docs/rendering.md)")
       ->check(CLI::Range(0, 1 << 16))
       ->capture_default_str();
+  app.add_option("--glass-max-spp", o.glassMaxSpp,
+                 "adaptive glass sampling: a glass pixel's samples double from max(spp, --glass-spp) up to this while the "
+                 "standard error of its mean is above --glass-noise; 0 = off (docs/rendering.md)")
+      ->check(CLI::Range(0, 1 << 16))
+      ->capture_default_str();
+  app.add_option("--glass-noise", o.glassNoise,
+                 "adaptive glass sampling's target: standard error of a glass pixel's mean in sRGB units of [0, 1] (0.01 = 2.55 of 255)")
+      ->check(CLI::Range(1e-6, 1.0))
+      ->capture_default_str();
   app.add_option("--max-depth", o.maxDepth, "maximum scattering events per path")->check(CLI::Range(1, 1024))->capture_default_str();
   app.add_option("--max-diffuse-bounces", o.maxDiffuseBounces,
                  "path integrator and the irradiance cache's paths (N + 1 bounces with the cache): bounces continued from diffuse/glossy surfaces (Cycles' 'diffuse bounces'; default unlimited)")
@@ -125,6 +134,8 @@ RenderSettingsOverride renderOverridesGiven(const CLI::App& app, const RenderOpt
   if (app.count("--integrator")) r.integrator = o.integrator == "path" ? IntegratorType::Path : IntegratorType::Specular;
   if (app.count("--spp")) r.spp = o.spp;
   if (app.count("--glass-spp")) r.glassSpp = o.glassSpp;
+  if (app.count("--glass-max-spp")) r.glassMaxSpp = o.glassMaxSpp;
+  if (app.count("--glass-noise")) r.glassNoise = o.glassNoise;
   if (app.count("--max-depth")) r.maxDepth = o.maxDepth;
   if (app.count("--max-diffuse-bounces")) r.maxDiffuseBounces = o.maxDiffuseBounces;
   if (app.count("--split-depth")) r.splitDepth = o.splitDepth;
@@ -161,7 +172,7 @@ const std::vector<std::string>& rigOptionNames() {
 }
 
 const std::vector<std::string>& renderSettingOptionNames() {
-  static const std::vector<std::string> names{"--integrator",  "--spp",  "--glass-spp",  "--max-depth",          "--max-diffuse-bounces",
+  static const std::vector<std::string> names{"--integrator",  "--spp",  "--glass-spp",  "--glass-max-spp", "--glass-noise", "--max-depth",          "--max-diffuse-bounces",
                                               "--split-depth", "--boundary-width", "--transparent-shadows",
                                               "--indirect",    "--cache-spacing", "--cache-samples",        "--texture-filter", "--view-sharing",
                                               "--quality"};
@@ -173,6 +184,8 @@ RenderSettings makeSettings(const CLI::App& app, const RenderOptions& o) {
   s.integrator = o.integrator == "path" ? IntegratorType::Path : IntegratorType::Specular;
   s.spp = o.spp;
   s.glassSpp = o.glassSpp;
+  s.glassMaxSpp = o.glassMaxSpp;
+  s.glassNoise = o.glassNoise;
   s.maxDepth = o.maxDepth;
   s.splitDepth = o.splitDepth;
   s.maxDiffuseBounces = o.maxDiffuseBounces;

@@ -15,6 +15,8 @@ std::vector<std::string> RenderSettingsOverride::keys() const {
   if (integrator) k.push_back("integrator");
   if (spp) k.push_back("spp");
   if (glassSpp) k.push_back("glass_spp");
+  if (glassMaxSpp) k.push_back("glass_max_spp");
+  if (glassNoise) k.push_back("glass_noise");
   if (maxDepth) k.push_back("max_depth");
   if (maxDiffuseBounces) k.push_back("max_diffuse_bounces");
   if (splitDepth) k.push_back("split_depth");
@@ -32,6 +34,8 @@ void RenderSettingsOverride::applyTo(RenderSettings& s) const {
   if (integrator) s.integrator = *integrator;
   if (spp) s.spp = *spp;
   if (glassSpp) s.glassSpp = *glassSpp;
+  if (glassMaxSpp) s.glassMaxSpp = *glassMaxSpp;
+  if (glassNoise) s.glassNoise = *glassNoise;
   if (maxDepth) s.maxDepth = *maxDepth;
   if (maxDiffuseBounces) s.maxDiffuseBounces = *maxDiffuseBounces;
   if (splitDepth) s.splitDepth = *splitDepth;
@@ -53,6 +57,8 @@ RenderSettingsOverride RenderSettingsOverride::over(const RenderSettingsOverride
   take(r.integrator, integrator);
   take(r.spp, spp);
   take(r.glassSpp, glassSpp);
+  take(r.glassMaxSpp, glassMaxSpp);
+  take(r.glassNoise, glassNoise);
   take(r.maxDepth, maxDepth);
   take(r.maxDiffuseBounces, maxDiffuseBounces);
   take(r.splitDepth, splitDepth);

@@ -104,7 +104,7 @@ class ScenarioReader {
   }
 
   void readRender(const json& j, const Ctx& c) {
-    checkKeys(j, c, {"integrator", "spp", "glass_spp", "max_depth", "split_depth", "boundary_width", "transparent_shadows", "indirect", "cache_spacing",
+    checkKeys(j, c, {"integrator", "spp", "glass_spp", "glass_max_spp", "glass_noise", "max_depth", "split_depth", "boundary_width", "transparent_shadows", "indirect", "cache_spacing",
                      "cache_samples", "texture_filter", "view_sharing", "quality"});
     RenderSettings& r = s_.render;
     // A preset first; the block's own keys then change it.
@@ -121,6 +121,12 @@ class ScenarioReader {
     };
     count("spp", r.spp, 1, 1 << 16);
     count("glass_spp", r.glassSpp, 0, 1 << 16);
+    count("glass_max_spp", r.glassMaxSpp, 0, 1 << 16);
+    if (j.contains("glass_noise")) {
+      const double noise = number(j["glass_noise"], c.at("glass_noise"));
+      if (!(noise > 0.0) || !(noise <= 1.0)) fail(c.at("glass_noise").where(), "{} outside (0, 1] (sRGB units)", noise);
+      r.glassNoise = float(noise);
+    }
     count("max_depth", r.maxDepth, 1, 1024);
     count("split_depth", r.splitDepth, 0, 8);
     count("boundary_width", r.boundaryWidth, 0, 64);

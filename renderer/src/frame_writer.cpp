@@ -87,6 +87,12 @@ json frameJson(const SceneDesc& scene, const LightFieldRig& rig, const LightFiel
                  {"stats", {{"camera_samples", image.stats.cameraSamples}, {"rays", image.stats.rays},
                             {"truncated_paths", image.stats.truncatedPaths}, {"invalid_samples", image.stats.invalidSamples},
                             {"medium_overflow_paths", image.stats.mediumOverflows}, {"cache_records", image.stats.cacheRecords}}}};
+  if (settings.glassMaxSpp > std::max(settings.spp, settings.glassSpp)) {  // adaptive glass sampling: recorded where on only
+    j["render"]["glass_max_spp"] = settings.glassMaxSpp;
+    j["render"]["glass_noise"] = settings.glassNoise;
+    j["render"]["stats"]["glass_pixels"] = image.stats.glassPixels;
+    j["render"]["stats"]["glass_samples"] = image.stats.glassSamples;
+  }
   if (settings.viewSharing) {  // recorded where on only, so frames rendered without it keep their bytes
     j["render"]["view_sharing"] = true;
     j["render"]["stats"]["shared_pixels"] = image.stats.sharedPixels;

@@ -16,6 +16,7 @@
 #include <pmmintrin.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -57,12 +58,40 @@ struct ViewCamera {
   }
 };
 
+// One pixel's samples so far in the glass pass: their sum (in sample order, as a pixel of a
+// non-adaptive render sums them) and, for the error estimate only, their sum of squares.
+struct PixelSum {
+  Rgb sum = Rgb::Zero();
+  std::array<double, 3> sumSquares{0.0, 0.0, 0.0};
+  int samples = 0;
+};
+
+// The standard error of a glass pixel's mean in sRGB-encoded units of [0, 1], the largest over its
+// channels: each channel's sample variance over n, through the slope of the sRGB curve at its mean
+// (12.92 in the linear toe, 0 above 1 where the display clips). The sample variance of stratified
+// samples overstates the error of their mean, so the estimate errs on the side of more samples.
+float srgbStandardError(const PixelSum& p) {
+  if (p.samples < 2) return std::numeric_limits<float>::infinity();
+  const double n = p.samples;
+  double worst = 0.0;
+  for (int c = 0; c < 3; ++c) {
+    const double mean = double(p.sum[c]) / n;
+    const double variance = std::max(0.0, (p.sumSquares[size_t(c)] - n * mean * mean) / (n - 1.0));
+    const double slope = mean >= 1.0 ? 0.0 : mean <= 0.0031308 ? 12.92 : 1.055 / 2.4 * std::pow(mean, 1.0 / 2.4 - 1.0);
+    worst = std::max(worst, slope * std::sqrt(variance / n));
+  }
+  return float(worst);
+}
+
 struct Scratch {
   std::vector<Vec3f> origins, dirs;
   std::vector<Vec2f> positions;  // each sample's pixel coordinates (kept for view sharing)
   std::vector<SurfaceHit> hits;
   std::vector<SobolSampler> samplers;  // each sample's sampler, past its sub-pixel dimension
   std::vector<std::pair<int, int>> pixels, glassPixels;  // a tile's pixels; those left for the glass pass
+  std::vector<std::pair<int, int>> roundPixels;  // the glass pixels still sampled in this round
+  std::vector<PixelSum> glassSums, roundSums;    // per glass pixel / per pixel of the round
+  std::vector<int> pending;                      // indices into glassPixels still being sampled
 };
 
 // The first-pass samples of one render with view sharing. A light field's samples are tens of MB and
@@ -211,6 +240,9 @@ void validateRenderSettings(const RenderSettings& settings, const std::string& w
     fail(where, "cache samples must be in 1..65536 (got {})", settings.cacheSamples);
   if (settings.spp < 1) fail(where, "spp must be at least 1 (got {})", settings.spp);
   if (settings.glassSpp < 0 || settings.glassSpp > 65536) fail(where, "glass_spp must be in 0..65536 (got {})", settings.glassSpp);
+  if (settings.glassMaxSpp < 0 || settings.glassMaxSpp > 65536) fail(where, "glass_max_spp must be in 0..65536 (got {})", settings.glassMaxSpp);
+  if (!(settings.glassNoise > 0.0f) || !(settings.glassNoise <= 1.0f))  // NaN fails both
+    fail(where, "glass_noise must be in (0, 1] (sRGB units; got {})", settings.glassNoise);
   if (settings.maxDepth < 1) fail(where, "max_depth must be at least 1 (got {})", settings.maxDepth);
   if (settings.splitDepth < 0 || settings.splitDepth > 8) fail(where, "split_depth must be in 0..8 (got {})", settings.splitDepth);
 }
@@ -252,7 +284,13 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
   SharedSampleBuffer sharedBuffer(sharing ? samplesPerView * views : 0);
   detail::SharedSample* const shared = sharedBuffer.data();
   const bool hasRectLights = std::any_of(scene.lights().begin(), scene.lights().end(), [](const RenderLight& l) { return l.type == LightType::Rect; });
-  const int glassSpp = settings.glassSpp > spp ? settings.glassSpp : 0;
+  // The glass pass: glass pixels start at glassSpp samples and, adaptive, double them until their
+  // error estimate meets the noise target or glassMaxSpp is reached (RenderSettings::glassMaxSpp).
+  const int glassBase = std::max(spp, settings.glassSpp);
+  const bool adaptive = settings.glassMaxSpp > glassBase;
+  const int glassSpp = settings.glassSpp > spp || adaptive ? glassBase : 0;
+  const int glassCap = adaptive ? settings.glassMaxSpp : glassBase;
+  std::atomic<uint64_t> glassPixelCount{0}, glassSampleCount{0};
   std::vector<std::vector<uint8_t>> corners(static_cast<size_t>(views));
   if (glassSpp > 0)
     for (int v = 0; v < views; ++v) corners[size_t(v)] = glassCorners(scene, cams[size_t(v)], w, h, rays);
@@ -264,16 +302,20 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     ScopedFlushDenormals ftzTask;
     Scratch& s = scratch.local();
     detail::PathCounters counters;
-    uint64_t invalidLocal = 0, samplesLocal = 0;
+    uint64_t invalidLocal = 0, samplesLocal = 0, glassPixelsLocal = 0, glassSamplesLocal = 0;
     // Traces and shades `n` samples of each pixel in `pixels` (pixel coordinates of view v) into the image:
     // the primaries as one coherent stream, then each sample's path. With `keepGlass`, a pixel one
     // of whose primaries (or whose corner rays, see glassCorners) sees glass is left unshaded and
     // appended to s.glassPixels, for the second pass at glassSpp.
     // With `record` (the first pass with view sharing), every sample is also kept in shared[v].
-    auto renderPixels = [&](int v, const std::vector<std::pair<int, int>>& pixels, int n, bool keepGlass, bool record) {
+    // Samples first .. first + n - 1 of each pixel are traced; texture cones are those of a pixel of
+    // `footprint` samples. With `sums` (the glass pass; parallel to `pixels`) they are added to the
+    // pixel's sums and the image is left alone.
+    auto renderPixels = [&](int v, const std::vector<std::pair<int, int>>& pixels, int first, int n, int footprint, bool keepGlass, bool record,
+                            PixelSum* sums) {
       const ViewCamera& cam = cams[size_t(v)];
       const bool cone = settings.textureFilter == TextureFilter::Cone;
-      const float spread = cone ? cam.coneSpread(n) : 0.0f;
+      const float spread = cone ? cam.coneSpread(footprint) : 0.0f;
       const float sharedSpread = cone && record ? cam.coneSpread(n * views) : spread;  // see firstPassConeSpread
       const size_t count = pixels.size() * size_t(n);
       s.origins.assign(count, cam.origin);
@@ -285,7 +327,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
       for (const auto& [x, y] : pixels)
         for (int i = 0; i < n; ++i, ++k) {
           // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
-          SobolSampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(i));
+          SobolSampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(first + i));
           const Vec2f sub = rng.next2D();
           s.positions[k] = Vec2f(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
           s.dirs[k] = cam.direction(s.positions[k].x(), s.positions[k].y());
@@ -314,7 +356,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
         if (!shareable) rec.object = detail::kNotShareable;
         for (int c = 0; c < 3; ++c) rec.radiance[c] = shareable ? (*L)[c] : 0.0f;
       };
-      for (const auto& [x, y] : pixels) {
+      for (size_t p = 0; p < pixels.size(); ++p) {
+        const auto [x, y] = pixels[p];
         if (corner) {
           const size_t c = size_t(y) * (w + 1) + x;
           bool glass = corner[c] || corner[c + 1] || corner[c + w + 1] || corner[c + w + 2];
@@ -327,26 +370,76 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
             continue;
           }
         }
-        Rgb sum = Rgb::Zero();
+        Rgb sum = sums ? sums[p].sum : Rgb::Zero();
         for (int i = 0; i < n; ++i, ++k) {
           const SurfaceHit& first = s.hits[k];
           const Rgb L = detail::traceRadiance(scene, settings, cachePtr, cam.origin, s.dirs[k], &first,
                                               record ? firstPassConeSpread(scene, first, spread, sharedSpread) : spread, s.samplers[k],
                                               counters);
           const bool valid = allFinite(L) && (L >= 0.0f).all();
-          if (valid)
+          if (valid) {
             sum += L;
-          else
+            if (sums)
+              for (int c = 0; c < 3; ++c) sums[p].sumSquares[size_t(c)] += double(L[c]) * double(L[c]);
+          } else {
             ++invalidLocal;
+          }
           if (record) keep(x, y, i, k, valid ? &L : nullptr);
         }
         samplesLocal += uint64_t(n);
+        if (sums) {
+          sums[p].sum = sum;
+          sums[p].samples += n;
+          continue;
+        }
         const Rgb mean = sum / float(n);
-        float* p = img + (size_t(y) * w + x) * 3;
-        p[0] = mean.x();
-        p[1] = mean.y();
-        p[2] = mean.z();
+        float* px = img + (size_t(y) * w + x) * 3;
+        px[0] = mean.x();
+        px[1] = mean.y();
+        px[2] = mean.z();
       }
+    };
+    // The glass pass over s.glassPixels of view v: glassSpp samples each (samples 0..glassSpp - 1, as
+    // a render at spp = glassSpp traces them), then, adaptive, rounds that double a pixel's samples
+    // while its error estimate is above the noise target and it has fewer than glassCap. Each
+    // pixel's decisions depend on its own samples only, so the result is the same for any tiling
+    // and thread count. Every round's texture cones are those of glassSpp samples.
+    auto renderGlass = [&](int v) {
+      const size_t count = s.glassPixels.size();
+      s.glassSums.assign(count, PixelSum{});
+      s.pending.resize(count);
+      for (size_t i = 0; i < count; ++i) s.pending[i] = int(i);
+      int done = 0;
+      while (!s.pending.empty()) {
+        const int batch = std::min(done == 0 ? glassSpp : done, glassCap - done);
+        s.roundPixels.clear();
+        s.roundSums.clear();
+        for (int i : s.pending) {
+          s.roundPixels.push_back(s.glassPixels[size_t(i)]);
+          s.roundSums.push_back(s.glassSums[size_t(i)]);
+        }
+        renderPixels(v, s.roundPixels, done, batch, glassSpp, false, false, s.roundSums.data());
+        done += batch;
+        size_t kept = 0;
+        for (size_t j = 0; j < s.pending.size(); ++j) {
+          const int i = s.pending[j];
+          s.glassSums[size_t(i)] = s.roundSums[j];
+          if (done < glassCap && !(srgbStandardError(s.roundSums[j]) <= settings.glassNoise)) {
+            s.pending[kept++] = i;
+            continue;
+          }
+          const PixelSum& sum = s.roundSums[j];
+          const Rgb mean = sum.sum / float(sum.samples);
+          const auto [x, y] = s.glassPixels[size_t(i)];
+          float* px = out.views[size_t(v)].data() + (size_t(y) * w + x) * 3;
+          px[0] = mean.x();
+          px[1] = mean.y();
+          px[2] = mean.z();
+          glassSamplesLocal += uint64_t(sum.samples);
+        }
+        s.pending.resize(kept);
+      }
+      glassPixelsLocal += count;
     };
     for (int v = r.pages().begin(); v < r.pages().end(); ++v)
       for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty)
@@ -357,10 +450,12 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
           s.glassPixels.clear();
           for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) s.pixels.emplace_back(x, y);
-          renderPixels(v, s.pixels, spp, glassSpp > 0, sharing);
-          if (!s.glassPixels.empty()) renderPixels(v, s.glassPixels, glassSpp, false, false);
+          renderPixels(v, s.pixels, 0, spp, spp, glassSpp > 0, sharing, nullptr);
+          if (!s.glassPixels.empty()) renderGlass(v);
         }
     cameraSamples += samplesLocal;
+    glassPixelCount += glassPixelsLocal;
+    glassSampleCount += glassSamplesLocal;
     rays += counters.rays;
     truncated += counters.truncated;
     mediumOverflows += counters.mediumOverflows;
@@ -384,6 +479,8 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     }
   }
   out.stats.cameraSamples = cameraSamples;
+  out.stats.glassPixels = glassPixelCount;
+  out.stats.glassSamples = glassSampleCount;
   out.stats.rays = rays;
   out.stats.truncatedPaths = truncated;
   out.stats.invalidSamples = invalid;

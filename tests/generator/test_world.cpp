@@ -114,6 +114,12 @@ TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   const Scenario glass = loadScenario(writeTemp("quality_glass", minimal(R"(, "render": {"quality": "default", "glass_spp": 16})")));
   EXPECT_EQ(glass.render.glassSpp, 16);
   EXPECT_NE(errorOf(minimal(R"(, "render": {"glass_spp": 70000})")).find("/render/glass_spp: 70000 outside [0, 65536]"), std::string::npos);
+  const Scenario adaptive = loadScenario(writeTemp("quality_adaptive", minimal(R"(, "render": {"glass_spp": 4, "glass_max_spp": 64, "glass_noise": 0.02})")));
+  EXPECT_EQ(adaptive.render.glassMaxSpp, 64);
+  EXPECT_FLOAT_EQ(adaptive.render.glassNoise, 0.02f);
+  EXPECT_NE(errorOf(minimal(R"(, "render": {"glass_max_spp": -1})")).find("/render/glass_max_spp: -1 outside [0, 65536]"), std::string::npos);
+  for (const char* bad : {"0", "-0.5", "1.5", "1e308"})
+    EXPECT_NE(errorOf(minimal(std::string(R"(, "render": {"glass_noise": )") + bad + "}")).find("/render/glass_noise"), std::string::npos) << bad;
   EXPECT_NE(errorOf(minimal(R"(, "render": {"quality": "ultra"})")).find("/render/quality: unknown quality 'ultra'"), std::string::npos);
   // The preset "default" is what the bundled scenario spells out key by key.
   const Scenario bundled = loadScenario(std::string(PROLIT_TEST_DATA_DIR) + "/../../../scenes/scenarios/prolit.json");
@@ -125,6 +131,8 @@ TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   EXPECT_EQ(preset.cacheSamples, bundled.render.cacheSamples);
   EXPECT_EQ(preset.splitDepth, bundled.render.splitDepth);
   EXPECT_EQ(preset.glassSpp, bundled.render.glassSpp);
+  EXPECT_EQ(preset.glassMaxSpp, bundled.render.glassMaxSpp);
+  EXPECT_EQ(preset.glassNoise, bundled.render.glassNoise);
   EXPECT_TRUE(bundled.render.viewSharing);
   EXPECT_EQ(preset.viewSharing, bundled.render.viewSharing);
   EXPECT_FALSE(draft.render.viewSharing);

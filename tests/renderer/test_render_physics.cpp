@@ -16,6 +16,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <map>
 #include <tuple>
 #include <utility>
 
@@ -380,6 +382,88 @@ TEST(GlassSamples, PixelsThatSeeGlassAreRenderedAsAtGlassSppAndTheRestAsAtSpp) {
   st.glassSpp = -1;
   EXPECT_THROW(validateRenderSettings(st, "test"), Error);
   st.glassSpp = 65537;
+  EXPECT_THROW(validateRenderSettings(st, "test"), Error);
+}
+
+TEST(GlassSamples, AdaptivePixelsAreRendersAtTheirOwnSampleCountAndStopAtTheNoiseTarget) {
+  // The sphere scene above, point texture lookups (so that a pixel's value depends on its samples
+  // only, not on the cone width of its sample count). Adaptive glass sampling from 4 up to 32 samples:
+  // every glass pixel must be bit-identical to the same pixel of a non-adaptive render at glassSpp
+  // 4, 8, 16 or 32 (its own sample sequence, continued), the others to the spp-2 render; a huge
+  // target stops every glass pixel at 4, a target of 1e-7 takes every one to 32, a middling one
+  // spreads them over the counts, and it is deterministic for 1 and 2 threads.
+  const SceneDesc s = glassOnTexturedFloor(makeSphere(0.04f, 24), 0.0405f);
+  const CompiledScene scene(s, 0);
+  RigSpec spec;
+  spec.rows = spec.cols = 3;
+  spec.width = spec.height = 40;
+  spec.resolve("test");
+  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0, 0.2, 0.35), Vec3d(0, 0.04, 0), Vec3d(0, 1, 0)));
+  RenderSettings st;
+  st.textureFilter = TextureFilter::Point;
+  st.spp = 2;
+  st.threads = 2;
+  std::map<int, LightFieldImage> fixed;
+  for (int n : {4, 8, 16, 32}) {
+    st.glassSpp = n;
+    fixed[n] = renderLightField(scene, rig, st);
+  }
+  st.glassSpp = 0;
+  const LightFieldImage low = renderLightField(scene, rig, st);
+  st.glassSpp = 4;
+  st.glassMaxSpp = 32;
+  st.glassNoise = 0.02f;
+  const LightFieldImage adaptive = renderLightField(scene, rig, st);
+  const size_t n = size_t(spec.width) * spec.height;
+  auto same = [](const LightFieldImage& a, const LightFieldImage& b, int v, size_t i) {
+    return std::memcmp(&a.views[v][3 * i], &b.views[v][3 * i], 3 * sizeof(float)) == 0;
+  };
+  std::map<int, size_t> atCount;  // glass pixels by the sample count they match (and not 4's)
+  size_t glass = 0;
+  for (int v = 0; v < rig.viewCount(); ++v)
+    for (size_t i = 0; i < n; ++i) {
+      if (same(adaptive, low, v, i) && same(fixed[4], low, v, i)) continue;  // not a glass pixel (or one that cannot tell)
+      ++glass;
+      int match = 0;
+      for (int c : {4, 8, 16, 32})
+        if (!match && same(adaptive, fixed[c], v, i)) match = c;
+      ASSERT_NE(match, 0) << "view " << v << " pixel " << i << " is no render's at 4, 8, 16 or 32 glass samples";
+      ++atCount[match];
+    }
+  ASSERT_GT(glass, 300u);
+  EXPECT_GT(atCount[4], 0u);
+  EXPECT_GT(atCount[32], 0u);
+  EXPECT_GT(atCount[8] + atCount[16], 0u);
+  EXPECT_EQ(adaptive.stats.glassPixels, fixed[4].stats.glassPixels);
+  EXPECT_GT(adaptive.stats.glassSamples, 4 * adaptive.stats.glassPixels);
+  EXPECT_LT(adaptive.stats.glassSamples, 32 * adaptive.stats.glassPixels);
+  st.threads = 1;
+  const LightFieldImage one = renderLightField(scene, rig, st);
+  for (int v = 0; v < rig.viewCount(); ++v)
+    ASSERT_EQ(0, std::memcmp(one.views[v].data(), adaptive.views[v].data(), n * 3 * sizeof(float))) << "view " << v;
+  st.threads = 2;
+  auto identical = [&](const LightFieldImage& a, const LightFieldImage& b) {
+    for (int v = 0; v < rig.viewCount(); ++v)
+      if (std::memcmp(a.views[v].data(), b.views[v].data(), n * 3 * sizeof(float)) != 0) return false;
+    return true;
+  };
+  st.glassNoise = 1.0f;
+  const LightFieldImage loose = renderLightField(scene, rig, st);
+  EXPECT_TRUE(identical(loose, fixed[4]));
+  EXPECT_EQ(loose.stats.glassSamples, 4 * loose.stats.glassPixels);
+  st.glassNoise = 1e-7f;
+  const LightFieldImage tight = renderLightField(scene, rig, st);
+  EXPECT_TRUE(identical(tight, fixed[32]));
+  EXPECT_EQ(tight.stats.glassSamples, 32 * tight.stats.glassPixels);
+  // A cap that is not a doubling of the base is reached exactly (4, 8, then 12).
+  st.glassMaxSpp = 12;
+  EXPECT_EQ(renderLightField(scene, rig, st).stats.glassSamples, 12 * tight.stats.glassPixels);
+  for (float bad : {0.0f, -0.01f, 1.5f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    st.glassNoise = bad;
+    EXPECT_THROW(validateRenderSettings(st, "test"), Error) << bad;
+  }
+  st.glassNoise = 0.01f;
+  st.glassMaxSpp = 65537;
   EXPECT_THROW(validateRenderSettings(st, "test"), Error);
 }
 

@@ -128,6 +128,16 @@ pixels = j['rig']['width'] * j['rig']['height']
 sys.exit(not (r['glass_spp'] == 6 and j['sample']['render_overrides'] == ['glass_spp']
               and r['spp'] * pixels < r['stats']['camera_samples'] < 6 * pixels))"
 expect_error "a negative --glass-spp" "--glass-spp" render "$src/scenes/demo/wine_cup.json" --glass-spp -1
+"$prolit" render --scenario "$scn" --seed 3 --frame 1 --glass-spp 4 --glass-max-spp 32 --glass-noise 0.02 --centre-view-only --out "$tmp/s7" >/dev/null
+check "--glass-max-spp and --glass-noise apply over a scenario and are recorded; glass pixels got 4 to 32 samples" python3 -c "
+import json, sys
+j = json.load(open('$tmp/s7/frame.json'))
+r = j['render']; st = r['stats']
+sys.exit(not (r['glass_max_spp'] == 32 and abs(r['glass_noise'] - 0.02) < 1e-6
+              and j['sample']['render_overrides'] == ['glass_spp', 'glass_max_spp', 'glass_noise']
+              and 4 * st['glass_pixels'] < st['glass_samples'] < 32 * st['glass_pixels']))"
+expect_error "--glass-noise nan" "glass-noise: not a finite" render "$src/scenes/demo/wine_cup.json" --glass-max-spp 8 --glass-noise nan
+expect_error "--glass-noise 0" "--glass-noise" render "$src/scenes/demo/wine_cup.json" --glass-noise 0
 "$prolit" render --scenario "$scn" --seed 3 --frame 1 --view-sharing on --out "$tmp/vs_on" >/dev/null
 "$prolit" render --scenario "$scn" --seed 3 --frame 1 --view-sharing off --out "$tmp/vs_off" >/dev/null
 check "--view-sharing applies over a scenario and is recorded; on, most pixels take other views' samples" python3 -c "

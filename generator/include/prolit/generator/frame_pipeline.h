@@ -23,7 +23,8 @@ namespace prolit {
 struct RenderSettingsOverride {
   std::optional<std::string> quality;  ///< the preset the fields below came from, for the record (see qualityPreset)
   std::optional<IntegratorType> integrator;
-  std::optional<int> spp, glassSpp, maxDepth, maxDiffuseBounces, splitDepth, boundaryWidth;
+  std::optional<int> spp, glassSpp, glassMaxSpp, maxDepth, maxDiffuseBounces, splitDepth, boundaryWidth;
+  std::optional<float> glassNoise;
   std::optional<bool> transparentShadows, viewSharing;
   std::optional<IndirectLight> indirect;
   std::optional<int> cacheSpacing, cacheSamples;

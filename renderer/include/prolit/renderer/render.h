@@ -68,6 +68,16 @@ struct RenderSettings {
   /// error at low spp (refraction of textures, thin walls: docs/performance.md), so this buys their
   /// noise down at a fraction of the cost of raising spp. Deterministic like the rest.
   int glassSpp = 0;
+  /// Adaptive glass sampling: with glassMaxSpp > max(spp, glassSpp), a glass pixel's samples double
+  /// (glassSpp, 2 glassSpp, 4 glassSpp, ... up to glassMaxSpp; the base is max(spp, glassSpp)) while the
+  /// standard error of its mean, estimated from its samples' variance and taken through the sRGB
+  /// curve at its mean (the largest of the three channels), is above glassNoise (units of the 8-bit
+  /// sRGB range [0, 1]: 0.01 = 2.55 codes). The added samples continue the pixel's own sample
+  /// sequence, so a pixel that stops at n samples is the pixel of a render at glassSpp = n, except
+  /// that its texture cones keep the base count's width. Each pixel decides from its own samples
+  /// only: deterministic for any thread count. 0 = off (glassSpp samples for every glass pixel).
+  int glassMaxSpp = 0;
+  float glassNoise = 0.01f;  ///< adaptive glass sampling's target, see glassMaxSpp; in (0, 1]
   /// Share the camera samples of view-independent surfaces between the views (renderer/src/view_sharing.h):
   /// a pixel whose samples all saw one Lambertian surface, emitter or the environment, and in which no
   /// other view's sample of anything else lands, becomes the mean of its own samples and of every other
@@ -113,6 +123,8 @@ struct RenderStats {
   uint64_t mediumOverflows = 0;  ///< paths ended inside more than MediumStack::kMax (16) nested media
   uint64_t cacheRecords = 0;     ///< irradiance records of the light field (indirect = Cache)
   uint64_t sharedPixels = 0;     ///< pixels (all views) that took other views' samples (viewSharing)
+  uint64_t glassPixels = 0;      ///< pixels (all views) rendered by the glass pass (glassSpp, glassMaxSpp)
+  uint64_t glassSamples = 0;     ///< the samples those pixels' values average (not the first pass's)
   double seconds = 0.0;
 };
 
@@ -126,7 +138,7 @@ struct LightFieldImage {
 /// Throws prolit::Error naming `where` (a file, "command line") for settings that cannot be
 /// rendered as asked: transparent shadows with the path integrator (light through glass would be
 /// counted twice), the irradiance cache with the path integrator (which is complete without it),
-/// spp or max depth below 1, glass spp outside 0..65536, split depth outside 0..8, cache spacing
+/// spp or max depth below 1, glass spp or glass max spp outside 0..65536, glass noise outside (0, 1], split depth outside 0..8, cache spacing
 /// outside 1..64 or cache samples outside 1..65536.
 void validateRenderSettings(const RenderSettings& settings, const std::string& where);
 
