@@ -43,5 +43,11 @@ check "the script's own earlier output is accepted again" '[ $? -eq 0 ] && [ -f 
 check "another script's output is refused" '(cd "$t/work" && ! cmp_out_dir new /unused .other >/dev/null 2>&1) && [ ! -e "$t/work/new/.other" ]'
 got=$(cd "$t/work" && cmp_out_dir "" "$t/work/default" .marker)
 check "no argument: the default folder" '[ "$got" = "$(cd "$t/work" && pwd -P)/default" ]'
+# tools/cross_renderer_set.sh checks its arguments before it makes OUT: a bad one leaves nothing behind.
+xr() { (cd "$t/work" && bash "$src/tools/cross_renderer_set.sh" "$@" >/dev/null 2>&1); }
+check "cross_renderer_set refuses the repository as OUT" "! xr '$src' && [ ! -e '$src/.cross_renderer_set' ]"
+check "cross_renderer_set refuses an unknown scene before making OUT" '! xr xr1 --only nope && [ ! -e "$t/work/xr1" ]'
+check "cross_renderer_set refuses --spp 0 and --spp 1e308 before making OUT" '! xr xr2 --spp 0 && ! xr xr2 --spp 1e308 && [ ! -e "$t/work/xr2" ]'
+check "cross_renderer_set refuses a model folder without a model before making OUT" '! xr xr3 --eval sub && [ ! -e "$t/work/xr3" ]'
 [ "$fails" -eq 0 ] || { echo "$fails check(s) failed"; exit 1; }
 echo "all checks passed"
