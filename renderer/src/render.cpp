@@ -308,10 +308,10 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     // of whose primaries (or whose corner rays, see glassCorners) sees glass is left unshaded and
     // appended to s.glassPixels, for the second pass at glassSpp.
     // With `record` (the first pass with view sharing), every sample is also kept in shared[v].
-    // Samples first .. first + n - 1 of each pixel are traced; texture cones are those of a pixel of
+    // Samples firstSample .. firstSample + n - 1 of each pixel are traced; texture cones are those of a pixel of
     // `footprint` samples. With `sums` (the glass pass; parallel to `pixels`) they are added to the
     // pixel's sums and the image is left alone.
-    auto renderPixels = [&](int v, const std::vector<std::pair<int, int>>& pixels, int first, int n, int footprint, bool keepGlass, bool record,
+    auto renderPixels = [&](int v, const std::vector<std::pair<int, int>>& pixels, int firstSample, int n, int footprint, bool keepGlass, bool record,
                             PixelSum* sums) {
       const ViewCamera& cam = cams[size_t(v)];
       const bool cone = settings.textureFilter == TextureFilter::Cone;
@@ -327,7 +327,7 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
       for (const auto& [x, y] : pixels)
         for (int i = 0; i < n; ++i, ++k) {
           // Dimension 0 of every sample is its sub-pixel position (stratified by the sampler).
-          SobolSampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(first + i));
+          SobolSampler& rng = s.samplers.emplace_back(settings.seed, v, x, y, uint32_t(firstSample + i));
           const Vec2f sub = rng.next2D();
           s.positions[k] = Vec2f(float(x) - 0.5f + sub.x(), float(y) - 0.5f + sub.y());
           s.dirs[k] = cam.direction(s.positions[k].x(), s.positions[k].y());
