@@ -8,6 +8,7 @@
 #include <prolit/generator/preview.h>
 #include <prolit/generator/dataset.h>
 #include <prolit/generator/export.h>
+#include <prolit/io/frame_record.h>
 #include <prolit/scenes/glassware.h>
 #include <prolit/scenes/import.h>
 #include <prolit/scenes/mesh_export.h>
@@ -88,7 +89,7 @@ class Export : public ::testing::Test {
     for (const std::string& f : exportFormats()) exportDataset(o.out, f, (root_ / f).string());
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
-  static fs::path frameDir(int64_t k) { return root_ / "ds" / "frames" / frameFolderName(k); }
+  static fs::path frameDir(int64_t k) { return root_ / "ds" / "frames" / io::frameFolderName(k); }
   static json frameJson(int64_t k) { return json::parse(slurp(frameDir(k) / "frame.json")); }
   static fs::path root_;
   static std::string setupError_;
@@ -645,14 +646,14 @@ TEST(ExportEdgeCases, ThreeObjectFramesInEveryEnvironmentValidateAndExport) {
     const std::vector<ValidationProblem> problems = validateDataset(o.out);
     for (const ValidationProblem& p : problems) ADD_FAILURE() << env << " frame " << p.frame << ": " << p.what;
     for (int64_t k = 0; k < o.frames; ++k) {
-      const json fj = json::parse(slurp(fs::path(o.out) / "frames" / frameFolderName(k) / "frame.json"));
+      const json fj = json::parse(slurp(fs::path(o.out) / "frames" / io::frameFolderName(k) / "frame.json"));
       EXPECT_EQ(fj["objects"].size(), 3u) << env << " frame " << k;
       EXPECT_GT(fj["instances"].size(), fj["objects"].size()) << "background geometry has listed ids too";
     }
     for (const std::string& f : exportFormats()) EXPECT_NO_THROW(exportDataset(o.out, f, (dir / (env + "_" + f)).string())) << env << " " << f;
   }
   // An id in the instance image that frame.json does not list is a problem validate names.
-  const fs::path frame0 = dir / "ds_room" / "frames" / frameFolderName(0) / "frame.json";
+  const fs::path frame0 = dir / "ds_room" / "frames" / io::frameFolderName(0) / "frame.json";
   json fj = json::parse(slurp(frame0));
   json kept = json::array();
   for (const json& e : fj["instances"])

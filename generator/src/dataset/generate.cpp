@@ -26,11 +26,8 @@
 #include <cstdlib>
 #include <deque>
 #include <filesystem>
-#include <fstream>
-#include <map>
 #include <mutex>
 #include <random>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -260,8 +257,6 @@ ShardSpec resolveShard(std::optional<int> index, std::optional<int> count, const
   return s;
 }
 
-std::string frameFolderName(int64_t frame) { return io::frameFolderName(frame); }
-
 GenerateReport generateDataset(const GenerateOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.frames < 1) fail("generate", "--frames must be >= 1");
@@ -312,7 +307,7 @@ GenerateReport generateDataset(const GenerateOptions& o) {
   GenerateReport report;
   std::vector<int64_t> todo;
   for (int64_t k = range.begin; k < range.end; ++k) {
-    const fs::path dir = root / "frames" / frameFolderName(k);
+    const fs::path dir = root / "frames" / io::frameFolderName(k);
     if (fs::exists(dir / kChecksumFile)) {
       if (!o.resume) fail(dir.string(), "frame already exists; use --resume to continue an interrupted run");
       ++report.skipped;
@@ -360,7 +355,7 @@ GenerateReport generateDataset(const GenerateOptions& o) {
         wo.sample["scenario"] = "scenario.json";
         wo.checksums = true;
         wo.command = "";  // the dataset manages its frames: no output manifest
-        writeFrame((root / "frames" / frameFolderName(p->frame)).string(), sample.scene, sample.rig, p->rendered.image, sample.settings, wo);
+        writeFrame((root / "frames" / io::frameFolderName(p->frame)).string(), sample.scene, sample.rig, p->rendered.image, sample.settings, wo);
       } catch (const std::exception& e) {
         std::lock_guard lock(errorMutex);
         if (writeError.empty()) writeError = fmt::format("frame {}: {}", p->frame, e.what());
@@ -410,8 +405,8 @@ GenerateReport generateDataset(const GenerateOptions& o) {
   // Shard manifest: every frame of the range with the digest of its checksums file.
   json frames = json::array();
   for (int64_t k = range.begin; k < range.end; ++k) {
-    const fs::path sums = root / "frames" / frameFolderName(k) / kChecksumFile;
-    frames.push_back({{"frame", k}, {"folder", "frames/" + frameFolderName(k)}, {"checksums_sha256", sha256File(sums.string())}});
+    const fs::path sums = root / "frames" / io::frameFolderName(k) / kChecksumFile;
+    frames.push_back({{"frame", k}, {"folder", "frames/" + io::frameFolderName(k)}, {"checksums_sha256", sha256File(sums.string())}});
   }
   const json shardManifest = {{"shard_index", o.shard.index}, {"shard_count", o.shard.count}, {"begin", range.begin}, {"end", range.end}, {"frames", frames}};
   writeFileAtomic(root / "manifests" / shardManifestName(o.shard), shardManifest.dump(1) + "\n");

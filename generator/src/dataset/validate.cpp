@@ -269,7 +269,7 @@ std::vector<ValidationProblem> validateDataset(const std::string& dir) {
       if (k < 0 || k >= total) problems.push_back({-1, fmt::format("frames/{} is not a frame of this dataset (leftover or added)", name)});
     }
   for (int64_t k = 0; k < total; ++k) {
-    const fs::path frameDir = root / "frames" / frameFolderName(k);
+    const fs::path frameDir = root / "frames" / io::frameFolderName(k);
     if (!io::isRegularFileNotLink(frameDir / kChecksumFile)) {
       problems.push_back({k, "frame is missing or incomplete"});
       continue;

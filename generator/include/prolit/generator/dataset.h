@@ -40,9 +40,6 @@ FrameRange shardFrames(int64_t frames, const ShardSpec& shard);
 /// be given). Throws prolit::Error when impossible.
 ShardSpec resolveShard(std::optional<int> index, std::optional<int> count, const std::string& datasetDir = "");
 
-/// "000123".
-std::string frameFolderName(int64_t frame);
-
 /// Most frames one shard may hold (at 1 light field per second, three years of one process).
 inline constexpr int64_t kMaxFramesPerShard = 100'000'000;
 

@@ -27,7 +27,6 @@ inline constexpr float kPi = std::numbers::pi_v<float>;
 inline constexpr float kInvPi = 1.0f / kPi;
 
 inline float degToRad(float deg) { return deg * (kPi / 180.0f); }
-inline float radToDeg(float rad) { return rad * (180.0f / kPi); }
 /// Double-precision conversions (sampling, rig set-up, records): the one definition of each.
 inline double radiansFromDegrees(double deg) { return deg * std::numbers::pi / 180.0; }
 inline double degreesFromRadians(double rad) { return rad * 180.0 / std::numbers::pi; }
@@ -49,6 +48,5 @@ inline bool allFinite(const Rgb& c) { return std::isfinite(c.x()) && std::isfini
 inline Vec3f transformPoint(const Mat4f& m, const Vec3f& p) {
   return m.topLeftCorner<3, 3>() * p + m.topRightCorner<3, 1>();
 }
-inline Vec3f transformVector(const Mat4f& m, const Vec3f& v) { return m.topLeftCorner<3, 3>() * v; }
 
 }  // namespace prolit
