@@ -154,7 +154,7 @@ TextureData makeBusyTexture(BusyPattern pattern, const std::vector<Rgb>& colours
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) {
       const float u = (x + 0.5f) / size, v = (y + 0.5f) / size;
-      Rgb c;
+      Rgb c = Rgb::Zero();  // every pattern sets it; zero keeps the compiler sure of it
       switch (pattern) {
         case BusyPattern::Checker: {
           const int cell = int(u * frequency) + int(v * frequency);
