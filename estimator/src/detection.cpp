@@ -148,7 +148,7 @@ std::vector<Mode> voteModes(const std::vector<CentreVote>& votes, double bandwid
     const Vec2d x = meanShiftFrom(sample, seed.centre, bandwidth);
     bool merged = false;
     for (const Mode& m : modes) merged = merged || (m.at - x).norm() < bandwidth;
-    if (!merged) modes.push_back({x});
+    if (!merged) modes.push_back(Mode{x, {}, 0.0, 0});
   }
   if (valleyRatio > 0 && modes.size() > 1) modes = mergeAcrossShallowValleys(sample, modes, bandwidth, valleyRatio);
   for (const CentreVote& v : votes) {
