@@ -89,9 +89,8 @@ struct Scratch {
   std::vector<SurfaceHit> hits;
   std::vector<SobolSampler> samplers;  // each sample's sampler, past its sub-pixel dimension
   std::vector<std::pair<int, int>> pixels, glassPixels;  // a tile's pixels; those left for the glass pass
-  std::vector<std::pair<int, int>> roundPixels;  // the glass pixels still sampled in this round
-  std::vector<PixelSum> glassSums, roundSums;    // per glass pixel / per pixel of the round
-  std::vector<int> pending;                      // indices into glassPixels still being sampled
+  std::vector<std::pair<int, int>> roundPixels;  // the glass pixels still being sampled
+  std::vector<PixelSum> roundSums;               // their samples so far (parallel to roundPixels)
 };
 
 // The first-pass samples of one render with view sharing. A light field's samples are tens of MB and
@@ -405,41 +404,34 @@ LightFieldImage renderLightField(const CompiledScene& scene, const LightFieldRig
     // pixel's decisions depend on its own samples only, so the result is the same for any tiling
     // and thread count. Every round's texture cones are those of glassSpp samples.
     auto renderGlass = [&](int v) {
-      const size_t count = s.glassPixels.size();
-      s.glassSums.assign(count, PixelSum{});
-      s.pending.resize(count);
-      for (size_t i = 0; i < count; ++i) s.pending[i] = int(i);
+      // The pixels still being sampled and their sums, compacted after each round.
+      s.roundPixels = s.glassPixels;
+      s.roundSums.assign(s.roundPixels.size(), PixelSum{});
+      glassPixelsLocal += s.roundPixels.size();
       int done = 0;
-      while (!s.pending.empty()) {
+      while (!s.roundPixels.empty()) {
         const int batch = std::min(done == 0 ? glassSpp : done, glassCap - done);
-        s.roundPixels.clear();
-        s.roundSums.clear();
-        for (int i : s.pending) {
-          s.roundPixels.push_back(s.glassPixels[size_t(i)]);
-          s.roundSums.push_back(s.glassSums[size_t(i)]);
-        }
         renderPixels(v, s.roundPixels, done, batch, glassSpp, false, false, s.roundSums.data());
         done += batch;
         size_t kept = 0;
-        for (size_t j = 0; j < s.pending.size(); ++j) {
-          const int i = s.pending[j];
-          s.glassSums[size_t(i)] = s.roundSums[j];
-          if (done < glassCap && !(srgbStandardError(s.roundSums[j]) <= settings.glassNoise)) {
-            s.pending[kept++] = i;
+        for (size_t j = 0; j < s.roundPixels.size(); ++j) {
+          const PixelSum& sum = s.roundSums[j];
+          if (done < glassCap && !(srgbStandardError(sum) <= settings.glassNoise)) {
+            s.roundPixels[kept] = s.roundPixels[j];
+            s.roundSums[kept++] = sum;
             continue;
           }
-          const PixelSum& sum = s.roundSums[j];
           const Rgb mean = sum.sum / float(sum.samples);
-          const auto [x, y] = s.glassPixels[size_t(i)];
+          const auto [x, y] = s.roundPixels[j];
           float* px = out.views[size_t(v)].data() + (size_t(y) * w + x) * 3;
           px[0] = mean.x();
           px[1] = mean.y();
           px[2] = mean.z();
           glassSamplesLocal += uint64_t(sum.samples);
         }
-        s.pending.resize(kept);
+        s.roundPixels.resize(kept);
+        s.roundSums.resize(kept);
       }
-      glassPixelsLocal += count;
     };
     for (int v = r.pages().begin(); v < r.pages().end(); ++v)
       for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty)
