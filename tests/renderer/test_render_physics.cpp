@@ -309,6 +309,17 @@ TEST(Determinism, OneAndTwoThreadsGiveIdenticalBytes) {
   }
 }
 
+// The GlassSamples scene: a solid glass sphere (radius 4 cm) on the textured Lambertian floor,
+// seen from 35 cm by a 3 x 3 rig of size x size pixels.
+SceneDesc glassSphereOnFloor() { return glassOnTexturedFloor(makeSphere(0.04f, 24), 0.0405f); }
+LightFieldRig glassSphereRig(int size) {
+  RigSpec spec;
+  spec.rows = spec.cols = 3;
+  spec.width = spec.height = size;
+  spec.resolve("test");
+  return LightFieldRig(spec, lookAtWorldFromCamera(Vec3d(0, 0.2, 0.35), Vec3d(0, 0.04, 0), Vec3d(0, 1, 0)));
+}
+
 TEST(GlassSamples, PixelsThatSeeGlassAreRenderedAsAtGlassSppAndTheRestAsAtSpp) {
   // A solid glass sphere (radius 4 cm) on a textured Lambertian floor, a point light and a sky. With
   // spp 2 and glassSpp 8, every pixel must be bit-identical either to the spp-8 render (it saw
@@ -316,13 +327,10 @@ TEST(GlassSamples, PixelsThatSeeGlassAreRenderedAsAtGlassSppAndTheRestAsAtSpp) {
   // whose centre ray meets the sphere (label segmentation > 0) must be the spp-8 ones; pixels with
   // no glass within 2 px of their centre must be the spp-2 ones. And the two renders really differ
   // there, so the identity is not a coincidence of noise-free pixels.
-  const SceneDesc s = glassOnTexturedFloor(makeSphere(0.04f, 24), 0.0405f);
+  const SceneDesc s = glassSphereOnFloor();
   const CompiledScene scene(s, 0);
-  RigSpec spec;
-  spec.rows = spec.cols = 3;
-  spec.width = spec.height = 48;
-  spec.resolve("test");
-  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0, 0.2, 0.35), Vec3d(0, 0.04, 0), Vec3d(0, 1, 0)));
+  const LightFieldRig rig = glassSphereRig(48);
+  const RigSpec& spec = rig.spec();
   RenderSettings st;
   st.spp = 2;
   st.glassSpp = 8;
@@ -392,13 +400,10 @@ TEST(GlassSamples, AdaptivePixelsAreRendersAtTheirOwnSampleCountAndStopAtTheNois
   // 4, 8, 16 or 32 (its own sample sequence, continued), the others to the spp-2 render; a huge
   // target stops every glass pixel at 4, a target of 1e-7 takes every one to 32, a middling one
   // spreads them over the counts, and it is deterministic for 1 and 2 threads.
-  const SceneDesc s = glassOnTexturedFloor(makeSphere(0.04f, 24), 0.0405f);
+  const SceneDesc s = glassSphereOnFloor();
   const CompiledScene scene(s, 0);
-  RigSpec spec;
-  spec.rows = spec.cols = 3;
-  spec.width = spec.height = 40;
-  spec.resolve("test");
-  const LightFieldRig rig(spec, lookAtWorldFromCamera(Vec3d(0, 0.2, 0.35), Vec3d(0, 0.04, 0), Vec3d(0, 1, 0)));
+  const LightFieldRig rig = glassSphereRig(40);
+  const RigSpec& spec = rig.spec();
   RenderSettings st;
   st.textureFilter = TextureFilter::Point;
   st.spp = 2;
