@@ -186,16 +186,20 @@ def linear_float_image(name, srgb):
 
 
 # ---------------------------------------------------------------- materials
-def surface_material(name, png_image, render_image):
-    """Principled (exported: metallic 0, roughness 1, specular 0 reads as Lambertian in prolit) with the
-    8-bit texture, and a pure Diffuse BSDF with the linear float copy for the render."""
+def empty_material(name):
+    """A node material with nothing but its output node: (material, node tree, output node)."""
     m = bpy.data.materials.new(name)
     m.use_nodes = True
     nt = m.node_tree
     nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    return m, nt, nt.nodes.new("ShaderNodeOutputMaterial")
+
+
+def surface_material(name, png_image):
+    """Principled (exported: metallic 0, roughness 1, specular 0 reads as Lambertian in prolit) with the
+    8-bit texture; use_for_render switches it to the render's Diffuse BSDF."""
+    m, nt, out = empty_material(name)
     tex = nt.nodes.new("ShaderNodeTexImage")
-    tex.name = "Texture"
     tex.image = png_image
     tex.interpolation, tex.extension = "Linear", "REPEAT"
     pr = nt.nodes.new("ShaderNodeBsdfPrincipled")
@@ -205,15 +209,15 @@ def surface_material(name, png_image, render_image):
     pr.inputs["Specular"].default_value = 0.0
     nt.links.new(tex.outputs["Color"], pr.inputs["Base Color"])
     nt.links.new(pr.outputs["BSDF"], out.inputs["Surface"])
-    m["render_image"] = render_image.name
     return m
 
 
-def use_for_render(m):
+def use_for_render(m, render_image):
+    """Renders `m` as a pure Diffuse BSDF of `render_image` (the texels decoded to linear floats)."""
     nt = m.node_tree
     out = [n for n in nt.nodes if n.type == "OUTPUT_MATERIAL"][0]
     tex = nt.nodes.new("ShaderNodeTexImage")
-    tex.image = bpy.data.images[m["render_image"]]
+    tex.image = render_image
     tex.interpolation, tex.extension = "Linear", "REPEAT"
     df = nt.nodes.new("ShaderNodeBsdfDiffuse")
     df.inputs["Roughness"].default_value = 0.0
@@ -222,11 +226,7 @@ def use_for_render(m):
 
 
 def glass_material():
-    m = bpy.data.materials.new("glass")
-    m.use_nodes = True
-    nt = m.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    m, nt, out = empty_material("glass")
     b = nt.nodes.new("ShaderNodeBsdfPrincipled")
     b.inputs["Base Color"].default_value = (1, 1, 1, 1)
     b.inputs["Metallic"].default_value = 0.0
@@ -240,11 +240,7 @@ def glass_material():
 
 
 def diffuse_material(name, rgb):
-    m = bpy.data.materials.new(name)
-    m.use_nodes = True
-    nt = m.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    m, nt, out = empty_material(name)
     df = nt.nodes.new("ShaderNodeBsdfDiffuse")
     df.inputs["Color"].default_value = (*rgb, 1)
     df.inputs["Roughness"].default_value = 0.0
@@ -336,8 +332,8 @@ def main():
         im = bpy.data.images.load(png)
         im.colorspace_settings.name = "sRGB"
         images[part] = (im, linear_float_image(part, np.asarray(srgb, np.float64)))
-    m_floor = surface_material("floor", *images["floor"])
-    m_wall = surface_material("wall", *images["wall"])
+    m_floor = surface_material("floor", images["floor"][0])
+    m_wall = surface_material("wall", images["wall"][0])
     # Tiles: calm 1 m (floor) and 1 m (wall) a tile, busy 0.375 m and 0.4 m (cells of 2-6 cm).
     rep_floor, rep_wall = (3.0, 2.0) if s["texture"] == "calm" else (8.0, 5.0)
     floor = quad("floor", [(-1.5, -1.5, 0), (1.5, -1.5, 0), (1.5, 1.5, 0), (-1.5, 1.5, 0)], rep_floor, m_floor, scene)
@@ -456,8 +452,8 @@ def main():
         json.dump(prolit_scene, f, indent=1)
 
     # Render the 25 views (Cycles keeps its data between them), the centre one also as EXR.
-    for m in (m_floor, m_wall):
-        use_for_render(m)
+    use_for_render(m_floor, images["floor"][1])
+    use_for_render(m_wall, images["wall"][1])
     ims = rd.image_settings
     seconds = []
     for co in views:
