@@ -47,6 +47,8 @@ check "no argument: the default folder" '[ "$got" = "$(cd "$t/work" && pwd -P)/d
 xr() { (cd "$t/work" && bash "$src/tools/cross_renderer_set.sh" "$@" >/dev/null 2>&1); }
 check "cross_renderer_set refuses the repository as OUT" "! xr '$src' && [ ! -e '$src/.cross_renderer_set' ]"
 check "cross_renderer_set refuses an unknown scene before making OUT" '! xr xr1 --only nope && [ ! -e "$t/work/xr1" ]'
+check "cross_renderer_set refuses scene names with ../ or an absolute path (only the list's names)" \
+  '! xr xr1 --only ../00_wine_cup_upright_calm_A && ! xr xr1 --only /etc && [ ! -e "$t/work/xr1" ]'
 check "cross_renderer_set refuses --spp 0 and --spp 1e308 before making OUT" '! xr xr2 --spp 0 && ! xr xr2 --spp 1e308 && [ ! -e "$t/work/xr2" ]'
 check "cross_renderer_set refuses a model folder without a model before making OUT" '! xr xr3 --eval sub && [ ! -e "$t/work/xr3" ]'
 [ "$fails" -eq 0 ] || { echo "$fails check(s) failed"; exit 1; }
