@@ -9,6 +9,7 @@
 #include <prolit/io/image_io.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <unistd.h>
@@ -43,6 +44,7 @@ struct BenchCommand {
 
   std::string scenario;
   int generateFrames = 0;
+  int sequences = 0;  // --sequences N: the physics distribution over N sequences of --scenario
   int pngLevel = io::kDefaultPngLevel;  // --generate's PNG level (GenerateOptions::pngLevel)
   std::string network;  // --network ARCH: stage-1 inference and training-step timings
   std::string frontEnd = "lf";
@@ -118,8 +120,8 @@ struct BenchCommand {
         const FrameSample& sample = rendered.sample;
         const LightFieldImage& image = rendered.image;
         const double compile = rendered.compileSeconds;
-        sampling += sample.samplingSeconds + sample.sequenceSeconds - sample.physicsSeconds;
-        physics += sample.physicsSeconds;
+        sampling += sample.samplingSeconds + sample.sequenceSeconds - sample.physics.seconds;
+        physics += sample.physics.seconds;
         perSequence += sample.sequenceSeconds;
         perFrame += sample.samplingSeconds;
         rendering += image.stats.seconds + compile;  // the BVH build is the renderer's set-up
@@ -131,7 +133,63 @@ struct BenchCommand {
     }
   }
 
+  // Physics per sequence over `sequences` sequences of the scenario as it is (every environment
+  // it draws), sampled one after another on this thread (no render): the distribution of the
+  // seconds (median, p95, max), of the work that decides them (steps, contact-pair steps: the
+  // same on any machine) and the slowest sequences, to reproduce.
+  void runPhysics() {
+    const Scenario sc = loadScenario(scenario);
+    const FrameSampler sampler(sc);
+    struct Row {
+      int64_t sequence;
+      PhysicsTally physics;
+    };
+    std::vector<Row> rows;
+    for (int64_t q = 0; q < sequences; ++q) {
+      const FrameSample sample = sampler.sample(render.seed, q * sc.framesPerSequence);
+      rows.push_back({q, sample.physics});
+    }
+    const auto quantile = [&](auto value, double p) {
+      std::vector<double> v;
+      for (const Row& r : rows) v.push_back(double(value(r)));
+      std::sort(v.begin(), v.end());
+      // Nearest rank: the smallest value with at least p of the sequences at or below it.
+      return v[size_t(std::max(0.0, std::ceil(p * double(v.size())) - 1.0))];
+    };
+    int falling = 0;
+    for (const Row& r : rows) falling += r.physics.drops > 0;
+    fmt::print("scenario {}: seed {}, {} sequences ({} with drops), sampled one at a time without rendering\n", scenario, render.seed,
+               sequences, falling);
+    fmt::print("{:<22} {:>12} {:>12} {:>12} {:>12}\n", "per sequence", "mean", "median", "p95", "max");
+    const auto line = [&](const char* name, auto value, const char* format) {
+      double sum = 0.0;
+      for (const Row& r : rows) sum += double(value(r));
+      fmt::print("{:<22} {:>12} {:>12} {:>12} {:>12}\n", name, fmt::format(fmt::runtime(format), sum / double(rows.size())),
+                 fmt::format(fmt::runtime(format), quantile(value, 0.5)), fmt::format(fmt::runtime(format), quantile(value, 0.95)),
+                 fmt::format(fmt::runtime(format), quantile(value, 1.0)));
+    };
+    line("physics s", [](const Row& r) { return r.physics.seconds; }, "{:.3f}");
+    line("drops", [](const Row& r) { return r.physics.drops; }, "{:.2f}");
+    line("steps", [](const Row& r) { return r.physics.steps; }, "{:.0f}");
+    line("contact-pair steps", [](const Row& r) { return r.physics.contactPairSteps; }, "{:.0f}");
+    std::vector<Row> slowest = rows;
+    std::sort(slowest.begin(), slowest.end(), [](const Row& a, const Row& b) { return a.physics.seconds > b.physics.seconds; });
+    slowest.resize(std::min<size_t>(slowest.size(), 5));
+    fmt::print("slowest (generate --seed {} writes sequence q as frames q*{} ...):\n", render.seed, sc.framesPerSequence);
+    for (const Row& r : slowest)
+      fmt::print("  sequence {:>5}: {:.3f} s, {} drops, {} steps, {} contact-pair steps\n", r.sequence, r.physics.seconds, r.physics.drops,
+                 r.physics.steps, r.physics.contactPairSteps);
+  }
+
   void run() {
+    if (sequences > 0 && scenario.empty()) fail("--sequences", "needs --scenario (the physics of a scenario's sequences)");
+    if (sequences > 0) {
+      refuseGiven(*app, renderSettingOptionNames(), "does not apply to --sequences, which renders nothing");
+      refuseGiven(*app, rigOptionNames(), "does not apply to --sequences, which renders nothing");
+      refuseGiven(*app, {"scene", "--frames", "--threads", "--generate", "--png-level", "--network", "--frontend", "--psnr-ref", "--psnr-spp"},
+                  "does not apply to --sequences (one thread samples the sequences one after another, nothing rendered)");
+      return runPhysics();
+    }
     if (generateFrames == 0) refuseGiven(*app, {"--png-level"}, "needs --generate (the other benchmarks write no files)");
     if (!network.empty()) return benchNetwork(network, frontEnd, render.width.value_or(224), render.height.value_or(224), frames, render.threads);
     if (generateFrames > 0 || !scenario.empty())
@@ -204,6 +262,9 @@ void registerBench(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--scenario", cmd->scenario, "time scene sampling, physics and rendering per sample for each environment of a scenario")
       ->check(CLI::ExistingFile);
+  sub->add_option("--sequences", cmd->sequences,
+                  "with --scenario: physics seconds and work per sequence over N sequences (median, p95, max, slowest), nothing rendered")
+      ->check(CLI::Range(1, 1000000));
   sub->add_option("--network", cmd->network, "time the stage-1 network instead (lit-s, lit, lit-xs): inference per light field and training samples/s")
       ->check(CLI::IsMember({"lit-s", "lit", "lit-xs"}));
   sub->add_option("--frontend", cmd->frontEnd, "front end for --network (lf, af, 2d)")->check(CLI::IsMember({"lf", "af", "2d"}))->capture_default_str();

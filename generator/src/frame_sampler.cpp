@@ -43,7 +43,8 @@ struct FrameSampler::Sequence {
   int objectDraws = 1, motionDraws = 1, cameraDraws = 1;  // draws tried until one fitted (1 = the first)
   int rejectedDraws = 0;  // object, motion and camera draws rejected before one fitted
   json record;
-  double seconds = 0.0, physicsSeconds = 0.0;
+  double seconds = 0.0;
+  PhysicsTally physics;  // every drop of the sequence, rejected draws included
 };
 
 namespace {
@@ -209,7 +210,7 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
         seq->bodies = drawnBodies;
         json motionRec;
         std::string why;
-        if (!drawMotion(s, seed, index, motionNumber, support, seq->bodies, seq->poses, motionRec, seq->physicsSeconds, why)) {
+        if (!drawMotion(s, seed, index, motionNumber, support, seq->bodies, seq->poses, motionRec, seq->physics, why)) {
           ++problems[why];
           continue;
         }
@@ -283,7 +284,7 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   const std::shared_ptr<const Sequence> seq = sequence(seed, out.sequence);
   if (!cached) {
     out.sequenceSeconds = seq->seconds;
-    out.physicsSeconds = seq->physicsSeconds;
+    out.physics = seq->physics;
     out.redraws = seq->rejectedDraws;
   }
   const auto t0 = std::chrono::steady_clock::now();

@@ -202,8 +202,11 @@ DropResult simulateDrop(const std::vector<DropBody>& bodies, const DropSettings&
     for (const ConvexPiece& piece : pieces) {
       auto hull = std::make_unique<btConvexHullShape>();
       for (const Vec3d& p : piece.points) hull->addPoint(btVector3(p.x(), p.y(), p.z()), false);
-      hull->recalcLocalAabb();
+      // Margin first: recalcLocalAabb caches the AABB grown by the margin of the moment, and
+      // Bullet's default (0.04 m) left there grew every piece's box by 4 cm a side, so pieces of
+      // bodies 8 cm apart counted as overlapping pairs (each a manifold and a GJK run per step).
       hull->setMargin(margin);
+      hull->recalcLocalAabb();
       // The piece's share of the body's mass is by its axis-aligned bounding-box volume, a proxy
       // for its true volume: a lathe's pieces are wall segments of similar shape, so the proxy
       // keeps the mass distribution (the centre of mass and inertia Bullet derives below) close

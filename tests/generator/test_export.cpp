@@ -103,6 +103,7 @@ std::string Export::setupError_;
 struct Silhouette {
   int64_t count = 0;
   std::array<int, 4> box{-1, -1, -1, -1};
+  std::vector<uint8_t> inImage;  // w x h: the part of the silhouette inside the image
 };
 Silhouette enlargedSilhouette(const MeshData& m, const Mat3d& R, const Vec3d& t, const Mat3d& K, int w, int h) {
   const int W = 3 * w, H = 3 * h;
@@ -125,11 +126,13 @@ Silhouette enlargedSilhouette(const MeshData& m, const Mat3d& R, const Vec3d& t,
       }
   }
   Silhouette s;
+  s.inImage.assign(size_t(w) * h, 0);
   int x0 = 1 << 30, y0 = 1 << 30, x1 = -(1 << 30), y1 = -(1 << 30);
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x)
       if (canvas[size_t(y) * W + x]) {
         ++s.count;
+        if (x >= w && y >= h && x < 2 * w && y < 2 * h) s.inImage[size_t(y - h) * w + (x - w)] = 1;
         x0 = std::min(x0, x - w), y0 = std::min(y0, y - h), x1 = std::max(x1, x - w), y1 = std::max(y1, y - h);
       }
   if (s.count) s.box = {x0, y0, x1 - x0, y1 - y0};
@@ -162,20 +165,39 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
       int w, h;
       const auto mask = image<uint8_t>(bop / "train_pbr/000000/mask" / fmt::format("{:06d}_{:06d}.png", std::stoi(im), g), OIIO::TypeDesc::UINT8, w, h);
       const auto visib = image<uint8_t>(bop / "train_pbr/000000/mask_visib" / fmt::format("{:06d}_{:06d}.png", std::stoi(im), g), OIIO::TypeDesc::UINT8, w, h);
-      int inside = 0, total = 0;
+      // Every model vertex lands within one pixel of the exported mask (silhouette vertices sit on
+      // its edge), wherever a pixel-centre rasteriser shows that part at all: our own silhouette
+      // of the PLY at the exported pose (below) has a pixel within one pixel of it. Parts thinner
+      // than a pixel between pixel centres (a flute's foot seen edge-on at 48 px) are in neither
+      // mask, as in bop_toolkit's renderer; the two masks must then agree pixel for pixel.
+      const Silhouette own = enlargedSilhouette(model, R, t, K, w, h);
+      const auto near = [&](const auto& img, double u, double v) {
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int x = int(std::lround(u)) + dx, y = int(std::lround(v)) + dy;
+            if (x >= 0 && y >= 0 && x < w && y < h && img[size_t(y) * w + x]) return true;
+          }
+        return false;
+      };
+      int inside = 0, total = 0, subPixel = 0;
       for (const Vec3f& p : model.positions) {
         const Vec3d q = K * (R * p.cast<double>() + t);
         const double u = q.x() / q.z(), v = q.y() / q.z();
         if (u < 0.5 || v < 0.5 || u > w - 1.5 || v > h - 1.5) continue;  // cut off by the border (truncated objects)
+        if (!near(own.inImage, u, v)) {
+          ++subPixel;
+          continue;
+        }
         ++total;
-        bool hit = false;  // within one pixel of a mask pixel (silhouette vertices sit on its edge)
-        for (int dy = -1; dy <= 1 && !hit; ++dy)
-          for (int dx = -1; dx <= 1 && !hit; ++dx) {
-            const int x = int(std::lround(u)) + dx, y = int(std::lround(v)) + dy;
-            hit = x >= 0 && y >= 0 && x < w && y < h && mask[size_t(y) * w + x];
-          }
-        inside += hit;
+        inside += near(mask, u, v);
       }
+      EXPECT_LT(subPixel, int(model.positions.size()) / 10) << "image " << im << " object " << g;
+      int differ = 0, ownCount = 0;
+      for (size_t i = 0; i < mask.size(); ++i) {
+        differ += (mask[i] != 0) != (own.inImage[i] != 0);
+        ownCount += own.inImage[i] != 0;
+      }
+      EXPECT_LE(differ, 2 + ownCount / 100) << "image " << im << " object " << g << ": exported mask against our silhouette";
       EXPECT_GT(double(inside) / total, 0.99) << "image " << im << " object " << g;
       double u0 = 1e30, v0 = 1e30, u1 = -1e30, v1 = -1e30;
       for (const Vec3f& p : model.positions) {
@@ -199,7 +221,7 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
       // bop_toolkit's calc_gt_info.py, recomputed here with our own rasteriser of the exported PLY on
       // its enlarged canvas (3W x 3H, image at offset (W, H)): px_count_all, visib_fract and
       // bbox_obj cover what the border cuts off; misc.calc_2d_bbox has no +1.
-      const Silhouette large = enlargedSilhouette(model, R, t, K, w, h);
+      const Silhouette& large = own;
       const json& gi = info[im][g];
       EXPECT_GE(gi["px_count_all"].get<int64_t>(), allCount);
       truncated += gi["px_count_all"].get<int64_t>() > allCount + 2;

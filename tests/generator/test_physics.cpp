@@ -134,5 +134,27 @@ TEST(Drop, WorkBudgetStopsAtTheSameStepEveryTime) {
   EXPECT_EQ(first.finalPoses[0], second.finalPoses[0]);
 }
 
+// Contact work is only where bodies nearly touch: two upright jars falling side by side 1 cm apart,
+// half a metre above the support, make no contact pair at all in their first 30 steps. (Each
+// piece's box once kept Bullet's default 4 cm margin, so pieces 8 cm apart paired up: 27,000
+// pairs a step for three jars in the air, and drops that ran for 15 s of CPU.)
+TEST(Drop, BodiesApartMakeNoContactPairs) {
+  const GlasswareInfo& jar = glassware("glass_jar");
+  const double radius = 0.5 * double(jar.width);  // widest radius (the collision pieces reach it at phi = 90 degrees)
+  DropBody left, right;
+  left.profile = right.profile = jar.profile;
+  left.worldFromObject = pose(Vec3d(-radius - 0.005, 0.5, 0), 0.0);
+  right.worldFromObject = pose(Vec3d(radius + 0.005, 0.5, 0), 0.0);
+  DropSettings settings;
+  settings.maxSteps = 30;
+  const DropResult r = simulateDrop({left, right}, settings);
+  EXPECT_EQ(r.steps, 30);
+  EXPECT_EQ(r.contactPairSteps, 0);
+  // The same jars 0.1 mm apart (inside the margins) do pair up: the count measures nearness.
+  left.worldFromObject = pose(Vec3d(-radius - 0.00005, 0.5, 0), 0.0);
+  right.worldFromObject = pose(Vec3d(radius + 0.00005, 0.5, 0), 0.0);
+  EXPECT_GT(simulateDrop({left, right}, settings).contactPairSteps, 0);
+}
+
 }  // namespace
 }  // namespace prolit

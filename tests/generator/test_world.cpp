@@ -393,7 +393,7 @@ TEST(FrameSampler, FallingObjectsRestOnTheSupportWithoutInterpenetrating) {
   room.name = "room";
   s.environments.choices = {room};
   const FrameSampler sampler(s);
-  for (uint64_t seed : {1u, 2u, 3u}) {
+  for (uint64_t seed = 1; seed <= 12; ++seed) {
     const FrameSample rest = sampler.sample(seed, 1);
     const double supportY = 0.75;  // the room's table top (scenes/src/environments.cpp)
     std::vector<const ObjectDesc*> glasses;

@@ -159,6 +159,29 @@ if "$prolit" bench --generate 1 --spp 4 >"$tmp/log" 2>&1; then rc=0; else rc=$?;
 check "bench --generate refuses --spp (it times generate as it runs)" bash -c "test $rc -ne 0 && grep -q -- '--spp does not apply to --generate' '$tmp/log'"
 if "$prolit" bench --frames 1 --png-level 1 >"$tmp/log" 2>&1; then rc=0; else rc=$?; fi
 check "bench refuses --png-level without --generate (nothing else writes files)" bash -c "test $rc -ne 0 && grep -q -- '--png-level needs --generate' '$tmp/log'"
+# bench --sequences: physics per sequence. A falling-only scenario drops in every sequence; a
+# flying-only one never simulates (0 drops, 0 steps, 0 s).
+for mode in falling flying; do
+  python3 -c "
+import json
+s = json.load(open('$src/scenes/scenarios/prolit.json'))
+s['motion']['modes'] = {'flying': 1 if '$mode' == 'flying' else 0, 'falling': 1 if '$mode' == 'falling' else 0}
+json.dump(s, open('$tmp/$mode.json', 'w'))"
+  "$prolit" bench --scenario "$tmp/$mode.json" --sequences 3 >"$tmp/bench_$mode.log" 2>&1
+  check "bench --sequences runs ($mode)" test $? -eq 0
+done
+check "bench --sequences: every falling sequence drops, and the table has median/p95/max and the slowest" bash -c "
+grep -q '3 sequences (3 with drops)' '$tmp/bench_falling.log' && grep -qE '^per sequence +mean +median +p95 +max' '$tmp/bench_falling.log' &&
+grep -qE '^physics s ' '$tmp/bench_falling.log' && grep -qE '^  sequence +[0-2]: .* drops, [1-9][0-9]* steps' '$tmp/bench_falling.log'"
+check "bench --sequences: a flying scenario simulates nothing" bash -c "
+grep -q '3 sequences (0 with drops)' '$tmp/bench_flying.log' && grep -qE '^steps +0 +0 +0 +0$' '$tmp/bench_flying.log' &&
+grep -qE '^physics s +0.000 +0.000 +0.000 +0.000$' '$tmp/bench_flying.log'"
+if "$prolit" bench --sequences 3 >"$tmp/log" 2>&1; then rc=0; else rc=$?; fi
+check "bench --sequences refuses to run without --scenario" bash -c "test $rc -ne 0 && grep -q -- '--sequences: needs --scenario' '$tmp/log'"
+if "$prolit" bench --scenario "$tmp/falling.json" --sequences 3 --spp 4 >"$tmp/log" 2>&1; then rc=0; else rc=$?; fi
+check "bench --sequences refuses a render option (it renders nothing)" bash -c "test $rc -ne 0 && grep -q -- '--spp does not apply to --sequences' '$tmp/log'"
+if "$prolit" bench --scenario "$tmp/falling.json" --sequences 3 --threads 2 >"$tmp/log" 2>&1; then rc=0; else rc=$?; fi
+check "bench --sequences refuses --threads (one thread samples them)" bash -c "test $rc -ne 0 && grep -q -- '--threads does not apply to --sequences' '$tmp/log'"
 printf '{"prolit_scenario": 1, "objects": {"classes": ["wine_cup"]}, "environments": ["room"], "camera": {"distance_m": [0.6, 0.3]}}' > "$tmp/bad_scenario.json"
 if "$prolit" render --scenario "$tmp/bad_scenario.json" --out "$tmp/bad_out" 2>"$tmp/scn_err"; then rc=0; else rc=$?; fi
 check "invalid scenario exits 1" test "$rc" = 1

@@ -73,7 +73,7 @@ double tiltDeg(const Mat4d& worldFromObject) {
 // reason in `why`) when this draw does not fit: targets that cannot fly apart, a drop that does
 // not settle on the support. Distractors that find no room are left out of `bodies`.
 bool drawMotion(const Scenario& s, uint64_t seed, int64_t index, int draw, const SupportSurface& support, std::vector<Body>& bodies,
-                std::vector<std::vector<Mat4d>>& poses, json& rec, double& physicsSeconds, std::string& why) {
+                std::vector<std::vector<Mat4d>>& poses, json& rec, PhysicsTally& physics, std::string& why) {
   const int frames = s.framesPerSequence;
   Stream r(seed, index, kMotion, uint64_t(draw));
   const bool flying = r.pick({s.motion.flyingWeight, s.motion.fallingWeight}) == 0;
@@ -174,6 +174,7 @@ bool drawMotion(const Scenario& s, uint64_t seed, int64_t index, int draw, const
     ds.captureEvery = 1;
     ds.profileTolerance = 5e-4;
     best = simulateDrop(drop, ds);
+    physics.add(best);
     bool onSupport = best.settled;
     if (best.overBudget)
       reasons += fmt::format(" try {}: more than {} contact-pair steps of simulation (glass resting on glass);", attempt + 1,
@@ -186,7 +187,7 @@ bool drawMotion(const Scenario& s, uint64_t seed, int64_t index, int draw, const
     }
     if (onSupport) break;
   }
-  physicsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
+  physics.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - p0).count();
   if (attempt == 8) {
     why = fmt::format("falling objects did not come to rest on the support '{}' in 8 drops:{}", support.name, reasons);
     return false;

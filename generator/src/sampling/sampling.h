@@ -144,7 +144,7 @@ void addLiquids(const Scenario& s, std::vector<Body>& bodies, const std::vector<
 /// reason in `why`) when this draw does not fit: targets that cannot fly apart, a drop that does
 /// not settle on the support. Distractors that find no room are left out of `bodies`.
 bool drawMotion(const Scenario& s, uint64_t seed, int64_t index, int draw, const SupportSurface& support, std::vector<Body>& bodies,
-                std::vector<std::vector<Mat4d>>& poses, json& rec, double& physicsSeconds, std::string& why);
+                std::vector<std::vector<Mat4d>>& poses, json& rec, PhysicsTally& physics, std::string& why);
 
 /// The sequence's lights (stream kLights) around the main support, inside the environment's
 /// bounds; their record in `rec`.

@@ -53,7 +53,7 @@ struct FrameSample {
   nlohmann::json record;     ///< every sampled value, for frame.json "sample"
   double samplingSeconds = 0.0;  ///< this frame's scene assembly and rig placement
   double sequenceSeconds = 0.0;  ///< environment build and motion (incl. physics) of the sequence; 0 when cached
-  double physicsSeconds = 0.0;   ///< the Bullet part of sequenceSeconds
+  PhysicsTally physics;  ///< the sequence's drops (rejected draws included); seconds: the Bullet part of sequenceSeconds; zero when cached
   int redraws = 0;  ///< motion and camera draws of the sequence rejected before one fitted (over every object draw); 0 when cached (counted once)
 };
 

@@ -60,7 +60,7 @@ struct DropSettings {
   /// quantity its time grows with. A drop that needs more stops with DropResult::overBudget set;
   /// callers treat it as a drop to redraw. Work, not seconds: the same bodies and settings give the
   /// same result whatever the machine's load (a wall-clock limit made generate's output depend on it).
-  int64_t maxContactPairSteps = 2'000'000;
+  int64_t maxContactPairSteps = 400'000;
 };
 
 struct DropResult {
@@ -70,6 +70,20 @@ struct DropResult {
   bool overBudget = false;        ///< stopped at maxContactPairSteps (then settled is false)
   int steps = 0;
   int64_t contactPairSteps = 0;   ///< the work done (see DropSettings::maxContactPairSteps)
+};
+
+/// Drops simulated and the work they did, summed (benchmarks: `prolit bench --scenario
+/// --sequences`). `seconds` is measured and only reported; it never decides an output.
+struct PhysicsTally {
+  int drops = 0;
+  int64_t steps = 0;
+  int64_t contactPairSteps = 0;
+  double seconds = 0.0;
+  void add(const DropResult& r) {
+    ++drops;
+    steps += r.steps;
+    contactPairSteps += r.contactPairSteps;
+  }
 };
 
 /// Drops the bodies onto the support and runs until everything rests, maxSteps or the work budget.
