@@ -220,6 +220,15 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
           for (int k = 0; k < s.framesPerSequence && !problem; ++k)
             problem = framingProblem(s, seq->envCompiled(), seq->env(), seq->bodies, seq->poses[size_t(k)],
                                      placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
+          if (!problem && cam.cut) {  // a cut sequence must cut: some target reaches past some view's border
+            bool cuts = false;
+            for (int k = 0; k < s.framesPerSequence && !cuts; ++k) {
+              const RigPlacement placed = placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k);
+              for (size_t i = 0; i < seq->bodies.size() && !cuts; ++i)
+                cuts = seq->bodies[i].target && cutByTheBorder(seq->bodies[i], seq->poses[size_t(k)][i], placed.rig);
+            }
+            if (!cuts) problem = "a cut camera that cuts no target";
+          }
           if (problem) {
             ++problems[problem];
             continue;
@@ -328,6 +337,12 @@ FrameSample FrameSampler::sample(uint64_t seed, int64_t frame) const {
   const RigSpec& spec = placement.spec;
   json camRec = placement.record;
   camRec["draws"] = seq->cameraDraws;
+  if (s.camera.cutProbability > 0.0) {  // per target (scene order): its projected box's smallest share inside a view
+    json fractions = json::array();
+    for (size_t i = 0; i < seq->bodies.size(); ++i)
+      if (seq->bodies[i].target) fractions.push_back(inViewFraction(seq->bodies[i], poses[i], rig));
+    camRec["in_view_fraction"] = fractions;
+  }
   out.rig = rig;
   scene.rig = spec;
   scene.rigWorldFromCamera = rig.worldFromCamera();

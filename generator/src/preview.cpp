@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -98,6 +99,16 @@ class LabelDistribution {
     ++centres_;
   }
   int64_t count() const { return count_; }
+  /// Per frame: how many of its labelled objects the centre view's border cuts.
+  void addCuts(int cut) {
+    cutInstances_ += cut;
+    cutFrames_ += cut > 0;
+    ++frames_;
+  }
+  std::string cutSentence() const {
+    return fmt::format("{} of {} instances ({} of {} frames) are cut by the centre view's border (their visible pixels touch it)",
+                       cutInstances_, count_, cutFrames_, frames_);
+  }
   /// HTML: per drawn appearance value and for the grain, min / mean / max and the 10 bins' counts.
   std::string appearanceTable() const {
     std::ostringstream t;
@@ -144,6 +155,8 @@ class LabelDistribution {
     json look = {{"frames", appearanceFrames_}, {"without_sensor", withoutSensor_}};
     for (const auto& [key, values] : appearance_) look[key] = histogram(values, "");
     const json j = {{"instances", count_},
+                    {"cut_by_border", {{"instances", cutInstances_}, {"frames", cutFrames_}, {"of_frames", frames_},
+                                       {"definition", "visible pixels of the instance on the centre view's first or last row or column"}}},
                     {"grain", {{"glass", histogram(glassGrain_, "mean |Laplacian| of luma codes")},
                                {"background", histogram(backgroundGrain_, "mean |Laplacian| of luma codes")}}},
                     {"appearance", look},
@@ -172,6 +185,7 @@ class LabelDistribution {
   static constexpr int kBins = 16;
   int w_, h_;
   int64_t count_ = 0, centres_ = 0, quadrant_[4] = {0, 0, 0, 0};
+  int64_t cutInstances_ = 0, cutFrames_ = 0, frames_ = 0;
   std::vector<int64_t> heat_;
   std::vector<double> pixels_, distance_, elevation_;
   std::vector<double> glassGrain_, backgroundGrain_;
@@ -251,6 +265,17 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
     const Mat4d viewFromRig = record.rig.worldFromView(centre).inverse() * record.rig.worldFromCamera();
     std::vector<PoseAxes> axes;
     std::string names;
+    // Cut objects: the instance label's pixels on the centre view's border.
+    const fs::path instancePath = record.labelImage(centre, "instance");
+    const io::Image<uint16_t> instance = io::readImage<uint16_t>(instancePath, 1);
+    if (instance.width != w || instance.height != h) fail(instancePath.string(), "is {}x{}, the view is {}x{}", instance.width, instance.height, w, h);
+    std::set<int> onBorder;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (x == 0 || y == 0 || x == w - 1 || y == h - 1) onBorder.insert(instance.pixels[size_t(y) * w + x]);
+    int cut = 0;
+    for (const io::FrameObject& o : record.objects) cut += onBorder.count(o.instanceId) > 0;
+    stats.addCuts(cut);
     const json& sampleCam = record.json.contains("sample") && record.json["sample"].contains("camera") ? record.json["sample"]["camera"] : json();
     for (const io::FrameObject& o : record.objects) {
       const std::optional<Vec2d>& c2 = o.centrePerView[size_t(centre)];
@@ -308,7 +333,7 @@ void writeDatasetPreview(const std::string& datasetDir, const std::string& out, 
   stats.write(dst);
   page << "<h2>Label distribution</h2><p>2D centres of the labelled objects in the centre view (" << stats.count()
        << " instances; numbers in distribution.json: quadrant fractions, histograms of pixel size, distance and camera elevation)</p>"
-       << "<p><img src=\"distribution.png\" width=448></p>" << stats.appearanceTable() << "<h2>By environment</h2>" << byEnvironment.str();
+       << "<p><img src=\"distribution.png\" width=448></p><p>" << stats.cutSentence() << "</p>" << stats.appearanceTable() << "<h2>By environment</h2>" << byEnvironment.str();
   table << "</table>";
   page << table.str() << "\n";
   std::ofstream index(dst / "index.html");

@@ -361,7 +361,7 @@ class ScenarioReader {
 
   void readCamera(const json& j, const Ctx& c) {
     checkKeys(j, c, {"azimuth_deg", "elevation_deg", "distance_m", "roll_deg", "orbit_deg_s", "look_offset", "focus_at_target",
-                     "min_in_view_fraction", "margin_px", "clearance_m"});
+                     "min_in_view_fraction", "margin_px", "clearance_m", "cut_probability", "cut_min_in_view", "cut_look_offset"});
     CameraSpec& k = s_.camera;
     if (j.contains("azimuth_deg")) k.azimuthDeg = range(j["azimuth_deg"], c.at("azimuth_deg"), -360.0, 720.0);
     if (j.contains("elevation_deg")) k.elevationDeg = range(j["elevation_deg"], c.at("elevation_deg"), -89.0, 89.0);
@@ -370,11 +370,20 @@ class ScenarioReader {
     if (j.contains("look_offset")) k.lookOffset = range(j["look_offset"], c.at("look_offset"), 0.0, 0.95);
     if (j.contains("orbit_deg_s")) k.orbitDegPerSecond = range(j["orbit_deg_s"], c.at("orbit_deg_s"), -3600.0, 3600.0);
     if (j.contains("focus_at_target")) k.focusAtTarget = boolean(j["focus_at_target"], c.at("focus_at_target"));
-    // Framing is no longer a fraction: every frame holds every labelled object (sequences that do
-    // not are redrawn), so the old key is refused rather than silently ignored.
-    if (j.contains("min_in_view_fraction"))
-      fail(c.at("min_in_view_fraction").where(), "is no longer supported: every frame now keeps every labelled object in every view "
-           "(a sequence that does not is redrawn); delete the key");
+    if (j.contains("cut_probability")) k.cutProbability = probability(j["cut_probability"], c.at("cut_probability"));
+    // The former key: the fraction of frames with every labelled object wholly inside every view.
+    // It reads as cut sequences of probability 1 - fraction (a cut sequence cuts some frames, so at
+    // least that fraction of frames stays whole in expectation); both keys at once are ambiguous.
+    if (j.contains("min_in_view_fraction")) {
+      if (j.contains("cut_probability"))
+        fail(c.at("min_in_view_fraction").where(), "is the former form of cut_probability (1 - min_in_view_fraction); give one of the two");
+      k.cutProbability = 1.0 - probability(j["min_in_view_fraction"], c.at("min_in_view_fraction"));
+    }
+    if (j.contains("cut_min_in_view")) {
+      k.cutMinInView = probability(j["cut_min_in_view"], c.at("cut_min_in_view"));
+      if (k.cutMinInView <= 0.0) fail(c.at("cut_min_in_view").where(), "must be above 0 (a target wholly outside a view has no labels there)");
+    }
+    if (j.contains("cut_look_offset")) k.cutLookOffset = range(j["cut_look_offset"], c.at("cut_look_offset"), 0.0, 1.5);
     // Negative: labelled parts may reach that many pixels past the border (truncated objects).
     if (j.contains("margin_px")) k.marginPx = range(j["margin_px"], c.at("margin_px"), -1000.0, 1000.0).max;
     if (j.contains("clearance_m")) k.clearance = range(j["clearance_m"], c.at("clearance_m"), 0.0, 10.0).max;

@@ -338,6 +338,7 @@ TEST_F(Export, CocoRleDecodesToTheInstanceMask) {
 }
 
 TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
+  int cutViews = 0;  // object-views the border truncates (the fixture's scenario lets parts reach 16 px past it)
   for (int64_t k = 0; k < 2; ++k) {
     const json fj = frameJson(k);
     for (int v : {0, 12, 24}) {
@@ -396,7 +397,17 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
         // The same definition as BOP's visib_fract (checked there against an own enlarged-canvas
         // raster), truncated objects included: image (frame * 25 + view) of BOP scene 0.
         const json bopInfo = json::parse(slurp(root_ / "bop/train_pbr/000000/scene_gt_info.json"));
-        EXPECT_NEAR(o["visibility"].get<double>(), bopInfo[std::to_string(k * 25 + v)][i]["visib_fract"].get<double>(), 1e-12);
+        const json& gi = bopInfo[std::to_string(k * 25 + v)][i];
+        EXPECT_NEAR(o["visibility"].get<double>(), gi["visib_fract"].get<double>(), 1e-12);
+        // truncated: the share of the full silhouette (BOP's px_count_all, enlarged canvas) outside
+        // the image, i.e. not in BOP's in-image mask.
+        int mw, mh;
+        const auto fullMask = image<uint8_t>(root_ / fmt::format("bop/train_pbr/000000/mask/{:06d}_{:06d}.png", k * 25 + v, i), OIIO::TypeDesc::UINT8, mw, mh);
+        int64_t inImage = 0;
+        for (uint8_t m : fullMask) inImage += m != 0;
+        const double all = double(gi["px_count_all"].get<int64_t>());
+        EXPECT_NEAR(o["truncated"].get<double>(), all > 0 ? (all - double(inImage)) / all : 0.0, 1e-12);
+        cutViews += o["truncated"].get<double>() > 0.0;
       }
       const json settings = json::parse(slurp(capturer / "_object_settings.json"));
       for (const json& e : settings["exported_objects"]) {
@@ -409,6 +420,7 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
       }
     }
   }
+  EXPECT_GT(cutViews, 0) << "no checked view of the truncating fixture cuts an object";
 }
 
 std::vector<float> readPfm(const fs::path& p, int& w, int& h) {

@@ -96,6 +96,24 @@ TEST(Scenario, InvalidScenariosNameTheKeyAndTheFile) {
   EXPECT_EQ(errorOf(minimal("")), "");  // the minimal scenario itself is valid
 }
 
+TEST(Scenario, CutSequencesAndTheFormerMinInViewFraction) {
+  EXPECT_EQ(loadScenario(writeTemp("cut_default", minimal(""))).camera.cutProbability, 0.0);
+  const Scenario cut = loadScenario(writeTemp("cut", minimal(R"(, "camera": {"cut_probability": 0.2, "cut_min_in_view": 0.6, "cut_look_offset": [0.8, 1.2]})")));
+  EXPECT_EQ(cut.camera.cutProbability, 0.2);
+  EXPECT_EQ(cut.camera.cutMinInView, 0.6);
+  EXPECT_EQ(cut.camera.cutLookOffset.min, 0.8);
+  EXPECT_EQ(cut.camera.cutLookOffset.max, 1.2);
+  // The former key keeps its meaning: the fraction of frames wholly in view, 1 - cut_probability.
+  EXPECT_NEAR(loadScenario(writeTemp("former", minimal(R"(, "camera": {"min_in_view_fraction": 0.95})"))).camera.cutProbability, 0.05, 1e-12);
+  EXPECT_NE(errorOf(minimal(R"(, "camera": {"min_in_view_fraction": 0.9, "cut_probability": 0.1})")).find("/camera/min_in_view_fraction: is the former form of cut_probability"),
+            std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "camera": {"cut_probability": 1.5})")).find("/camera/cut_probability"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "camera": {"cut_probability": -1e-300})")).find("/camera/cut_probability"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "camera": {"min_in_view_fraction": 1e308})")).find("/camera/min_in_view_fraction"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "camera": {"cut_min_in_view": 0})")).find("/camera/cut_min_in_view: must be above 0"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "camera": {"cut_look_offset": [0.5, 2]})")).find("/camera/cut_look_offset"), std::string::npos);
+}
+
 TEST(Scenario, AQualityPresetSetsTheRenderBlockAndTheBlocksOwnKeysWin) {
   const Scenario high = loadScenario(writeTemp("quality_high", minimal(R"(, "render": {"quality": "high", "max_depth": 12})")));
   EXPECT_EQ(high.render.spp, 4);
@@ -499,6 +517,72 @@ bool everyLabelledPartInEveryView(const FrameSample& fs) {
     }
   }
   return true;
+}
+
+// The smallest share, over the views, of a target's projected bounding box inside the image: the
+// 3D box of every vertex of its labelled parts (object frame of the target), its eight corners
+// projected with each view's own camera, the image [-0.5, w - 0.5] x [-0.5, h - 0.5].
+double projectedBoxShareInside(const FrameSample& fs, int target) {
+  const ObjectDesc& t = fs.scene.objects[size_t(target)];
+  const Mat4d objectFromWorld = t.worldFromObject.cast<double>().inverse();
+  Eigen::AlignedBox3d box;
+  for (size_t i = 0; i < fs.scene.objects.size(); ++i) {
+    const ObjectDesc& o = fs.scene.objects[i];
+    if ((o.labelParent >= 0 ? o.labelParent : int(i)) != target || o.name.ends_with("/liquid")) continue;
+    for (const Vec3f& p : fs.scene.meshes[size_t(o.mesh)].positions)
+      box.extend((objectFromWorld * o.worldFromObject.cast<double>() * p.cast<double>().homogeneous()).head<3>());
+  }
+  const LightFieldRig& rig = fs.rig;
+  const double w = rig.spec().width, h = rig.spec().height;
+  double smallest = 1.0;
+  for (int v = 0; v < rig.viewCount(); ++v) {
+    const Mat4d viewFromObject = rig.worldFromView(v).inverse() * t.worldFromObject.cast<double>();
+    double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3d q = (viewFromObject * box.corner(Eigen::AlignedBox3d::CornerType(c)).homogeneous()).head<3>();
+      const Vec3d uv = rig.intrinsics(v) * (q / q.z());
+      u0 = std::min(u0, uv.x()), u1 = std::max(u1, uv.x()), v0 = std::min(v0, uv.y()), v1 = std::max(v1, uv.y());
+    }
+    const double inside = std::max(0.0, std::min(u1, w - 0.5) - std::max(u0, -0.5)) * std::max(0.0, std::min(v1, h - 0.5) - std::max(v0, -0.5));
+    smallest = std::min(smallest, inside / ((u1 - u0) * (v1 - v0)));
+  }
+  return smallest;
+}
+
+// Cut sequences: every frame keeps every target partly inside every view (at least
+// cut_min_in_view of its projected box, as recorded), and every sequence has a frame where the
+// border truncates a labelled part itself (a vertex projects outside a view).
+TEST(FrameSampler, CutSequencesTruncateATargetAndKeepEveryTargetPartlyInEveryView) {
+  Scenario s = smallScenario();
+  s.camera.cutProbability = 1.0;
+  s.camera.cutMinInView = 0.5;
+  s.framesPerSequence = 3;
+  const FrameSampler sampler(s);
+  for (int64_t sequence = 0; sequence < 6; ++sequence) {
+    int cutFrames = 0;
+    for (int phase = 0; phase < s.framesPerSequence; ++phase) {
+      const FrameSample fs = sampler.sample(7, sequence * s.framesPerSequence + phase);
+      const nlohmann::json& cam = fs.record["camera"];
+      EXPECT_TRUE(cam["cut"].get<bool>());
+      ASSERT_EQ(cam["in_view_fraction"].size(), fs.targets.size());
+      EXPECT_GE(cam["look_offset"]["fraction"].get<double>(), s.camera.cutLookOffset.min);
+      EXPECT_LE(cam["look_offset"]["fraction"].get<double>(), s.camera.cutLookOffset.max);
+      for (size_t k = 0; k < fs.targets.size(); ++k) {
+        const double share = projectedBoxShareInside(fs, fs.targets[k]);
+        EXPECT_NEAR(cam["in_view_fraction"][k].get<double>(), share, 1e-4) << "sequence " << sequence << " phase " << phase;
+        EXPECT_GE(share, s.camera.cutMinInView - 1e-4) << "sequence " << sequence << " phase " << phase;
+      }
+      cutFrames += !everyLabelledPartInEveryView(fs);
+    }
+    EXPECT_GE(cutFrames, 1) << "sequence " << sequence << " cuts nothing";
+  }
+  // Without cuts nothing is recorded (frame.json of older scenarios stays byte for byte) and the
+  // framing is whole, as every other test here checks.
+  s.camera.cutProbability = 0.0;
+  const FrameSample whole = FrameSampler(s).sample(7, 0);
+  EXPECT_FALSE(whole.record["camera"].contains("cut"));
+  EXPECT_FALSE(whole.record["camera"].contains("in_view_fraction"));
+  EXPECT_TRUE(everyLabelledPartInEveryView(whole));
 }
 
 TEST(FrameSampler, OneToThreeObjectsInEveryEnvironmentAreFramedInEveryFrameAndSequencesAreContinuous) {

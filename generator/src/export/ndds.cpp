@@ -97,8 +97,11 @@ void writeNdds(const ExportDataset& ds, const fs::path& out, const ExportOptions
         // image border cuts off (as BOP's visib_fract).
         const FullSilhouette sil = fullSilhouette(meshes[cls], closedMesh.at(cls), pose, K, width, height);
         const int64_t allCount = sil.countAll;
-        int64_t visibleInSilhouette = 0;
-        for (size_t i = 0; i < sil.inImage.size(); ++i) visibleInSilhouette += sil.inImage[i] && inst[i] == o.instanceId;
+        int64_t visibleInSilhouette = 0, inImage = 0;
+        for (size_t i = 0; i < sil.inImage.size(); ++i) {
+          visibleInSilhouette += sil.inImage[i] && inst[i] == o.instanceId;
+          inImage += sil.inImage[i] != 0;
+        }
         const Quatd q(R);
         json poseT = json::array();  // NDDS pose_transform: row-vector convention (transposed), cm
         for (int c = 0; c < 4; ++c)
@@ -106,6 +109,9 @@ void writeNdds(const ExportDataset& ds, const fs::path& out, const ExportOptions
         frameObjects.push_back({{"class", cls},
                                 {"instance_id", o.instanceId},
                                 {"visibility", allCount ? double(visibleInSilhouette) / double(allCount) : 0.0},
+                                // KITTI's sense: the share of the silhouette the image border cuts off
+                                // (0 = wholly inside, occlusion aside); not an NDDS field, readers skip it.
+                                {"truncated", allCount ? double(allCount - inImage) / double(allCount) : 0.0},
                                 // DOPE's PnP returns the cuboid centroid's position: "location" is that point
                                 // (with the model's rotation), pose_transform the model origin's (the glass base).
                                 {"location", {centroid.x() * 100, centroid.y() * 100, centroid.z() * 100}},

@@ -49,6 +49,45 @@ bool lineOfSight(const CompiledScene& scene, const Vec3d& eye, const Vec3d& targ
 
 }  // namespace
 
+double inViewFraction(const Body& b, const Mat4d& worldFromObject, const LightFieldRig& rig) {
+  const Mat4d cameraFromObject = rig.worldFromCamera().inverse() * worldFromObject;
+  const double w = rig.spec().width, h = rig.spec().height;
+  double smallest = 1.0;
+  for (int v = 0; v < rig.viewCount(); ++v) {
+    Vec2d lo = Vec2d::Constant(1e300), hi = Vec2d::Constant(-1e300);
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3d pObj(corner & 1 ? b.boxMax.x() : b.boxMin.x(), corner & 2 ? b.boxMax.y() : b.boxMin.y(), corner & 4 ? b.boxMax.z() : b.boxMin.z());
+      const Vec3d pCam = (cameraFromObject * pObj.homogeneous()).head<3>();
+      if (!(pCam.z() - rig.viewOffset(v).z() >= 0.02)) return 0.0;
+      const Vec2d uv = rig.project(v, pCam);
+      lo = lo.cwiseMin(uv);
+      hi = hi.cwiseMax(uv);
+    }
+    // The image is [-0.5, w - 0.5] x [-0.5, h - 0.5] in pixel-centre coordinates.
+    const double area = (hi - lo).prod();
+    const double ix = std::max(0.0, std::min(hi.x(), w - 0.5) - std::max(lo.x(), -0.5));
+    const double iy = std::max(0.0, std::min(hi.y(), h - 0.5) - std::max(lo.y(), -0.5));
+    smallest = std::min(smallest, area > 0.0 ? ix * iy / area : 0.0);
+  }
+  return smallest;
+}
+
+bool cutByTheBorder(const Body& b, const Mat4d& worldFromObject, const LightFieldRig& rig) {
+  const Mat4d cameraFromObject = rig.worldFromCamera().inverse() * worldFromObject;
+  const double w = rig.spec().width, h = rig.spec().height;
+  for (const MeshData* m : {&b.mesh, b.attachedMesh ? &*b.attachedMesh : nullptr}) {
+    if (!m) continue;
+    for (const Vec3f& p : m->positions) {
+      const Vec3d pCam = (cameraFromObject * p.cast<double>().homogeneous()).head<3>();
+      for (int v = 0; v < rig.viewCount(); ++v) {
+        const Vec2d uv = rig.project(v, pCam);
+        if (!(uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() <= w - 0.5 && uv.y() <= h - 0.5)) return true;
+      }
+    }
+  }
+  return false;
+}
+
 // Camera draw `draw` of sequence `index`: draw 0 uses the sequence's own streams, later draws
 // streams keyed by the draw, so a redraw never shifts another aspect or another sequence.
 SequenceCamera drawCamera(const Scenario& s, uint64_t seed, int64_t index, int draw) {
@@ -63,6 +102,12 @@ SequenceCamera drawCamera(const Scenario& s, uint64_t seed, int64_t index, int d
   Stream o(seed, index, kLookOffset, uint64_t(draw));  // its own stream: scenarios without an offset draw what they drew before
   cam.offsetFraction = o.in(c.lookOffset);
   cam.offsetAngle = 2.0 * std::numbers::pi * o.u();
+  if (c.cutProbability > 0.0) {  // its own stream: scenarios without cuts draw what they drew before
+    Stream t(seed, index, kCut, uint64_t(draw));
+    cam.cut = t.chance(c.cutProbability);
+    const double offset = t.in(c.cutLookOffset);  // drawn either way: one range never shifts the other
+    if (cam.cut) cam.offsetFraction = offset;
+  }
   if (s.rigHfovDeg.max > s.rigHfovDeg.min) {  // its own stream again: a single value draws nothing
     Stream f(seed, index, kFieldOfView, uint64_t(draw));
     cam.hfovDeg = f.in(s.rigHfovDeg);
@@ -93,10 +138,12 @@ RigPlacement placeRig(const Scenario& s, const std::vector<Body>& bodies, const 
   const auto [pose, targetDepth] = aimRig(p.eye, centroid, cam.roll, cam.offsetFraction, cam.offsetAngle, p.spec);
   p.spec.focusDistance = s.camera.focusAtTarget ? targetDepth : 0.0;
   p.rig = LightFieldRig(p.spec, pose);
+  p.cut = cam.cut;
   p.record = {{"azimuth_deg", az}, {"elevation_deg", cam.el}, {"distance_m", cam.dist}, {"roll_deg", cam.roll}, {"target_m", vec3(centroid)},
               {"focus_distance_m", p.spec.focusDistance}};
   if (cam.hfovDeg > 0.0) p.record["hfov_deg"] = cam.hfovDeg;
-  if (s.camera.lookOffset.max > 0.0) p.record["look_offset"] = {{"fraction", cam.offsetFraction}, {"angle_deg", degreesFromRadians(cam.offsetAngle)}};
+  if (s.camera.cutProbability > 0.0) p.record["cut"] = cam.cut;
+  if (s.camera.lookOffset.max > 0.0 || cam.cut) p.record["look_offset"] = {{"fraction", cam.offsetFraction}, {"angle_deg", degreesFromRadians(cam.offsetAngle)}};
   return p;
 }
 
@@ -117,6 +164,12 @@ const char* framingProblem(const Scenario& s, const CompiledScene& env, const En
   for (size_t i = 0; i < bodies.size(); ++i) {
     const Body& b = bodies[i];
     if (!b.target) continue;
+    if (p.cut) {
+      const double f = inViewFraction(b, poses[i], p.rig);
+      if (f <= 0.0) return "a target behind the rig";
+      if (f < s.camera.cutMinInView) return "a cut target less than camera.cut_min_in_view inside a view";
+      continue;
+    }
     for (int corner = 0; corner < 8; ++corner) {
       const Vec3d pObj(corner & 1 ? b.boxMax.x() : b.boxMin.x(), corner & 2 ? b.boxMax.y() : b.boxMin.y(), corner & 4 ? b.boxMax.z() : b.boxMin.z());
       const Vec3d pCam = (cameraFromWorld * poses[i] * pObj.homogeneous()).head<3>();

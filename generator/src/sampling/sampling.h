@@ -41,7 +41,7 @@ constexpr double kPiD = std::numbers::pi;
 inline double rad(double deg) { return radiansFromDegrees(deg); }
 
 // Independent random streams per aspect of a sample (so one range change does not shift others).
-enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset, kFieldOfView, kAppearance, kSensorNoise, kTextures };
+enum Aspect : uint64_t { kEnvironment = 1, kObjects, kDistractors, kMotion, kLights, kSky, kCamera, kRenderSeed, kLookOffset, kFieldOfView, kAppearance, kSensorNoise, kTextures, kCut };
 
 class Stream {
  public:
@@ -158,6 +158,7 @@ struct SequenceCamera {
   double az0 = 0, el = 0, dist = 0, roll = 0, orbit = 0;
   double offsetFraction = 0, offsetAngle = 0;
   double hfovDeg = 0;  ///< drawn field of view; 0 = the scenario's single value (its rig as resolved)
+  bool cut = false;    ///< a cut sequence (CameraSpec::cutProbability): offsetFraction from cutLookOffset
 };
 
 /// Camera draw `draw` of sequence `index`: draw 0 uses the sequence's own streams, later draws
@@ -170,14 +171,23 @@ struct RigPlacement {
   LightFieldRig rig;
   RigSpec spec;
   Vec3d eye = Vec3d::Zero();
+  bool cut = false;  ///< the sequence's camera is a cut one: targets need only CameraSpec::cutMinInView inside each view
   json record;
 };
 RigPlacement placeRig(const Scenario& s, const std::vector<Body>& bodies, const std::vector<Mat4d>& poses, const SequenceCamera& cam, int phase);
 
+/// The smallest fraction, over the views of `rig`, of a body's projected bounding box (the image
+/// box of its labelled parts' 3D box's eight corners, posed by `worldFromObject`) that lies inside
+/// the image; 0 when a corner is within 2 cm of a view's plane or behind it.
+double inViewFraction(const Body& b, const Mat4d& worldFromObject, const LightFieldRig& rig);
+/// True when some vertex of the body's labelled meshes (the glass and its cap) projects outside
+/// some view of `rig`: the border truncates the object itself, not only its bounding box.
+bool cutByTheBorder(const Body& b, const Mat4d& worldFromObject, const LightFieldRig& rig);
+
 /// Why the rig `p` cannot take this frame, or nullptr when it can: the rig must lie inside the
 /// environment's bounds, keep clear of geometry, see every target's centre past opaque geometry,
 /// and hold every labelled part's bounding box (the bottle's cap included) inside every view with
-/// the scenario's margin.
+/// the scenario's margin; for a cut camera (p.cut), at least CameraSpec::cutMinInView of it.
 const char* framingProblem(const Scenario& s, const CompiledScene& env, const EnvironmentInfo& info, const std::vector<Body>& bodies,
                            const std::vector<Mat4d>& poses, const RigPlacement& p);
 

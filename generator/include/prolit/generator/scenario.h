@@ -129,6 +129,14 @@ struct CameraSpec {
   Range lookOffset{0.0, 0.0};
   bool focusAtTarget = true;
   double marginPx = 4.0;  ///< px every labelled part's box keeps from the border; negative lets it reach past (truncation)
+  /// Cut sequences (objects the image border truncates), drawn per sequence with this probability:
+  /// the look offset is drawn from cutLookOffset instead (the targets' centroid near the border),
+  /// every target keeps at least cutMinInView of its projected bounding box inside every view of
+  /// every frame, and some target must reach past the border of some view in some frame (a draw
+  /// that cuts nothing is redrawn). 0 = every target wholly inside every view (with marginPx).
+  double cutProbability = 0.0;
+  double cutMinInView = 0.4;          ///< of the projected bounding box's area, in every view
+  Range cutLookOffset{0.7, 1.0};      ///< fraction of the half image, as lookOffset
   double clearance = 0.05;  ///< m, closest allowed distance from the rig to any geometry
 };
 
