@@ -147,6 +147,15 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
   const json info = json::parse(slurp(bop / "train_pbr/000000/scene_gt_info.json"));
   const json models = json::parse(slurp(bop / "models/models_info.json"));
   ASSERT_EQ(gt.size(), 50u);  // 2 frames x 25 views
+  // camera.json is the centre view's camera (view 12 of frame 0 = image 12), not view r0_c0's,
+  // although every view carries labels here.
+  const json camera = json::parse(slurp(bop / "camera.json"));
+  const json& centreK = cam["12"]["cam_K"];
+  EXPECT_EQ(camera["fx"], centreK[0]);
+  EXPECT_EQ(camera["cx"], centreK[2]);
+  EXPECT_EQ(camera["fy"], centreK[4]);
+  EXPECT_EQ(camera["cy"], centreK[5]);
+  EXPECT_NE(cam["0"]["cam_K"][2], centreK[2]) << "the fixture's views differ in principal point (focus at the target)";
   int checked = 0, truncated = 0;
   for (auto it = gt.begin(); it != gt.end(); ++it) {
     const std::string im = it.key();
@@ -280,8 +289,8 @@ std::vector<uint8_t> decodeRle(const json& seg) {
 TEST_F(Export, BopExportHasWhatTheToolkitsScriptsRead) {
   const fs::path bop = root_ / "bop";
   // bop_toolkit_lib/dataset_params.py: models/ and models_eval/ with obj_{id:06d}.ply and
-  // models_info.json; split folder train_pbr/{scene:06d}/rgb/{im_id:06d}.png (rgb_ext set by the
-  // snippet), and the evaluation's test_targets_bop19.json.
+  // models_info.json; split folder train_pbr/{scene:06d}/rgb/{im_id:06d}.png (read as split
+  // 'train' through a link, as the snippet says), and the evaluation's test_targets_bop19.json.
   const json models = json::parse(slurp(bop / "models/models_info.json"));
   EXPECT_EQ(json::parse(slurp(bop / "models_eval/models_info.json")), models);
   for (auto it = models.begin(); it != models.end(); ++it) {
@@ -307,7 +316,10 @@ TEST_F(Export, BopExportHasWhatTheToolkitsScriptsRead) {
   const std::string params = slurp(bop / "dataset_params_prolit.py");
   EXPECT_NE(params.find("p['scene_ids'] = list(range(1))"), std::string::npos) << params;
   EXPECT_NE(params.find("p['im_size'] = (48, 48)"), std::string::npos) << params;
-  EXPECT_NE(params.find("rgb_ext = '.png'"), std::string::npos) << params;
+  // The split the toolkit reads as written (its pbr split type forces scene_ids = range(50) and
+  // .jpg), and eval_bop19_pose.py's VSD delta, which it keeps per dataset name.
+  EXPECT_NE(params.find("ln -s train_pbr train"), std::string::npos) << params;
+  EXPECT_NE(params.find("'prolit': 15,"), std::string::npos) << params;
 }
 
 TEST_F(Export, CocoRleDecodesToTheInstanceMask) {

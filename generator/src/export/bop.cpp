@@ -62,17 +62,20 @@ void writeBop(const ExportDataset& ds, const fs::path& out, const ExportOptions&
       const io::FrameRecord f = ds.frame(k);
       const int width = f.rig.spec().width, height = f.rig.spec().height;
       const int w = width, h = height;
+      if (!cameraWritten) {
+        // The dataset's one camera: the centre view's intrinsics (every image's own K is in
+        // scene_camera.json), whichever views carry labels (--labels-all-views starts at r0_c0).
+        const Mat3d Kc = f.rig.intrinsics(f.rig.centreView());
+        writeText(out / "camera.json", json({{"cx", Kc(0, 2)}, {"cy", Kc(1, 2)}, {"fx", Kc(0, 0)}, {"fy", Kc(1, 1)}, {"width", w},
+                                             {"height", h}, {"depth_scale", depthScale}}).dump(2) + "\n");
+        cameraWritten = true;
+      }
       for (int v = 0; v < ds.views(); ++v) {
         if (!f.hasLabels(v)) continue;
         const int im = int((k - scene0) * ds.views() + v);
         const std::string imName = fmt::format("{:06d}", im);
         imageMap[std::to_string(sceneId)][std::to_string(im)] = {{"frame", k}, {"view", v}, {"view_name", f.rig.viewName(v)}};
         const Mat3d K = f.rig.intrinsics(v);
-        if (!cameraWritten) {
-          writeText(out / "camera.json", json({{"cx", K(0, 2)}, {"cy", K(1, 2)}, {"fx", K(0, 0)}, {"fy", K(1, 1)}, {"width", w}, {"height", h},
-                                               {"depth_scale", depthScale}}).dump(2) + "\n");
-          cameraWritten = true;
-        }
         linkOrCopy(f.viewImage(v), sd / "rgb" / (imName + ".png"));
         const auto depth = readLabel<float>(f.labelImage(v, "depth"), w, h);
         std::vector<uint16_t> d16(depth.size());
@@ -146,8 +149,12 @@ void writeBop(const ExportDataset& ds, const fs::path& out, const ExportOptions&
                         "#   elif dataset_name == 'prolit':\n"
                         "#     p['scene_ids'] = list(range({}))\n"
                         "#     p['im_size'] = ({}, {})\n"
-                        "#     rgb_ext = '.png'  # prolit writes PNG also for train_pbr (newer toolkits default pbr to .jpg)\n"
-                        "# and use split 'train', split_type 'pbr' (the folder train_pbr/).\n",
+                        "# and use split 'train' without a split type, through a link train -> train_pbr in the export folder\n"
+                        "# (`ln -s train_pbr train`): with split type 'pbr' the toolkit replaces scene_ids by range(50) and\n"
+                        "# expects .jpg images. The folder name must have no '_' or '-' (result file names are\n"
+                        "# METHOD_DATASET-SPLIT.csv, split at those characters).\n"
+                        "# scripts/eval_bop19_pose.py: add to p['errors'][0]['vsd_deltas'] the line\n"
+                        "#     'prolit': 15,\n",
                         ids, symmetric, (ds.frames() + opt.framesPerScene - 1) / opt.framesPerScene, ds.identity()["rig"]["width"].get<int>(),
                         ds.identity()["rig"]["height"].get<int>()));
 
