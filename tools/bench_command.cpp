@@ -145,9 +145,11 @@ struct BenchCommand {
       PhysicsTally physics;
     };
     std::vector<Row> rows;
+    int cut = 0;  // cut sequences (camera.cut_probability): their share after redraws
     for (int64_t q = 0; q < sequences; ++q) {
       const FrameSample sample = sampler.sample(render.seed, q * sc.framesPerSequence);
       rows.push_back({q, sample.physics});
+      cut += sample.record["camera"].value("cut", false);
     }
     const auto quantile = [&](auto value, double p) {
       std::vector<double> v;
@@ -160,6 +162,8 @@ struct BenchCommand {
     for (const Row& r : rows) falling += r.physics.drops > 0;
     fmt::print("scenario {}: seed {}, {} sequences ({} with drops), sampled one at a time without rendering\n", scenario, render.seed,
                sequences, falling);
+    if (sc.camera.cutProbability > 0.0)
+      fmt::print("{} of {} sequences are cut sequences (camera.cut_probability {})\n", cut, sequences, sc.camera.cutProbability);
     fmt::print("{:<22} {:>12} {:>12} {:>12} {:>12}\n", "per sequence", "mean", "median", "p95", "max");
     const auto line = [&](const char* name, auto value, const char* format) {
       double sum = 0.0;

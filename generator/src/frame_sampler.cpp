@@ -192,8 +192,9 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
 
   // Bodies (the labelled glass objects, then the distractors), motion and camera. A sequence is
   // kept only when one continuous camera path frames every labelled part in every view of every one
-  // of its frames (no frame is written with a target out of view, and the camera never jumps inside
-  // a sequence). Otherwise the camera is redrawn; after kCameraDraws cameras, the motion; after
+  // of its frames (for a cut camera: cut_min_in_view of its projected box, and some target cut by
+  // the centre view's border in some frame; no frame is written with a target out of view, and the
+  // camera never jumps inside a sequence). Otherwise the camera is redrawn; after kCameraDraws cameras, the motion; after
   // kMotionDraws motions, the bodies themselves (some sets of objects cannot fly apart, or cannot
   // be framed together, in this scenario's volumes). Every draw has its own stream, keyed by its
   // number, so the first draw of each is what it always was and a redraw shifts nothing else.
@@ -220,7 +221,7 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
           for (int k = 0; k < s.framesPerSequence && !problem; ++k)
             problem = framingProblem(s, seq->envCompiled(), seq->env(), seq->bodies, seq->poses[size_t(k)],
                                      placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
-          if (!problem && cam.cut) {  // a cut sequence must cut: some target reaches past some view's border
+          if (!problem && cam.cut) {  // a cut sequence must cut: some target reaches past the centre view's border
             bool cuts = false;
             for (int k = 0; k < s.framesPerSequence && !cuts; ++k) {
               const RigPlacement placed = placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k);
@@ -251,7 +252,7 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
     }
     if (!found)
       fail(s.source, "sequence {}: no draw of objects ({}), motion ({} each) and camera ({} each) keeps every labelled object in every view of "
-           "every frame ({}); widen /camera/distance_m, /motion/flying/half_extent_m, or lower /objects/count",
+           "every frame (a cut camera: enough of it, and one cut) ({}); widen /camera/distance_m, /motion/flying/half_extent_m, or lower /objects/count",
            index, kObjectDraws, kMotionDraws, kCameraDraws, reasons);
     rec["draws"] = {{"motion", seq->motionDraws}, {"camera", seq->cameraDraws}};
     // Written only when the first bodies were replaced, so every sequence drawn before this key

@@ -372,8 +372,8 @@ class ScenarioReader {
     if (j.contains("focus_at_target")) k.focusAtTarget = boolean(j["focus_at_target"], c.at("focus_at_target"));
     if (j.contains("cut_probability")) k.cutProbability = probability(j["cut_probability"], c.at("cut_probability"));
     // The former key: the fraction of frames with every labelled object wholly inside every view.
-    // It reads as cut sequences of probability 1 - fraction (a cut sequence cuts some frames, so at
-    // least that fraction of frames stays whole in expectation); both keys at once are ambiguous.
+    // It reads as cut sequences of probability 1 - fraction (a cut sequence cuts some of its frames;
+    // redraws shift the share a little, docs/scenario-format.md); both keys at once are ambiguous.
     if (j.contains("min_in_view_fraction")) {
       if (j.contains("cut_probability"))
         fail(c.at("min_in_view_fraction").where(), "is the former form of cut_probability (1 - min_in_view_fraction); give one of the two");
@@ -382,6 +382,8 @@ class ScenarioReader {
     if (j.contains("cut_min_in_view")) {
       k.cutMinInView = probability(j["cut_min_in_view"], c.at("cut_min_in_view"));
       if (k.cutMinInView <= 0.0) fail(c.at("cut_min_in_view").where(), "must be above 0 (a target wholly outside a view has no labels there)");
+      // A whole projected box inside the view holds every vertex: a cut would then be impossible.
+      if (k.cutMinInView >= 1.0) fail(c.at("cut_min_in_view").where(), "must be below 1 (a target with all of its box inside every view cannot be cut)");
     }
     if (j.contains("cut_look_offset")) k.cutLookOffset = range(j["cut_look_offset"], c.at("cut_look_offset"), 0.0, 1.5);
     // Negative: labelled parts may reach that many pixels past the border (truncated objects).

@@ -178,7 +178,7 @@ TEST_F(Export, BopPosesAndIntrinsicsReprojectTheModelOntoItsMask) {
       // its edge), wherever a pixel-centre rasteriser shows that part at all: our own silhouette
       // of the PLY at the exported pose (below) has a pixel within one pixel of it. Parts thinner
       // than a pixel between pixel centres (a flute's foot seen edge-on at 48 px) are in neither
-      // mask, as in bop_toolkit's renderer; the two masks must then agree pixel for pixel.
+      // mask, as in bop_toolkit's renderer; the two masks must then agree within 1 % (+2 pixels).
       const Silhouette own = enlargedSilhouette(model, R, t, K, w, h);
       const auto near = [&](const auto& img, double u, double v) {
         for (int dy = -1; dy <= 1; ++dy)
@@ -412,7 +412,8 @@ TEST_F(Export, NddsCuboidCentroidsMatchTheRenderersProjectedCentres) {
         const json& gi = bopInfo[std::to_string(k * 25 + v)][i];
         EXPECT_NEAR(o["visibility"].get<double>(), gi["visib_fract"].get<double>(), 1e-12);
         // truncated: the share of the full silhouette (BOP's px_count_all, enlarged canvas) outside
-        // the image, i.e. not in BOP's in-image mask.
+        // the image, i.e. not in BOP's in-image mask. Both come from the exporters' one silhouette
+        // routine; the BOP side is checked against this file's own rasteriser above.
         int mw, mh;
         const auto fullMask = image<uint8_t>(root_ / fmt::format("bop/train_pbr/000000/mask/{:06d}_{:06d}.png", k * 25 + v, i), OIIO::TypeDesc::UINT8, mw, mh);
         int64_t inImage = 0;

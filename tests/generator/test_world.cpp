@@ -111,6 +111,7 @@ TEST(Scenario, CutSequencesAndTheFormerMinInViewFraction) {
   EXPECT_NE(errorOf(minimal(R"(, "camera": {"cut_probability": -1e-300})")).find("/camera/cut_probability"), std::string::npos);
   EXPECT_NE(errorOf(minimal(R"(, "camera": {"min_in_view_fraction": 1e308})")).find("/camera/min_in_view_fraction"), std::string::npos);
   EXPECT_NE(errorOf(minimal(R"(, "camera": {"cut_min_in_view": 0})")).find("/camera/cut_min_in_view: must be above 0"), std::string::npos);
+  EXPECT_NE(errorOf(minimal(R"(, "camera": {"cut_min_in_view": 1})")).find("/camera/cut_min_in_view: must be below 1"), std::string::npos);
   EXPECT_NE(errorOf(minimal(R"(, "camera": {"cut_look_offset": [0.5, 2]})")).find("/camera/cut_look_offset"), std::string::npos);
 }
 

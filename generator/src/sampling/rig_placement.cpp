@@ -58,7 +58,7 @@ double inViewFraction(const Body& b, const Mat4d& worldFromObject, const LightFi
     for (int corner = 0; corner < 8; ++corner) {
       const Vec3d pObj(corner & 1 ? b.boxMax.x() : b.boxMin.x(), corner & 2 ? b.boxMax.y() : b.boxMin.y(), corner & 4 ? b.boxMax.z() : b.boxMin.z());
       const Vec3d pCam = (cameraFromObject * pObj.homogeneous()).head<3>();
-      if (!(pCam.z() - rig.viewOffset(v).z() >= 0.02)) return 0.0;
+      if (!(pCam.z() - rig.viewOffset(v).z() >= 0.02)) return -1.0;
       const Vec2d uv = rig.project(v, pCam);
       lo = lo.cwiseMin(uv);
       hi = hi.cwiseMax(uv);
@@ -75,14 +75,12 @@ double inViewFraction(const Body& b, const Mat4d& worldFromObject, const LightFi
 bool cutByTheBorder(const Body& b, const Mat4d& worldFromObject, const LightFieldRig& rig) {
   const Mat4d cameraFromObject = rig.worldFromCamera().inverse() * worldFromObject;
   const double w = rig.spec().width, h = rig.spec().height;
+  const int centre = rig.centreView();
   for (const MeshData* m : {&b.mesh, b.attachedMesh ? &*b.attachedMesh : nullptr}) {
     if (!m) continue;
     for (const Vec3f& p : m->positions) {
-      const Vec3d pCam = (cameraFromObject * p.cast<double>().homogeneous()).head<3>();
-      for (int v = 0; v < rig.viewCount(); ++v) {
-        const Vec2d uv = rig.project(v, pCam);
-        if (!(uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() <= w - 0.5 && uv.y() <= h - 0.5)) return true;
-      }
+      const Vec2d uv = rig.project(centre, (cameraFromObject * p.cast<double>().homogeneous()).head<3>());
+      if (!(uv.x() >= -0.5 && uv.y() >= -0.5 && uv.x() <= w - 0.5 && uv.y() <= h - 0.5)) return true;
     }
   }
   return false;
@@ -150,7 +148,7 @@ RigPlacement placeRig(const Scenario& s, const std::vector<Body>& bodies, const 
 // Why the rig `p` cannot take this frame, or nullptr when it can: the rig must lie inside the
 // environment's bounds, keep clear of geometry, see every target's centre past opaque geometry,
 // and hold every labelled part's bounding box (the bottle's cap included) inside every view with
-// the scenario's margin.
+// the scenario's margin; for a cut camera (p.cut), at least CameraSpec::cutMinInView of it.
 const char* framingProblem(const Scenario& s, const CompiledScene& env, const EnvironmentInfo& info, const std::vector<Body>& bodies,
                            const std::vector<Mat4d>& poses, const RigPlacement& p) {
   const bool inside = (p.eye.array() >= info.boundsMin.array()).all() && (p.eye.array() <= info.boundsMax.array()).all();
@@ -166,7 +164,7 @@ const char* framingProblem(const Scenario& s, const CompiledScene& env, const En
     if (!b.target) continue;
     if (p.cut) {
       const double f = inViewFraction(b, poses[i], p.rig);
-      if (f <= 0.0) return "a target behind the rig";
+      if (f < 0.0) return "a target behind the rig";
       if (f < s.camera.cutMinInView) return "a cut target less than camera.cut_min_in_view inside a view";
       continue;
     }

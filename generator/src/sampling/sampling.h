@@ -178,10 +178,12 @@ RigPlacement placeRig(const Scenario& s, const std::vector<Body>& bodies, const 
 
 /// The smallest fraction, over the views of `rig`, of a body's projected bounding box (the image
 /// box of its labelled parts' 3D box's eight corners, posed by `worldFromObject`) that lies inside
-/// the image; 0 when a corner is within 2 cm of a view's plane or behind it.
+/// the image (0 when the box is wholly outside a view); -1 when a corner is within 2 cm of a
+/// view's plane or behind it.
 double inViewFraction(const Body& b, const Mat4d& worldFromObject, const LightFieldRig& rig);
 /// True when some vertex of the body's labelled meshes (the glass and its cap) projects outside
-/// some view of `rig`: the border truncates the object itself, not only its bounding box.
+/// the centre view of `rig` (the view every dataset labels): the border truncates the object
+/// itself, not only its bounding box.
 bool cutByTheBorder(const Body& b, const Mat4d& worldFromObject, const LightFieldRig& rig);
 
 /// Why the rig `p` cannot take this frame, or nullptr when it can: the rig must lie inside the

@@ -132,7 +132,7 @@ struct CameraSpec {
   /// Cut sequences (objects the image border truncates), drawn per sequence with this probability:
   /// the look offset is drawn from cutLookOffset instead (the targets' centroid near the border),
   /// every target keeps at least cutMinInView of its projected bounding box inside every view of
-  /// every frame, and some target must reach past the border of some view in some frame (a draw
+  /// every frame, and some target must reach past the centre view's border in some frame (a draw
   /// that cuts nothing is redrawn). 0 = every target wholly inside every view (with marginPx).
   double cutProbability = 0.0;
   double cutMinInView = 0.4;          ///< of the projected bounding box's area, in every view
