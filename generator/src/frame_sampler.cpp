@@ -217,19 +217,17 @@ std::shared_ptr<const FrameSampler::Sequence> FrameSampler::sequence(uint64_t se
         }
         for (cameraDraw = 0; cameraDraw < kCameraDraws && !found; ++cameraDraw) {
           const SequenceCamera cam = drawCamera(s, seed, index, motionNumber * kCameraDraws + cameraDraw);
+          // Each frame's rig placed once: framed, and for a cut camera, whether it cuts a target
+          // at the centre view's border (a cut sequence must cut in some frame).
           const char* problem = nullptr;
-          for (int k = 0; k < s.framesPerSequence && !problem; ++k)
-            problem = framingProblem(s, seq->envCompiled(), seq->env(), seq->bodies, seq->poses[size_t(k)],
-                                     placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k));
-          if (!problem && cam.cut) {  // a cut sequence must cut: some target reaches past the centre view's border
-            bool cuts = false;
-            for (int k = 0; k < s.framesPerSequence && !cuts; ++k) {
-              const RigPlacement placed = placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k);
-              for (size_t i = 0; i < seq->bodies.size() && !cuts; ++i)
-                cuts = seq->bodies[i].target && cutByTheBorder(seq->bodies[i], seq->poses[size_t(k)][i], placed.rig);
-            }
-            if (!cuts) problem = "a cut camera that cuts no target";
+          bool cuts = false;
+          for (int k = 0; k < s.framesPerSequence && !problem; ++k) {
+            const RigPlacement placed = placeRig(s, seq->bodies, seq->poses[size_t(k)], cam, k);
+            problem = framingProblem(s, seq->envCompiled(), seq->env(), seq->bodies, seq->poses[size_t(k)], placed);
+            for (size_t i = 0; i < seq->bodies.size() && cam.cut && !problem && !cuts; ++i)
+              cuts = seq->bodies[i].target && cutByTheBorder(seq->bodies[i], seq->poses[size_t(k)][i], placed.rig);
           }
+          if (!problem && cam.cut && !cuts) problem = "a cut camera that cuts no target";
           if (problem) {
             ++problems[problem];
             continue;
